@@ -1,0 +1,154 @@
+//! Model 2 of the paper: Hill's equations for three point masses joined by two elastic,
+//! massless tethers, each in series with a spring-dashpot damper (Eqs. 21-23, 27-29).
+
+use super::constants::{damper, pos_x, vel_x, G0_M_S2};
+use super::control::{ControlLaw, ControlState};
+use super::geometry::{tether_vector, State};
+use super::params::Params;
+
+/// The discrete part of the hybrid state: the controller and which tethers are slack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mode {
+    pub control: ControlState,
+    /// A slack tether carries no tension (Eq. 27 applies only for positive stretch). The flag,
+    /// not the sign of the stretch, decides, so the right-hand side is smooth within a mode and
+    /// every change of sign is an event located on the dense output.
+    pub slack: [bool; 2],
+}
+
+/// Everything about the tethers at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TetherState {
+    /// Lengths l_i = |r_{i+1} - r_i| (Eq. 24).
+    pub l_m: [f64; 2],
+    /// Vectors r_{i+1} - r_i.
+    pub d_m: [[f64; 2]; 2],
+    /// Commanded lengths l_ci.
+    pub lc_m: [f64; 2],
+    /// Stretch l_ti = l_i - l_di - l_ci (Eq. 29).
+    pub stretch_m: [f64; 2],
+    /// Tensions T_i (zero when slack).
+    pub tension_n: [f64; 2],
+}
+
+impl TetherState {
+    /// What the g-laboratory's accelerometer reads: a_lab = (T_2 e_2 - T_1 e_1)/m2, in g0.
+    pub fn accel_lab_g(&self, m2_kg: f64) -> [f64; 2] {
+        let s = 1.0 / (m2_kg * G0_M_S2);
+        let f1 = self.tension_n[0] / self.l_m[0];
+        let f2 = self.tension_n[1] / self.l_m[1];
+        [
+            (f2 * self.d_m[1][0] - f1 * self.d_m[0][0]) * s,
+            (f2 * self.d_m[1][1] - f1 * self.d_m[0][1]) * s,
+        ]
+    }
+}
+
+/// The right-hand side of model 2 with its constants computed once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub omega_rad_s: f64,
+    pub mass_kg: [f64; 3],
+    inv_mass: [f64; 3],
+    pub ea_n: [f64; 2],
+    pub damper_k_n_per_m: [f64; 2],
+    inv_damper_b: [f64; 2],
+    pub dampers_on: bool,
+    pub law: ControlLaw,
+}
+
+impl Model {
+    pub fn new(p: &Params) -> Self {
+        let mass_kg = [p.m1_kg, p.m2_kg, p.m3_kg];
+        Model {
+            omega_rad_s: p.omega_rad_s(),
+            mass_kg,
+            inv_mass: mass_kg.map(|m| 1.0 / m),
+            ea_n: [p.ea1_n, p.ea2_n],
+            damper_k_n_per_m: [p.damper_k1_n_per_m, p.damper_k2_n_per_m],
+            inv_damper_b: [1.0 / p.damper_b1_n_s_per_m, 1.0 / p.damper_b2_n_s_per_m],
+            dampers_on: p.dampers_on,
+            law: ControlLaw::new(p),
+        }
+    }
+
+    /// Lengths, commanded lengths, stretches and tensions (Eqs. 24, 27, 29).
+    #[inline(always)]
+    pub fn tethers(&self, mode: &Mode, t: f64, y: &State) -> TetherState {
+        let (d1, l1) = tether_vector(y, 0);
+        let (d2, l2) = tether_vector(y, 1);
+        let l_m = [l1, l2];
+        let lc_m = self.law.commanded(&mode.control, t, y, l_m);
+        let mut stretch_m = [0.0; 2];
+        let mut tension_n = [0.0; 2];
+        for i in 0..2 {
+            stretch_m[i] = l_m[i] - y[damper(i)] - lc_m[i];
+            if !mode.slack[i] {
+                tension_n[i] = self.ea_n[i] / lc_m[i] * stretch_m[i];
+            }
+        }
+        TetherState {
+            l_m,
+            d_m: [d1, d2],
+            lc_m,
+            stretch_m,
+            tension_n,
+        }
+    }
+
+    /// dy/dt of the 14 states (Eqs. 28-29); returns the tether state it used.
+    #[inline(always)]
+    pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
+        let ts = self.tethers(mode, t, y);
+        // Force per unit length along each tether, pulling mass i toward mass i+1.
+        let f = [ts.tension_n[0] / ts.l_m[0], ts.tension_n[1] / ts.l_m[1]];
+        let w = self.omega_rad_s;
+        let w2_3 = 3.0 * w * w;
+        for i in 0..3 {
+            let mut fx = 0.0;
+            let mut fz = 0.0;
+            if i < 2 {
+                fx += f[i] * ts.d_m[i][0];
+                fz += f[i] * ts.d_m[i][1];
+            }
+            if i > 0 {
+                fx -= f[i - 1] * ts.d_m[i - 1][0];
+                fz -= f[i - 1] * ts.d_m[i - 1][1];
+            }
+            let (px, vx) = (pos_x(i), vel_x(i));
+            dy[px] = y[vx];
+            dy[px + 1] = y[vx + 1];
+            // Hill's equations (Eq. 21).
+            dy[vx] = 2.0 * w * y[vx + 1] + fx * self.inv_mass[i];
+            dy[vx + 1] = w2_3 * y[px + 1] - 2.0 * w * y[vx] + fz * self.inv_mass[i];
+        }
+        for i in 0..2 {
+            // Eq. 29: the damper carries the tether tension, b l_d' = T - k l_d.
+            dy[damper(i)] = if self.dampers_on {
+                (ts.tension_n[i] - self.damper_k_n_per_m[i] * y[damper(i)]) * self.inv_damper_b[i]
+            } else {
+                0.0
+            };
+        }
+        ts
+    }
+
+    /// The Jacobi integral of Hill's problem plus the elastic energy of the taut tethers
+    /// (MODEL.md, "Checks"); conserved with dampers off and fixed lengths.
+    pub fn jacobi_j(&self, mode: &Mode, t: f64, y: &State) -> f64 {
+        let w = self.omega_rad_s;
+        let mut e = 0.0;
+        for i in 0..3 {
+            let (px, vx) = (pos_x(i), vel_x(i));
+            let v2 = y[vx] * y[vx] + y[vx + 1] * y[vx + 1];
+            e += self.mass_kg[i] * (0.5 * v2 - 1.5 * w * w * y[px + 1] * y[px + 1]);
+        }
+        let ts = self.tethers(mode, t, y);
+        for i in 0..2 {
+            if ts.stretch_m[i] > 0.0 {
+                e += self.ea_n[i] * ts.stretch_m[i] * ts.stretch_m[i] / (2.0 * ts.lc_m[i]);
+            }
+        }
+        e
+    }
+}

@@ -1,0 +1,623 @@
+//! Dormand-Prince 8(5,3) ("DOP853", Hairer, Norsett & Wanner, Solving ODEs I) with its 7th-order
+//! dense output, on a fixed-size state with no allocation. Coefficients as in Hairer's
+//! `dop853.f`; step control and error norm as in SciPy's `DOP853`.
+//!
+//! The dense output costs three extra right-hand-side evaluations per step, so it is built
+//! lazily: only for steps in which an event or a sample needs it.
+
+/// Counters of the work done, for metrics and benchmarks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    pub rhs_evals: u64,
+    pub accepted_steps: u64,
+    pub rejected_steps: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntegratorError {
+    #[error("step size {h_s:e} s fell below the minimum at t = {t_s} s (stiff or singular dynamics)")]
+    StepTooSmall { t_s: f64, h_s: f64 },
+    #[error("{count} successive rejected steps at t = {t_s} s (state not finite or error uncontrollable)")]
+    TooManyRejections { t_s: f64, count: u32 },
+    #[error("state is not finite at t = {t_s} s")]
+    NotFinite { t_s: f64 },
+}
+
+/// Error tolerances: relative, and absolute per component.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances<const N: usize> {
+    pub rtol: f64,
+    pub atol: [f64; N],
+}
+
+const SAFETY: f64 = 0.9;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+const ERROR_EXPONENT: f64 = -1.0 / 8.0;
+const MAX_REJECTIONS: u32 = 60;
+
+/// The integrator: current point, last step (for dense output) and step-size proposal.
+#[derive(Debug, Clone)]
+pub struct Dop853<const N: usize> {
+    t: f64,
+    y: [f64; N],
+    tol: Tolerances<N>,
+    h_max: f64,
+    /// Proposed size of the next step.
+    h: f64,
+    t_old: f64,
+    h_last: f64,
+    y_old: [f64; N],
+    /// Stages: k[0] = f(t_old, y_old), k[1..12] inner stages, k[12] = f(t, y), k[13..16] the
+    /// extra stages of the dense output.
+    k: [[f64; N]; 16],
+    dense_ready: bool,
+    dense: [[f64; N]; 7],
+    last_rejected: bool,
+    stats: Stats,
+}
+
+impl<const N: usize> Dop853<N> {
+    /// Starts at (t0, y0) with an initial step chosen as in Hairer's `hinit`.
+    pub fn new<F>(f: &mut F, t0: f64, y0: [f64; N], tol: Tolerances<N>, h_max: f64) -> Self
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        let mut me = Dop853 {
+            t: t0,
+            y: y0,
+            tol,
+            h_max,
+            h: 0.0,
+            t_old: t0,
+            h_last: 0.0,
+            y_old: y0,
+            k: [[0.0; N]; 16],
+            dense_ready: false,
+            dense: [[0.0; N]; 7],
+            last_rejected: false,
+            stats: Stats::default(),
+        };
+        f(t0, &me.y, &mut me.k[12]);
+        me.stats.rhs_evals += 1;
+        me.h = me.initial_step(f);
+        me
+    }
+
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    pub fn y(&self) -> &[f64; N] {
+        &self.y
+    }
+    /// f(t, y) at the current point.
+    pub fn dy(&self) -> &[f64; N] {
+        &self.k[12]
+    }
+    /// Start of the last accepted step.
+    pub fn t_prev(&self) -> f64 {
+        self.t_old
+    }
+    pub fn y_prev(&self) -> &[f64; N] {
+        &self.y_old
+    }
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+    pub fn proposed_step(&self) -> f64 {
+        self.h
+    }
+
+    fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
+        self.tol.atol[i] + self.tol.rtol * a.abs().max(b.abs())
+    }
+
+    fn rms(&self, v: &[f64; N], y: &[f64; N]) -> f64 {
+        let s: f64 = (0..N).map(|i| (v[i] / self.scale(i, y[i], y[i])).powi(2)).sum();
+        (s / N as f64).sqrt()
+    }
+
+    fn initial_step<F>(&mut self, f: &mut F) -> f64
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        let f0 = self.k[12];
+        let d0 = self.rms(&self.y, &self.y);
+        let d1 = self.rms(&f0, &self.y);
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let h0 = h0.min(self.h_max);
+        let mut y1 = [0.0; N];
+        for i in 0..N {
+            y1[i] = self.y[i] + h0 * f0[i];
+        }
+        let mut f1 = [0.0; N];
+        f(self.t + h0, &y1, &mut f1);
+        self.stats.rhs_evals += 1;
+        let mut df = [0.0; N];
+        for i in 0..N {
+            df[i] = f1[i] - f0[i];
+        }
+        let d2 = self.rms(&df, &self.y) / h0;
+        let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d1.max(d2)).powf(1.0 / 8.0)
+        };
+        (100.0 * h0).min(h1).min(self.h_max)
+    }
+
+    /// y + h sum_j a_j k_j over the listed nonzero coefficients.
+    #[inline(always)]
+    fn combine(base: &[f64; N], h: f64, k: &[[f64; N]; 16], terms: &[(usize, f64)]) -> [f64; N] {
+        let mut acc = [0.0; N];
+        for &(j, a) in terms {
+            for i in 0..N {
+                acc[i] += a * k[j][i];
+            }
+        }
+        let mut out = *base;
+        for i in 0..N {
+            out[i] += h * acc[i];
+        }
+        out
+    }
+
+    /// Takes one accepted step, never beyond `t_limit` (it lands on `t_limit` exactly when the
+    /// proposal would pass it). Rejected attempts are retried with a smaller step.
+    pub fn step<F>(&mut self, f: &mut F, t_limit: f64) -> Result<(), IntegratorError>
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        let mut rejections = 0;
+        loop {
+            let remaining = t_limit - self.t;
+            let mut h = self.h.min(self.h_max);
+            let lands = h >= remaining * (1.0 - 1e-12);
+            if lands {
+                h = remaining;
+            }
+            let h_min = 1e-12 * self.t.abs().max(1.0);
+            if h < h_min {
+                return Err(IntegratorError::StepTooSmall { t_s: self.t, h_s: h });
+            }
+            let k_prev_end = self.k[12];
+            let mut k = self.k;
+            k[0] = k_prev_end;
+            for s in 1..12 {
+                let ys = Self::combine(&self.y, h, &k, STAGES[s]);
+                f(self.t + C[s] * h, &ys, &mut k[s]);
+            }
+            let y_new = Self::combine(&self.y, h, &k, STAGES[12]);
+            f(self.t + h, &y_new, &mut k[12]);
+            self.stats.rhs_evals += 12;
+
+            let err = self.error_norm(h, &k, &y_new);
+            if err < 1.0 {
+                let factor = if err == 0.0 {
+                    MAX_FACTOR
+                } else {
+                    (SAFETY * err.powf(ERROR_EXPONENT)).min(MAX_FACTOR)
+                };
+                let factor = if self.last_rejected { factor.min(1.0) } else { factor };
+                self.t_old = self.t;
+                self.y_old = self.y;
+                self.h_last = h;
+                self.t = if lands { t_limit } else { self.t + h };
+                self.y = y_new;
+                self.k = k;
+                self.h = h * factor;
+                self.dense_ready = false;
+                self.last_rejected = false;
+                self.stats.accepted_steps += 1;
+                return Ok(());
+            }
+            // A non-finite error (NaN state) shrinks the step as much as allowed.
+            let factor = if err.is_finite() {
+                (SAFETY * err.powf(ERROR_EXPONENT)).max(MIN_FACTOR)
+            } else {
+                MIN_FACTOR
+            };
+            self.h = h * factor;
+            self.last_rejected = true;
+            self.stats.rejected_steps += 1;
+            rejections += 1;
+            if rejections >= MAX_REJECTIONS {
+                return Err(IntegratorError::TooManyRejections {
+                    t_s: self.t,
+                    count: rejections,
+                });
+            }
+        }
+    }
+
+    /// SciPy's DOP853 norm: combines the 5th- and 3rd-order estimates (Hairer's `err`).
+    fn error_norm(&self, h: f64, k: &[[f64; N]; 16], y_new: &[f64; N]) -> f64 {
+        let (mut e5, mut e3) = (0.0, 0.0);
+        for i in 0..N {
+            let mut a5 = 0.0;
+            let mut a3 = 0.0;
+            for &(j, c) in E5 {
+                a5 += c * k[j][i];
+            }
+            for &(j, c) in E3 {
+                a3 += c * k[j][i];
+            }
+            let sc = self.scale(i, self.y[i], y_new[i]);
+            e5 += (a5 / sc).powi(2);
+            e3 += (a3 / sc).powi(2);
+        }
+        if e5 == 0.0 && e3 == 0.0 {
+            return 0.0;
+        }
+        let denom = e5 + 0.01 * e3;
+        h.abs() * e5 / (denom * N as f64).sqrt()
+    }
+
+    /// Builds the interpolant of the last accepted step (three extra RHS evaluations).
+    fn prepare_dense<F>(&mut self, f: &mut F)
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        if self.dense_ready {
+            return;
+        }
+        let h = self.h_last;
+        for s in 13..16 {
+            let ys = Self::combine(&self.y_old, h, &self.k, STAGES[s]);
+            let mut out = [0.0; N];
+            f(self.t_old + C[s] * h, &ys, &mut out);
+            self.k[s] = out;
+        }
+        self.stats.rhs_evals += 3;
+        for i in 0..N {
+            let dy = self.y[i] - self.y_old[i];
+            self.dense[0][i] = dy;
+            self.dense[1][i] = h * self.k[0][i] - dy;
+            self.dense[2][i] = 2.0 * dy - h * (self.k[12][i] + self.k[0][i]);
+        }
+        for (r, row) in D.iter().enumerate() {
+            let v = Self::combine(&[0.0; N], h, &self.k, row);
+            self.dense[3 + r] = v;
+        }
+        self.dense_ready = true;
+    }
+
+    /// The state at `t` inside the last accepted step, from the 7th-order interpolant.
+    pub fn dense<F>(&mut self, f: &mut F, t: f64) -> [f64; N]
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        if t == self.t {
+            return self.y;
+        }
+        self.prepare_dense(f);
+        let x = (t - self.t_old) / self.h_last;
+        let x1 = 1.0 - x;
+        let d = &self.dense;
+        let mut out = [0.0; N];
+        for i in 0..N {
+            let v = d[5][i] + x * d[6][i];
+            let v = d[4][i] + x1 * v;
+            let v = d[3][i] + x * v;
+            let v = d[2][i] + x1 * v;
+            let v = d[1][i] + x * v;
+            let v = d[0][i] + x1 * v;
+            out[i] = self.y_old[i] + x * v;
+        }
+        out
+    }
+
+    /// Moves the integrator to (t, y), typically an event, and re-evaluates f there. The step
+    /// proposal is kept; the last step is forgotten (no dense output across a restart).
+    pub fn restart<F>(&mut self, f: &mut F, t: f64, y: [f64; N])
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        self.t = t;
+        self.y = y;
+        self.t_old = t;
+        self.y_old = y;
+        self.h_last = 0.0;
+        f(t, &self.y, &mut self.k[12]);
+        self.stats.rhs_evals += 1;
+        self.dense_ready = false;
+    }
+}
+
+const C: [f64; 16] = [
+    0.0,
+    0.526001519587677318785587544488e-01,
+    0.789002279381515978178381316732e-01,
+    0.118350341907227396726757197510,
+    0.281649658092772603273242802490,
+    0.333333333333333333333333333333,
+    0.25,
+    0.307692307692307692307692307692,
+    0.651282051282051282051282051282,
+    0.6,
+    0.857142857142857142857142857142,
+    1.0,
+    1.0,
+    0.1,
+    0.2,
+    0.777777777777777777777777777778,
+];
+
+/// Nonzero entries (column, value) of row s of the Butcher matrix; row 12 is the weights b.
+static STAGES: [&[(usize, f64)]; 16] = [
+    &[],
+    &[(0, 5.26001519587677318785587544488e-2)],
+    &[(0, 1.97250569845378994544595329183e-2), (1, 5.91751709536136983633785987549e-2)],
+    &[(0, 2.95875854768068491816892993775e-2), (2, 8.87627564304205475450678981324e-2)],
+    &[
+        (0, 2.41365134159266685502369798665e-1),
+        (2, -8.84549479328286085344864962717e-1),
+        (3, 9.24834003261792003115737966543e-1),
+    ],
+    &[
+        (0, 3.7037037037037037037037037037e-2),
+        (3, 1.70828608729473871279604482173e-1),
+        (4, 1.25467687566822425016691814123e-1),
+    ],
+    &[
+        (0, 3.7109375e-2),
+        (3, 1.70252211019544039314978060272e-1),
+        (4, 6.02165389804559606850219397283e-2),
+        (5, -1.7578125e-2),
+    ],
+    &[
+        (0, 3.70920001185047927108779319836e-2),
+        (3, 1.70383925712239993810214054705e-1),
+        (4, 1.07262030446373284651809199168e-1),
+        (5, -1.53194377486244017527936158236e-2),
+        (6, 8.27378916381402288758473766002e-3),
+    ],
+    &[
+        (0, 6.24110958716075717114429577812e-1),
+        (3, -3.36089262944694129406857109825),
+        (4, -8.68219346841726006818189891453e-1),
+        (5, 2.75920996994467083049415600797e1),
+        (6, 2.01540675504778934086186788979e1),
+        (7, -4.34898841810699588477366255144e1),
+    ],
+    &[
+        (0, 4.77662536438264365890433908527e-1),
+        (3, -2.48811461997166764192642586468),
+        (4, -5.90290826836842996371446475743e-1),
+        (5, 2.12300514481811942347288949897e1),
+        (6, 1.52792336328824235832596922938e1),
+        (7, -3.32882109689848629194453265587e1),
+        (8, -2.03312017085086261358222928593e-2),
+    ],
+    &[
+        (0, -9.3714243008598732571704021658e-1),
+        (3, 5.18637242884406370830023853209),
+        (4, 1.09143734899672957818500254654),
+        (5, -8.14978701074692612513997267357),
+        (6, -1.85200656599969598641566180701e1),
+        (7, 2.27394870993505042818970056734e1),
+        (8, 2.49360555267965238987089396762),
+        (9, -3.0467644718982195003823669022),
+    ],
+    &[
+        (0, 2.27331014751653820792359768449),
+        (3, -1.05344954667372501984066689879e1),
+        (4, -2.00087205822486249909675718444),
+        (5, -1.79589318631187989172765950534e1),
+        (6, 2.79488845294199600508499808837e1),
+        (7, -2.85899827713502369474065508674),
+        (8, -8.87285693353062954433549289258),
+        (9, 1.23605671757943030647266201528e1),
+        (10, 6.43392746015763530355970484046e-1),
+    ],
+    &[
+        (0, 5.42937341165687622380535766363e-2),
+        (5, 4.45031289275240888144113950566),
+        (6, 1.89151789931450038304281599044),
+        (7, -5.8012039600105847814672114227),
+        (8, 3.1116436695781989440891606237e-1),
+        (9, -1.52160949662516078556178806805e-1),
+        (10, 2.01365400804030348374776537501e-1),
+        (11, 4.47106157277725905176885569043e-2),
+    ],
+    &[
+        (0, 5.61675022830479523392909219681e-2),
+        (6, 2.53500210216624811088794765333e-1),
+        (7, -2.46239037470802489917441475441e-1),
+        (8, -1.24191423263816360469010140626e-1),
+        (9, 1.5329179827876569731206322685e-1),
+        (10, 8.20105229563468988491666602057e-3),
+        (11, 7.56789766054569976138603589584e-3),
+        (12, -8.298e-3),
+    ],
+    &[
+        (0, 3.18346481635021405060768473261e-2),
+        (5, 2.83009096723667755288322961402e-2),
+        (6, 5.35419883074385676223797384372e-2),
+        (7, -5.49237485713909884646569340306e-2),
+        (10, -1.08347328697249322858509316994e-4),
+        (11, 3.82571090835658412954920192323e-4),
+        (12, -3.40465008687404560802977114492e-4),
+        (13, 1.41312443674632500278074618366e-1),
+    ],
+    &[
+        (0, -4.28896301583791923408573538692e-1),
+        (5, -4.69762141536116384314449447206),
+        (6, 7.68342119606259904184240953878),
+        (7, 4.06898981839711007970213554331),
+        (8, 3.56727187455281109270669543021e-1),
+        (12, -1.39902416515901462129418009734e-3),
+        (13, 2.9475147891527723389556272149),
+        (14, -9.15095847217987001081870187138),
+    ],
+];
+
+/// 3rd-order error estimator: b minus bhh.
+static E3: &[(usize, f64)] = &[
+    (0, 5.42937341165687622380535766363e-2 - 0.244094488188976377952755905512),
+    (5, 4.45031289275240888144113950566),
+    (6, 1.89151789931450038304281599044),
+    (7, -5.8012039600105847814672114227),
+    (8, 3.1116436695781989440891606237e-1 - 0.733846688281611857341361741547),
+    (9, -1.52160949662516078556178806805e-1),
+    (10, 2.01365400804030348374776537501e-1),
+    (11, 4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1),
+];
+
+/// 5th-order error estimator.
+static E5: &[(usize, f64)] = &[
+    (0, 0.1312004499419488073250102996e-1),
+    (5, -0.1225156446376204440720569753e1),
+    (6, -0.4957589496572501915214079952),
+    (7, 0.1664377182454986536961530415e1),
+    (8, -0.3503288487499736816886487290),
+    (9, 0.3341791187130174790297318841),
+    (10, 0.8192320648511571246570742613e-1),
+    (11, -0.2235530786388629525884427845e-1),
+];
+
+/// Coefficients of the 4th-7th dense-output terms.
+static D: [&[(usize, f64)]; 4] = [
+    &[
+        (0, -0.84289382761090128651353491142e1),
+        (5, 0.56671495351937776962531783590),
+        (6, -0.30689499459498916912797304727e1),
+        (7, 0.23846676565120698287728149680e1),
+        (8, 0.21170345824450282767155149946e1),
+        (9, -0.87139158377797299206789907490),
+        (10, 0.22404374302607882758541771650e1),
+        (11, 0.63157877876946881815570249290),
+        (12, -0.88990336451333310820698117400e-1),
+        (13, 0.18148505520854727256656404962e2),
+        (14, -0.91946323924783554000451984436e1),
+        (15, -0.44360363875948939664310572000e1),
+    ],
+    &[
+        (0, 0.10427508642579134603413151009e2),
+        (5, 0.24228349177525818288430175319e3),
+        (6, 0.16520045171727028198505394887e3),
+        (7, -0.37454675472269020279518312152e3),
+        (8, -0.22113666853125306036270938578e2),
+        (9, 0.77334326684722638389603898808e1),
+        (10, -0.30674084731089398182061213626e2),
+        (11, -0.93321305264302278729567221706e1),
+        (12, 0.15697238121770843886131091075e2),
+        (13, -0.31139403219565177677282850411e2),
+        (14, -0.93529243588444783865713862664e1),
+        (15, 0.35816841486394083752465898540e2),
+    ],
+    &[
+        (0, 0.19985053242002433820987653617e2),
+        (5, -0.38703730874935176555105901742e3),
+        (6, -0.18917813819516756882830838328e3),
+        (7, 0.52780815920542364900561016686e3),
+        (8, -0.11573902539959630126141871134e2),
+        (9, 0.68812326946963000169666922661e1),
+        (10, -0.10006050966910838403183860980e1),
+        (11, 0.77771377980534432092869265740),
+        (12, -0.27782057523535084065932004339e1),
+        (13, -0.60196695231264120758267380846e2),
+        (14, 0.84320405506677161018159903784e2),
+        (15, 0.11992291136182789328035130030e2),
+    ],
+    &[
+        (0, -0.25693933462703749003312586129e2),
+        (5, -0.15418974869023643374053993627e3),
+        (6, -0.23152937917604549567536039109e3),
+        (7, 0.35763911791061412378285349910e3),
+        (8, 0.93405324183624310003907691704e2),
+        (9, -0.37458323136451633156875139351e2),
+        (10, 0.10409964950896230045147246184e3),
+        (11, 0.29840293426660503123344363579e2),
+        (12, -0.43533456590011143754432175058e2),
+        (13, 0.96324553959188282948394950600e2),
+        (14, -0.39177261675615439165231486172e2),
+        (15, -0.14972683625798562581422125276e3),
+    ],
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Harmonic oscillator x'' = -w^2 x: test problem with its closed-form solution.
+    fn oscillator(w: f64) -> impl FnMut(f64, &[f64; 2], &mut [f64; 2]) {
+        move |_t, y, dy| {
+            dy[0] = y[1];
+            dy[1] = -w * w * y[0];
+        }
+    }
+
+    fn run_oscillator(rtol: f64) -> (f64, Stats) {
+        let w = 2.0;
+        let mut f = oscillator(w);
+        let tol = Tolerances { rtol, atol: [rtol; 2] };
+        let mut ig = Dop853::new(&mut f, 0.0, [1.0, 0.0], tol, f64::INFINITY);
+        let t_end = 20.0;
+        while ig.t() < t_end {
+            ig.step(&mut f, t_end).unwrap();
+        }
+        assert_eq!(ig.t(), t_end);
+        ((ig.y()[0] - (w * t_end).cos()).abs(), ig.stats())
+    }
+
+    #[test]
+    fn val_oscillator_global_error_follows_the_tolerance() {
+        let (e6, s6) = run_oscillator(1e-6);
+        let (e10, s10) = run_oscillator(1e-10);
+        assert!(e6 < 1e-4, "{e6}");
+        assert!(e10 < 1e-8, "{e10}");
+        assert!(e10 < e6 / 100.0, "error must shrink with the tolerance: {e6} {e10}");
+        // 8th-order method: ten thousand times tighter costs about 10^(4/8) = 3.2 times the steps.
+        let ratio = s10.accepted_steps as f64 / s6.accepted_steps as f64;
+        assert!((2.0..5.0).contains(&ratio), "step ratio {ratio}");
+    }
+
+    #[test]
+    fn val_dense_output_is_accurate_inside_steps() {
+        let w = 1.0;
+        let mut f = oscillator(w);
+        let tol = Tolerances { rtol: 1e-10, atol: [1e-10; 2] };
+        let mut ig = Dop853::new(&mut f, 0.0, [1.0, 0.0], tol, f64::INFINITY);
+        let mut worst: f64 = 0.0;
+        while ig.t() < 10.0 {
+            ig.step(&mut f, 10.0).unwrap();
+            let (a, b) = (ig.t_prev(), ig.t());
+            for j in 1..10 {
+                let t = a + (b - a) * j as f64 / 10.0;
+                let y = ig.dense(&mut f, t);
+                worst = worst.max((y[0] - t.cos()).abs()).max((y[1] + t.sin()).abs());
+            }
+        }
+        assert!(worst < 1e-8, "dense error {worst}");
+    }
+
+    #[test]
+    fn val_exponential_decay_and_growth() {
+        for lambda in [-0.7, 0.3] {
+            let mut f = move |_t: f64, y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = lambda * y[0];
+            let tol = Tolerances { rtol: 1e-11, atol: [1e-14] };
+            let mut ig = Dop853::new(&mut f, 0.0, [2.0], tol, 0.5);
+            while ig.t() < 10.0 {
+                ig.step(&mut f, 10.0).unwrap();
+            }
+            let exact = 2.0 * (lambda * 10.0_f64).exp();
+            assert!((ig.y()[0] / exact - 1.0).abs() < 1e-9, "{lambda}: {}", ig.y()[0]);
+            // The maximum step is honoured.
+            assert!(ig.stats().accepted_steps >= 20);
+        }
+    }
+
+    #[test]
+    fn nan_right_hand_side_is_an_error_not_a_hang() {
+        let mut f = |t: f64, _y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = if t > 1.0 { f64::NAN } else { 1.0 };
+        let tol = Tolerances { rtol: 1e-8, atol: [1e-8] };
+        let mut ig = Dop853::new(&mut f, 0.0, [0.0], tol, 0.1);
+        let mut result = Ok(());
+        while ig.t() < 5.0 && result.is_ok() {
+            result = ig.step(&mut f, 5.0);
+        }
+        assert!(result.is_err(), "a NaN derivative must end the run with an error");
+        assert!(ig.t() <= 1.0 + 1e-9);
+    }
+}

@@ -1,0 +1,467 @@
+//! Every parameter of the model in one typed struct, with the paper's values as defaults.
+//!
+//! Design values that the paper derives (damper tuning, Eqs. 38-39; `l_sk2` from
+//! `m1 l_sk1 = m3 l_sk2`) are computed in [`Params::nominal`], never typed in. Once built, each
+//! field is independent: changing a mass does not retune the dampers or the station-keeping
+//! lengths, because the hardware was built for the design ("reality differs from the design").
+
+use super::constants::orbital_rate_rad_s;
+use std::fmt;
+
+/// The two nominal scenarios of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    /// Fig. 5: deployment from 20 m / 200 m through phases I, II, III to station-keeping.
+    Deployment,
+    /// Fig. 4: station-keeping at the natural lengths, theta_I = 1 deg, eps_I = 0.1 m.
+    Stationkeeping,
+}
+
+impl Scenario {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Deployment => "deployment",
+            Scenario::Stationkeeping => "stationkeeping",
+        }
+    }
+
+    /// The run length the paper shows (Fig. 4: 14,000 s; Fig. 5: 20,000 s).
+    pub fn nominal_duration_s(self) -> f64 {
+        match self {
+            Scenario::Deployment => 20_000.0,
+            Scenario::Stationkeeping => 14_000.0,
+        }
+    }
+}
+
+impl std::str::FromStr for Scenario {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "deployment" => Ok(Scenario::Deployment),
+            "stationkeeping" => Ok(Scenario::Stationkeeping),
+            other => Err(format!(
+                "unknown scenario '{other}': expected 'deployment' or 'stationkeeping'"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for Scenario {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// All parameters of a run. SI units, named in the field.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Params {
+    /// Space Station, the lower (Earth-side) mass.
+    pub m1_kg: f64,
+    /// g-laboratory.
+    pub m2_kg: f64,
+    /// End platform, the upper mass.
+    pub m3_kg: f64,
+    /// Axial stiffness E A of tether 1 (Eq. 27).
+    pub ea1_n: f64,
+    /// Axial stiffness E A of tether 2.
+    pub ea2_n: f64,
+    /// Altitude of the circular orbit of the C.M.
+    pub altitude_m: f64,
+    /// Station-keeping natural length of tether 1 (l_sk1).
+    pub l_sk1_m: f64,
+    /// Station-keeping natural length of tether 2 (l_sk2 = l_sk1 m1/m3 by design).
+    pub l_sk2_m: f64,
+    /// Longitudinal damper springs k_i (Eq. 39: EA/l_sk_i).
+    pub damper_k1_n_per_m: f64,
+    pub damper_k2_n_per_m: f64,
+    /// Longitudinal damper dashpots b_i (Eq. 39, with the m3 misprint corrected).
+    pub damper_b1_n_s_per_m: f64,
+    pub damper_b2_n_s_per_m: f64,
+    /// With dampers off the damper lengths stay zero (tether and reel only).
+    pub dampers_on: bool,
+    /// Libration/lateral gain K_theta of Eq. 37, per radian.
+    pub k_theta_per_rad: f64,
+    /// Deployment angle theta_c (Eq. 40).
+    pub theta_c_deg: f64,
+    /// Tether-1 length at the end of phase I (Eq. 44).
+    pub l_e1_m: f64,
+    /// Overshoot sigma of the deceleration target, l_f1 = l_sk1 + sigma (Eq. 44).
+    pub sigma_m: f64,
+    /// Duration Delta T of the transition (Eq. 43).
+    pub transition_s: f64,
+    /// Initial commanded lengths of the deployment (paper: 20 m, 200 m).
+    pub l_i1_m: f64,
+    pub l_i2_m: f64,
+    /// Initial libration angle theta_I.
+    pub theta_i_deg: f64,
+    /// Initial lateral displacement eps_I of m2 along x_B.
+    pub eps_i_m: f64,
+    /// Initial separation rate of each tether as a fraction of the design rate alpha l_I.
+    pub reel_speed_factor1: f64,
+    pub reel_speed_factor2: f64,
+    /// Station-keeping only: start from the equilibrium at the natural lengths, so that the
+    /// law steps both reels at t = 0 (MODEL.md, "unmatched start").
+    pub unmatched_start: bool,
+    /// Settling tolerances (MODEL.md, "Settling").
+    pub settle_theta_deg: f64,
+    pub settle_eps_m: f64,
+    pub settle_length_frac: f64,
+    /// Window at the end of the run over which residual micro-g is measured.
+    pub accel_window_s: f64,
+}
+
+/// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
+pub const DAMPER_XI: f64 = 0.9;
+
+impl Params {
+    /// The paper's values for `scenario`, with derived design values computed.
+    pub fn nominal(scenario: Scenario) -> Self {
+        let m1_kg = 90_600.0;
+        let m3_kg = 9_060.0;
+        let ea_n: f64 = 61_645.0;
+        let l_sk1_m = 909.0;
+        let l_sk2_m = l_sk1_m * m1_kg / m3_kg;
+        // Eq. 38: both tethers share one longitudinal frequency when m1 l_sk1 = m3 l_sk2.
+        let omega_l = (ea_n / (l_sk1_m * m1_kg)).sqrt();
+        let (theta_i_deg, eps_i_m) = match scenario {
+            Scenario::Deployment => (30.0, 0.05),
+            Scenario::Stationkeeping => (1.0, 0.10),
+        };
+        Params {
+            m1_kg,
+            m2_kg: 5_000.0,
+            m3_kg,
+            ea1_n: ea_n,
+            ea2_n: ea_n,
+            altitude_m: 500e3,
+            l_sk1_m,
+            l_sk2_m,
+            damper_k1_n_per_m: ea_n / l_sk1_m,
+            damper_k2_n_per_m: ea_n / l_sk2_m,
+            damper_b1_n_s_per_m: 2.0 * DAMPER_XI * omega_l * m1_kg,
+            damper_b2_n_s_per_m: 2.0 * DAMPER_XI * omega_l * m3_kg,
+            dampers_on: true,
+            k_theta_per_rad: 0.55,
+            theta_c_deg: 30.0,
+            l_e1_m: 500.0,
+            sigma_m: 100.0,
+            transition_s: 2_000.0,
+            l_i1_m: 20.0,
+            l_i2_m: 200.0,
+            theta_i_deg,
+            eps_i_m,
+            reel_speed_factor1: 1.0,
+            reel_speed_factor2: 1.0,
+            unmatched_start: false,
+            settle_theta_deg: 0.5,
+            settle_eps_m: 0.01,
+            settle_length_frac: 0.01,
+            accel_window_s: 1_000.0,
+        }
+    }
+
+    /// Orbital rate Omega, rad/s.
+    pub fn omega_rad_s(&self) -> f64 {
+        orbital_rate_rad_s(self.altitude_m)
+    }
+
+    pub fn total_mass_kg(&self) -> f64 {
+        self.m1_kg + self.m2_kg + self.m3_kg
+    }
+
+    /// Longitudinal frequency of tether 1 at the station-keeping length, Eq. 38.
+    pub fn omega_l_rad_s(&self) -> f64 {
+        (self.ea1_n / (self.l_sk1_m * self.m1_kg)).sqrt()
+    }
+
+    /// Exponential deployment rate alpha = (3/4) Omega sin(2 theta_c), Eq. 40.
+    pub fn alpha_per_s(&self) -> f64 {
+        0.75 * self.omega_rad_s() * (2.0 * self.theta_c_deg.to_radians()).sin()
+    }
+
+    /// Final length of the deceleration, l_f1 = l_sk1 + sigma (Eq. 44).
+    pub fn l_f1_m(&self) -> f64 {
+        self.l_sk1_m + self.sigma_m
+    }
+
+    /// Deceleration rate beta = alpha / (l_f1/l_E1 - 1), Eq. 41 with l_E1 for l_T1.
+    pub fn beta_per_s(&self) -> f64 {
+        self.alpha_per_s() / (self.l_f1_m() / self.l_e1_m - 1.0)
+    }
+
+    /// End of phase I, t_E = ln(l_E1/l_I1)/alpha.
+    pub fn decel_start_s(&self) -> f64 {
+        (self.l_e1_m / self.l_i1_m).ln() / self.alpha_per_s()
+    }
+
+    /// Every parameter by name, for `--set`, `tethermc params` and campaign dispersions.
+    pub fn table() -> &'static [ParamSpec] {
+        PARAM_TABLE
+    }
+
+    /// The value of the parameter `name` (flags read 0 or 1).
+    pub fn get(&self, name: &str) -> Result<f64, ParamError> {
+        let spec = find_spec(name)?;
+        Ok((spec.get)(self))
+    }
+
+    /// Sets the parameter `name`; the value is checked against the parameter's physical range.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        let spec = find_spec(name)?;
+        spec.check(value)?;
+        (spec.set)(self, value);
+        Ok(())
+    }
+
+    /// Checks relations between parameters that no single range can express.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for spec in PARAM_TABLE {
+            spec.check((spec.get)(self))?;
+        }
+        let invalid = |what: String| Err(ParamError::Inconsistent(what));
+        if self.l_e1_m <= self.l_i1_m {
+            return invalid(format!(
+                "l_e1_m = {} must exceed l_i1_m = {} (phase I must pay out)",
+                self.l_e1_m, self.l_i1_m
+            ));
+        }
+        if self.l_f1_m() <= self.l_e1_m {
+            return invalid(format!(
+                "l_sk1_m + sigma_m = {} must exceed l_e1_m = {} (Eq. 41 needs l_f1 > l_E1)",
+                self.l_f1_m(),
+                self.l_e1_m
+            ));
+        }
+        let orbit_radius_m = super::constants::R_EARTH_M + self.altitude_m;
+        let longest_m = self.l_sk1_m + self.l_sk2_m + self.sigma_m * (1.0 + self.l_sk2_m / self.l_sk1_m);
+        if longest_m >= 0.1 * orbit_radius_m {
+            return invalid(format!(
+                "tethers of {longest_m:.0} m are too long for Hill's equations at an orbit radius of {orbit_radius_m:.0} m"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Allowed range of a parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    /// Strictly positive.
+    Positive,
+    /// Zero or more.
+    NonNegative,
+    /// Any finite number.
+    Finite,
+    /// 0 or 1.
+    Flag,
+    /// Strictly between the two values.
+    Open(f64, f64),
+}
+
+impl Range {
+    fn admits(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Range::Positive => v > 0.0,
+                Range::NonNegative => v >= 0.0,
+                Range::Finite => true,
+                Range::Flag => v == 0.0 || v == 1.0,
+                Range::Open(lo, hi) => v > lo && v < hi,
+            }
+    }
+
+    pub fn describe(self) -> String {
+        match self {
+            Range::Positive => "> 0".into(),
+            Range::NonNegative => ">= 0".into(),
+            Range::Finite => "finite".into(),
+            Range::Flag => "0 or 1".into(),
+            Range::Open(lo, hi) => format!("in ({lo}, {hi})"),
+        }
+    }
+}
+
+/// One settable parameter: its name, unit, meaning, range and accessors.
+pub struct ParamSpec {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub range: Range,
+    pub get: fn(&Params) -> f64,
+    pub set: fn(&mut Params, f64),
+}
+
+impl ParamSpec {
+    fn check(&self, value: f64) -> Result<(), ParamError> {
+        if self.range.admits(value) {
+            Ok(())
+        } else {
+            Err(ParamError::OutOfRange {
+                name: self.name.to_string(),
+                value,
+                range: self.range.describe(),
+            })
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    #[error("unknown parameter '{name}'; valid parameters: {valid}")]
+    Unknown { name: String, valid: String },
+    #[error("parameter {name} = {value} is not physical: it must be {range}")]
+    OutOfRange { name: String, value: f64, range: String },
+    #[error("inconsistent parameters: {0}")]
+    Inconsistent(String),
+}
+
+fn find_spec(name: &str) -> Result<&'static ParamSpec, ParamError> {
+    PARAM_TABLE
+        .iter()
+        .find(|s| s.name == name)
+        .ok_or_else(|| ParamError::Unknown {
+            name: name.to_string(),
+            valid: PARAM_TABLE.iter().map(|s| s.name).collect::<Vec<_>>().join(", "),
+        })
+}
+
+fn flag(v: f64) -> bool {
+    v != 0.0
+}
+
+fn flag_value(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+macro_rules! param {
+    ($name:ident, $unit:expr, $range:expr, $doc:expr) => {
+        ParamSpec {
+            name: stringify!($name),
+            unit: $unit,
+            doc: $doc,
+            range: $range,
+            get: |p| p.$name,
+            set: |p, v| p.$name = v,
+        }
+    };
+}
+
+macro_rules! flag_param {
+    ($name:ident, $doc:expr) => {
+        ParamSpec {
+            name: stringify!($name),
+            unit: "flag",
+            doc: $doc,
+            range: Range::Flag,
+            get: |p| flag_value(p.$name),
+            set: |p, v| p.$name = flag(v),
+        }
+    };
+}
+
+static PARAM_TABLE: &[ParamSpec] = &[
+    param!(m1_kg, "kg", Range::Positive, "Space Station mass (lower, Earth side)"),
+    param!(m2_kg, "kg", Range::Positive, "g-laboratory mass"),
+    param!(m3_kg, "kg", Range::Positive, "end platform mass (upper)"),
+    ParamSpec {
+        name: "ea_n",
+        unit: "N",
+        doc: "axial stiffness EA of both tethers (reads tether 1)",
+        range: Range::Positive,
+        get: |p| p.ea1_n,
+        set: |p, v| {
+            p.ea1_n = v;
+            p.ea2_n = v;
+        },
+    },
+    param!(ea1_n, "N", Range::Positive, "axial stiffness EA of tether 1"),
+    param!(ea2_n, "N", Range::Positive, "axial stiffness EA of tether 2"),
+    param!(altitude_m, "m", Range::Positive, "altitude of the circular orbit"),
+    param!(l_sk1_m, "m", Range::Positive, "station-keeping natural length of tether 1"),
+    param!(l_sk2_m, "m", Range::Positive, "station-keeping natural length of tether 2"),
+    param!(damper_k1_n_per_m, "N/m", Range::Positive, "damper 1 spring k1 (Eq. 39)"),
+    param!(damper_k2_n_per_m, "N/m", Range::Positive, "damper 2 spring k2 (Eq. 39)"),
+    param!(damper_b1_n_s_per_m, "N s/m", Range::Positive, "damper 1 dashpot b1 (Eq. 39)"),
+    param!(damper_b2_n_s_per_m, "N s/m", Range::Positive, "damper 2 dashpot b2 (Eq. 39, m3 not m2)"),
+    flag_param!(dampers_on, "longitudinal dampers fitted (0: damper lengths stay zero)"),
+    param!(k_theta_per_rad, "1/rad", Range::Finite, "libration/lateral gain K_theta (Eq. 37)"),
+    param!(theta_c_deg, "deg", Range::Open(0.0, 45.0), "deployment angle theta_c (Eq. 40)"),
+    param!(l_e1_m, "m", Range::Positive, "tether 1 length ending phase I (Eq. 44)"),
+    param!(sigma_m, "m", Range::Positive, "deceleration overshoot, l_f1 = l_sk1 + sigma (Eq. 44)"),
+    param!(transition_s, "s", Range::Positive, "transition duration Delta T (Eq. 43)"),
+    param!(l_i1_m, "m", Range::Positive, "initial commanded length of tether 1 (deployment)"),
+    param!(l_i2_m, "m", Range::Positive, "initial commanded length of tether 2 (deployment)"),
+    param!(theta_i_deg, "deg", Range::Open(-60.0, 60.0), "initial libration angle"),
+    param!(eps_i_m, "m", Range::Finite, "initial lateral displacement of m2"),
+    ParamSpec {
+        name: "reel_speed_factor",
+        unit: "-",
+        doc: "initial separation rate of both tethers / design rate alpha l_I (reads tether 1)",
+        range: Range::NonNegative,
+        get: |p| p.reel_speed_factor1,
+        set: |p, v| {
+            p.reel_speed_factor1 = v;
+            p.reel_speed_factor2 = v;
+        },
+    },
+    param!(reel_speed_factor1, "-", Range::NonNegative, "initial rate of tether 1 / alpha l_I1 (deployment)"),
+    param!(reel_speed_factor2, "-", Range::NonNegative, "initial rate of tether 2 / alpha l_I2 (deployment)"),
+    flag_param!(unmatched_start, "station-keeping: start at the natural-length equilibrium (reels step at t = 0)"),
+    param!(settle_theta_deg, "deg", Range::Positive, "settling tolerance on |theta|"),
+    param!(settle_eps_m, "m", Range::Positive, "settling tolerance on |eps|"),
+    param!(settle_length_frac, "-", Range::Positive, "settling tolerance on |l1 - l1_eq|/l1_eq"),
+    param!(accel_window_s, "s", Range::Positive, "window at the end of the run for residual micro-g"),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derived_values_match_the_paper() {
+        let p = Params::nominal(Scenario::Deployment);
+        assert!((p.omega_rad_s() - 1.10678e-3).abs() < 1e-8);
+        assert!((2.0 * std::f64::consts::PI / p.omega_rad_s() - 5677.0).abs() < 1.0);
+        assert!((p.omega_l_rad_s() - 2.736e-2).abs() < 1e-5);
+        assert!((p.damper_k1_n_per_m - 67.816).abs() < 1e-3);
+        assert!((p.damper_k2_n_per_m - 6.7816).abs() < 1e-4);
+        assert!((p.damper_b1_n_s_per_m - 4461.7).abs() < 0.1);
+        assert!((p.damper_b2_n_s_per_m - 446.17).abs() < 0.01);
+        assert!((p.alpha_per_s() - 7.189e-4).abs() < 1e-7);
+        assert!((p.decel_start_s() - 4478.0).abs() < 1.0);
+        assert_eq!(p.l_sk2_m, 9090.0);
+    }
+
+    #[test]
+    fn set_rejects_unknown_and_unphysical_values() {
+        let mut p = Params::nominal(Scenario::Stationkeeping);
+        let err = p.set("m4_kg", 1.0).unwrap_err();
+        assert!(err.to_string().contains("m1_kg"), "{err}");
+        assert!(matches!(p.set("m1_kg", 0.0), Err(ParamError::OutOfRange { .. })));
+        assert!(matches!(p.set("ea_n", -5.0), Err(ParamError::OutOfRange { .. })));
+        assert!(matches!(p.set("dampers_on", 0.5), Err(ParamError::OutOfRange { .. })));
+        p.set("ea_n", 1000.0).unwrap();
+        assert_eq!((p.ea1_n, p.ea2_n), (1000.0, 1000.0));
+        assert_eq!(p.get("dampers_on").unwrap(), 1.0);
+    }
+
+    #[test]
+    fn table_names_are_unique_and_round_trip() {
+        let mut p = Params::nominal(Scenario::Deployment);
+        let mut names: Vec<_> = Params::table().iter().map(|s| s.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), Params::table().len());
+        for spec in Params::table() {
+            let v = (spec.get)(&p);
+            p.set(spec.name, v).unwrap();
+            assert_eq!(p.get(spec.name).unwrap(), v, "{}", spec.name);
+        }
+    }
+}
