@@ -177,15 +177,15 @@ impl ControlLaw {
         self.beta_per_s * (self.l_f_m[0] - l_c1) + self.l_sk_m[0] * self.k_theta * theta1_rate_rad_s
     }
 
-    /// Latches f_0Ti = 1 - K theta_i(t_T) - l_ci(t_T)/l_sk_i (Eq. 43) and enters phase III.
-    pub fn start_transition(&self, st: &mut ControlState, t: f64, y: &State, l_m: [f64; 2]) {
+    /// Latches f_0Ti = 1 - K theta_i(t_T) - l_ci(t_T)/l_sk_i (Eq. 43) at the trigger time t_T,
+    /// while still in phase II; the caller then switches to phase III.
+    pub fn latch_transition(&self, st: &mut ControlState, t: f64, y: &State, l_m: [f64; 2]) {
         let lc = self.commanded(st, t, y, l_m);
         let th = self.measured_angles(st, y, l_m);
         for i in 0..2 {
             st.f0[i] = 1.0 - self.k_theta * th[i] - lc[i] / self.l_sk_m[i];
         }
         st.transition_start_s = t;
-        st.phase = Phase::Transition;
     }
 
     /// End of phase III, t_T + Delta T.

@@ -21,7 +21,10 @@ pub fn velocity(y: &State, i: usize) -> [f64; 2] {
 /// Tether i (0-based) joins mass i and mass i + 1: its vector r_{i+1} - r_i and length l_i.
 #[inline(always)]
 pub fn tether_vector(y: &State, i: usize) -> ([f64; 2], f64) {
-    let d = [y[pos_x(i + 1)] - y[pos_x(i)], y[pos_x(i + 1) + 1] - y[pos_x(i) + 1]];
+    let d = [
+        y[pos_x(i + 1)] - y[pos_x(i)],
+        y[pos_x(i + 1) + 1] - y[pos_x(i) + 1],
+    ];
     (d, (d[0] * d[0] + d[1] * d[1]).sqrt())
 }
 
@@ -141,7 +144,10 @@ mod tests {
         let h = 1e-3;
         let fd = (theta1(h) - theta1(-h)) / (2.0 * h);
         let exact = theta1_rate_rad_s(&state_at(0.0, &base, &rate));
-        assert!((fd - exact).abs() < 1e-9 * exact.abs().max(1e-6), "{fd} vs {exact}");
+        assert!(
+            (fd - exact).abs() < 1e-9 * exact.abs().max(1e-6),
+            "{fd} vs {exact}"
+        );
         let fd_l = {
             let l = |t: f64| tether_vector(&state_at(t, &base, &rate), 1).1;
             (l(h) - l(-h)) / (2.0 * h)

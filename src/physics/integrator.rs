@@ -15,7 +15,9 @@ pub struct Stats {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IntegratorError {
-    #[error("step size {h_s:e} s fell below the minimum at t = {t_s} s (stiff or singular dynamics)")]
+    #[error(
+        "step size {h_s:e} s fell below the minimum at t = {t_s} s (stiff or singular dynamics)"
+    )]
     StepTooSmall { t_s: f64, h_s: f64 },
     #[error("{count} successive rejected steps at t = {t_s} s (state not finite or error uncontrollable)")]
     TooManyRejections { t_s: f64, count: u32 },
@@ -113,7 +115,9 @@ impl<const N: usize> Dop853<N> {
     }
 
     fn rms(&self, v: &[f64; N], y: &[f64; N]) -> f64 {
-        let s: f64 = (0..N).map(|i| (v[i] / self.scale(i, y[i], y[i])).powi(2)).sum();
+        let s: f64 = (0..N)
+            .map(|i| (v[i] / self.scale(i, y[i], y[i])).powi(2))
+            .sum();
         (s / N as f64).sqrt()
     }
 
@@ -124,7 +128,11 @@ impl<const N: usize> Dop853<N> {
         let f0 = self.k[12];
         let d0 = self.rms(&self.y, &self.y);
         let d1 = self.rms(&f0, &self.y);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
         let h0 = h0.min(self.h_max);
         let mut y1 = [0.0; N];
         for i in 0..N {
@@ -178,7 +186,10 @@ impl<const N: usize> Dop853<N> {
             }
             let h_min = 1e-12 * self.t.abs().max(1.0);
             if h < h_min {
-                return Err(IntegratorError::StepTooSmall { t_s: self.t, h_s: h });
+                return Err(IntegratorError::StepTooSmall {
+                    t_s: self.t,
+                    h_s: h,
+                });
             }
             let k_prev_end = self.k[12];
             let mut k = self.k;
@@ -198,7 +209,11 @@ impl<const N: usize> Dop853<N> {
                 } else {
                     (SAFETY * err.powf(ERROR_EXPONENT)).min(MAX_FACTOR)
                 };
-                let factor = if self.last_rejected { factor.min(1.0) } else { factor };
+                let factor = if self.last_rejected {
+                    factor.min(1.0)
+                } else {
+                    factor
+                };
                 self.t_old = self.t;
                 self.y_old = self.y;
                 self.h_last = h;
@@ -347,8 +362,14 @@ const C: [f64; 16] = [
 static STAGES: [&[(usize, f64)]; 16] = [
     &[],
     &[(0, 5.26001519587677318785587544488e-2)],
-    &[(0, 1.97250569845378994544595329183e-2), (1, 5.91751709536136983633785987549e-2)],
-    &[(0, 2.95875854768068491816892993775e-2), (2, 8.87627564304205475450678981324e-2)],
+    &[
+        (0, 1.97250569845378994544595329183e-2),
+        (1, 5.91751709536136983633785987549e-2),
+    ],
+    &[
+        (0, 2.95875854768068491816892993775e-2),
+        (2, 8.87627564304205475450678981324e-2),
+    ],
     &[
         (0, 2.41365134159266685502369798665e-1),
         (2, -8.84549479328286085344864962717e-1),
@@ -454,14 +475,23 @@ static STAGES: [&[(usize, f64)]; 16] = [
 
 /// 3rd-order error estimator: b minus bhh.
 static E3: &[(usize, f64)] = &[
-    (0, 5.42937341165687622380535766363e-2 - 0.244094488188976377952755905512),
+    (
+        0,
+        5.42937341165687622380535766363e-2 - 0.244094488188976377952755905512,
+    ),
     (5, 4.45031289275240888144113950566),
     (6, 1.89151789931450038304281599044),
     (7, -5.8012039600105847814672114227),
-    (8, 3.1116436695781989440891606237e-1 - 0.733846688281611857341361741547),
+    (
+        8,
+        3.1116436695781989440891606237e-1 - 0.733846688281611857341361741547,
+    ),
     (9, -1.52160949662516078556178806805e-1),
     (10, 2.01365400804030348374776537501e-1),
-    (11, 4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1),
+    (
+        11,
+        4.47106157277725905176885569043e-2 - 0.220588235294117647058823529412e-1,
+    ),
 ];
 
 /// 5th-order error estimator.
@@ -551,7 +581,10 @@ mod tests {
     fn run_oscillator(rtol: f64) -> (f64, Stats) {
         let w = 2.0;
         let mut f = oscillator(w);
-        let tol = Tolerances { rtol, atol: [rtol; 2] };
+        let tol = Tolerances {
+            rtol,
+            atol: [rtol; 2],
+        };
         let mut ig = Dop853::new(&mut f, 0.0, [1.0, 0.0], tol, f64::INFINITY);
         let t_end = 20.0;
         while ig.t() < t_end {
@@ -567,7 +600,10 @@ mod tests {
         let (e10, s10) = run_oscillator(1e-10);
         assert!(e6 < 1e-4, "{e6}");
         assert!(e10 < 1e-8, "{e10}");
-        assert!(e10 < e6 / 100.0, "error must shrink with the tolerance: {e6} {e10}");
+        assert!(
+            e10 < e6 / 100.0,
+            "error must shrink with the tolerance: {e6} {e10}"
+        );
         // 8th-order method: ten thousand times tighter costs about 10^(4/8) = 3.2 times the steps.
         let ratio = s10.accepted_steps as f64 / s6.accepted_steps as f64;
         assert!((2.0..5.0).contains(&ratio), "step ratio {ratio}");
@@ -577,7 +613,10 @@ mod tests {
     fn val_dense_output_is_accurate_inside_steps() {
         let w = 1.0;
         let mut f = oscillator(w);
-        let tol = Tolerances { rtol: 1e-10, atol: [1e-10; 2] };
+        let tol = Tolerances {
+            rtol: 1e-10,
+            atol: [1e-10; 2],
+        };
         let mut ig = Dop853::new(&mut f, 0.0, [1.0, 0.0], tol, f64::INFINITY);
         let mut worst: f64 = 0.0;
         while ig.t() < 10.0 {
@@ -586,7 +625,9 @@ mod tests {
             for j in 1..10 {
                 let t = a + (b - a) * j as f64 / 10.0;
                 let y = ig.dense(&mut f, t);
-                worst = worst.max((y[0] - t.cos()).abs()).max((y[1] + t.sin()).abs());
+                worst = worst
+                    .max((y[0] - t.cos()).abs())
+                    .max((y[1] + t.sin()).abs());
             }
         }
         assert!(worst < 1e-8, "dense error {worst}");
@@ -596,13 +637,20 @@ mod tests {
     fn val_exponential_decay_and_growth() {
         for lambda in [-0.7, 0.3] {
             let mut f = move |_t: f64, y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = lambda * y[0];
-            let tol = Tolerances { rtol: 1e-11, atol: [1e-14] };
+            let tol = Tolerances {
+                rtol: 1e-11,
+                atol: [1e-14],
+            };
             let mut ig = Dop853::new(&mut f, 0.0, [2.0], tol, 0.5);
             while ig.t() < 10.0 {
                 ig.step(&mut f, 10.0).unwrap();
             }
             let exact = 2.0 * (lambda * 10.0_f64).exp();
-            assert!((ig.y()[0] / exact - 1.0).abs() < 1e-9, "{lambda}: {}", ig.y()[0]);
+            assert!(
+                (ig.y()[0] / exact - 1.0).abs() < 1e-9,
+                "{lambda}: {}",
+                ig.y()[0]
+            );
             // The maximum step is honoured.
             assert!(ig.stats().accepted_steps >= 20);
         }
@@ -610,14 +658,21 @@ mod tests {
 
     #[test]
     fn nan_right_hand_side_is_an_error_not_a_hang() {
-        let mut f = |t: f64, _y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = if t > 1.0 { f64::NAN } else { 1.0 };
-        let tol = Tolerances { rtol: 1e-8, atol: [1e-8] };
+        let mut f =
+            |t: f64, _y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = if t > 1.0 { f64::NAN } else { 1.0 };
+        let tol = Tolerances {
+            rtol: 1e-8,
+            atol: [1e-8],
+        };
         let mut ig = Dop853::new(&mut f, 0.0, [0.0], tol, 0.1);
         let mut result = Ok(());
         while ig.t() < 5.0 && result.is_ok() {
             result = ig.step(&mut f, 5.0);
         }
-        assert!(result.is_err(), "a NaN derivative must end the run with an error");
+        assert!(
+            result.is_err(),
+            "a NaN derivative must end the run with an error"
+        );
         assert!(ig.t() <= 1.0 + 1e-9);
     }
 }

@@ -6,5 +6,8 @@ pub mod control;
 pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
+pub mod metrics;
 pub mod params;
+pub mod recorder;
 pub mod scenario;
+pub mod sim;

@@ -235,7 +235,8 @@ impl Params {
             ));
         }
         let orbit_radius_m = super::constants::R_EARTH_M + self.altitude_m;
-        let longest_m = self.l_sk1_m + self.l_sk2_m + self.sigma_m * (1.0 + self.l_sk2_m / self.l_sk1_m);
+        let longest_m =
+            self.l_sk1_m + self.l_sk2_m + self.sigma_m * (1.0 + self.l_sk2_m / self.l_sk1_m);
         if longest_m >= 0.1 * orbit_radius_m {
             return invalid(format!(
                 "tethers of {longest_m:.0} m are too long for Hill's equations at an orbit radius of {orbit_radius_m:.0} m"
@@ -312,7 +313,11 @@ pub enum ParamError {
     #[error("unknown parameter '{name}'; valid parameters: {valid}")]
     Unknown { name: String, valid: String },
     #[error("parameter {name} = {value} is not physical: it must be {range}")]
-    OutOfRange { name: String, value: f64, range: String },
+    OutOfRange {
+        name: String,
+        value: f64,
+        range: String,
+    },
     #[error("inconsistent parameters: {0}")]
     Inconsistent(String),
 }
@@ -323,7 +328,11 @@ fn find_spec(name: &str) -> Result<&'static ParamSpec, ParamError> {
         .find(|s| s.name == name)
         .ok_or_else(|| ParamError::Unknown {
             name: name.to_string(),
-            valid: PARAM_TABLE.iter().map(|s| s.name).collect::<Vec<_>>().join(", "),
+            valid: PARAM_TABLE
+                .iter()
+                .map(|s| s.name)
+                .collect::<Vec<_>>()
+                .join(", "),
         })
 }
 
@@ -366,7 +375,12 @@ macro_rules! flag_param {
 }
 
 static PARAM_TABLE: &[ParamSpec] = &[
-    param!(m1_kg, "kg", Range::Positive, "Space Station mass (lower, Earth side)"),
+    param!(
+        m1_kg,
+        "kg",
+        Range::Positive,
+        "Space Station mass (lower, Earth side)"
+    ),
     param!(m2_kg, "kg", Range::Positive, "g-laboratory mass"),
     param!(m3_kg, "kg", Range::Positive, "end platform mass (upper)"),
     ParamSpec {
@@ -380,25 +394,118 @@ static PARAM_TABLE: &[ParamSpec] = &[
             p.ea2_n = v;
         },
     },
-    param!(ea1_n, "N", Range::Positive, "axial stiffness EA of tether 1"),
-    param!(ea2_n, "N", Range::Positive, "axial stiffness EA of tether 2"),
-    param!(altitude_m, "m", Range::Positive, "altitude of the circular orbit"),
-    param!(l_sk1_m, "m", Range::Positive, "station-keeping natural length of tether 1"),
-    param!(l_sk2_m, "m", Range::Positive, "station-keeping natural length of tether 2"),
-    param!(damper_k1_n_per_m, "N/m", Range::Positive, "damper 1 spring k1 (Eq. 39)"),
-    param!(damper_k2_n_per_m, "N/m", Range::Positive, "damper 2 spring k2 (Eq. 39)"),
-    param!(damper_b1_n_s_per_m, "N s/m", Range::Positive, "damper 1 dashpot b1 (Eq. 39)"),
-    param!(damper_b2_n_s_per_m, "N s/m", Range::Positive, "damper 2 dashpot b2 (Eq. 39, m3 not m2)"),
-    flag_param!(dampers_on, "longitudinal dampers fitted (0: damper lengths stay zero)"),
-    param!(k_theta_per_rad, "1/rad", Range::Finite, "libration/lateral gain K_theta (Eq. 37)"),
-    param!(theta_c_deg, "deg", Range::Open(0.0, 45.0), "deployment angle theta_c (Eq. 40)"),
-    param!(l_e1_m, "m", Range::Positive, "tether 1 length ending phase I (Eq. 44)"),
-    param!(sigma_m, "m", Range::Positive, "deceleration overshoot, l_f1 = l_sk1 + sigma (Eq. 44)"),
-    param!(transition_s, "s", Range::Positive, "transition duration Delta T (Eq. 43)"),
-    param!(l_i1_m, "m", Range::Positive, "initial commanded length of tether 1 (deployment)"),
-    param!(l_i2_m, "m", Range::Positive, "initial commanded length of tether 2 (deployment)"),
-    param!(theta_i_deg, "deg", Range::Open(-60.0, 60.0), "initial libration angle"),
-    param!(eps_i_m, "m", Range::Finite, "initial lateral displacement of m2"),
+    param!(
+        ea1_n,
+        "N",
+        Range::Positive,
+        "axial stiffness EA of tether 1"
+    ),
+    param!(
+        ea2_n,
+        "N",
+        Range::Positive,
+        "axial stiffness EA of tether 2"
+    ),
+    param!(
+        altitude_m,
+        "m",
+        Range::Positive,
+        "altitude of the circular orbit"
+    ),
+    param!(
+        l_sk1_m,
+        "m",
+        Range::Positive,
+        "station-keeping natural length of tether 1"
+    ),
+    param!(
+        l_sk2_m,
+        "m",
+        Range::Positive,
+        "station-keeping natural length of tether 2"
+    ),
+    param!(
+        damper_k1_n_per_m,
+        "N/m",
+        Range::Positive,
+        "damper 1 spring k1 (Eq. 39)"
+    ),
+    param!(
+        damper_k2_n_per_m,
+        "N/m",
+        Range::Positive,
+        "damper 2 spring k2 (Eq. 39)"
+    ),
+    param!(
+        damper_b1_n_s_per_m,
+        "N s/m",
+        Range::Positive,
+        "damper 1 dashpot b1 (Eq. 39)"
+    ),
+    param!(
+        damper_b2_n_s_per_m,
+        "N s/m",
+        Range::Positive,
+        "damper 2 dashpot b2 (Eq. 39, m3 not m2)"
+    ),
+    flag_param!(
+        dampers_on,
+        "longitudinal dampers fitted (0: damper lengths stay zero)"
+    ),
+    param!(
+        k_theta_per_rad,
+        "1/rad",
+        Range::Finite,
+        "libration/lateral gain K_theta (Eq. 37)"
+    ),
+    param!(
+        theta_c_deg,
+        "deg",
+        Range::Open(0.0, 45.0),
+        "deployment angle theta_c (Eq. 40)"
+    ),
+    param!(
+        l_e1_m,
+        "m",
+        Range::Positive,
+        "tether 1 length ending phase I (Eq. 44)"
+    ),
+    param!(
+        sigma_m,
+        "m",
+        Range::Positive,
+        "deceleration overshoot, l_f1 = l_sk1 + sigma (Eq. 44)"
+    ),
+    param!(
+        transition_s,
+        "s",
+        Range::Positive,
+        "transition duration Delta T (Eq. 43)"
+    ),
+    param!(
+        l_i1_m,
+        "m",
+        Range::Positive,
+        "initial commanded length of tether 1 (deployment)"
+    ),
+    param!(
+        l_i2_m,
+        "m",
+        Range::Positive,
+        "initial commanded length of tether 2 (deployment)"
+    ),
+    param!(
+        theta_i_deg,
+        "deg",
+        Range::Open(-60.0, 60.0),
+        "initial libration angle"
+    ),
+    param!(
+        eps_i_m,
+        "m",
+        Range::Finite,
+        "initial lateral displacement of m2"
+    ),
     ParamSpec {
         name: "reel_speed_factor",
         unit: "-",
@@ -410,13 +517,46 @@ static PARAM_TABLE: &[ParamSpec] = &[
             p.reel_speed_factor2 = v;
         },
     },
-    param!(reel_speed_factor1, "-", Range::NonNegative, "initial rate of tether 1 / alpha l_I1 (deployment)"),
-    param!(reel_speed_factor2, "-", Range::NonNegative, "initial rate of tether 2 / alpha l_I2 (deployment)"),
-    flag_param!(unmatched_start, "station-keeping: start at the natural-length equilibrium (reels step at t = 0)"),
-    param!(settle_theta_deg, "deg", Range::Positive, "settling tolerance on |theta|"),
-    param!(settle_eps_m, "m", Range::Positive, "settling tolerance on |eps|"),
-    param!(settle_length_frac, "-", Range::Positive, "settling tolerance on |l1 - l1_eq|/l1_eq"),
-    param!(accel_window_s, "s", Range::Positive, "window at the end of the run for residual micro-g"),
+    param!(
+        reel_speed_factor1,
+        "-",
+        Range::NonNegative,
+        "initial rate of tether 1 / alpha l_I1 (deployment)"
+    ),
+    param!(
+        reel_speed_factor2,
+        "-",
+        Range::NonNegative,
+        "initial rate of tether 2 / alpha l_I2 (deployment)"
+    ),
+    flag_param!(
+        unmatched_start,
+        "station-keeping: start at the natural-length equilibrium (reels step at t = 0)"
+    ),
+    param!(
+        settle_theta_deg,
+        "deg",
+        Range::Positive,
+        "settling tolerance on |theta|"
+    ),
+    param!(
+        settle_eps_m,
+        "m",
+        Range::Positive,
+        "settling tolerance on |eps|"
+    ),
+    param!(
+        settle_length_frac,
+        "-",
+        Range::Positive,
+        "settling tolerance on |l1 - l1_eq|/l1_eq"
+    ),
+    param!(
+        accel_window_s,
+        "s",
+        Range::Positive,
+        "window at the end of the run for residual micro-g"
+    ),
 ];
 
 #[cfg(test)]
@@ -443,9 +583,18 @@ mod tests {
         let mut p = Params::nominal(Scenario::Stationkeeping);
         let err = p.set("m4_kg", 1.0).unwrap_err();
         assert!(err.to_string().contains("m1_kg"), "{err}");
-        assert!(matches!(p.set("m1_kg", 0.0), Err(ParamError::OutOfRange { .. })));
-        assert!(matches!(p.set("ea_n", -5.0), Err(ParamError::OutOfRange { .. })));
-        assert!(matches!(p.set("dampers_on", 0.5), Err(ParamError::OutOfRange { .. })));
+        assert!(matches!(
+            p.set("m1_kg", 0.0),
+            Err(ParamError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            p.set("ea_n", -5.0),
+            Err(ParamError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            p.set("dampers_on", 0.5),
+            Err(ParamError::OutOfRange { .. })
+        ));
         p.set("ea_n", 1000.0).unwrap();
         assert_eq!((p.ea1_n, p.ea2_n), (1000.0, 1000.0));
         assert_eq!(p.get("dampers_on").unwrap(), 1.0);

@@ -37,7 +37,11 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
         let mut l_m = [0.0; 2];
         let mut damper_m = [0.0; 2];
         for i in 0..2 {
-            damper_m[i] = if p.dampers_on { tension_n[i] / k[i] } else { 0.0 };
+            damper_m[i] = if p.dampers_on {
+                tension_n[i] / k[i]
+            } else {
+                0.0
+            };
             l_m[i] = lc_m[i] + tension_n[i] * lc_m[i] / ea[i] + damper_m[i];
         }
         let s1 = (m[1] * l_m[0] + m[2] * (l_m[0] + l_m[1])) / m_tot;
@@ -180,7 +184,11 @@ mod tests {
         let eq = station_keeping_equilibrium(&p);
         assert!((eq.l_m[0] - 918.01).abs() < 0.01, "{:?}", eq.l_m);
         assert!((eq.l_m[1] - 9180.14).abs() < 0.01, "{:?}", eq.l_m);
-        assert!((eq.tension_n[0] - 305.65).abs() < 0.01, "{:?}", eq.tension_n);
+        assert!(
+            (eq.tension_n[0] - 305.65).abs() < 0.01,
+            "{:?}",
+            eq.tension_n
+        );
         assert!((eq.tension_n[0] - eq.tension_n[1]).abs() < 1e-6);
         assert!(eq.s_m[1].abs() < 1e-9, "m2 at the C.M.: {}", eq.s_m[1]);
     }
@@ -215,7 +223,11 @@ mod tests {
             let expect = ts.tension_n[i] * ts.lc_m[i] / model.ea_n[i];
             assert!((ts.stretch_m[i] - expect).abs() < 1e-9);
         }
-        assert!((ts.tension_n[0] / 305.65 - 1.0).abs() < 0.02, "{:?}", ts.tension_n);
+        assert!(
+            (ts.tension_n[0] / 305.65 - 1.0).abs() < 0.02,
+            "{:?}",
+            ts.tension_n
+        );
         let l1 = tether_vector(&ic.y, 0).1;
         assert!((l1 - 918.01).abs() < 10.0);
     }
@@ -231,7 +243,11 @@ mod tests {
         for (i, f) in [(0, 0.9), (1, 1.1)] {
             let l = tether_vector(&ic.y, i).1;
             let rate = crate::physics::geometry::tether_rate_m_s(&ic.y, i);
-            assert!((rate / (alpha * l) - f).abs() < 1e-6, "tether {i}: {}", rate / (alpha * l));
+            assert!(
+                (rate / (alpha * l) - f).abs() < 1e-6,
+                "tether {i}: {}",
+                rate / (alpha * l)
+            );
         }
     }
 }

@@ -1,0 +1,233 @@
+//! Per-run figures, accumulated while integrating (no stored history). Field names are the
+//! column names of the campaign tables.
+
+use super::recorder::{Event, EventKind};
+
+/// What a mission engineer reads off one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Metrics {
+    /// End of phase I (t_E), deployment only.
+    pub decel_start_s: Option<f64>,
+    /// Eq. 42 trigger (t_T).
+    pub transition_start_s: Option<f64>,
+    /// t_T + Delta T.
+    pub transition_end_s: Option<f64>,
+    pub slack_events_1: u32,
+    pub slack_events_2: u32,
+    pub slack_time_1_s: f64,
+    pub slack_time_2_s: f64,
+    pub first_slack_s: Option<f64>,
+    pub max_slack_duration_s: f64,
+    pub tension_min_1_n: f64,
+    pub tension_max_1_n: f64,
+    pub tension_min_2_n: f64,
+    pub tension_max_2_n: f64,
+    /// Last time any of |theta|, |eps|, |l_1 - l_1eq|/l_1eq exceeded its tolerance; `None` when
+    /// it still exceeds at the end.
+    pub settling_time_s: Option<f64>,
+    /// max and RMS of |a_lab| over the last `accel_window_s` of the run.
+    pub residual_accel_peak_g: f64,
+    pub residual_accel_rms_g: f64,
+    pub final_theta_deg: f64,
+    pub final_eps_m: f64,
+    /// max |theta| after the end of the transition (whole run for station-keeping).
+    pub max_theta_after_transition_deg: f64,
+    pub rhs_evals: u64,
+    pub steps: u64,
+    pub rejected_steps: u64,
+}
+
+impl Metrics {
+    /// (name, value) of every metric, nulls as `None`, in column order.
+    pub fn columns(&self) -> Vec<(&'static str, Option<f64>)> {
+        vec![
+            ("decel_start_s", self.decel_start_s),
+            ("transition_start_s", self.transition_start_s),
+            ("transition_end_s", self.transition_end_s),
+            ("slack_events_1", Some(self.slack_events_1 as f64)),
+            ("slack_events_2", Some(self.slack_events_2 as f64)),
+            ("slack_time_1_s", Some(self.slack_time_1_s)),
+            ("slack_time_2_s", Some(self.slack_time_2_s)),
+            ("first_slack_s", self.first_slack_s),
+            ("max_slack_duration_s", Some(self.max_slack_duration_s)),
+            ("tension_min_1_n", Some(self.tension_min_1_n)),
+            ("tension_max_1_n", Some(self.tension_max_1_n)),
+            ("tension_min_2_n", Some(self.tension_min_2_n)),
+            ("tension_max_2_n", Some(self.tension_max_2_n)),
+            ("settling_time_s", self.settling_time_s),
+            ("residual_accel_peak_g", Some(self.residual_accel_peak_g)),
+            ("residual_accel_rms_g", Some(self.residual_accel_rms_g)),
+            ("final_theta_deg", Some(self.final_theta_deg)),
+            ("final_eps_m", Some(self.final_eps_m)),
+            (
+                "max_theta_after_transition_deg",
+                Some(self.max_theta_after_transition_deg),
+            ),
+            ("rhs_evals", Some(self.rhs_evals as f64)),
+            ("steps", Some(self.steps as f64)),
+            ("rejected_steps", Some(self.rejected_steps as f64)),
+        ]
+    }
+}
+
+/// Slack bookkeeping of one tether.
+#[derive(Debug, Clone, Copy, Default)]
+struct SlackLog {
+    events: u32,
+    total_s: f64,
+    longest_s: f64,
+    onset_s: Option<f64>,
+}
+
+impl SlackLog {
+    fn close(&mut self, t_s: f64) {
+        if let Some(t0) = self.onset_s.take() {
+            let d = t_s - t0;
+            self.total_s += d;
+            self.longest_s = self.longest_s.max(d);
+        }
+    }
+}
+
+/// Accumulates [`Metrics`] from the points and events the simulation feeds it.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    slack: [SlackLog; 2],
+    first_slack_s: Option<f64>,
+    tension_min_n: [f64; 2],
+    tension_max_n: [f64; 2],
+    /// Last instant the settling criteria were exceeded, and whether they are now.
+    last_exceed_s: f64,
+    exceeding: bool,
+    window_start_s: f64,
+    accel_peak_g: f64,
+    accel_sq_sum: f64,
+    accel_samples: u64,
+    theta_limit_from_s: f64,
+    max_theta_deg: f64,
+    pub decel_start_s: Option<f64>,
+    pub transition_start_s: Option<f64>,
+    pub transition_end_s: Option<f64>,
+}
+
+impl MetricsAccumulator {
+    /// `theta_limit_from_s`: when max |theta| starts counting (end of transition, or 0).
+    pub fn new(window_start_s: f64, theta_limit_from_s: f64) -> Self {
+        MetricsAccumulator {
+            slack: [SlackLog::default(); 2],
+            first_slack_s: None,
+            tension_min_n: [f64::INFINITY; 2],
+            tension_max_n: [f64::NEG_INFINITY; 2],
+            last_exceed_s: 0.0,
+            exceeding: false,
+            window_start_s,
+            accel_peak_g: 0.0,
+            accel_sq_sum: 0.0,
+            accel_samples: 0,
+            theta_limit_from_s,
+            max_theta_deg: 0.0,
+            decel_start_s: None,
+            transition_start_s: None,
+            transition_end_s: None,
+        }
+    }
+
+    pub fn window_start_s(&self) -> f64 {
+        self.window_start_s
+    }
+
+    /// A state the run passed through (step ends, events, samples).
+    pub fn observe(&mut self, t_s: f64, tension_n: [f64; 2], theta_deg: f64) {
+        for i in 0..2 {
+            self.tension_min_n[i] = self.tension_min_n[i].min(tension_n[i]);
+            self.tension_max_n[i] = self.tension_max_n[i].max(tension_n[i]);
+        }
+        if t_s >= self.theta_limit_from_s {
+            self.max_theta_deg = self.max_theta_deg.max(theta_deg.abs());
+        }
+    }
+
+    /// Moves the start of max-|theta| counting (known only once the transition is triggered).
+    pub fn count_theta_from(&mut self, t_s: f64) {
+        self.theta_limit_from_s = t_s;
+        self.max_theta_deg = 0.0;
+    }
+
+    /// The settling criterion at `t_s`: `excess` > 0 when some tolerance is exceeded.
+    /// `crossing_s` is where it fell back below, when it did since the last call.
+    pub fn settle(&mut self, t_s: f64, excess: f64, crossing_s: Option<f64>) {
+        if let Some(tc) = crossing_s {
+            self.last_exceed_s = tc;
+        }
+        self.exceeding = excess > 0.0;
+        if self.exceeding {
+            self.last_exceed_s = t_s;
+        }
+    }
+
+    pub fn is_exceeding(&self) -> bool {
+        self.exceeding
+    }
+
+    /// A sample of |a_lab| on the uniform grid of the residual window.
+    pub fn accel_sample(&mut self, accel_abs_g: f64) {
+        self.accel_peak_g = self.accel_peak_g.max(accel_abs_g);
+        self.accel_sq_sum += accel_abs_g * accel_abs_g;
+        self.accel_samples += 1;
+    }
+
+    pub fn event(&mut self, e: &Event) {
+        match e.kind {
+            EventKind::SlackOnset { tether } => {
+                let log = &mut self.slack[tether as usize - 1];
+                log.events += 1;
+                log.onset_s = Some(e.t_s);
+                self.first_slack_s.get_or_insert(e.t_s);
+            }
+            EventKind::SlackEnd { tether } => self.slack[tether as usize - 1].close(e.t_s),
+            EventKind::PhaseChange { .. } => {}
+        }
+    }
+
+    /// Closes open slack episodes and writes the figures.
+    pub fn finish(
+        mut self,
+        t_end_s: f64,
+        final_theta_deg: f64,
+        final_eps_m: f64,
+        stats: super::integrator::Stats,
+    ) -> Metrics {
+        for log in &mut self.slack {
+            log.close(t_end_s);
+        }
+        let rms = if self.accel_samples > 0 {
+            (self.accel_sq_sum / self.accel_samples as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        Metrics {
+            decel_start_s: self.decel_start_s,
+            transition_start_s: self.transition_start_s,
+            transition_end_s: self.transition_end_s,
+            slack_events_1: self.slack[0].events,
+            slack_events_2: self.slack[1].events,
+            slack_time_1_s: self.slack[0].total_s,
+            slack_time_2_s: self.slack[1].total_s,
+            first_slack_s: self.first_slack_s,
+            max_slack_duration_s: self.slack[0].longest_s.max(self.slack[1].longest_s),
+            tension_min_1_n: self.tension_min_n[0],
+            tension_max_1_n: self.tension_max_n[0],
+            tension_min_2_n: self.tension_min_n[1],
+            tension_max_2_n: self.tension_max_n[1],
+            settling_time_s: (!self.exceeding).then_some(self.last_exceed_s),
+            residual_accel_peak_g: self.accel_peak_g,
+            residual_accel_rms_g: rms,
+            final_theta_deg,
+            final_eps_m,
+            max_theta_after_transition_deg: self.max_theta_deg,
+            rhs_evals: stats.rhs_evals,
+            steps: stats.accepted_steps,
+            rejected_steps: stats.rejected_steps,
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! How a run reports what happened: sampled states and discrete events go to a [`Recorder`]
+//! the caller passes in. The MCAP and CSV writers, the in-memory buffer used by tests and the
+//! null recorder of fast campaigns all implement it.
+
+use super::control::Phase;
+
+/// One sampled instant, with every quantity a trace or plot needs.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Sample {
+    pub t_s: f64,
+    pub phase: Phase,
+    pub theta_deg: f64,
+    pub eps_m: f64,
+    /// Tether lengths l_1, l_2.
+    pub l_m: [f64; 2],
+    /// Their rates l_1', l_2'.
+    pub l_rate_m_s: [f64; 2],
+    /// Commanded lengths l_c1, l_c2.
+    pub lc_m: [f64; 2],
+    /// Damper lengths l_d1, l_d2.
+    pub ld_m: [f64; 2],
+    pub tension_n: [f64; 2],
+    /// Accelerometer of the g-laboratory, x and z, in g0.
+    pub accel_lab_g: [f64; 2],
+    /// |a_lab| in g0.
+    pub accel_lab_abs_g: f64,
+    /// (x, z) of m1, m2, m3 in the orbiting frame.
+    pub position_m: [[f64; 2]; 3],
+}
+
+/// What can happen at an instant.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum EventKind {
+    PhaseChange {
+        from: Phase,
+        to: Phase,
+    },
+    /// Tether `tether` (1 or 2) went slack: its stretch fell through zero.
+    SlackOnset {
+        tether: u8,
+    },
+    /// Tether `tether` became taut again.
+    SlackEnd {
+        tether: u8,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Event {
+    pub t_s: f64,
+    #[serde(flatten)]
+    pub kind: EventKind,
+}
+
+/// Receives what a run reports. Every method has a do-nothing default.
+pub trait Recorder {
+    /// Interval at which the run should sample its state, or `None` for no samples.
+    fn sample_interval_s(&self) -> Option<f64> {
+        None
+    }
+    fn sample(&mut self, _sample: &Sample) {}
+    fn event(&mut self, _event: &Event) {}
+}
+
+/// Records nothing: the fast path of campaigns.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NullRecorder;
+
+impl Recorder for NullRecorder {}
+
+/// Keeps everything in memory (tests, plots, small runs).
+#[derive(Debug, Clone, Default)]
+pub struct MemoryRecorder {
+    pub interval_s: Option<f64>,
+    pub samples: Vec<Sample>,
+    pub events: Vec<Event>,
+}
+
+impl MemoryRecorder {
+    /// Samples every `interval_s` seconds.
+    pub fn every(interval_s: f64) -> Self {
+        MemoryRecorder {
+            interval_s: Some(interval_s),
+            ..Default::default()
+        }
+    }
+
+    /// Events only.
+    pub fn events_only() -> Self {
+        Self::default()
+    }
+}
+
+impl Recorder for MemoryRecorder {
+    fn sample_interval_s(&self) -> Option<f64> {
+        self.interval_s
+    }
+    fn sample(&mut self, sample: &Sample) {
+        self.samples.push(*sample);
+    }
+    fn event(&mut self, event: &Event) {
+        self.events.push(*event);
+    }
+}

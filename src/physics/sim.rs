@@ -1,0 +1,493 @@
+//! Runs the hybrid system: DOP853 between events, events located on the dense output and the
+//! integration restarted at each one, so that no step straddles a kink (slack onset and end,
+//! phase switches, the end of the transition, sensor updates).
+
+use super::constants::{damper, pos_x, vel_x, STATE_LEN};
+use super::control::{MeasurementError, Phase};
+use super::dynamics::{Mode, Model, TetherState};
+use super::geometry::{attitude, tether_rate_m_s, theta1_rate_rad_s, State};
+use super::integrator::{Dop853, IntegratorError, Tolerances};
+use super::metrics::{Metrics, MetricsAccumulator};
+use super::params::{ParamError, Params, Scenario};
+use super::recorder::{Event, EventKind, Recorder, Sample};
+use super::scenario::{initial_condition, station_keeping_equilibrium, InitialCondition};
+
+/// Integration settings of one run.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SimOptions {
+    pub duration_s: f64,
+    /// Relative tolerance; absolute tolerances follow MODEL.md's convention (see [`tolerances`]).
+    pub rtol: f64,
+    pub max_step_s: f64,
+    /// Budget of right-hand-side evaluations; a run that needs more is an error.
+    pub max_rhs_evals: u64,
+}
+
+/// Event times are located to this bracket width on the dense output.
+pub const EVENT_TIME_TOL_S: f64 = 1e-7;
+/// Residual micro-g is sampled on a grid of this spacing inside the final window.
+pub const ACCEL_SAMPLE_DT_S: f64 = 1.0;
+
+impl SimOptions {
+    pub fn for_scenario(scenario: Scenario) -> Self {
+        SimOptions {
+            duration_s: scenario.nominal_duration_s(),
+            rtol: 1e-9,
+            max_step_s: f64::INFINITY,
+            max_rhs_evals: 5_000_000,
+        }
+    }
+}
+
+/// Where the sensor errors the controller sees come from. The held error changes only at
+/// [`Sensor::next_update_s`], which is a time event of the run.
+pub trait Sensor {
+    /// Time of the next change of the held measurement error (infinite if none).
+    fn next_update_s(&self) -> f64;
+    /// Called at [`Sensor::next_update_s`]: the error held from now on.
+    fn update(&mut self) -> MeasurementError;
+}
+
+/// A sensor that reports the truth.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PerfectSensor;
+
+impl Sensor for PerfectSensor {
+    fn next_update_s(&self) -> f64 {
+        f64::INFINITY
+    }
+    fn update(&mut self) -> MeasurementError {
+        MeasurementError::default()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    #[error(transparent)]
+    Integrator(#[from] IntegratorError),
+    #[error("budget of {budget} right-hand-side evaluations exhausted at t = {t_s:.3} s")]
+    Budget { budget: u64, t_s: f64 },
+    #[error("invalid option: {0}")]
+    Options(String),
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    pub metrics: Metrics,
+    pub final_t_s: f64,
+    pub final_state: State,
+    pub final_mode: Mode,
+}
+
+/// Absolute tolerances per MODEL.md: positions rtol L, velocities rtol L Omega, damper lengths
+/// 0.01 rtol L, with L the shortest commanded length at the start.
+pub fn tolerances(rtol: f64, l_short_m: f64, omega_rad_s: f64) -> Tolerances<STATE_LEN> {
+    let mut atol = [0.0; STATE_LEN];
+    for i in 0..3 {
+        for c in 0..2 {
+            atol[pos_x(i) + c] = rtol * l_short_m;
+            atol[vel_x(i) + c] = rtol * l_short_m * omega_rad_s;
+        }
+    }
+    atol[damper(0)] = 0.01 * rtol * l_short_m;
+    atol[damper(1)] = 0.01 * rtol * l_short_m;
+    Tolerances { rtol, atol }
+}
+
+/// Runs a nominal scenario (or its dispersed variant) with perfect sensors.
+pub fn simulate(
+    p: &Params,
+    scenario: Scenario,
+    opts: &SimOptions,
+    rec: &mut dyn Recorder,
+) -> Result<RunResult, SimError> {
+    p.validate()?;
+    let model = Model::new(p);
+    let ic = initial_condition(p, scenario, &model);
+    simulate_from(p, &model, ic, opts, &mut PerfectSensor, rec)
+}
+
+fn rhs_for(model: &Model, mode: Mode) -> impl FnMut(f64, &State, &mut State) + '_ {
+    move |t, y, dy| {
+        model.rhs(&mode, t, y, dy);
+    }
+}
+
+/// Settling criterion: > 0 when any of |theta|, |eps|, |l1 - l1_eq|/l1_eq exceeds its tolerance.
+struct Settling {
+    theta_rad: f64,
+    eps_m: f64,
+    l1_eq_m: f64,
+    length_frac: f64,
+}
+
+impl Settling {
+    fn excess(&self, y: &State) -> f64 {
+        let att = attitude(y);
+        let l1 = super::geometry::tether_vector(y, 0).1;
+        let a = att.theta_rad.abs() / self.theta_rad;
+        let b = att.eps_m.abs() / self.eps_m;
+        let c = (l1 - self.l1_eq_m).abs() / (self.l1_eq_m * self.length_frac);
+        a.max(b).max(c) - 1.0
+    }
+}
+
+/// A uniform grid of instants t0 + k dt.
+struct Grid {
+    t0: f64,
+    dt: f64,
+    k: u64,
+}
+
+impl Grid {
+    fn next(&self) -> f64 {
+        self.t0 + self.k as f64 * self.dt
+    }
+}
+
+/// A discrete change found inside a step.
+#[derive(Debug, Clone, Copy)]
+enum Crossing {
+    Slack(usize),
+    Trigger,
+}
+
+/// Illinois (modified regula falsi) on the dense output: the first time in (ta, tb] where
+/// `g` changes sign, returned on the far side of the root.
+fn locate<F, G>(ig: &mut Dop853<STATE_LEN>, f: &mut F, g: G, ta: f64, tb: f64) -> f64
+where
+    F: FnMut(f64, &State, &mut State),
+    G: Fn(f64, &State) -> f64,
+{
+    let (mut a, mut b) = (ta, tb);
+    let ya = *ig.y_prev();
+    let yb = *ig.y();
+    let (mut ga, mut gb) = (g(a, &ya), g(b, &yb));
+    let mut side = 0;
+    for _ in 0..200 {
+        if b - a <= EVENT_TIME_TOL_S {
+            break;
+        }
+        let mut t = (a * gb - b * ga) / (gb - ga);
+        if !(t > a && t < b) {
+            t = 0.5 * (a + b);
+        }
+        let gt = g(t, &ig.dense(f, t));
+        if (gt < 0.0) == (ga < 0.0) && gt != 0.0 {
+            a = t;
+            ga = gt;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = t;
+            gb = gt;
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}
+
+fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) -> Sample {
+    let att = attitude(y);
+    let a = ts.accel_lab_g(model.mass_kg[1]);
+    Sample {
+        t_s: t,
+        phase: mode.control.phase,
+        theta_deg: att.theta_rad.to_degrees(),
+        eps_m: att.eps_m,
+        l_m: ts.l_m,
+        l_rate_m_s: [tether_rate_m_s(y, 0), tether_rate_m_s(y, 1)],
+        lc_m: ts.lc_m,
+        ld_m: [y[damper(0)], y[damper(1)]],
+        tension_n: ts.tension_n,
+        accel_lab_g: a,
+        accel_lab_abs_g: a[0].hypot(a[1]),
+        position_m: [
+            [y[pos_x(0)], y[pos_x(0) + 1]],
+            [y[pos_x(1)], y[pos_x(1) + 1]],
+            [y[pos_x(2)], y[pos_x(2) + 1]],
+        ],
+    }
+}
+
+/// The run loop shared by every entry point.
+struct Run<'a> {
+    model: &'a Model,
+    mode: Mode,
+    acc: MetricsAccumulator,
+    settling: Settling,
+    rec: &'a mut dyn Recorder,
+    trace: Option<Grid>,
+    accel: Grid,
+}
+
+impl Run<'_> {
+    fn emit(&mut self, kind: EventKind, t_s: f64) {
+        let e = Event { t_s, kind };
+        self.acc.event(&e);
+        self.rec.event(&e);
+    }
+
+    fn set_phase(&mut self, to: Phase, t_s: f64) {
+        let from = self.mode.control.phase;
+        self.mode.control.phase = to;
+        self.emit(EventKind::PhaseChange { from, to }, t_s);
+    }
+
+    /// After a discontinuity of the commanded lengths, brings the slack flags in line with the
+    /// sign of the stretch.
+    fn resync_slack(&mut self, t: f64, y: &State) {
+        let ts = self.model.tethers(&self.mode, t, y);
+        for i in 0..2 {
+            let slack_now = ts.stretch_m[i] <= 0.0;
+            if slack_now != self.mode.slack[i] {
+                self.toggle_slack(i, t);
+            }
+        }
+    }
+
+    fn toggle_slack(&mut self, i: usize, t: f64) {
+        self.mode.slack[i] = !self.mode.slack[i];
+        let tether = i as u8 + 1;
+        let kind = if self.mode.slack[i] {
+            EventKind::SlackOnset { tether }
+        } else {
+            EventKind::SlackEnd { tether }
+        };
+        self.emit(kind, t);
+    }
+
+    /// Feeds the samples due in (ta, t_hit] and the point t_hit itself.
+    fn observe_step<F>(&mut self, ig: &mut Dop853<STATE_LEN>, f: &mut F, t_hit: f64, y_hit: &State)
+    where
+        F: FnMut(f64, &State, &mut State),
+    {
+        if let Some(mut grid) = self.trace.take() {
+            while grid.next() <= t_hit {
+                let t = grid.next();
+                let y = ig.dense(f, t);
+                let ts = self.model.tethers(&self.mode, t, &y);
+                self.rec
+                    .sample(&sample_of(self.model, &self.mode, t, &y, &ts));
+                grid.k += 1;
+            }
+            self.trace = Some(grid);
+        }
+        while self.accel.next() <= t_hit {
+            let t = self.accel.next();
+            let y = ig.dense(f, t);
+            let ts = self.model.tethers(&self.mode, t, &y);
+            let a = ts.accel_lab_g(self.model.mass_kg[1]);
+            self.acc.accel_sample(a[0].hypot(a[1]));
+            self.accel.k += 1;
+        }
+        let ts = self.model.tethers(&self.mode, t_hit, y_hit);
+        self.acc
+            .observe(t_hit, ts.tension_n, attitude(y_hit).theta_rad.to_degrees());
+        let excess = self.settling.excess(y_hit);
+        let crossing = if self.acc.is_exceeding() && excess <= 0.0 {
+            let settle = &self.settling;
+            Some(locate(ig, f, |_, y| settle.excess(y), ig.t_prev(), t_hit))
+        } else {
+            None
+        };
+        self.acc.settle(t_hit, excess, crossing);
+    }
+}
+
+/// Runs from an explicit initial condition, with a sensor model. `model` must be built from `p`.
+pub fn simulate_from(
+    p: &Params,
+    model: &Model,
+    ic: InitialCondition,
+    opts: &SimOptions,
+    sensor: &mut dyn Sensor,
+    rec: &mut dyn Recorder,
+) -> Result<RunResult, SimError> {
+    if !(opts.duration_s > 0.0 && opts.duration_s.is_finite()) {
+        return Err(SimError::Options(format!(
+            "duration {} s must be positive and finite",
+            opts.duration_s
+        )));
+    }
+    if !(opts.rtol > 0.0 && opts.rtol < 1.0) || !(opts.max_step_s > 0.0) {
+        return Err(SimError::Options(format!(
+            "rtol = {} must be in (0, 1) and max step = {} s positive",
+            opts.rtol, opts.max_step_s
+        )));
+    }
+    let t0 = ic.t_s;
+    let t_end = t0 + opts.duration_s;
+    let l_short = {
+        let ts = model.tethers(&ic.mode, t0, &ic.y);
+        ts.lc_m[0].min(ts.lc_m[1])
+    };
+    let tol = tolerances(opts.rtol, l_short, model.omega_rad_s);
+    let window_start = (t_end - p.accel_window_s).max(t0);
+    let theta_from = if ic.mode.control.phase == Phase::StationKeeping
+        || ic.mode.control.phase == Phase::Fixed
+    {
+        t0
+    } else {
+        f64::INFINITY
+    };
+    let mut run = Run {
+        model,
+        mode: ic.mode,
+        acc: MetricsAccumulator::new(window_start, theta_from),
+        settling: Settling {
+            theta_rad: p.settle_theta_deg.to_radians(),
+            eps_m: p.settle_eps_m,
+            l1_eq_m: station_keeping_equilibrium(p).l_m[0],
+            length_frac: p.settle_length_frac,
+        },
+        rec,
+        trace: None,
+        accel: Grid {
+            t0: window_start,
+            dt: ACCEL_SAMPLE_DT_S,
+            k: 0,
+        },
+    };
+    run.trace = run.rec.sample_interval_s().map(|dt| Grid { t0, dt, k: 0 });
+    if run.mode.slack.iter().any(|&s| s) {
+        for i in 0..2 {
+            if run.mode.slack[i] {
+                run.mode.slack[i] = false;
+                run.toggle_slack(i, t0);
+            }
+        }
+    }
+
+    let mut ig = Dop853::new(
+        &mut rhs_for(model, run.mode),
+        t0,
+        ic.y,
+        tol,
+        opts.max_step_s,
+    );
+    // The start is a point of its own: sample and observe t0.
+    let ts0 = model.tethers(&run.mode, t0, &ic.y);
+    if let Some(grid) = run.trace.as_mut() {
+        run.rec
+            .sample(&sample_of(model, &run.mode, t0, &ic.y, &ts0));
+        grid.k = 1;
+    }
+    run.acc
+        .observe(t0, ts0.tension_n, attitude(&ic.y).theta_rad.to_degrees());
+    let excess0 = run.settling.excess(&ic.y);
+    run.acc.settle(t0, excess0, None);
+
+    while ig.t() < t_end {
+        let evals = ig.stats().rhs_evals;
+        if evals > opts.max_rhs_evals {
+            return Err(SimError::Budget {
+                budget: opts.max_rhs_evals,
+                t_s: ig.t(),
+            });
+        }
+        let law = &model.law;
+        let phase_time = match run.mode.control.phase {
+            Phase::Acceleration => law.decel_start_s,
+            Phase::Transition => law.transition_end_s(&run.mode.control),
+            _ => f64::INFINITY,
+        };
+        let t_stop = t_end.min(phase_time).min(sensor.next_update_s());
+        let mode = run.mode;
+        let mut f = rhs_for(model, mode);
+        ig.step(&mut f, t_stop)?;
+        let (ta, tb) = (ig.t_prev(), ig.t());
+        let yb = *ig.y();
+        if yb.iter().any(|v| !v.is_finite()) {
+            return Err(IntegratorError::NotFinite { t_s: tb }.into());
+        }
+
+        // State events: the earliest sign change inside the step.
+        let mut first: Option<(f64, Crossing)> = None;
+        let stretch = |i: usize| move |t: f64, y: &State| model.tethers(&mode, t, y).stretch_m[i];
+        for i in 0..2 {
+            let g = stretch(i)(tb, &yb);
+            let crossed = if mode.slack[i] { g > 0.0 } else { g < 0.0 };
+            if crossed {
+                let t = locate(&mut ig, &mut f, stretch(i), ta, tb);
+                if first.is_none_or(|(t0, _)| t < t0) {
+                    first = Some((t, Crossing::Slack(i)));
+                }
+            }
+        }
+        if mode.control.phase == Phase::Deceleration
+            && law.trigger(tb, theta1_rate_rad_s(&yb)) <= 0.0
+        {
+            let g = |t: f64, y: &State| law.trigger(t, theta1_rate_rad_s(y));
+            let t = locate(&mut ig, &mut f, g, ta, tb);
+            if first.is_none_or(|(t0, _)| t < t0) {
+                first = Some((t, Crossing::Trigger));
+            }
+        }
+
+        let (t_hit, y_hit) = match first {
+            Some((t, _)) => (t, ig.dense(&mut f, t)),
+            None => (tb, yb),
+        };
+        run.observe_step(&mut ig, &mut f, t_hit, &y_hit);
+
+        let discontinuity = match first {
+            Some((t, Crossing::Slack(i))) => {
+                run.toggle_slack(i, t);
+                true
+            }
+            Some((t, Crossing::Trigger)) => {
+                let l_m = model.tethers(&run.mode, t, &y_hit).l_m;
+                law.latch_transition(&mut run.mode.control, t, &y_hit, l_m);
+                run.set_phase(Phase::Transition, t);
+                run.acc.transition_start_s = Some(t);
+                true
+            }
+            None if tb == t_stop && tb < t_end => {
+                if tb == phase_time {
+                    match run.mode.control.phase {
+                        Phase::Acceleration => {
+                            run.set_phase(Phase::Deceleration, tb);
+                            run.acc.decel_start_s = Some(tb);
+                        }
+                        Phase::Transition => {
+                            run.set_phase(Phase::StationKeeping, tb);
+                            run.acc.transition_end_s = Some(tb);
+                            run.acc.count_theta_from(tb);
+                        }
+                        _ => {}
+                    }
+                }
+                if tb == sensor.next_update_s() {
+                    run.mode.control.measurement = sensor.update();
+                }
+                run.resync_slack(tb, &yb);
+                true
+            }
+            None => false,
+        };
+        if discontinuity {
+            ig.restart(&mut rhs_for(model, run.mode), t_hit, y_hit);
+        }
+    }
+
+    let y = *ig.y();
+    let att = attitude(&y);
+    let metrics = run
+        .acc
+        .finish(ig.t(), att.theta_rad.to_degrees(), att.eps_m, ig.stats());
+    Ok(RunResult {
+        metrics,
+        final_t_s: ig.t(),
+        final_state: y,
+        final_mode: run.mode,
+    })
+}
