@@ -1,0 +1,351 @@
+//! Validation of model 2 against closed-form results and invariants (MODEL.md, "Checks any
+//! implementation must pass"). Each test states its tolerance and why.
+
+use std::f64::consts::PI;
+use tethermc::physics::constants::{pos_x, vel_x, G0_M_S2, STATE_LEN};
+use tethermc::physics::control::{ControlState, Phase};
+use tethermc::physics::dynamics::{Mode, Model};
+use tethermc::physics::geometry::State;
+use tethermc::physics::params::{Params, Scenario};
+use tethermc::physics::recorder::{MemoryRecorder, Recorder, Sample};
+use tethermc::physics::scenario::{
+    line_configuration, orbit_centre_offset_m, place, station_keeping_equilibrium, InitialCondition,
+};
+use tethermc::physics::sim::{simulate, simulate_from, PerfectSensor, SimOptions};
+
+/// Reels locked at the station-keeping lengths, dampers as given.
+fn fixed_mode(slack: [bool; 2]) -> Mode {
+    Mode {
+        control: ControlState::new(Phase::Fixed),
+        slack,
+    }
+}
+
+fn opts(duration_s: f64, rtol: f64) -> SimOptions {
+    SimOptions {
+        duration_s,
+        rtol,
+        ..SimOptions::for_scenario(Scenario::Stationkeeping)
+    }
+}
+
+fn run_fixed(
+    p: &Params,
+    y: State,
+    slack: [bool; 2],
+    o: &SimOptions,
+    rec: &mut dyn Recorder,
+) -> State {
+    let model = Model::new(p);
+    let ic = InitialCondition {
+        t_s: 0.0,
+        y,
+        mode: fixed_mode(slack),
+    };
+    simulate_from(p, &model, ic, o, &mut PerfectSensor, rec)
+        .unwrap()
+        .final_state
+}
+
+/// Clohessy-Wiltshire solution with x along-track and z toward nadir (radial r = -z).
+fn cw(omega: f64, t: f64, x0: f64, z0: f64, vx0: f64, vz0: f64) -> [f64; 4] {
+    let (s, c) = (omega * t).sin_cos();
+    let (r0, vr0) = (-z0, -vz0);
+    let r = (4.0 - 3.0 * c) * r0 + s / omega * vr0 + 2.0 / omega * (1.0 - c) * vx0;
+    let x = 6.0 * (s - omega * t) * r0 + x0 - 2.0 / omega * (1.0 - c) * vr0
+        + (4.0 * s / omega - 3.0 * t) * vx0;
+    let vr = 3.0 * omega * s * r0 + c * vr0 + 2.0 * s * vx0;
+    let vx = 6.0 * omega * (c - 1.0) * r0 - 2.0 * s * vr0 + (4.0 * c - 3.0) * vx0;
+    [x, -r, vx, -vr]
+}
+
+#[test]
+fn val_free_masses_follow_clohessy_wiltshire() {
+    // Tethers far longer than the separations: both slack, no tension, reels locked.
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let omega = p.omega_rad_s();
+    let mut y: State = [0.0; STATE_LEN];
+    let init = [
+        [12.0, 30.0, 0.01, -0.02],
+        [-5.0, 2.0, -0.03, 0.005],
+        [40.0, -25.0, 0.002, 0.04],
+    ];
+    for (i, s) in init.iter().enumerate() {
+        y[pos_x(i)] = s[0];
+        y[pos_x(i) + 1] = s[1];
+        y[vel_x(i)] = s[2];
+        y[vel_x(i) + 1] = s[3];
+    }
+    let t_end = 1.3 * 2.0 * PI / omega;
+    let yf = run_fixed(
+        &p,
+        y,
+        [true, true],
+        &opts(t_end, 1e-11),
+        &mut MemoryRecorder::default(),
+    );
+    for (i, s) in init.iter().enumerate() {
+        let e = cw(omega, t_end, s[0], s[1], s[2], s[3]);
+        let got = [
+            yf[pos_x(i)],
+            yf[pos_x(i) + 1],
+            yf[vel_x(i)],
+            yf[vel_x(i) + 1],
+        ];
+        for c in 0..4 {
+            // Positions of hundreds of metres to 1e-6 m, velocities to 1e-9 m/s.
+            let tol = if c < 2 { 1e-6 } else { 1e-9 };
+            assert!(
+                (got[c] - e[c]).abs() < tol,
+                "mass {i} comp {c}: {} vs {}",
+                got[c],
+                e[c]
+            );
+        }
+    }
+}
+
+/// Station-keeping equilibrium rotated to `theta_deg`, lengths fixed at l_sk.
+fn rotated_equilibrium(p: &Params, theta_deg: f64, eps_m: f64) -> State {
+    let cfg = station_keeping_equilibrium(p);
+    place(p, &cfg, theta_deg.to_radians(), eps_m)
+}
+
+fn jacobi_drift(p: &Params, y: State, duration_s: f64) -> (f64, f64, usize) {
+    let model = Model::new(p);
+    let mut rec = MemoryRecorder::every(5.0);
+    let yf = run_fixed(p, y, [false, false], &opts(duration_s, 1e-11), &mut rec);
+    let j0 = model.jacobi_j(&fixed_mode([false; 2]), 0.0, &y);
+    let jf = model.jacobi_j(&fixed_mode([false; 2]), duration_s, &yf);
+    let scale = rec
+        .samples
+        .iter()
+        .map(|s: &Sample| s.tension_n[0] * s.tension_n[0] * 909.0 / (2.0 * p.ea1_n))
+        .fold(0.0, f64::max);
+    let slack = rec.events.len();
+    (jf - j0, scale, slack)
+}
+
+#[test]
+fn val_jacobi_integral_is_conserved_with_dampers_off_and_fixed_lengths() {
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.dampers_on = false;
+    // Libration, lateral and longitudinal motion together: 3 deg, 0.5 m, stretched by 0.3 %.
+    let mut y = rotated_equilibrium(&p, 3.0, 0.5);
+    for v in y.iter_mut().take(6) {
+        *v *= 1.003;
+    }
+    let (dj, scale, slack) = jacobi_drift(&p, y, 6000.0);
+    assert_eq!(slack, 0, "this case stays taut");
+    // Relative to the peak elastic energy of tether 1 (~1,000 J): 1e-8.
+    eprintln!("Jacobi taut: dJ {dj:e} J, scale {scale} J");
+    assert!(
+        dj.abs() < 1e-8 * scale,
+        "Jacobi drift {dj} J against {scale} J"
+    );
+}
+
+#[test]
+fn val_jacobi_integral_is_conserved_across_slack_episodes() {
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.dampers_on = false;
+    // Stretched by 2 %: the rebound overshoots and both tethers go slack repeatedly.
+    let mut y = rotated_equilibrium(&p, 2.0, 0.2);
+    for v in y.iter_mut().take(6) {
+        *v *= 1.02;
+    }
+    let (dj, scale, slack) = jacobi_drift(&p, y, 3000.0);
+    assert!(slack >= 4, "expected slack episodes, got {slack} events");
+    // Event location errors cost (EA/l) stretch^2 at each switch: still below 1e-7.
+    eprintln!("Jacobi slack: dJ {dj:e} J, scale {scale} J, {slack} events");
+    assert!(
+        dj.abs() < 1e-7 * scale,
+        "Jacobi drift {dj} J against {scale} J over {slack} events"
+    );
+}
+
+/// Times where `v` crosses zero upward, by linear interpolation between samples.
+fn upward_crossings(t: &[f64], v: &[f64]) -> Vec<f64> {
+    (1..v.len())
+        .filter(|&k| v[k - 1] < 0.0 && v[k] >= 0.0)
+        .map(|k| t[k - 1] + (t[k] - t[k - 1]) * (-v[k - 1]) / (v[k] - v[k - 1]))
+        .collect()
+}
+
+fn mean_period(c: &[f64]) -> f64 {
+    (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
+}
+
+fn libration_period(ea_scale: f64) -> f64 {
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.dampers_on = false;
+    p.ea1_n *= ea_scale;
+    p.ea2_n *= ea_scale;
+    let y = rotated_equilibrium(&p, 0.5, 0.0);
+    let mut rec = MemoryRecorder::every(1.0);
+    run_fixed(&p, y, [false, false], &opts(5.0 * 3288.0, 1e-10), &mut rec);
+    let t: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
+    let th: Vec<f64> = rec.samples.iter().map(|s| s.theta_deg).collect();
+    let c = upward_crossings(&t, &th);
+    assert!(c.len() >= 4, "{c:?}");
+    mean_period(&c)
+}
+
+#[test]
+fn val_libration_period_has_the_elastic_correction() {
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let w = p.omega_rad_s();
+    let wl = p.omega_l_rad_s();
+    let rigid_s = 2.0 * PI / (3.0_f64.sqrt() * w);
+    let elastic_s = 2.0 * PI / (3.0 * w * w / (1.0 + 4.0 * w * w / (wl * wl))).sqrt();
+    assert!((rigid_s - 3277.6).abs() < 0.1 && (elastic_s - 3288.3).abs() < 0.1);
+    // The two formulas differ by 10.7 s; each run must land within 1 s of its own.
+    let measured = libration_period(1.0);
+    let stiff_probe = libration_period(1000.0);
+    eprintln!("libration period: {measured} s (elastic formula {elastic_s}), EA x 1000: {stiff_probe} s (rigid {rigid_s})");
+    assert!(
+        (measured - elastic_s).abs() < 1.0,
+        "elastic tethers: {measured} s vs {elastic_s} s"
+    );
+    let stiff = libration_period(1000.0);
+    assert!(
+        (stiff - rigid_s).abs() < 1.0,
+        "EA x 1000: {stiff} s vs {rigid_s} s"
+    );
+}
+
+#[test]
+fn val_longitudinal_frequency_includes_the_coriolis_term() {
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.dampers_on = false;
+    // Stretch the line uniformly (the slow longitudinal mode: m2 stays quasi-static).
+    let mut y = rotated_equilibrium(&p, 0.0, 0.0);
+    for v in y.iter_mut().take(6) {
+        *v *= 1.0005;
+    }
+    let mut rec = MemoryRecorder::every(0.25);
+    run_fixed(&p, y, [false, false], &opts(2300.0, 1e-11), &mut rec);
+    let t: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
+    let l1: Vec<f64> = rec.samples.iter().map(|s| s.l_m[0]).collect();
+    let mean = l1.iter().sum::<f64>() / l1.len() as f64;
+    let dev: Vec<f64> = l1.iter().map(|l| l - mean).collect();
+    let c = upward_crossings(&t, &dev);
+    let omega_measured = 2.0 * PI / mean_period(&c);
+    let wl = p.omega_l_rad_s();
+    let w = p.omega_rad_s();
+    let expected = (wl * wl + w * w).sqrt();
+    assert!((expected - 2.738e-2).abs() < 1e-5);
+    // The Coriolis term moves the frequency by 6e-7 rad/s... (expected - wl); resolve a quarter of it.
+    let coriolis = expected - wl;
+    eprintln!(
+        "longitudinal: {omega_measured:.7e} rad/s, expected {expected:.7e}, omega_l {wl:.7e}"
+    );
+    assert!(
+        (omega_measured - expected).abs() < 0.25 * coriolis,
+        "measured {omega_measured:.7e} rad/s, expected {expected:.7e} (omega_l {wl:.7e})"
+    );
+}
+
+/// Peaks of |theta| per half cycle and a least-squares slope of their logarithm.
+fn libration_rate(k_theta: f64, theta_i_deg: f64, duration_s: f64) -> f64 {
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.k_theta_per_rad = k_theta;
+    p.theta_i_deg = theta_i_deg;
+    let mut rec = MemoryRecorder::every(2.0);
+    simulate(
+        &p,
+        Scenario::Stationkeeping,
+        &opts(duration_s, 1e-10),
+        &mut rec,
+    )
+    .unwrap();
+    let s = &rec.samples;
+    let peaks: Vec<(f64, f64)> = (1..s.len() - 1)
+        .filter(|&k| {
+            let a = s[k].theta_deg.abs();
+            a > s[k - 1].theta_deg.abs() && a >= s[k + 1].theta_deg.abs()
+        })
+        .map(|k| (s[k].t_s, s[k].theta_deg.abs().ln()))
+        .collect();
+    assert!(peaks.len() >= 3, "{peaks:?}");
+    let n = peaks.len() as f64;
+    let (mt, ml) = (
+        peaks.iter().map(|p| p.0).sum::<f64>() / n,
+        peaks.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let num: f64 = peaks.iter().map(|p| (p.0 - mt) * (p.1 - ml)).sum();
+    let den: f64 = peaks.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    num / den
+}
+
+#[test]
+fn val_libration_decays_at_k_theta_omega_and_grows_with_the_opposite_sign() {
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let rate = p.k_theta_per_rad * p.omega_rad_s();
+    assert!((rate - 6.09e-4).abs() < 1e-5);
+    let decay = libration_rate(0.55, 1.0, 10_000.0);
+    assert!(
+        (decay + rate).abs() < 0.1 * rate,
+        "decay {decay:e} 1/s vs -{rate:e}"
+    );
+    // From 0.1 deg, so that 6,000 s of growth stays in the small-angle regime (~4 deg).
+    let growth = libration_rate(-0.55, 0.1, 6_000.0);
+    eprintln!("libration rate: decay {decay:e}, growth {growth:e}, K Omega {rate:e} 1/s");
+    assert!(
+        (growth - rate).abs() < 0.1 * rate,
+        "growth {growth:e} 1/s vs {rate:e}"
+    );
+}
+
+#[test]
+fn val_orbit_centre_sits_1_2_m_from_the_cm() {
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let y = rotated_equilibrium(&p, 0.0, 0.0);
+    let offset = orbit_centre_offset_m(&p, &y);
+    // Paper, Introduction: "the offset ... is 1.2 m" (quoted to 0.1 m).
+    eprintln!("orbit centre offset {offset} m");
+    assert!((offset.abs() - 1.2).abs() < 0.05, "offset {offset} m");
+}
+
+#[test]
+fn val_lab_off_the_cm_feels_three_omega_squared_l() {
+    // A 1 % heavier end platform with the design lengths moves the equilibrium off the C.M.
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.m3_kg *= 1.01;
+    let eq = station_keeping_equilibrium(&p);
+    let l_oc = eq.s_m[1].abs();
+    assert!((5.0..15.0).contains(&l_oc), "about 9 m: {l_oc}");
+    let w = p.omega_rad_s();
+    let expect_g = 3.0 * w * w * l_oc / G0_M_S2;
+    let r = simulate(
+        &p,
+        Scenario::Stationkeeping,
+        &opts(14_000.0, 1e-9),
+        &mut MemoryRecorder::default(),
+    )
+    .unwrap();
+    let got = r.metrics.residual_accel_rms_g;
+    eprintln!("off-C.M. lab: {got:e} g vs {expect_g:e} g (l_oc {l_oc} m)");
+    assert!(
+        (got / expect_g - 1.0).abs() < 0.01,
+        "{got:e} g vs 3 Omega^2 l_oc = {expect_g:e} g"
+    );
+    assert!(
+        got > 2e-6,
+        "MODEL.md: a 1 % mass error costs about 3e-6 g, got {got:e}"
+    );
+}
+
+#[test]
+fn val_line_configuration_balances_forces() {
+    let p = Params::nominal(Scenario::Deployment);
+    let w = p.omega_rad_s();
+    let cfg = line_configuration(&p, [20.0, 200.0], 3.0 * w * w);
+    let m = [p.m1_kg, p.m2_kg, p.m3_kg];
+    // Net force on each mass along the line is zero: T1 = g m1 s1, T2 - T1 = g m2 s2.
+    let g = 3.0 * w * w;
+    assert!((cfg.tension_n[0] - g * m[0] * cfg.s_m[0]).abs() < 1e-9);
+    assert!((cfg.tension_n[1] - cfg.tension_n[0] - g * m[1] * cfg.s_m[1]).abs() < 1e-9);
+    let cm: f64 = (0..3).map(|i| m[i] * cfg.s_m[i]).sum();
+    assert!(cm.abs() < 1e-9);
+}
