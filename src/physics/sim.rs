@@ -69,6 +69,8 @@ pub enum SimError {
     Integrator(#[from] IntegratorError),
     #[error("budget of {budget} right-hand-side evaluations exhausted at t = {t_s:.3} s")]
     Budget { budget: u64, t_s: f64 },
+    #[error("unphysical state: {0}")]
+    Unphysical(String),
     #[error("invalid option: {0}")]
     Options(String),
 }
@@ -266,7 +268,13 @@ impl Run<'_> {
     }
 
     /// Feeds the samples due in (ta, t_hit] and the point t_hit itself.
-    fn observe_step<F>(&mut self, ig: &mut Dop853<STATE_LEN>, f: &mut F, t_hit: f64, y_hit: &State)
+    fn observe_step<F>(
+        &mut self,
+        ig: &mut Dop853<STATE_LEN>,
+        f: &mut F,
+        t_hit: f64,
+        y_hit: &State,
+    ) -> Result<(), SimError>
     where
         F: FnMut(f64, &State, &mut State),
     {
@@ -300,6 +308,13 @@ impl Run<'_> {
             None
         };
         self.acc.settle(t_hit, excess, crossing);
+        if !(ts.lc_m[0] > 0.0 && ts.lc_m[1] > 0.0) {
+            return Err(SimError::Unphysical(format!(
+                "commanded lengths {:?} m are not positive at t = {t_hit:.3} s",
+                ts.lc_m
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -437,7 +452,7 @@ pub fn simulate_from(
             Some((t, _)) => (t, ig.dense(&mut f, t)),
             None => (tb, yb),
         };
-        run.observe_step(&mut ig, &mut f, t_hit, &y_hit);
+        run.observe_step(&mut ig, &mut f, t_hit, &y_hit)?;
 
         let discontinuity = match first {
             Some((t, Crossing::Slack(i))) => {
