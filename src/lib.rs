@@ -1,1 +1,5 @@
+//! tethermc: dispersion campaigns for the three-mass tethered micro-g laboratory.
+//! [`physics`] is the model and its integrator (no I/O); [`trace`] writes a run's history.
+
 pub mod physics;
+pub mod trace;

@@ -1,1 +1,36 @@
-fn main() {}
+//! The `tethermc` command line. Each subcommand lives in `src/cli/`; this file only turns the
+//! outcome into an exit code.
+
+mod cli;
+
+use clap::Parser;
+use cli::{Cli, Command};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(cli::exit_code(&err))
+        }
+    }
+}
+
+/// Parses the arguments and runs the subcommand: exit code 0 on success, 2 for bad input
+/// (arguments, parameter values), 1 when the work itself fails (simulation, files).
+fn run() -> anyhow::Result<ExitCode> {
+    let args = match Cli::try_parse() {
+        Ok(args) => args,
+        Err(err) => {
+            // Help and version go to stdout with code 0, usage errors to stderr with code 2.
+            err.print()?;
+            return Ok(ExitCode::from(err.exit_code() as u8));
+        }
+    };
+    match args.command {
+        Command::Sim(a) => cli::sim::run(&a)?,
+        Command::Params(a) => cli::params::run(&a)?,
+    }
+    Ok(ExitCode::SUCCESS)
+}

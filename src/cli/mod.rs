@@ -1,0 +1,52 @@
+//! Argument definitions and the subcommands of the `tethermc` binary. The library does the
+//! work; these modules parse, validate and print.
+
+pub mod params;
+pub mod sim;
+mod table;
+
+use tethermc::physics::params::ParamError;
+use tethermc::physics::sim::SimError;
+
+/// Dispersion campaigns for the three-mass tethered micro-g laboratory.
+#[derive(Debug, clap::Parser)]
+#[command(name = "tethermc", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands. Campaigns (`run`), their queries (`query`, `failures`), `replay` and
+/// `report` will join these.
+#[derive(Debug, clap::Subcommand)]
+pub enum Command {
+    /// Simulate one scenario and print its metrics
+    Sim(sim::SimArgs),
+    /// List every parameter that `sim --set` accepts
+    Params(params::ParamsArgs),
+}
+
+/// A request that cannot be carried out as given (exit code 2).
+#[derive(Debug, thiserror::Error)]
+pub enum UsageError {
+    #[error("--set {arg}")]
+    Set { arg: String, source: ParamError },
+    #[error(transparent)]
+    Params(#[from] ParamError),
+}
+
+/// 2 when the error is in what the user asked for, 1 when doing it failed.
+pub fn exit_code(err: &anyhow::Error) -> u8 {
+    let bad_input = err.chain().any(|cause| {
+        cause.is::<UsageError>()
+            || matches!(
+                cause.downcast_ref::<SimError>(),
+                Some(SimError::Params(_) | SimError::Options(_))
+            )
+    });
+    if bad_input {
+        2
+    } else {
+        1
+    }
+}

@@ -1,0 +1,266 @@
+//! `tethermc sim`: one run of a scenario, its metrics on stdout, optionally its history as an
+//! MCAP trace and a CSV table.
+
+use super::{table, UsageError};
+use anyhow::Context;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tethermc::physics::metrics::Metrics;
+use tethermc::physics::params::{Params, Scenario};
+use tethermc::physics::recorder::Recorder;
+use tethermc::physics::sim::{simulate, SimOptions};
+use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
+
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// deployment or stationkeeping
+    scenario: Scenario,
+    /// Simulated time [default: the scenario's, 20000 s for deployment, 14000 s for
+    /// stationkeeping]
+    #[arg(long, value_name = "S", value_parser = positive_finite)]
+    duration_s: Option<f64>,
+    /// Sets a parameter (see `tethermc params`); repeatable, or comma-separated
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment, value_delimiter = ',')]
+    set: Vec<Assignment>,
+    /// Writes the history as an MCAP trace (Foxglove)
+    #[arg(long, value_name = "FILE.mcap")]
+    trace: Option<PathBuf>,
+    /// Writes the sampled history as CSV
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
+    /// Sample rate of --trace and --csv
+    #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = positive_finite)]
+    trace_rate_hz: f64,
+    /// Prints the metrics as one JSON object
+    #[arg(long)]
+    json: bool,
+    /// Relative tolerance of the integrator [default: 1e-9]
+    #[arg(long, value_name = "X", value_parser = positive_finite)]
+    rtol: Option<f64>,
+    /// Longest integration step [default: unlimited]
+    #[arg(long, value_name = "S", value_parser = positive)]
+    max_step_s: Option<f64>,
+}
+
+/// One `--set NAME=VALUE`.
+#[derive(Debug, Clone)]
+struct Assignment {
+    name: String,
+    value: f64,
+}
+
+impl fmt::Display for Assignment {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}={}", self.name, self.value)
+    }
+}
+
+fn parse_assignment(arg: &str) -> Result<Assignment, String> {
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=VALUE, e.g. m1_kg=90000, got '{arg}'"))?;
+    let name = name.trim();
+    if name.is_empty() {
+        return Err(format!("missing parameter name in '{arg}'"));
+    }
+    let value = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("value '{value}' of {name} is not a number"))?;
+    Ok(Assignment {
+        name: name.to_string(),
+        value,
+    })
+}
+
+fn positive(arg: &str) -> Result<f64, String> {
+    match arg.parse::<f64>() {
+        Ok(v) if v > 0.0 => Ok(v),
+        _ => Err(format!("'{arg}' is not a positive number")),
+    }
+}
+
+fn positive_finite(arg: &str) -> Result<f64, String> {
+    positive(arg).and_then(|v| {
+        v.is_finite()
+            .then_some(v)
+            .ok_or_else(|| format!("'{arg}' is not finite"))
+    })
+}
+
+/// The scenario's parameters with every `--set` applied, checked as a whole.
+fn resolve_params(scenario: Scenario, sets: &[Assignment]) -> Result<Params, UsageError> {
+    let mut p = Params::nominal(scenario);
+    for a in sets {
+        p.set(&a.name, a.value).map_err(|source| UsageError::Set {
+            arg: a.to_string(),
+            source,
+        })?;
+    }
+    p.validate()?;
+    Ok(p)
+}
+
+fn options(args: &SimArgs) -> SimOptions {
+    let mut opts = SimOptions::for_scenario(args.scenario);
+    opts.duration_s = args.duration_s.unwrap_or(opts.duration_s);
+    opts.rtol = args.rtol.unwrap_or(opts.rtol);
+    opts.max_step_s = args.max_step_s.unwrap_or(opts.max_step_s);
+    opts
+}
+
+pub fn run(args: &SimArgs) -> anyhow::Result<()> {
+    let scenario = args.scenario;
+    let params = resolve_params(scenario, &args.set)?;
+    let opts = options(args);
+    let info = RunInfo {
+        scenario,
+        params: &params,
+        options: &opts,
+    };
+    let interval_s = 1.0 / args.trace_rate_hz;
+    let mut mcap = opened(args.trace.as_deref(), |p| {
+        McapRecorder::create(p, interval_s, &info)
+    })?;
+    let mut csv = opened(args.csv.as_deref(), |p| CsvRecorder::create(p, interval_s))?;
+
+    let started = Instant::now();
+    let result = {
+        let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
+        if let Some((_, r)) = mcap.as_mut() {
+            sinks.push(r);
+        }
+        if let Some((_, r)) = csv.as_mut() {
+            sinks.push(r);
+        }
+        simulate(&params, scenario, &opts, &mut Tee::new(sinks))
+    };
+    let wall_s = started.elapsed().as_secs_f64();
+
+    // The files are closed even when the run failed: a partial history shows where it broke.
+    // The simulation error, if any, is the one reported.
+    let closed = close(mcap, csv, result.as_ref().ok().map(|r| &r.metrics));
+    let result = result.with_context(|| format!("{scenario} simulation failed"))?;
+    closed?;
+
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&result.metrics)?);
+    } else {
+        print!("{}", header(args, &opts, wall_s));
+        println!();
+        print!("{}", metrics_table(&result.metrics));
+    }
+    Ok(())
+}
+
+/// Opens the recorder of an optional output file, and keeps its path for messages.
+fn opened<R>(
+    path: Option<&Path>,
+    open: impl FnOnce(&Path) -> Result<R, TraceError>,
+) -> anyhow::Result<Option<(&Path, R)>> {
+    path.map(|p| {
+        let r = open(p).with_context(|| format!("cannot create {}", p.display()))?;
+        Ok((p, r))
+    })
+    .transpose()
+}
+
+/// Finishes the trace files.
+fn close(
+    mcap: Option<(&Path, McapRecorder)>,
+    csv: Option<(&Path, CsvRecorder)>,
+    metrics: Option<&Metrics>,
+) -> anyhow::Result<()> {
+    let failed = |p: &Path| format!("cannot write {}", p.display());
+    if let Some((p, r)) = mcap {
+        r.finish(metrics).with_context(|| failed(p))?;
+    }
+    if let Some((p, r)) = csv {
+        r.finish().with_context(|| failed(p))?;
+    }
+    Ok(())
+}
+
+fn header(args: &SimArgs, opts: &SimOptions, wall_s: f64) -> String {
+    let mut rows = vec![
+        vec!["scenario".to_string(), args.scenario.to_string()],
+        vec!["duration".into(), format!("{} s", opts.duration_s)],
+        vec!["wall time".into(), format!("{:.1} ms", wall_s * 1e3)],
+    ];
+    for (what, path) in [("trace", &args.trace), ("csv", &args.csv)] {
+        if let Some(p) = path {
+            rows.push(vec![what.into(), p.display().to_string()]);
+        }
+    }
+    table::aligned(&rows, &[])
+}
+
+/// The unit a metric's name ends in, "" for counts.
+fn unit_of(metric: &str) -> &'static str {
+    const SUFFIXES: [(&str, &str); 5] = [
+        ("_s", "s"),
+        ("_n", "N"),
+        ("_deg", "deg"),
+        ("_g", "g0"),
+        ("_m", "m"),
+    ];
+    SUFFIXES
+        .iter()
+        .find(|(suffix, _)| metric.ends_with(suffix))
+        .map_or("", |(_, unit)| unit)
+}
+
+/// Counts as integers, small magnitudes in scientific notation, nulls (events that did not
+/// happen) as "never".
+fn format_metric(value: Option<f64>) -> String {
+    match value {
+        None => "never".into(),
+        Some(v) if v.is_nan() => "-".into(),
+        Some(v) if v == v.trunc() && v.abs() < 1e15 => format!("{v}"),
+        Some(v) if v.abs() < 1e-3 => format!("{v:.4e}"),
+        Some(v) => format!("{v:.4}"),
+    }
+}
+
+fn metrics_table(m: &Metrics) -> String {
+    let mut rows = vec![vec!["metric".to_string(), "value".into(), "unit".into()]];
+    rows.extend(m.columns().into_iter().map(|(name, value)| {
+        vec![
+            name.to_string(),
+            format_metric(value),
+            unit_of(name).to_string(),
+        ]
+    }));
+    table::aligned(&rows, &[false, true, false])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assignments_parse_or_say_why_not() {
+        let a = parse_assignment(" m1_kg = 9e4").unwrap();
+        assert_eq!((a.name.as_str(), a.value), ("m1_kg", 9e4));
+        assert!(parse_assignment("m1_kg")
+            .unwrap_err()
+            .contains("NAME=VALUE"));
+        assert!(parse_assignment("=3").unwrap_err().contains("name"));
+        assert!(parse_assignment("m1_kg=heavy")
+            .unwrap_err()
+            .contains("not a number"));
+    }
+
+    #[test]
+    fn metrics_read_with_units() {
+        assert_eq!(unit_of("tension_min_1_n"), "N");
+        assert_eq!(unit_of("slack_time_2_s"), "s");
+        assert_eq!(unit_of("residual_accel_rms_g"), "g0");
+        assert_eq!(unit_of("rhs_evals"), "");
+        assert_eq!(format_metric(None), "never");
+        assert_eq!(format_metric(Some(12.0)), "12");
+        assert_eq!(format_metric(Some(2.5e-7)), "2.5000e-7");
+        assert_eq!(format_metric(Some(94.123456)), "94.1235");
+    }
+}

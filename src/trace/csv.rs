@@ -1,0 +1,146 @@
+//! The sampled history as a CSV table, one row per sample, floats at full precision.
+
+use super::TraceError;
+use crate::physics::recorder::{Recorder, Sample};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+/// The header line: the columns of the paper's figures first, then the rest.
+pub const CSV_HEADER: &str = "t_s,theta_deg,eps_m,l1_m,l2_m,lc1_m,lc2_m,T1_N,T2_N,a_lab_g,\
+ld1_m,ld2_m,l1_rate_m_s,l2_rate_m_s,accel_lab_x_g,accel_lab_z_g,phase";
+
+/// Writes samples as rows of [`CSV_HEADER`]; events are not recorded. `{}` formatting of f64
+/// round-trips, so the values are exactly those of the run.
+pub struct CsvRecorder<W: Write = BufWriter<File>> {
+    w: W,
+    interval_s: f64,
+    /// The first write error; later rows are skipped.
+    error: Option<TraceError>,
+}
+
+impl CsvRecorder {
+    /// Creates (or truncates) the file at `path`.
+    pub fn create(path: &Path, interval_s: f64) -> Result<Self, TraceError> {
+        Self::new(BufWriter::new(File::create(path)?), interval_s)
+    }
+}
+
+impl<W: Write> CsvRecorder<W> {
+    /// Writes the header to `w`; rows follow every `interval_s` seconds of the run.
+    pub fn new(mut w: W, interval_s: f64) -> Result<Self, TraceError> {
+        writeln!(w, "{CSV_HEADER}")?;
+        Ok(CsvRecorder {
+            w,
+            interval_s,
+            error: None,
+        })
+    }
+
+    /// Flushes and returns the writer, or the first error met while recording.
+    pub fn finish(mut self) -> Result<W, TraceError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        self.w.flush()?;
+        Ok(self.w)
+    }
+}
+
+impl<W: Write> Recorder for CsvRecorder<W> {
+    fn sample_interval_s(&self) -> Option<f64> {
+        Some(self.interval_s)
+    }
+
+    fn sample(&mut self, s: &Sample) {
+        if self.error.is_some() {
+            return;
+        }
+        let row = writeln!(
+            self.w,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.t_s,
+            s.theta_deg,
+            s.eps_m,
+            s.l_m[0],
+            s.l_m[1],
+            s.lc_m[0],
+            s.lc_m[1],
+            s.tension_n[0],
+            s.tension_n[1],
+            s.accel_lab_abs_g,
+            s.ld_m[0],
+            s.ld_m[1],
+            s.l_rate_m_s[0],
+            s.l_rate_m_s[1],
+            s.accel_lab_g[0],
+            s.accel_lab_g[1],
+            s.phase.name(),
+        );
+        self.error = row.err().map(TraceError::from);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::params::{Params, Scenario};
+    use crate::physics::recorder::MemoryRecorder;
+    use crate::physics::sim::{simulate, SimOptions};
+
+    fn samples() -> Vec<Sample> {
+        let sc = Scenario::Stationkeeping;
+        let mut opts = SimOptions::for_scenario(sc);
+        opts.duration_s = 3.0;
+        let mut mem = MemoryRecorder::every(1.0);
+        simulate(&Params::nominal(sc), sc, &opts, &mut mem).unwrap();
+        mem.samples
+    }
+
+    #[test]
+    fn rows_hold_the_exact_values() {
+        let samples = samples();
+        let mut rec = CsvRecorder::new(Vec::new(), 1.0).unwrap();
+        for s in &samples {
+            rec.sample(s);
+        }
+        let text = String::from_utf8(rec.finish().unwrap()).unwrap();
+        let rows: Vec<&str> = text.lines().skip(1).collect();
+        assert_eq!(rows.len(), samples.len());
+        for (row, s) in rows.iter().zip(&samples) {
+            let cells: Vec<&str> = row.split(',').collect();
+            assert_eq!(cells.len(), CSV_HEADER.split(',').count());
+            assert_eq!(cells[1].parse::<f64>().unwrap(), s.theta_deg);
+            assert_eq!(cells[7].parse::<f64>().unwrap(), s.tension_n[0]);
+            assert_eq!(cells[16], s.phase.name());
+        }
+    }
+
+    /// Accepts `room` bytes, then fails.
+    struct Full {
+        room: usize,
+    }
+
+    impl Write for Full {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if buf.len() > self.room {
+                return Err(std::io::Error::other("disk full"));
+            }
+            self.room -= buf.len();
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_first_write_error_comes_back_from_finish() {
+        let mut rec = CsvRecorder::new(Full { room: 200 }, 1.0).unwrap();
+        for s in &samples() {
+            rec.sample(s);
+        }
+        let err = rec.finish().err().expect("an error");
+        assert!(err.to_string().contains("disk full"), "{err}");
+    }
+}

@@ -1,0 +1,278 @@
+//! An MCAP trace that Foxglove opens and plots without configuration: JSON messages described
+//! by `jsonschema` schemas, zstd-compressed chunks, a summary section, and metadata records
+//! with everything needed to re-run the case.
+
+use super::{state_field_names, state_fields, TraceError};
+use crate::physics::metrics::Metrics;
+use crate::physics::params::{Params, Scenario};
+use crate::physics::recorder::{Event, EventKind, Recorder, Sample};
+use crate::physics::sim::SimOptions;
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions, Writer};
+use serde::ser::{SerializeMap, Serializer};
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+
+/// Channel of the sampled states.
+pub const STATE_TOPIC: &str = "/state";
+/// Channel of the discrete events (phase changes, slack onset and end).
+pub const EVENTS_TOPIC: &str = "/events";
+/// Name of the metadata record with the parameters, scenario, options and tool version.
+pub const RUN_METADATA: &str = "run";
+/// Name of the metadata record with the final metrics, written by [`McapRecorder::finish`].
+pub const METRICS_METADATA: &str = "metrics";
+
+/// What a trace records about the run it comes from.
+#[derive(Debug, Clone, Copy)]
+pub struct RunInfo<'a> {
+    pub scenario: Scenario,
+    pub params: &'a Params,
+    pub options: &'a SimOptions,
+}
+
+impl RunInfo<'_> {
+    /// Every parameter of [`Params::table`] (name -> value), the scenario, the sim options
+    /// and `tethermc_version`, all as strings (`{}` formatting, which round-trips f64).
+    pub fn metadata(&self) -> BTreeMap<String, String> {
+        let mut m: BTreeMap<String, String> = Params::table()
+            .iter()
+            .map(|spec| (spec.name.to_string(), (spec.get)(self.params).to_string()))
+            .collect();
+        // Destructured so that a new option cannot be forgotten here.
+        let SimOptions {
+            duration_s,
+            rtol,
+            max_step_s,
+            max_rhs_evals,
+        } = *self.options;
+        m.extend(
+            [
+                ("scenario", self.scenario.name().to_string()),
+                ("tethermc_version", env!("CARGO_PKG_VERSION").to_string()),
+                ("duration_s", duration_s.to_string()),
+                ("rtol", rtol.to_string()),
+                ("max_step_s", max_step_s.to_string()),
+                ("max_rhs_evals", max_rhs_evals.to_string()),
+            ]
+            .map(|(k, v)| (k.to_string(), v)),
+        );
+        m
+    }
+}
+
+/// Writes a run as MCAP: `/state` at the sample interval, `/events`, and the metadata records
+/// [`RUN_METADATA`] (at the start) and [`METRICS_METADATA`] (at [`McapRecorder::finish`]).
+/// Log and publish times are simulation time in nanoseconds.
+pub struct McapRecorder<W: Write + Seek = BufWriter<File>> {
+    writer: Writer<W>,
+    interval_s: f64,
+    state_channel: u16,
+    events_channel: u16,
+    state_sequence: u32,
+    events_sequence: u32,
+    /// The first write error; later writes are skipped.
+    error: Option<TraceError>,
+}
+
+impl McapRecorder {
+    /// Creates (or truncates) the file at `path`.
+    pub fn create(path: &Path, interval_s: f64, run: &RunInfo) -> Result<Self, TraceError> {
+        Self::new(BufWriter::new(File::create(path)?), interval_s, run)
+    }
+}
+
+impl<W: Write + Seek> McapRecorder<W> {
+    /// Starts a trace on `w`, sampled every `interval_s` seconds, and writes the run metadata.
+    pub fn new(w: W, interval_s: f64, run: &RunInfo) -> Result<Self, TraceError> {
+        let mut writer = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_threads(0)
+            .create(w)?;
+        // Before the schemas, so that the first chunk does not hold only them.
+        writer.write_metadata(&Metadata {
+            name: RUN_METADATA.to_string(),
+            metadata: run.metadata(),
+        })?;
+        let state_schema = writer.add_schema(
+            "tethermc.State",
+            "jsonschema",
+            &serde_json::to_vec(&state_schema())?,
+        )?;
+        let events_schema = writer.add_schema(
+            "tethermc.Event",
+            "jsonschema",
+            &serde_json::to_vec(&events_schema())?,
+        )?;
+        let no_metadata = BTreeMap::new();
+        let state_channel = writer.add_channel(state_schema, STATE_TOPIC, "json", &no_metadata)?;
+        let events_channel =
+            writer.add_channel(events_schema, EVENTS_TOPIC, "json", &no_metadata)?;
+        Ok(McapRecorder {
+            writer,
+            interval_s,
+            state_channel,
+            events_channel,
+            state_sequence: 0,
+            events_sequence: 0,
+            error: None,
+        })
+    }
+
+    /// Writes the metrics (when the run produced them) and the summary section, and returns
+    /// the flushed writer, or the first error met while recording.
+    pub fn finish(mut self, metrics: Option<&Metrics>) -> Result<W, TraceError> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        if let Some(m) = metrics {
+            let metadata = m
+                .columns()
+                .into_iter()
+                .map(|(name, v)| (name.to_string(), v.map_or("null".into(), |v| v.to_string())))
+                .collect();
+            self.writer.write_metadata(&Metadata {
+                name: METRICS_METADATA.to_string(),
+                metadata,
+            })?;
+        }
+        self.writer.finish()?;
+        let mut w = self.writer.into_inner();
+        w.flush()?;
+        Ok(w)
+    }
+
+    /// Writes one JSON message unless an earlier write failed; keeps the first error.
+    fn write(&mut self, topic: Topic, t_s: f64, message: &impl serde::Serialize) {
+        if self.error.is_none() {
+            self.error = self.try_write(topic, t_s, message).err();
+        }
+    }
+
+    fn try_write(
+        &mut self,
+        topic: Topic,
+        t_s: f64,
+        message: &impl serde::Serialize,
+    ) -> Result<(), TraceError> {
+        let data = serde_json::to_vec(message)?;
+        let (channel_id, sequence) = match topic {
+            Topic::State => (self.state_channel, &mut self.state_sequence),
+            Topic::Events => (self.events_channel, &mut self.events_sequence),
+        };
+        let time_ns = (t_s * 1e9).round() as u64;
+        let header = MessageHeader {
+            channel_id,
+            sequence: *sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        *sequence += 1;
+        self.writer.write_to_known_channel(&header, &data)?;
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Topic {
+    State,
+    Events,
+}
+
+impl<W: Write + Seek> Recorder for McapRecorder<W> {
+    fn sample_interval_s(&self) -> Option<f64> {
+        Some(self.interval_s)
+    }
+    fn sample(&mut self, sample: &Sample) {
+        self.write(Topic::State, sample.t_s, &StateMessage(sample));
+    }
+    fn event(&mut self, event: &Event) {
+        self.write(Topic::Events, event.t_s, &event_message(event));
+    }
+}
+
+/// A `/state` message: the phase name and [`state_fields`], in that order.
+struct StateMessage<'a>(&'a Sample);
+
+impl serde::Serialize for StateMessage<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let fields = state_fields(self.0);
+        let mut map = s.serialize_map(Some(fields.len() + 1))?;
+        map.serialize_entry("phase", self.0.phase.name())?;
+        for (name, value) in fields {
+            map.serialize_entry(name, &value)?;
+        }
+        map.end()
+    }
+}
+
+/// An `/events` message. Phases are named as in `/state` ([`Phase::name`](crate::physics::control::Phase::name)).
+fn event_message(e: &Event) -> serde_json::Value {
+    match e.kind {
+        EventKind::PhaseChange { from, to } => json!({
+            "t_s": e.t_s, "kind": "phase_change", "from": from.name(), "to": to.name(),
+        }),
+        EventKind::SlackOnset { tether } => json!({
+            "t_s": e.t_s, "kind": "slack_onset", "tether": tether,
+        }),
+        EventKind::SlackEnd { tether } => json!({
+            "t_s": e.t_s, "kind": "slack_end", "tether": tether,
+        }),
+    }
+}
+
+fn state_schema() -> serde_json::Value {
+    let mut properties = serde_json::Map::new();
+    properties.insert("phase".into(), json!({ "type": "string" }));
+    for name in state_field_names() {
+        properties.insert(name.into(), json!({ "type": "number" }));
+    }
+    let required: Vec<_> = properties.keys().cloned().collect();
+    json!({
+        "title": "tethermc.State",
+        "description": "Sampled state of the three-mass tether system; SI units named in the fields, accelerations in g0",
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
+}
+
+fn events_schema() -> serde_json::Value {
+    json!({
+        "title": "tethermc.Event",
+        "description": "A phase change (from, to) or a tether going slack or taut again (tether 1 or 2)",
+        "type": "object",
+        "properties": {
+            "t_s": { "type": "number" },
+            "kind": { "type": "string", "enum": ["phase_change", "slack_onset", "slack_end"] },
+            "from": { "type": "string" },
+            "to": { "type": "string" },
+            "tether": { "type": "integer" },
+        },
+        "required": ["t_s", "kind"],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_metadata_has_every_parameter_and_no_collisions() {
+        let sc = Scenario::Deployment;
+        let p = Params::nominal(sc);
+        let opts = SimOptions::for_scenario(sc);
+        let m = RunInfo {
+            scenario: sc,
+            params: &p,
+            options: &opts,
+        }
+        .metadata();
+        assert_eq!(m.len(), Params::table().len() + 6);
+        assert_eq!(m["m1_kg"], "90600");
+        assert_eq!(m["max_step_s"], "inf");
+        assert_eq!(m["scenario"], "deployment");
+    }
+}

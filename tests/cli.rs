@@ -1,0 +1,280 @@
+//! Drives the real `tethermc` binary in a fresh temporary directory.
+
+use std::path::Path;
+use std::process::{Command, Output};
+use tethermc::physics::metrics::Metrics;
+use tethermc::physics::params::{Params, Scenario};
+use tethermc::physics::recorder::MemoryRecorder;
+use tethermc::physics::sim::{simulate, SimOptions};
+use tethermc::trace::CSV_HEADER;
+
+fn tethermc(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("cannot start tethermc")
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8(out.stderr.clone()).unwrap()
+}
+
+fn metric_names() -> Vec<&'static str> {
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let mut opts = SimOptions::for_scenario(Scenario::Stationkeeping);
+    opts.duration_s = 1.0;
+    let m: Metrics = simulate(
+        &p,
+        Scenario::Stationkeeping,
+        &opts,
+        &mut MemoryRecorder::default(),
+    )
+    .unwrap()
+    .metrics;
+    m.columns().into_iter().map(|(name, _)| name).collect()
+}
+
+#[test]
+fn sim_json_has_exactly_the_metric_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(
+        dir.path(),
+        &["sim", "stationkeeping", "--duration-s", "2000", "--json"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    let mut expected = metric_names();
+    keys.sort_unstable();
+    expected.sort_unstable();
+    assert_eq!(keys, expected);
+    assert!(v["decel_start_s"].is_null());
+    assert!(v["rhs_evals"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn sim_table_names_every_metric_after_a_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(
+        dir.path(),
+        &["sim", "stationkeeping", "--duration-s", "500"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(
+        text.starts_with("scenario   stationkeeping\nduration   500 s\n"),
+        "{text}"
+    );
+    for name in metric_names() {
+        assert!(
+            text.lines().any(|l| l.starts_with(&format!("{name} "))),
+            "{name} missing:\n{text}"
+        );
+    }
+    assert!(text
+        .lines()
+        .any(|l| l.starts_with("decel_start_s") && l.contains("never")));
+}
+
+#[test]
+fn unphysical_set_fails_with_code_2_naming_the_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(dir.path(), &["sim", "stationkeeping", "--set", "m1_kg=-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("--set m1_kg=-1") && err.contains("> 0"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "printed once: {err}");
+}
+
+#[test]
+fn unknown_set_lists_the_valid_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(dir.path(), &["sim", "deployment", "--set", "nonsense=1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("nonsense"), "{err}");
+    for spec in Params::table() {
+        assert!(err.contains(spec.name), "{} not listed: {err}", spec.name);
+    }
+}
+
+#[test]
+fn malformed_set_and_inconsistent_parameters_are_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["sim", "stationkeeping", "--set", "m1_kg"][..],
+        &["sim", "stationkeeping", "--set", "m1_kg=heavy"],
+        &["sim", "stationkeeping", "--set", "l_e1_m=10"],
+        &["sim", "stationkeeping", "--duration-s", "-5"],
+        &["sim", "orbit"],
+    ] {
+        let out = tethermc(dir.path(), args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+    }
+}
+
+#[test]
+fn comma_separated_sets_apply_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = ["sim", "stationkeeping", "--duration-s", "200", "--json"];
+    let run = |extra: &[&str]| {
+        let out = tethermc(dir.path(), &[&base[..], extra].concat());
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str::<serde_json::Value>(&stdout(&out)).unwrap()
+    };
+    let split = run(&["--set", "theta_i_deg=2", "--set", "eps_i_m=0.2"]);
+    let joined = run(&["--set", "theta_i_deg=2,eps_i_m=0.2"]);
+    assert_eq!(split, joined);
+    assert_ne!(split, run(&[]));
+}
+
+#[test]
+fn params_lists_every_settable_name_with_both_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(dir.path(), &["params"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    for spec in Params::table() {
+        assert!(
+            text.lines()
+                .any(|l| l.starts_with(&format!("{} ", spec.name))),
+            "{} missing",
+            spec.name
+        );
+    }
+    let theta = text.lines().find(|l| l.starts_with("theta_i_deg")).unwrap();
+    assert!(theta.contains(" 30 ") && theta.contains(" 1 "), "{theta}");
+
+    let out = tethermc(
+        dir.path(),
+        &["params", "--scenario", "stationkeeping", "--json"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let list: Vec<serde_json::Value> = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(list.len(), Params::table().len());
+    let eps = list.iter().find(|p| p["name"] == "eps_i_m").unwrap();
+    assert_eq!(
+        eps["defaults"],
+        serde_json::json!({ "stationkeeping": 0.1 })
+    );
+}
+
+#[test]
+fn csv_has_the_exact_header_and_rows_at_the_requested_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(
+        dir.path(),
+        &[
+            "sim",
+            "stationkeeping",
+            "--duration-s",
+            "100",
+            "--trace-rate-hz",
+            "4",
+            "--csv",
+            "h.csv",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(dir.path().join("h.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t_s,theta_deg,eps_m,l1_m,l2_m,lc1_m,lc2_m,T1_N,T2_N,a_lab_g,"));
+    assert_eq!(header, CSV_HEADER);
+    let columns = header.split(',').count();
+    let times: Vec<f64> = lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), columns, "{l}");
+            cells[0].parse().unwrap()
+        })
+        .collect();
+    assert_eq!(times.len(), 401);
+    for (k, t) in times.iter().enumerate() {
+        assert!((t - k as f64 * 0.25).abs() < 1e-9, "row {k}: t = {t}");
+    }
+}
+
+#[test]
+fn trace_and_csv_together_get_the_same_samples() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(
+        dir.path(),
+        &[
+            "sim",
+            "stationkeeping",
+            "--duration-s",
+            "50",
+            "--trace",
+            "t.mcap",
+            "--csv",
+            "t.csv",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let bytes = std::fs::read(dir.path().join("t.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let rows = std::fs::read_to_string(dir.path().join("t.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    let state = summary
+        .channels
+        .values()
+        .find(|c| c.topic == "/state")
+        .unwrap()
+        .id;
+    assert_eq!(rows, 51);
+    assert_eq!(
+        summary.stats.unwrap().channel_message_counts[&state],
+        rows as u64
+    );
+}
+
+#[test]
+fn unwritable_trace_is_an_error_with_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(
+        dir.path(),
+        &["sim", "stationkeeping", "--trace", "no/such/dir/t.mcap"],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("no/such/dir/t.mcap"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn failed_simulation_exits_1_and_still_closes_the_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    // A step limit this small exhausts the budget of right-hand-side evaluations.
+    let out = tethermc(
+        dir.path(),
+        &[
+            "sim",
+            "stationkeeping",
+            "--duration-s",
+            "1000",
+            "--max-step-s",
+            "1e-5",
+            "--trace",
+            "f.mcap",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("budget"), "{}", stderr(&out));
+    let bytes = std::fs::read(dir.path().join("f.mcap")).unwrap();
+    let stats = mcap::Summary::read(&bytes).unwrap().unwrap().stats.unwrap();
+    assert!(stats.message_count > 0);
+}
