@@ -29,14 +29,15 @@ pub struct TetherState {
     pub stretch_m: [f64; 2],
     /// Tensions T_i (zero when slack).
     pub tension_n: [f64; 2],
+    /// T_i / l_i: the force on mass i per metre of r_{i+1} - r_i.
+    pub force_per_m: [f64; 2],
 }
 
 impl TetherState {
     /// What the g-laboratory's accelerometer reads: a_lab = (T_2 e_2 - T_1 e_1)/m2, in g0.
     pub fn accel_lab_g(&self, m2_kg: f64) -> [f64; 2] {
         let s = 1.0 / (m2_kg * G0_M_S2);
-        let f1 = self.tension_n[0] / self.l_m[0];
-        let f2 = self.tension_n[1] / self.l_m[1];
+        let [f1, f2] = self.force_per_m;
         [
             (f2 * self.d_m[1][0] - f1 * self.d_m[0][0]) * s,
             (f2 * self.d_m[1][1] - f1 * self.d_m[0][1]) * s,
@@ -80,11 +81,12 @@ impl Model {
         let l_m = [l1, l2];
         let lc_m = self.law.commanded(&mode.control, t, y, l_m);
         let mut stretch_m = [0.0; 2];
-        let mut tension_n = [0.0; 2];
+        let mut force_per_m = [0.0; 2];
         for i in 0..2 {
             stretch_m[i] = l_m[i] - y[damper(i)] - lc_m[i];
             if !mode.slack[i] {
-                tension_n[i] = self.ea_n[i] / lc_m[i] * stretch_m[i];
+                // T_i / l_i with a single division on the critical path.
+                force_per_m[i] = self.ea_n[i] * stretch_m[i] / (lc_m[i] * l_m[i]);
             }
         }
         TetherState {
@@ -92,7 +94,8 @@ impl Model {
             d_m: [d1, d2],
             lc_m,
             stretch_m,
-            tension_n,
+            tension_n: [force_per_m[0] * l1, force_per_m[1] * l2],
+            force_per_m,
         }
     }
 
@@ -101,7 +104,7 @@ impl Model {
     pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
         let ts = self.tethers(mode, t, y);
         // Force per unit length along each tether, pulling mass i toward mass i+1.
-        let f = [ts.tension_n[0] / ts.l_m[0], ts.tension_n[1] / ts.l_m[1]];
+        let f = ts.force_per_m;
         let w = self.omega_rad_s;
         let w2_3 = 3.0 * w * w;
         for i in 0..3 {

@@ -45,8 +45,14 @@ pub fn attitude(y: &State) -> Attitude {
     let span = (dx * dx + dz * dz).sqrt();
     let rx = y[pos_x(1)] - y[pos_x(2)];
     let rz = y[pos_x(1) + 1] - y[pos_x(2) + 1];
+    // atan(dx/dz) is half the cost of atan2 and equal to it while m1 is below m3 (dz > 0).
+    let theta_rad = if dz > 0.0 {
+        (dx / dz).atan()
+    } else {
+        dx.atan2(dz)
+    };
     Attitude {
-        theta_rad: dx.atan2(dz),
+        theta_rad,
         eps_m: (rx * dz - rz * dx) / span,
     }
 }

@@ -32,10 +32,11 @@ pub struct Tolerances<const N: usize> {
     pub atol: [f64; N],
 }
 
+// Step control of Hairer's `dop853.f` (its defaults: no Lund stabilisation, which measured
+// 25 % more steps on the nominal deployment): the step may shrink to 1/3 or grow sixfold.
 const SAFETY: f64 = 0.9;
-const MIN_FACTOR: f64 = 0.2;
-const MAX_FACTOR: f64 = 10.0;
-const ERROR_EXPONENT: f64 = -1.0 / 8.0;
+const MIN_FACTOR: f64 = 0.333;
+const MAX_FACTOR: f64 = 6.0;
 const MAX_REJECTIONS: u32 = 60;
 
 /// The integrator: current point, last step (for dense output) and step-size proposal.
@@ -50,7 +51,9 @@ pub struct Dop853<const N: usize> {
     t_old: f64,
     h_last: f64,
     y_old: [f64; N],
-    /// Stages: k[0] = f(t_old, y_old), k[1..12] inner stages, k[12] = f(t, y), k[13..16] the
+    /// f(t, y) at the current point.
+    f_now: [f64; N],
+    /// Stages of the last attempt: k[0] = f(t_old, y_old), k[1..12] inner stages, k[12] = f(t, y), k[13..16] the
     /// extra stages of the dense output.
     k: [[f64; N]; 16],
     dense_ready: bool,
@@ -74,13 +77,14 @@ impl<const N: usize> Dop853<N> {
             t_old: t0,
             h_last: 0.0,
             y_old: y0,
+            f_now: [0.0; N],
             k: [[0.0; N]; 16],
             dense_ready: false,
             dense: [[0.0; N]; 7],
             last_rejected: false,
             stats: Stats::default(),
         };
-        f(t0, &me.y, &mut me.k[12]);
+        f(t0, &me.y, &mut me.f_now);
         me.stats.rhs_evals += 1;
         me.h = me.initial_step(f);
         me
@@ -94,7 +98,7 @@ impl<const N: usize> Dop853<N> {
     }
     /// f(t, y) at the current point.
     pub fn dy(&self) -> &[f64; N] {
-        &self.k[12]
+        &self.f_now
     }
     /// Start of the last accepted step.
     pub fn t_prev(&self) -> f64 {
@@ -125,7 +129,7 @@ impl<const N: usize> Dop853<N> {
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]),
     {
-        let f0 = self.k[12];
+        let f0 = self.f_now;
         let d0 = self.rms(&self.y, &self.y);
         let d1 = self.rms(&f0, &self.y);
         let h0 = if d0 < 1e-5 || d1 < 1e-5 {
@@ -157,15 +161,12 @@ impl<const N: usize> Dop853<N> {
     /// y + h sum_j a_j k_j over the listed nonzero coefficients.
     #[inline(always)]
     fn combine(base: &[f64; N], h: f64, k: &[[f64; N]; 16], terms: &[(usize, f64)]) -> [f64; N] {
-        let mut acc = [0.0; N];
-        for &(j, a) in terms {
-            for i in 0..N {
-                acc[i] += a * k[j][i];
-            }
-        }
         let mut out = *base;
-        for i in 0..N {
-            out[i] += h * acc[i];
+        for &(j, a) in terms {
+            let ha = h * a;
+            for i in 0..N {
+                out[i] += ha * k[j][i];
+            }
         }
         out
     }
@@ -191,48 +192,44 @@ impl<const N: usize> Dop853<N> {
                     h_s: h,
                 });
             }
-            let k_prev_end = self.k[12];
-            let mut k = self.k;
-            k[0] = k_prev_end;
+            // Stages are built in place; k[0] = f(t, y) is the last stage of the previous step
+            // (first same as last).
+            self.k[0] = self.f_now;
             for s in 1..12 {
-                let ys = Self::combine(&self.y, h, &k, STAGES[s]);
-                f(self.t + C[s] * h, &ys, &mut k[s]);
+                let ys = Self::combine(&self.y, h, &self.k, STAGES[s]);
+                f(self.t + C[s] * h, &ys, &mut self.k[s]);
             }
-            let y_new = Self::combine(&self.y, h, &k, STAGES[12]);
-            f(self.t + h, &y_new, &mut k[12]);
+            let y_new = Self::combine(&self.y, h, &self.k, STAGES[12]);
+            f(self.t + h, &y_new, &mut self.k[12]);
             self.stats.rhs_evals += 12;
 
-            let err = self.error_norm(h, &k, &y_new);
-            if err < 1.0 {
-                let factor = if err == 0.0 {
-                    MAX_FACTOR
-                } else {
-                    (SAFETY * err.powf(ERROR_EXPONENT)).min(MAX_FACTOR)
-                };
-                let factor = if self.last_rejected {
-                    factor.min(1.0)
-                } else {
-                    factor
-                };
+            let err = self.error_norm(h, &y_new);
+            if err <= 1.0 {
+                // dop853.f's fac = err^(1/8) / safety, the step divided by it.
+                let fac = (eighth_root(err) / SAFETY).clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
+                let mut h_new = h / fac;
+                if self.last_rejected {
+                    h_new = h_new.min(h);
+                }
                 self.t_old = self.t;
                 self.y_old = self.y;
                 self.h_last = h;
                 self.t = if lands { t_limit } else { self.t + h };
                 self.y = y_new;
-                self.k = k;
-                self.h = h * factor;
+                self.f_now = self.k[12];
+                self.h = h_new;
                 self.dense_ready = false;
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
                 return Ok(());
             }
             // A non-finite error (NaN state) shrinks the step as much as allowed.
-            let factor = if err.is_finite() {
-                (SAFETY * err.powf(ERROR_EXPONENT)).max(MIN_FACTOR)
+            let shrink = if err.is_finite() {
+                (eighth_root(err) / SAFETY).min(1.0 / MIN_FACTOR)
             } else {
-                MIN_FACTOR
+                1.0 / MIN_FACTOR
             };
-            self.h = h * factor;
+            self.h = h / shrink;
             self.last_rejected = true;
             self.stats.rejected_steps += 1;
             rejections += 1;
@@ -246,20 +243,15 @@ impl<const N: usize> Dop853<N> {
     }
 
     /// SciPy's DOP853 norm: combines the 5th- and 3rd-order estimates (Hairer's `err`).
-    fn error_norm(&self, h: f64, k: &[[f64; N]; 16], y_new: &[f64; N]) -> f64 {
+    fn error_norm(&self, h: f64, y_new: &[f64; N]) -> f64 {
+        let zero = [0.0; N];
+        let a5 = Self::combine(&zero, 1.0, &self.k, E5);
+        let a3 = Self::combine(&zero, 1.0, &self.k, E3);
         let (mut e5, mut e3) = (0.0, 0.0);
         for i in 0..N {
-            let mut a5 = 0.0;
-            let mut a3 = 0.0;
-            for &(j, c) in E5 {
-                a5 += c * k[j][i];
-            }
-            for &(j, c) in E3 {
-                a3 += c * k[j][i];
-            }
-            let sc = self.scale(i, self.y[i], y_new[i]);
-            e5 += (a5 / sc).powi(2);
-            e3 += (a3 / sc).powi(2);
+            let inv = 1.0 / self.scale(i, self.y[i], y_new[i]);
+            e5 += (a5[i] * inv) * (a5[i] * inv);
+            e3 += (a3[i] * inv) * (a3[i] * inv);
         }
         if e5 == 0.0 && e3 == 0.0 {
             return 0.0;
@@ -333,10 +325,15 @@ impl<const N: usize> Dop853<N> {
         self.t_old = t;
         self.y_old = y;
         self.h_last = 0.0;
-        f(t, &self.y, &mut self.k[12]);
+        f(t, &self.y, &mut self.f_now);
         self.stats.rhs_evals += 1;
         self.dense_ready = false;
     }
+}
+
+/// x^(1/8) by three square roots (cheaper than `powf`).
+fn eighth_root(x: f64) -> f64 {
+    x.sqrt().sqrt().sqrt()
 }
 
 const C: [f64; 16] = [

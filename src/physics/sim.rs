@@ -5,7 +5,9 @@
 use super::constants::{damper, pos_x, vel_x, STATE_LEN};
 use super::control::{MeasurementError, Phase};
 use super::dynamics::{Mode, Model, TetherState};
-use super::geometry::{attitude, tether_rate_m_s, theta1_rate_rad_s, State};
+use super::geometry::{
+    attitude, tether_rate_m_s, tether_vector, theta1_rate_rad_s, Attitude, State,
+};
 use super::integrator::{Dop853, IntegratorError, Tolerances};
 use super::metrics::{Metrics, MetricsAccumulator};
 use super::params::{ParamError, Params, Scenario};
@@ -26,7 +28,7 @@ pub struct SimOptions {
 /// Event times are located to this bracket width on the dense output.
 pub const EVENT_TIME_TOL_S: f64 = 1e-7;
 /// Residual micro-g is sampled on a grid of this spacing inside the final window.
-pub const ACCEL_SAMPLE_DT_S: f64 = 1.0;
+pub const ACCEL_SAMPLE_DT_S: f64 = 2.0;
 
 impl SimOptions {
     pub fn for_scenario(scenario: Scenario) -> Self {
@@ -127,9 +129,7 @@ struct Settling {
 }
 
 impl Settling {
-    fn excess(&self, y: &State) -> f64 {
-        let att = attitude(y);
-        let l1 = super::geometry::tether_vector(y, 0).1;
+    fn excess(&self, att: Attitude, l1: f64) -> f64 {
         let a = att.theta_rad.abs() / self.theta_rad;
         let b = att.eps_m.abs() / self.eps_m;
         let c = (l1 - self.l1_eq_m).abs() / (self.l1_eq_m * self.length_frac);
@@ -274,6 +274,7 @@ impl Run<'_> {
         f: &mut F,
         t_hit: f64,
         y_hit: &State,
+        ts: &TetherState,
     ) -> Result<(), SimError>
     where
         F: FnMut(f64, &State, &mut State),
@@ -294,16 +295,17 @@ impl Run<'_> {
             let y = ig.dense(f, t);
             let ts = self.model.tethers(&self.mode, t, &y);
             let a = ts.accel_lab_g(self.model.mass_kg[1]);
-            self.acc.accel_sample(a[0].hypot(a[1]));
+            self.acc.accel_sample((a[0] * a[0] + a[1] * a[1]).sqrt());
             self.accel.k += 1;
         }
-        let ts = self.model.tethers(&self.mode, t_hit, y_hit);
+        let att = attitude(y_hit);
         self.acc
-            .observe(t_hit, ts.tension_n, attitude(y_hit).theta_rad.to_degrees());
-        let excess = self.settling.excess(y_hit);
+            .observe(t_hit, ts.tension_n, att.theta_rad.to_degrees());
+        let excess = self.settling.excess(att, ts.l_m[0]);
         let crossing = if self.acc.is_exceeding() && excess <= 0.0 {
             let settle = &self.settling;
-            Some(locate(ig, f, |_, y| settle.excess(y), ig.t_prev(), t_hit))
+            let g = |_: f64, y: &State| settle.excess(attitude(y), tether_vector(y, 0).1);
+            Some(locate(ig, f, g, ig.t_prev(), t_hit))
         } else {
             None
         };
@@ -398,7 +400,7 @@ pub fn simulate_from(
     }
     run.acc
         .observe(t0, ts0.tension_n, attitude(&ic.y).theta_rad.to_degrees());
-    let excess0 = run.settling.excess(&ic.y);
+    let excess0 = run.settling.excess(attitude(&ic.y), ts0.l_m[0]);
     run.acc.settle(t0, excess0, None);
 
     while ig.t() < t_end {
@@ -427,9 +429,10 @@ pub fn simulate_from(
 
         // State events: the earliest sign change inside the step.
         let mut first: Option<(f64, Crossing)> = None;
+        let ts_b = model.tethers(&mode, tb, &yb);
         let stretch = |i: usize| move |t: f64, y: &State| model.tethers(&mode, t, y).stretch_m[i];
         for i in 0..2 {
-            let g = stretch(i)(tb, &yb);
+            let g = ts_b.stretch_m[i];
             let crossed = if mode.slack[i] { g > 0.0 } else { g < 0.0 };
             if crossed {
                 let t = locate(&mut ig, &mut f, stretch(i), ta, tb);
@@ -448,11 +451,14 @@ pub fn simulate_from(
             }
         }
 
-        let (t_hit, y_hit) = match first {
-            Some((t, _)) => (t, ig.dense(&mut f, t)),
-            None => (tb, yb),
+        let (t_hit, y_hit, ts_hit) = match first {
+            Some((t, _)) => {
+                let y = ig.dense(&mut f, t);
+                (t, y, model.tethers(&mode, t, &y))
+            }
+            None => (tb, yb, ts_b),
         };
-        run.observe_step(&mut ig, &mut f, t_hit, &y_hit)?;
+        run.observe_step(&mut ig, &mut f, t_hit, &y_hit, &ts_hit)?;
 
         let discontinuity = match first {
             Some((t, Crossing::Slack(i))) => {
@@ -460,8 +466,7 @@ pub fn simulate_from(
                 true
             }
             Some((t, Crossing::Trigger)) => {
-                let l_m = model.tethers(&run.mode, t, &y_hit).l_m;
-                law.latch_transition(&mut run.mode.control, t, &y_hit, l_m);
+                law.latch_transition(&mut run.mode.control, t, &y_hit, ts_hit.l_m);
                 run.set_phase(Phase::Transition, t);
                 run.acc.transition_start_s = Some(t);
                 true
