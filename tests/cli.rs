@@ -3,9 +3,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 use tethermc::physics::metrics::Metrics;
-use tethermc::physics::params::{Params, Scenario};
-use tethermc::physics::recorder::MemoryRecorder;
-use tethermc::physics::sim::{simulate, SimOptions};
+use tethermc::physics::params::Params;
 use tethermc::trace::CSV_HEADER;
 
 fn tethermc(dir: &Path, args: &[&str]) -> Output {
@@ -25,18 +23,7 @@ fn stderr(out: &Output) -> String {
 }
 
 fn metric_names() -> Vec<&'static str> {
-    let p = Params::nominal(Scenario::Stationkeeping);
-    let mut opts = SimOptions::for_scenario(Scenario::Stationkeeping);
-    opts.duration_s = 1.0;
-    let m: Metrics = simulate(
-        &p,
-        Scenario::Stationkeeping,
-        &opts,
-        &mut MemoryRecorder::default(),
-    )
-    .unwrap()
-    .metrics;
-    m.columns().into_iter().map(|(name, _)| name).collect()
+    Metrics::NAMES.to_vec()
 }
 
 #[test]

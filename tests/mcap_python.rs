@@ -1,36 +1,21 @@
 //! An independent reader: `scripts/check_mcap.py` (PyPI `mcap`, CRCs validated) decodes every
 //! message of traces written here, and its counts must equal what the Rust side wrote.
 //!
-//! The interpreter is `$TETHERMC_PYTHON` (set by `.ci/run`), else `.venv/bin/python`. Without
-//! either the test fails, unless `TETHERMC_SKIP_PYTHON=1` says to skip it.
+//! The interpreter comes from `python_env` (a `.venv` it creates on first use).
 
 mod common;
+mod python_env;
 
 use common::Case;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
+use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::Params;
 use tethermc::physics::recorder::EventKind;
 
-fn python() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("TETHERMC_PYTHON") {
-        return Some(p.into());
-    }
-    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-    venv.exists().then_some(venv)
-}
-
 fn check_with_python(case: &Case) {
-    let Some(python) = python() else {
-        if std::env::var("TETHERMC_SKIP_PYTHON").as_deref() == Ok("1") {
-            eprintln!("skipped: TETHERMC_SKIP_PYTHON=1");
-            return;
-        }
-        panic!(
-            "no Python with the `mcap` package: run `bash .ci/run` once (it creates .venv), or \
-             `python3 -m venv .venv && .venv/bin/pip install -r scripts/requirements.txt`, or set \
-             TETHERMC_PYTHON to an interpreter that has it; TETHERMC_SKIP_PYTHON=1 skips this test"
-        );
+    let Some(python) = python_env::python() else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("trace.mcap");
@@ -45,7 +30,7 @@ fn check_with_python(case: &Case) {
     assert!(out.status.success(), "check_mcap.py failed:\n{stderr}");
     let counts: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
 
-    let (mem, metrics) = case.memory();
+    let (mem, _) = case.memory();
     let kind_count = |f: fn(&EventKind) -> bool| mem.events.iter().filter(|e| f(&e.kind)).count();
     let mut kinds = serde_json::Map::new();
     for (name, n) in [
@@ -74,7 +59,7 @@ fn check_with_python(case: &Case) {
             "event_kinds": kinds,
             "chunks": counts["chunks"],
             "compression": ["zstd"],
-            "metadata": { "run": Params::table().len() + 6, "metrics": metrics.columns().len() },
+            "metadata": { "run": Params::table().len() + 6, "metrics": Metrics::NAMES.len() },
         })
     );
     assert!(counts["chunks"].as_u64().unwrap() >= 1);

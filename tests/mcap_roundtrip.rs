@@ -159,7 +159,6 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
         .collect();
     let mut expected: Vec<(&str, String)> = metrics
         .columns()
-        .into_iter()
         .map(|(name, v)| (name, v.map_or("null".into(), |v| v.to_string())))
         .collect();
     expected.sort_unstable();

@@ -225,7 +225,7 @@ fn format_metric(value: Option<f64>) -> String {
 
 fn metrics_table(m: &Metrics) -> String {
     let mut rows = vec![vec!["metric".to_string(), "value".into(), "unit".into()]];
-    rows.extend(m.columns().into_iter().map(|(name, value)| {
+    rows.extend(m.columns().map(|(name, value)| {
         vec![
             name.to_string(),
             format_metric(value),

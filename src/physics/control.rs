@@ -15,6 +15,7 @@ pub enum Phase {
     /// Phase III: l_ci = l_sk_i (1 - f_Ti - K theta_i) (Eq. 43).
     Transition,
     /// Station-keeping: l_ci = l_sk_i (1 - K theta_i) (Eq. 37).
+    #[serde(rename = "stationkeeping")]
     StationKeeping,
     /// Reels locked at constant lengths (validation runs only).
     Fixed,

@@ -5,6 +5,9 @@
 //! The dense output costs three extra right-hand-side evaluations per step, so it is built
 //! lazily: only for steps in which an event or a sample needs it.
 
+// The tableau keeps every digit Hairer publishes, beyond what an f64 holds.
+#![allow(clippy::excessive_precision)]
+
 /// Counters of the work done, for metrics and benchmarks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Stats {

@@ -38,35 +38,63 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// (name, value) of every metric, nulls as `None`, in column order.
-    pub fn columns(&self) -> Vec<(&'static str, Option<f64>)> {
-        vec![
-            ("decel_start_s", self.decel_start_s),
-            ("transition_start_s", self.transition_start_s),
-            ("transition_end_s", self.transition_end_s),
-            ("slack_events_1", Some(self.slack_events_1 as f64)),
-            ("slack_events_2", Some(self.slack_events_2 as f64)),
-            ("slack_time_1_s", Some(self.slack_time_1_s)),
-            ("slack_time_2_s", Some(self.slack_time_2_s)),
-            ("first_slack_s", self.first_slack_s),
-            ("max_slack_duration_s", Some(self.max_slack_duration_s)),
-            ("tension_min_1_n", Some(self.tension_min_1_n)),
-            ("tension_max_1_n", Some(self.tension_max_1_n)),
-            ("tension_min_2_n", Some(self.tension_min_2_n)),
-            ("tension_max_2_n", Some(self.tension_max_2_n)),
-            ("settling_time_s", self.settling_time_s),
-            ("residual_accel_peak_g", Some(self.residual_accel_peak_g)),
-            ("residual_accel_rms_g", Some(self.residual_accel_rms_g)),
-            ("final_theta_deg", Some(self.final_theta_deg)),
-            ("final_eps_m", Some(self.final_eps_m)),
-            (
-                "max_theta_after_transition_deg",
-                Some(self.max_theta_after_transition_deg),
-            ),
-            ("rhs_evals", Some(self.rhs_evals as f64)),
-            ("steps", Some(self.steps as f64)),
-            ("rejected_steps", Some(self.rejected_steps as f64)),
+    /// Every metric name, in column order (the field names).
+    pub const NAMES: [&'static str; 22] = [
+        "decel_start_s",
+        "transition_start_s",
+        "transition_end_s",
+        "slack_events_1",
+        "slack_events_2",
+        "slack_time_1_s",
+        "slack_time_2_s",
+        "first_slack_s",
+        "max_slack_duration_s",
+        "tension_min_1_n",
+        "tension_max_1_n",
+        "tension_min_2_n",
+        "tension_max_2_n",
+        "settling_time_s",
+        "residual_accel_peak_g",
+        "residual_accel_rms_g",
+        "final_theta_deg",
+        "final_eps_m",
+        "max_theta_after_transition_deg",
+        "rhs_evals",
+        "steps",
+        "rejected_steps",
+    ];
+
+    /// The values in the order of [`Metrics::NAMES`], nulls as `None`.
+    pub fn values(&self) -> [Option<f64>; 22] {
+        [
+            self.decel_start_s,
+            self.transition_start_s,
+            self.transition_end_s,
+            Some(self.slack_events_1 as f64),
+            Some(self.slack_events_2 as f64),
+            Some(self.slack_time_1_s),
+            Some(self.slack_time_2_s),
+            self.first_slack_s,
+            Some(self.max_slack_duration_s),
+            Some(self.tension_min_1_n),
+            Some(self.tension_max_1_n),
+            Some(self.tension_min_2_n),
+            Some(self.tension_max_2_n),
+            self.settling_time_s,
+            Some(self.residual_accel_peak_g),
+            Some(self.residual_accel_rms_g),
+            Some(self.final_theta_deg),
+            Some(self.final_eps_m),
+            Some(self.max_theta_after_transition_deg),
+            Some(self.rhs_evals as f64),
+            Some(self.steps as f64),
+            Some(self.rejected_steps as f64),
         ]
+    }
+
+    /// (name, value) of every metric, in column order.
+    pub fn columns(&self) -> impl Iterator<Item = (&'static str, Option<f64>)> {
+        Self::NAMES.into_iter().zip(self.values())
     }
 }
 
@@ -138,9 +166,9 @@ impl MetricsAccumulator {
 
     /// A state the run passed through (step ends, events, samples).
     pub fn observe(&mut self, t_s: f64, tension_n: [f64; 2], theta_deg: f64) {
-        for i in 0..2 {
-            self.tension_min_n[i] = self.tension_min_n[i].min(tension_n[i]);
-            self.tension_max_n[i] = self.tension_max_n[i].max(tension_n[i]);
+        for (i, t) in tension_n.into_iter().enumerate() {
+            self.tension_min_n[i] = self.tension_min_n[i].min(t);
+            self.tension_max_n[i] = self.tension_max_n[i].max(t);
         }
         if t_s >= self.theta_limit_from_s {
             self.max_theta_deg = self.max_theta_deg.max(theta_deg.abs());
@@ -228,6 +256,33 @@ impl MetricsAccumulator {
             rhs_evals: stats.rhs_evals,
             steps: stats.accepted_steps,
             rejected_steps: stats.rejected_steps,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_the_serialised_field_names_in_order() {
+        let m = MetricsAccumulator::new(0.0, 0.0).finish(1.0, 0.0, 0.0, Default::default());
+        let json = serde_json::to_value(&m).unwrap();
+        let keys: Vec<&str> = json
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(|k| k.as_str())
+            .collect();
+        let mut sorted_names = Metrics::NAMES.to_vec();
+        sorted_names.sort_unstable();
+        assert_eq!(keys, sorted_names, "serde_json sorts keys");
+        for (name, value) in m.columns() {
+            let j = &json[name];
+            match value {
+                Some(v) if v.is_finite() => assert_eq!(j.as_f64(), Some(v), "{name}"),
+                _ => assert!(j.is_null(), "{name}"),
+            }
         }
     }
 }

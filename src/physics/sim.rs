@@ -31,6 +31,24 @@ pub const EVENT_TIME_TOL_S: f64 = 1e-7;
 pub const ACCEL_SAMPLE_DT_S: f64 = 2.0;
 
 impl SimOptions {
+    /// Checks the options before anything is run or written.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |what: String| Err(SimError::Options(what));
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return bad(format!(
+                "duration {} s must be positive and finite",
+                self.duration_s
+            ));
+        }
+        if !(self.rtol > 0.0 && self.rtol < 1.0) {
+            return bad(format!("rtol = {} must be in (0, 1)", self.rtol));
+        }
+        if self.max_step_s.is_nan() || self.max_step_s <= 0.0 {
+            return bad(format!("max step = {} s must be positive", self.max_step_s));
+        }
+        Ok(())
+    }
+
     pub fn for_scenario(scenario: Scenario) -> Self {
         SimOptions {
             duration_s: scenario.nominal_duration_s(),
@@ -310,7 +328,7 @@ impl Run<'_> {
             None
         };
         self.acc.settle(t_hit, excess, crossing);
-        if !(ts.lc_m[0] > 0.0 && ts.lc_m[1] > 0.0) {
+        if ts.lc_m.iter().any(|&l| l.is_nan() || l <= 0.0) {
             return Err(SimError::Unphysical(format!(
                 "commanded lengths {:?} m are not positive at t = {t_hit:.3} s",
                 ts.lc_m
@@ -329,18 +347,7 @@ pub fn simulate_from(
     sensor: &mut dyn Sensor,
     rec: &mut dyn Recorder,
 ) -> Result<RunResult, SimError> {
-    if !(opts.duration_s > 0.0 && opts.duration_s.is_finite()) {
-        return Err(SimError::Options(format!(
-            "duration {} s must be positive and finite",
-            opts.duration_s
-        )));
-    }
-    if !(opts.rtol > 0.0 && opts.rtol < 1.0) || !(opts.max_step_s > 0.0) {
-        return Err(SimError::Options(format!(
-            "rtol = {} must be in (0, 1) and max step = {} s positive",
-            opts.rtol, opts.max_step_s
-        )));
-    }
+    opts.validate()?;
     let t0 = ic.t_s;
     let t_end = t0 + opts.duration_s;
     let l_short = {

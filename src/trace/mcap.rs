@@ -130,7 +130,6 @@ impl<W: Write + Seek> McapRecorder<W> {
         if let Some(m) = metrics {
             let metadata = m
                 .columns()
-                .into_iter()
                 .map(|(name, v)| (name.to_string(), v.map_or("null".into(), |v| v.to_string())))
                 .collect();
             self.writer.write_metadata(&Metadata {
