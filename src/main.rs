@@ -31,6 +31,8 @@ fn run() -> anyhow::Result<ExitCode> {
     match args.command {
         Command::Sim(a) => cli::sim::run(&a)?,
         Command::Params(a) => cli::params::run(&a)?,
+        Command::Query(a) => cli::query::run(&a)?,
+        Command::Failures(a) => cli::failures::run(&a)?,
     }
     Ok(ExitCode::SUCCESS)
 }

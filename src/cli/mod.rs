@@ -1,10 +1,13 @@
 //! Argument definitions and the subcommands of the `tethermc` binary. The library does the
 //! work; these modules parse, validate and print.
 
+pub mod failures;
 pub mod params;
+pub mod query;
 pub mod sim;
 mod table;
 
+use tethermc::campaign::table::TableError;
 use tethermc::physics::params::ParamError;
 use tethermc::physics::sim::SimError;
 
@@ -24,6 +27,10 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// List every parameter that `sim --set` accepts
     Params(params::ParamsArgs),
+    /// SQL over a campaign's tables `cases` and `summary`
+    Query(query::QueryArgs),
+    /// The failed cases of a campaign, worst first
+    Failures(failures::FailuresArgs),
 }
 
 /// A request that cannot be carried out as given (exit code 2).
@@ -39,6 +46,9 @@ pub enum UsageError {
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     let bad_input = err.chain().any(|cause| {
         cause.is::<UsageError>()
+            || cause
+                .downcast_ref::<TableError>()
+                .is_some_and(TableError::is_bad_input)
             || matches!(
                 cause.downcast_ref::<SimError>(),
                 Some(SimError::Params(_) | SimError::Options(_))

@@ -1,0 +1,539 @@
+//! The campaign tables. `cases.parquet` holds one row per case, streamed to disk one row group
+//! per [`CaseTableWriter::write`] call, so memory does not grow with the number of cases;
+//! `summary.parquet` holds the statistics of every input, metric, flag and status
+//! ([`write_summary`]). Both carry the caller's provenance (tool version, campaign, seed, ...)
+//! in their Parquet key-value metadata. [`open_tables`] and [`query`] put polars SQL over them.
+//!
+//! `cases` columns, in order: `case_id` (UInt64), one Float64 per input, one Float64 per
+//! metric ([`Metrics::NAMES`]), the Boolean flags ([`Flags::NAMES`]) and `failed`, then
+//! `status`, `error` (String) and `wall_ms` (Float64). Metrics and flags are null for error
+//! rows; NaN is written as null.
+
+use super::{CaseRow, Flags, Status};
+use crate::physics::metrics::Metrics;
+use polars::io::parquet::write::BatchedWriter;
+use polars::prelude::*;
+use polars::sql::SQLContext;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+pub const CASES_FILE: &str = "cases.parquet";
+pub const SUMMARY_FILE: &str = "summary.parquet";
+/// Where the shards of a sharded campaign put their case tables, relative to its directory.
+pub const SHARD_CASES_GLOB: &str = "shards/*/cases.parquet";
+
+/// z of the two-sided 95 % normal interval, Phi^-1(0.975).
+pub const WILSON_Z_95: f64 = 1.959963984540054;
+
+/// Every status, in the order of the summary's status rows.
+const STATUSES: [Status; 2] = [Status::Ok, Status::Error];
+
+/// A statistic of the summary's input and metric rows.
+#[derive(Clone, Copy)]
+enum Stat {
+    Mean,
+    /// Sample standard deviation (ddof = 1).
+    Std,
+    Min,
+    /// Linear interpolation between the closest ranks.
+    Quantile(f64),
+    Max,
+}
+
+impl Stat {
+    fn of(self, column: &str) -> Expr {
+        let c = col(column);
+        match self {
+            Stat::Mean => c.mean(),
+            Stat::Std => c.std(1),
+            Stat::Min => c.min(),
+            Stat::Quantile(q) => c.quantile(lit(q), QuantileMethod::Linear),
+            Stat::Max => c.max(),
+        }
+    }
+}
+
+/// The statistics columns of the summary, in order.
+const STATS: [(&str, Stat); 9] = [
+    ("mean", Stat::Mean),
+    ("std", Stat::Std),
+    ("min", Stat::Min),
+    ("p01", Stat::Quantile(0.01)),
+    ("p05", Stat::Quantile(0.05)),
+    ("p50", Stat::Quantile(0.5)),
+    ("p95", Stat::Quantile(0.95)),
+    ("p99", Stat::Quantile(0.99)),
+    ("max", Stat::Max),
+];
+
+/// What went wrong, and where. The underlying error is the `source`, which `{:#}` prints
+/// after the message.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error("{}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}", path.display())]
+    Polars { path: PathBuf, source: PolarsError },
+    #[error("{}: {what} not found", path.display())]
+    NotFound { path: PathBuf, what: &'static str },
+    #[error(
+        "SQL query `{sql}`{}",
+        summary_missing.as_ref().map_or(String::new(), |p| format!(
+            " ({} does not exist, so there is no table `summary`)",
+            p.display()
+        ))
+    )]
+    Query {
+        sql: String,
+        source: PolarsError,
+        summary_missing: Option<PathBuf>,
+    },
+}
+
+impl TableError {
+    /// The error is in what the user asked for (a missing directory or table, a bad query),
+    /// not in carrying it out.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, TableError::NotFound { .. } | TableError::Query { .. })
+    }
+}
+
+fn polars_at(path: &Path) -> impl FnOnce(PolarsError) -> TableError + '_ {
+    move |source| TableError::Polars {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {
+    move |source| TableError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The `cases` rows of `rows` (see the module doc for the columns). Fails when a row does not
+/// have one input per name.
+pub fn case_frame(rows: &[CaseRow], input_names: &[String]) -> PolarsResult<DataFrame> {
+    if let Some(r) = rows.iter().find(|r| r.inputs.len() != input_names.len()) {
+        polars_bail!(ShapeMismatch: "case {} has {} inputs, the table has {} ({:?})",
+            r.case_id, r.inputs.len(), input_names.len(), input_names);
+    }
+    let ok: Vec<bool> = rows.iter().map(|r| r.status == Status::Ok).collect();
+    let metrics: Vec<Option<[Option<f64>; Metrics::NAMES.len()]>> = rows
+        .iter()
+        .zip(&ok)
+        .map(|(r, &ok)| r.metrics.as_ref().filter(|_| ok).map(Metrics::values))
+        .collect();
+    let flags: Vec<Option<[bool; Flags::NAMES.len()]>> = rows
+        .iter()
+        .zip(&ok)
+        .map(|(r, &ok)| ok.then(|| r.flags.values()))
+        .collect();
+
+    let mut columns = vec![Column::new(
+        "case_id".into(),
+        rows.iter().map(|r| r.case_id).collect::<Vec<u64>>(),
+    )];
+    for (i, name) in input_names.iter().enumerate() {
+        columns.push(float_column(name, rows.iter().map(|r| Some(r.inputs[i]))));
+    }
+    for (j, name) in Metrics::NAMES.iter().enumerate() {
+        columns.push(float_column(
+            name,
+            metrics.iter().map(|m| m.and_then(|m| m[j])),
+        ));
+    }
+    for (j, name) in Flags::NAMES.iter().enumerate() {
+        let values: Vec<Option<bool>> = flags.iter().map(|f| f.map(|f| f[j])).collect();
+        columns.push(Column::new((*name).into(), values));
+    }
+    let failed: Vec<Option<bool>> = rows
+        .iter()
+        .zip(&ok)
+        .map(|(r, &ok)| ok.then(|| r.flags.failed()))
+        .collect();
+    columns.push(Column::new("failed".into(), failed));
+    let status: Vec<&str> = rows.iter().map(|r| r.status.name()).collect();
+    columns.push(Column::new("status".into(), status));
+    let error: Vec<Option<&str>> = rows.iter().map(|r| r.error.as_deref()).collect();
+    columns.push(Column::new("error".into(), error));
+    columns.push(float_column(
+        "wall_ms",
+        rows.iter().map(|r| Some(r.wall_ms)),
+    ));
+    DataFrame::new(rows.len(), columns)
+}
+
+/// A Float64 column, NaN written as null.
+fn float_column(name: &str, values: impl Iterator<Item = Option<f64>>) -> Column {
+    let values: Vec<Option<f64>> = values.map(|v| v.filter(|x| !x.is_nan())).collect();
+    Column::new(name.into(), values)
+}
+
+/// The input columns of a `cases` schema: those between `case_id` and the first metric.
+pub fn input_names(cases: &Schema) -> Vec<String> {
+    cases
+        .iter_names()
+        .skip(1)
+        .take_while(|n| n.as_str() != Metrics::NAMES[0])
+        .map(|n| n.to_string())
+        .collect()
+}
+
+fn parquet_writer(
+    path: &Path,
+    metadata: &[(String, String)],
+) -> Result<ParquetWriter<BufWriter<File>>, TableError> {
+    let file = File::create(path).map_err(io_at(path))?;
+    Ok(ParquetWriter::new(BufWriter::new(file))
+        .with_compression(ParquetCompression::Zstd(None))
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata.to_vec()))))
+}
+
+/// Writes `df` to a new Parquet file (zstd) with `metadata` as its key-value metadata.
+pub fn write_parquet(
+    df: &mut DataFrame,
+    path: &Path,
+    metadata: &[(String, String)],
+) -> Result<(), TableError> {
+    parquet_writer(path, metadata)?
+        .finish(df)
+        .map_err(polars_at(path))?;
+    Ok(())
+}
+
+/// Streams case rows to one Parquet file, one row group per [`write`](Self::write).
+pub struct CaseTableWriter {
+    path: PathBuf,
+    input_names: Vec<String>,
+    writer: BatchedWriter<BufWriter<File>>,
+    rows: u64,
+}
+
+impl CaseTableWriter {
+    /// Creates (or truncates) `path`; `metadata` goes into the file's key-value metadata.
+    pub fn create(
+        path: &Path,
+        input_names: &[String],
+        metadata: &[(String, String)],
+    ) -> Result<Self, TableError> {
+        let schema = case_frame(&[], input_names)
+            .map_err(polars_at(path))?
+            .schema()
+            .as_ref()
+            .clone();
+        let writer = parquet_writer(path, metadata)?
+            .batched(&schema)
+            .map_err(polars_at(path))?;
+        Ok(CaseTableWriter {
+            path: path.to_path_buf(),
+            input_names: input_names.to_vec(),
+            writer,
+            rows: 0,
+        })
+    }
+
+    /// Appends `rows` as one row group (nothing for an empty slice).
+    pub fn write(&mut self, rows: &[CaseRow]) -> Result<(), TableError> {
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let df = case_frame(rows, &self.input_names).map_err(polars_at(&self.path))?;
+        self.writer
+            .write_batch(&df)
+            .map_err(polars_at(&self.path))?;
+        self.rows += rows.len() as u64;
+        Ok(())
+    }
+
+    /// Writes the footer; returns the number of rows written.
+    pub fn finish(self) -> Result<u64, TableError> {
+        self.writer.finish().map_err(polars_at(&self.path))?;
+        Ok(self.rows)
+    }
+}
+
+/// The 95 % Wilson score interval of a proportion, `None` without trials.
+pub fn wilson_interval(successes: u64, trials: u64) -> Option<(f64, f64)> {
+    if trials == 0 {
+        return None;
+    }
+    let n = trials as f64;
+    let p = successes as f64 / n;
+    let z2 = WILSON_Z_95 * WILSON_Z_95;
+    let denominator = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denominator;
+    let half = WILSON_Z_95 / denominator * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    // Exact at the ends, where rounding would leave 1e-17 from 0 or 1.
+    let low = if successes == 0 { 0.0 } else { centre - half };
+    let high = if successes == trials {
+        1.0
+    } else {
+        centre + half
+    };
+    Some((low, high))
+}
+
+/// The rows of `summary.parquet`, column by column.
+#[derive(Default)]
+struct SummaryRows {
+    kind: Vec<&'static str>,
+    name: Vec<String>,
+    count: Vec<u64>,
+    stats: Vec<[Option<f64>; STATS.len()]>,
+    failures: Vec<Option<u64>>,
+    /// (successes, trials) of the row's proportion.
+    proportion: Vec<Option<(u64, u64)>>,
+}
+
+impl SummaryRows {
+    fn push(
+        &mut self,
+        kind: &'static str,
+        name: &str,
+        count: u64,
+        stats: [Option<f64>; STATS.len()],
+        failures: Option<u64>,
+        proportion: Option<(u64, u64)>,
+    ) {
+        self.kind.push(kind);
+        self.name.push(name.to_string());
+        self.count.push(count);
+        self.stats.push(stats);
+        self.failures.push(failures);
+        self.proportion.push(proportion);
+    }
+
+    fn into_frame(self) -> PolarsResult<DataFrame> {
+        let height = self.kind.len();
+        let mut columns = vec![
+            Column::new("kind".into(), self.kind),
+            Column::new("name".into(), self.name),
+            Column::new("count".into(), self.count),
+        ];
+        for (i, (stat, _)) in STATS.iter().enumerate() {
+            let values: Vec<Option<f64>> = self.stats.iter().map(|s| s[i]).collect();
+            columns.push(Column::new((*stat).into(), values));
+        }
+        columns.push(Column::new("failures".into(), self.failures));
+        let probability: Vec<Option<f64>> = self
+            .proportion
+            .iter()
+            .map(|p| p.filter(|&(_, n)| n > 0).map(|(k, n)| k as f64 / n as f64))
+            .collect();
+        let wilson: Vec<Option<(f64, f64)>> = self
+            .proportion
+            .iter()
+            .map(|p| p.and_then(|(k, n)| wilson_interval(k, n)))
+            .collect();
+        columns.push(Column::new("probability".into(), probability));
+        let low: Vec<Option<f64>> = wilson.iter().map(|w| w.map(|w| w.0)).collect();
+        let high: Vec<Option<f64>> = wilson.iter().map(|w| w.map(|w| w.1)).collect();
+        columns.push(Column::new("wilson_low".into(), low));
+        columns.push(Column::new("wilson_high".into(), high));
+        DataFrame::new(height, columns)
+    }
+}
+
+/// The summary of a `cases` table, in one pass over it. Rows, in order:
+/// - kind `input` (each input) and `metric` (each metric): `count` non-null values and
+///   [`STATS`];
+/// - kind `flag` (each flag, then `failed`): `count` cases evaluated (status ok), `failures`
+///   the cases where it is raised, `probability` = failures / count and its Wilson interval;
+/// - kind `status` (each status): `count` cases with it, `probability` = count / all cases and
+///   its Wilson interval.
+fn summarize(cases: LazyFrame, inputs: &[String]) -> PolarsResult<DataFrame> {
+    // The aliases of the one-row aggregate: column, unit separator, statistic.
+    let key = |name: &str, stat: &str| format!("{name}\u{1f}{stat}");
+    let values: Vec<(&'static str, &str)> = inputs
+        .iter()
+        .map(|n| ("input", n.as_str()))
+        .chain(Metrics::NAMES.iter().map(|n| ("metric", *n)))
+        .collect();
+    let flags: Vec<&str> = Flags::NAMES.iter().copied().chain(["failed"]).collect();
+
+    let mut exprs = vec![len().alias("\u{1f}cases")];
+    for &(_, name) in &values {
+        exprs.push(col(name).count().alias(key(name, "count")));
+        for (stat, s) in STATS {
+            exprs.push(s.of(name).alias(key(name, stat)));
+        }
+    }
+    for &name in &flags {
+        exprs.push(col(name).count().alias(key(name, "count")));
+        exprs.push(col(name).sum().alias(key(name, "failures")));
+    }
+    for s in STATUSES {
+        let e = col("status").eq(lit(s.name())).sum();
+        exprs.push(e.alias(key(s.name(), "status")));
+    }
+    let one = cases.select(exprs).collect()?;
+    let get = |k: &str| -> PolarsResult<Option<f64>> {
+        let c = one.column(k)?.cast(&DataType::Float64)?;
+        Ok(c.f64()?.get(0))
+    };
+    let get_count = |k: &str| -> PolarsResult<u64> { Ok(get(k)?.unwrap_or(0.0) as u64) };
+
+    let mut rows = SummaryRows::default();
+    for (kind, name) in values {
+        let mut stats = [None; STATS.len()];
+        for (s, (stat, _)) in stats.iter_mut().zip(STATS) {
+            *s = get(&key(name, stat))?;
+        }
+        rows.push(
+            kind,
+            name,
+            get_count(&key(name, "count"))?,
+            stats,
+            None,
+            None,
+        );
+    }
+    for name in flags {
+        let count = get_count(&key(name, "count"))?;
+        let failures = get_count(&key(name, "failures"))?;
+        let stats = [None; STATS.len()];
+        rows.push(
+            "flag",
+            name,
+            count,
+            stats,
+            Some(failures),
+            Some((failures, count)),
+        );
+    }
+    let cases = get_count("\u{1f}cases")?;
+    for s in STATUSES {
+        let count = get_count(&key(s.name(), "status"))?;
+        let stats = [None; STATS.len()];
+        rows.push("status", s.name(), count, stats, None, Some((count, cases)));
+    }
+    rows.into_frame()
+}
+
+/// Reads `cases` (lazily, one pass), writes its summary to `summary` with `metadata` and
+/// returns it. See [`summarize`] for the rows; columns: `kind`, `name`, `count` (UInt64),
+/// `mean`, `std`, `min`, `p01`, `p05`, `p50`, `p95`, `p99`, `max` (Float64), `failures`
+/// (UInt64), `probability`, `wilson_low`, `wilson_high` (Float64), null where not applicable.
+pub fn write_summary(
+    cases: &Path,
+    summary: &Path,
+    metadata: &[(String, String)],
+) -> Result<DataFrame, TableError> {
+    let (lf, schema) = scan(cases, false)?;
+    let mut df = summarize(lf, &input_names(&schema)).map_err(polars_at(cases))?;
+    write_parquet(&mut df, summary, metadata)?;
+    Ok(df)
+}
+
+/// A lazy scan of `path` (a glob when `glob`), with its schema, which reading the footer
+/// checks.
+fn scan(path: &Path, glob: bool) -> Result<(LazyFrame, SchemaRef), TableError> {
+    let args = ScanArgsParquet {
+        glob,
+        ..Default::default()
+    };
+    let mut lf = LazyFrame::scan_parquet(PlRefPath::new(path.to_string_lossy()), args)
+        .map_err(polars_at(path))?;
+    let schema = lf.collect_schema().map_err(polars_at(path))?;
+    Ok((lf, schema))
+}
+
+/// The tables of a campaign directory.
+pub struct Tables {
+    dir: PathBuf,
+    /// `DIR/cases.parquet`, or all of `DIR/shards/*/cases.parquet` when that is missing.
+    pub cases: LazyFrame,
+    /// The input columns of `cases`.
+    pub inputs: Vec<String>,
+    /// `DIR/summary.parquet`, when it exists.
+    pub summary: Option<LazyFrame>,
+}
+
+/// Opens the tables of the campaign in `dir` (reading their footers only).
+pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
+    if !dir.is_dir() {
+        return Err(TableError::NotFound {
+            path: dir.to_path_buf(),
+            what: "campaign directory",
+        });
+    }
+    let single = dir.join(CASES_FILE);
+    let sharded = std::fs::read_dir(dir.join("shards"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .any(|shard| shard.path().join(CASES_FILE).is_file());
+    let (cases, schema) = if single.is_file() {
+        scan(&single, false)?
+    } else if sharded {
+        scan(&dir.join(SHARD_CASES_GLOB), true)?
+    } else {
+        return Err(TableError::NotFound {
+            path: single,
+            what: "case table (nor any shards/*/cases.parquet)",
+        });
+    };
+    let summary_file = dir.join(SUMMARY_FILE);
+    let summary = if summary_file.is_file() {
+        Some(scan(&summary_file, false)?.0)
+    } else {
+        None
+    };
+    Ok(Tables {
+        dir: dir.to_path_buf(),
+        cases,
+        inputs: input_names(&schema),
+        summary,
+    })
+}
+
+impl Tables {
+    /// Runs a polars SQL query over the tables `cases` and `summary`.
+    pub fn query(&self, sql: &str) -> Result<DataFrame, TableError> {
+        let mut ctx = SQLContext::new();
+        ctx.register("cases", self.cases.clone());
+        if let Some(summary) = &self.summary {
+            ctx.register("summary", summary.clone());
+        }
+        ctx.execute(sql)
+            .and_then(LazyFrame::collect)
+            .map_err(|source| TableError::Query {
+                sql: sql.to_string(),
+                source,
+                summary_missing: self.summary.is_none().then(|| self.dir.join(SUMMARY_FILE)),
+            })
+    }
+}
+
+/// [`open_tables`] then [`Tables::query`].
+pub fn query(dir: &Path, sql: &str) -> Result<DataFrame, TableError> {
+    open_tables(dir)?.query(sql)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval_matches_the_textbook_values() {
+        for (k, n, low, high) in [(0, 10, 0.0, 0.2775), (5, 10, 0.2366, 0.7634)] {
+            let (l, h) = wilson_interval(k, n).unwrap();
+            assert!(
+                (l - low).abs() < 5e-5 && (h - high).abs() < 5e-5,
+                "{k}/{n}: [{l}, {h}]"
+            );
+        }
+        let (l, h) = wilson_interval(10, 10).unwrap();
+        assert!(
+            (l - (1.0 - 0.2775)).abs() < 5e-5 && h == 1.0,
+            "10/10: [{l}, {h}]"
+        );
+        assert_eq!(wilson_interval(0, 0), None);
+    }
+}

@@ -1,0 +1,275 @@
+//! `tethermc failures`: the failed cases of a campaign (an error, or any flag raised), worst
+//! first, with their flags, the inputs that stand out and the trace path when one exists.
+//!
+//! Worst first means: error rows first, then the most flags raised, then the largest
+//! `residual_accel_rms_g` (nulls last), then the lowest case id.
+
+use super::table;
+use polars::prelude::*;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use tethermc::campaign::table::open_tables;
+use tethermc::campaign::{Flags, Status};
+
+/// How many inputs a case shows as standing out.
+const STANDOUT_INPUTS: usize = 3;
+const RANK_METRIC: &str = "residual_accel_rms_g";
+
+#[derive(Debug, clap::Args)]
+pub struct FailuresArgs {
+    /// The campaign directory (cases.parquet, traces/)
+    dir: PathBuf,
+    /// Shows at most N cases
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    limit: u32,
+    /// How to print them
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Format {
+    Table,
+    /// One JSON array of {case_id, status, error, flags, residual_accel_rms_g, inputs, trace}
+    Json,
+}
+
+/// An input of a case, in units of the input's spread over the campaign.
+struct Standout {
+    name: String,
+    value: f64,
+    z: f64,
+}
+
+/// One failed case.
+struct Failure {
+    case_id: u64,
+    status: String,
+    error: Option<String>,
+    /// The names of the flags raised.
+    flags: Vec<&'static str>,
+    rank_metric: Option<f64>,
+    standouts: Vec<Standout>,
+    trace: Option<PathBuf>,
+}
+
+pub fn run(args: &FailuresArgs) -> anyhow::Result<()> {
+    let tables = open_tables(&args.dir)?;
+    let is_error = col("status").eq(lit(Status::Error.name()));
+    let is_failed = is_error.clone().or(col("failed").fill_null(lit(false)));
+
+    // One pass for the counts and the mean and spread of each input, one for the worst cases.
+    let mut totals = vec![
+        len().alias("cases"),
+        is_failed.clone().sum().alias("failed"),
+    ];
+    for name in &tables.inputs {
+        totals.push(col(name).mean().alias(format!("{name}\u{1f}mean")));
+        totals.push(col(name).std(1).alias(format!("{name}\u{1f}std")));
+    }
+    let totals = tables.cases.clone().select(totals).collect()?;
+    let scalar = |name: &str| -> PolarsResult<Option<f64>> {
+        Ok(totals.column(name)?.cast(&DataType::Float64)?.f64()?.get(0))
+    };
+    let spread: Vec<(Option<f64>, Option<f64>)> = tables
+        .inputs
+        .iter()
+        .map(|n| {
+            Ok((
+                scalar(&format!("{n}\u{1f}mean"))?,
+                scalar(&format!("{n}\u{1f}std"))?,
+            ))
+        })
+        .collect::<PolarsResult<_>>()?;
+
+    let flags_raised = Flags::NAMES
+        .iter()
+        .map(|f| col(*f).fill_null(lit(false)).cast(DataType::UInt32))
+        .reduce(|a, b| a + b)
+        .expect("there are flags");
+    let worst = tables
+        .cases
+        .clone()
+        .filter(is_failed)
+        .sort_by_exprs(
+            [is_error, flags_raised, col(RANK_METRIC), col("case_id")],
+            SortMultipleOptions::default()
+                .with_order_descending_multi([true, true, true, false])
+                .with_nulls_last(true),
+        )
+        .limit(args.limit)
+        .collect()?;
+
+    let failures = failures(&worst, &tables.inputs, &spread, &args.dir)?;
+    let cases = scalar("cases")?.unwrap_or(0.0);
+    let failed = scalar("failed")?.unwrap_or(0.0);
+    match args.format {
+        Format::Json => println!("{}", to_json(&failures)),
+        Format::Table if failures.is_empty() => println!("no failed cases among {cases}"),
+        Format::Table => {
+            println!(
+                "{failed} of {cases} cases failed; the worst {} (errors, then most flags, then \
+                 largest {RANK_METRIC}):",
+                failures.len()
+            );
+            print!("{}", to_table(&failures));
+        }
+    }
+    Ok(())
+}
+
+/// The failures of the rows of `worst`, with the inputs farthest from their campaign mean in
+/// standard deviations (inputs without spread never stand out).
+fn failures(
+    worst: &DataFrame,
+    inputs: &[String],
+    spread: &[(Option<f64>, Option<f64>)],
+    dir: &Path,
+) -> PolarsResult<Vec<Failure>> {
+    let floats = |name: &str| -> PolarsResult<Vec<Option<f64>>> {
+        Ok(worst.column(name)?.f64()?.iter().collect())
+    };
+    let strings = |name: &str| -> PolarsResult<Vec<Option<String>>> {
+        Ok(worst
+            .column(name)?
+            .str()?
+            .iter()
+            .map(|s| s.map(str::to_string))
+            .collect())
+    };
+    let case_ids: Vec<u64> = worst.column("case_id")?.u64()?.iter().flatten().collect();
+    let status = strings("status")?;
+    let error = strings("error")?;
+    let rank_metric = floats(RANK_METRIC)?;
+    let flags: Vec<Vec<Option<bool>>> = Flags::NAMES
+        .iter()
+        .map(|f| Ok(worst.column(f)?.bool()?.iter().collect()))
+        .collect::<PolarsResult<_>>()?;
+    let input_values: Vec<Vec<Option<f64>>> = inputs
+        .iter()
+        .map(|n| floats(n))
+        .collect::<PolarsResult<_>>()?;
+
+    Ok((0..worst.height())
+        .map(|i| {
+            let mut standouts: Vec<Standout> = inputs
+                .iter()
+                .zip(spread)
+                .zip(&input_values)
+                .filter_map(|((name, &(mean, std)), values)| {
+                    let (value, mean, std) = (values[i]?, mean?, std?);
+                    (std > 0.0).then(|| Standout {
+                        name: name.clone(),
+                        value,
+                        z: (value - mean) / std,
+                    })
+                })
+                .collect();
+            standouts.sort_by(|a, b| b.z.abs().total_cmp(&a.z.abs()));
+            standouts.truncate(STANDOUT_INPUTS);
+            let trace = dir
+                .join("traces")
+                .join(format!("case-{:06}.mcap", case_ids[i]));
+            Failure {
+                case_id: case_ids[i],
+                status: status[i].clone().unwrap_or_default(),
+                error: error[i].clone(),
+                flags: Flags::NAMES
+                    .iter()
+                    .zip(&flags)
+                    .filter(|(_, raised)| raised[i] == Some(true))
+                    .map(|(name, _)| *name)
+                    .collect(),
+                rank_metric: rank_metric[i],
+                standouts,
+                trace: trace.is_file().then_some(trace),
+            }
+        })
+        .collect())
+}
+
+/// Four significant digits, scientific notation below 1e-3 and from 1e6.
+fn short(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn to_table(failures: &[Failure]) -> String {
+    let mut rows = vec![[
+        "case",
+        "status",
+        "flags / error",
+        RANK_METRIC,
+        "inputs that stand out",
+        "trace",
+    ]
+    .map(String::from)
+    .to_vec()];
+    for f in failures {
+        let what = match &f.error {
+            Some(e) => e.clone(),
+            None => f
+                .flags
+                .iter()
+                .map(|n| n.trim_start_matches("flag_"))
+                .collect::<Vec<_>>()
+                .join(","),
+        };
+        let standouts: Vec<String> = f
+            .standouts
+            .iter()
+            .map(|s| format!("{}={} (z={:+.1})", s.name, short(s.value), s.z))
+            .collect();
+        rows.push(vec![
+            f.case_id.to_string(),
+            f.status.clone(),
+            what,
+            f.rank_metric.map_or("-".into(), short),
+            standouts.join("  "),
+            f.trace
+                .as_ref()
+                .map_or("-".into(), |p| p.display().to_string()),
+        ]);
+    }
+    table::aligned(&rows, &[true, false, false, true, false, false])
+}
+
+fn to_json(failures: &[Failure]) -> serde_json::Value {
+    failures
+        .iter()
+        .map(|f| {
+            json!({
+                "case_id": f.case_id,
+                "status": f.status,
+                "error": f.error,
+                "flags": f.flags,
+                RANK_METRIC: f.rank_metric,
+                "inputs": f.standouts.iter().map(|s| json!({
+                    "name": s.name, "value": s.value, "z": s.z,
+                })).collect::<Vec<_>>(),
+                "trace": f.trace,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_show_four_significant_digits() {
+        assert_eq!(short(90000.0), "90000");
+        assert_eq!(short(1.5), "1.500");
+        assert_eq!(short(-0.012345), "-0.01235");
+        assert_eq!(short(2.5e-9), "2.500e-9");
+        assert_eq!(short(0.0), "0");
+    }
+}

@@ -1,0 +1,142 @@
+//! `tethermc query`: polars SQL over a campaign's tables `cases` and `summary`, printed as a
+//! table, CSV or JSON, or written to a Parquet file.
+
+use polars::prelude::{AnyValue, DataFrame, PolarsResult};
+use serde_json::Value;
+use std::io::Write;
+use std::path::PathBuf;
+use tethermc::campaign::table;
+
+#[derive(Debug, clap::Args)]
+pub struct QueryArgs {
+    /// The campaign directory (cases.parquet, summary.parquet)
+    dir: PathBuf,
+    /// The query, e.g. "SELECT count(*) FROM cases WHERE failed"
+    sql: String,
+    /// How to print the result; a table shows up to 50 rows (POLARS_FMT_MAX_ROWS), every
+    /// column (POLARS_FMT_MAX_COLS) and does not wrap (POLARS_TABLE_WIDTH)
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Writes the result to this Parquet file instead of printing it
+    #[arg(long, value_name = "FILE.parquet", conflicts_with = "format")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Format {
+    Table,
+    Csv,
+    /// One JSON array of row objects
+    Json,
+}
+
+pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
+    let mut df = table::query(&args.dir, &args.sql)?;
+    if let Some(out) = &args.out {
+        let metadata = [
+            ("tethermc_version", env!("CARGO_PKG_VERSION")),
+            ("source", &args.dir.display().to_string()),
+            ("query", &args.sql),
+        ]
+        .map(|(k, v)| (k.to_string(), v.to_string()));
+        table::write_parquet(&mut df, out, &metadata)?;
+        eprintln!("{} rows written to {}", df.height(), out.display());
+        return Ok(());
+    }
+    let mut stdout = std::io::stdout().lock();
+    match args.format {
+        Format::Table => {
+            let defaults = [
+                ("POLARS_FMT_MAX_ROWS", "50"),
+                ("POLARS_FMT_MAX_COLS", "-1"),
+                // Columns at their natural width rather than squeezed into the terminal.
+                ("POLARS_TABLE_WIDTH", "65535"),
+            ];
+            for (var, value) in defaults {
+                if std::env::var_os(var).is_none() {
+                    std::env::set_var(var, value);
+                }
+            }
+            writeln!(stdout, "{df}")?;
+        }
+        Format::Csv => write_csv(&df, &mut stdout)?,
+        Format::Json => write_json(&df, &mut stdout)?,
+    }
+    Ok(())
+}
+
+/// A cell as JSON: numbers, booleans, strings and nulls as such (NaN as null), anything else
+/// (dates, lists) as its polars text.
+fn json_value(value: AnyValue) -> Value {
+    match value {
+        AnyValue::Null => Value::Null,
+        AnyValue::Boolean(b) => b.into(),
+        AnyValue::String(s) => s.into(),
+        AnyValue::StringOwned(s) => s.as_str().into(),
+        AnyValue::UInt8(x) => x.into(),
+        AnyValue::UInt16(x) => x.into(),
+        AnyValue::UInt32(x) => x.into(),
+        AnyValue::UInt64(x) => x.into(),
+        AnyValue::Int8(x) => x.into(),
+        AnyValue::Int16(x) => x.into(),
+        AnyValue::Int32(x) => x.into(),
+        AnyValue::Int64(x) => x.into(),
+        AnyValue::Float32(x) => f64::from(x).into(),
+        AnyValue::Float64(x) => x.into(),
+        other => other.to_string().into(),
+    }
+}
+
+/// The cells of row `i`, in column order.
+fn row(df: &DataFrame, i: usize) -> PolarsResult<Vec<Value>> {
+    df.columns()
+        .iter()
+        .map(|c| Ok(json_value(c.get(i)?)))
+        .collect()
+}
+
+/// One JSON array of `{column: value}` objects, keys in column order.
+fn write_json(df: &DataFrame, out: &mut impl Write) -> anyhow::Result<()> {
+    let keys: Vec<String> = df
+        .columns()
+        .iter()
+        .map(|c| Value::from(c.name().as_str()).to_string())
+        .collect();
+    write!(out, "[")?;
+    for i in 0..df.height() {
+        let fields: Vec<String> = keys
+            .iter()
+            .zip(row(df, i)?)
+            .map(|(k, v)| format!("{k}:{v}"))
+            .collect();
+        let comma = if i > 0 { "," } else { "" };
+        write!(out, "{comma}{{{}}}", fields.join(","))?;
+    }
+    writeln!(out, "]")?;
+    Ok(())
+}
+
+/// RFC 4180 CSV with a header: nulls empty, fields with a comma, quote or line break quoted.
+fn write_csv(df: &DataFrame, out: &mut impl Write) -> anyhow::Result<()> {
+    let field = |text: &str| {
+        if text.contains([',', '"', '\n', '\r']) {
+            format!("\"{}\"", text.replace('"', "\"\""))
+        } else {
+            text.to_string()
+        }
+    };
+    let header: Vec<String> = df.columns().iter().map(|c| field(c.name())).collect();
+    writeln!(out, "{}", header.join(","))?;
+    for i in 0..df.height() {
+        let fields: Vec<String> = row(df, i)?
+            .iter()
+            .map(|v| match v {
+                Value::Null => String::new(),
+                Value::String(s) => field(s),
+                other => field(&other.to_string()),
+            })
+            .collect();
+        writeln!(out, "{}", fields.join(","))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,646 @@
+//! The campaign tables: rows written in batches read back unchanged (columns, types, nulls,
+//! provenance), the summary agrees with statistics computed here, SQL works over both, the
+//! pyarrow reader agrees, and the `query` and `failures` subcommands print what the tables say.
+
+mod python_env;
+
+use polars::prelude::*;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use tethermc::campaign::table::{
+    self, case_frame, open_tables, wilson_interval, CaseTableWriter, CASES_FILE, SUMMARY_FILE,
+};
+use tethermc::campaign::{CaseRow, Flags, Status};
+use tethermc::physics::metrics::Metrics;
+
+const INPUTS: [&str; 2] = ["m1_kg", "reel_speed_m_s"];
+
+fn metadata() -> Vec<(String, String)> {
+    [
+        ("tethermc_version", "0.1.0"),
+        ("campaign", "table-test"),
+        ("campaign_hash", "0123abcd"),
+        ("seed", "42"),
+        ("created", "2026-12-01T00:00:00Z"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .to_vec()
+}
+
+fn input_names() -> Vec<String> {
+    INPUTS.map(String::from).to_vec()
+}
+
+fn metrics(rms_g: f64) -> Metrics {
+    Metrics {
+        decel_start_s: Some(5000.0),
+        transition_start_s: Some(9000.0),
+        transition_end_s: Some(9500.0),
+        slack_events_1: 1,
+        slack_events_2: 0,
+        slack_time_1_s: 12.5,
+        slack_time_2_s: 0.0,
+        first_slack_s: Some(100.0),
+        max_slack_duration_s: 12.5,
+        tension_min_1_n: 0.0,
+        tension_max_1_n: 3.5,
+        tension_min_2_n: 0.2,
+        tension_max_2_n: 2.0,
+        settling_time_s: Some(12000.0),
+        residual_accel_peak_g: 2.0 * rms_g,
+        residual_accel_rms_g: rms_g,
+        final_theta_deg: 0.1,
+        final_eps_m: 0.01,
+        max_theta_after_transition_deg: 1.0,
+        rhs_evals: 1000,
+        steps: 80,
+        rejected_steps: 3,
+    }
+}
+
+/// Six cases: 0 fine, 1 and 5 micro-g, 2 slack and libration, 3 an error, 4 fine with a null
+/// settling time and a NaN metric.
+fn rows() -> Vec<CaseRow> {
+    let inputs = [
+        [90000.0, 0.5],
+        [91000.0, 0.6],
+        [89000.0, 2.0],
+        [90500.0, 0.55],
+        [99000.0, 0.45],
+        [90200.0, 0.5],
+    ];
+    let rms = [1e-8, 5e-8, 2e-8, f64::NAN, 3e-8, 9e-8];
+    inputs
+        .iter()
+        .zip(rms)
+        .enumerate()
+        .map(|(i, (inputs, rms))| {
+            let error = i == 3;
+            let mut m = metrics(rms);
+            if i == 4 {
+                m.settling_time_s = None;
+                m.final_eps_m = f64::NAN;
+            }
+            CaseRow {
+                case_id: i as u64,
+                inputs: inputs.to_vec(),
+                metrics: (!error).then_some(m),
+                flags: Flags {
+                    flag_microg: i == 1 || i == 5,
+                    flag_slack: i == 2,
+                    flag_libration: i == 2,
+                    ..Flags::default()
+                },
+                status: if error { Status::Error } else { Status::Ok },
+                error: error.then(|| "diverged at t = 812.5 s".to_string()),
+                wall_ms: 10.0 + i as f64,
+            }
+        })
+        .collect()
+}
+
+/// A campaign directory with cases.parquet (written in two batches) and summary.parquet.
+fn campaign_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = rows();
+    write_cases(&dir.path().join(CASES_FILE), &rows);
+    table::write_summary(
+        &dir.path().join(CASES_FILE),
+        &dir.path().join(SUMMARY_FILE),
+        &metadata(),
+    )
+    .unwrap();
+    dir
+}
+
+fn write_cases(path: &Path, rows: &[CaseRow]) {
+    let mut w = CaseTableWriter::create(path, &input_names(), &metadata()).unwrap();
+    for batch in rows.chunks(4) {
+        w.write(batch).unwrap();
+    }
+    assert_eq!(w.finish().unwrap(), rows.len() as u64);
+}
+
+fn read(path: &Path) -> DataFrame {
+    ParquetReader::new(File::open(path).unwrap())
+        .finish()
+        .unwrap()
+}
+
+fn expected_columns() -> Vec<String> {
+    let mut names = vec!["case_id".to_string()];
+    names.extend(input_names());
+    names.extend(Metrics::NAMES.map(String::from));
+    names.extend(Flags::NAMES.map(String::from));
+    names.extend(["failed", "status", "error", "wall_ms"].map(String::from));
+    names
+}
+
+#[test]
+fn cases_read_back_unchanged_with_types_nulls_and_provenance() {
+    let dir = campaign_dir();
+    let path = dir.path().join(CASES_FILE);
+    let df = read(&path);
+    assert_eq!(df.height(), 6);
+    let names: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    assert_eq!(names, expected_columns());
+    for c in df.columns() {
+        let want = match c.name().as_str() {
+            "case_id" => DataType::UInt64,
+            "status" | "error" => DataType::String,
+            n if Flags::NAMES.contains(&n) || n == "failed" => DataType::Boolean,
+            _ => DataType::Float64,
+        };
+        assert_eq!(c.dtype(), &want, "{}", c.name());
+    }
+    assert!(df.equals_missing(&case_frame(&rows(), &input_names()).unwrap()));
+
+    // Nulls: the error row has no metrics and no flags; NaN became null.
+    let f64_at = |col: &str, i: usize| df.column(col).unwrap().f64().unwrap().get(i);
+    let bool_at = |col: &str, i: usize| df.column(col).unwrap().bool().unwrap().get(i);
+    assert_eq!(f64_at("residual_accel_rms_g", 1), Some(5e-8));
+    assert_eq!(f64_at("m1_kg", 3), Some(90500.0));
+    for m in Metrics::NAMES {
+        assert_eq!(f64_at(m, 3), None, "{m}");
+    }
+    assert_eq!(
+        (bool_at("flag_microg", 3), bool_at("failed", 3)),
+        (None, None)
+    );
+    assert_eq!(f64_at("settling_time_s", 4), None);
+    assert_eq!(f64_at("final_eps_m", 4), None);
+    assert_eq!(f64_at("final_eps_m", 0), Some(0.01));
+    assert_eq!(
+        (bool_at("flag_microg", 1), bool_at("failed", 1)),
+        (Some(true), Some(true))
+    );
+    assert_eq!(
+        (bool_at("flag_slack", 1), bool_at("failed", 0)),
+        (Some(false), Some(false))
+    );
+    let error = df.column("error").unwrap().str().unwrap();
+    assert_eq!(
+        (error.get(3), error.get(0)),
+        (Some("diverged at t = 812.5 s"), None)
+    );
+
+    // One row group per write call; the provenance in the key-value metadata.
+    let mut reader = ParquetReader::new(File::open(&path).unwrap());
+    let md = reader.get_metadata().unwrap();
+    assert_eq!(md.row_groups.len(), 2);
+    let kv = md.key_value_metadata().as_ref().unwrap();
+    for (k, v) in metadata() {
+        let found = kv.iter().find(|e| e.key == k).map(|e| e.value.as_deref());
+        assert_eq!(found, Some(Some(v.as_str())), "{k}");
+    }
+}
+
+/// Sample statistics of the non-null values: mean, std (n - 1), min, p01, p05, p50, p95, p99,
+/// max, quantiles by linear interpolation between closest ranks.
+fn stats_here(values: &[Option<f64>]) -> [f64; 9] {
+    let mut x: Vec<f64> = values.iter().flatten().copied().collect();
+    x.sort_by(f64::total_cmp);
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let std = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let q = |p: f64| {
+        let h = (n - 1.0) * p;
+        let lo = h.floor() as usize;
+        let hi = (lo + 1).min(x.len() - 1);
+        x[lo] + (h - lo as f64) * (x[hi] - x[lo])
+    };
+    [
+        mean,
+        std,
+        x[0],
+        q(0.01),
+        q(0.05),
+        q(0.5),
+        q(0.95),
+        q(0.99),
+        x[x.len() - 1],
+    ]
+}
+
+#[test]
+fn summary_agrees_with_statistics_computed_here() {
+    let dir = campaign_dir();
+    let s = read(&dir.path().join(SUMMARY_FILE));
+    let names: Vec<&str> = s.get_column_names().iter().map(|n| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "kind",
+            "name",
+            "count",
+            "mean",
+            "std",
+            "min",
+            "p01",
+            "p05",
+            "p50",
+            "p95",
+            "p99",
+            "max",
+            "failures",
+            "probability",
+            "wilson_low",
+            "wilson_high"
+        ]
+    );
+    assert_eq!(
+        s.height(),
+        INPUTS.len() + Metrics::NAMES.len() + Flags::NAMES.len() + 1 + 2
+    );
+    let row = |kind: &str, name: &str| -> usize {
+        let kinds = s.column("kind").unwrap().str().unwrap();
+        let names = s.column("name").unwrap().str().unwrap();
+        (0..s.height())
+            .find(|&i| kinds.get(i) == Some(kind) && names.get(i) == Some(name))
+            .unwrap_or_else(|| panic!("no summary row {kind} {name}"))
+    };
+    let f = |column: &str, i: usize| s.column(column).unwrap().f64().unwrap().get(i);
+    let u = |column: &str, i: usize| s.column(column).unwrap().u64().unwrap().get(i);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+
+    let rows = rows();
+    let m1: Vec<Option<f64>> = rows.iter().map(|r| Some(r.inputs[0])).collect();
+    let rms: Vec<Option<f64>> = rows
+        .iter()
+        .map(|r| r.metrics.as_ref().map(|m| m.residual_accel_rms_g))
+        .collect();
+    // The helper against a value by hand: p95 of 1, 2, 3, 4, 10 is 4 + 0.8 * (10 - 4).
+    assert!(close(
+        stats_here(&[1.0, 2.0, 3.0, 4.0, 10.0].map(Some))[6],
+        8.8
+    ));
+    let stat_names = [
+        "mean", "std", "min", "p01", "p05", "p50", "p95", "p99", "max",
+    ];
+    for (kind, name, values, count) in [
+        ("input", "m1_kg", &m1, 6),
+        ("metric", "residual_accel_rms_g", &rms, 5),
+    ] {
+        let i = row(kind, name);
+        assert_eq!(u("count", i), Some(count), "{name}");
+        for (stat, want) in stat_names.iter().zip(stats_here(values)) {
+            let got = f(stat, i).unwrap();
+            assert!(close(got, want), "{name} {stat}: {got} != {want}");
+        }
+        assert_eq!((u("failures", i), f("probability", i)), (None, None));
+    }
+    // A metric that is null in some ok rows: counted over the non-null ones.
+    assert_eq!(u("count", row("metric", "settling_time_s")), Some(4));
+    assert_eq!(u("count", row("metric", "final_eps_m")), Some(4));
+
+    // Flags over the 5 ok cases: micro-g in 2 (Wilson [0.1176, 0.7693]), any flag in 3.
+    for (name, failures, low, high) in [
+        ("flag_microg", 2, 0.117621, 0.769276),
+        ("failed", 3, 0.230724, 0.882379),
+        ("flag_overtension", 0, 0.0, 0.434482),
+    ] {
+        let i = row("flag", name);
+        assert_eq!(
+            (u("count", i), u("failures", i)),
+            (Some(5), Some(failures)),
+            "{name}"
+        );
+        assert!(
+            close(f("probability", i).unwrap(), failures as f64 / 5.0),
+            "{name}"
+        );
+        let (l, h) = (f("wilson_low", i).unwrap(), f("wilson_high", i).unwrap());
+        assert!(
+            (l - low).abs() < 1e-6 && (h - high).abs() < 1e-6,
+            "{name}: [{l}, {h}]"
+        );
+        assert_eq!(f("mean", i), None);
+    }
+    for (status, count) in [("ok", 5), ("error", 1)] {
+        let i = row("status", status);
+        assert_eq!(u("count", i), Some(count));
+        assert!(close(f("probability", i).unwrap(), count as f64 / 6.0));
+        assert_eq!(
+            (f("wilson_low", i), f("wilson_high", i)),
+            (
+                wilson_interval(count, 6).map(|w| w.0),
+                wilson_interval(count, 6).map(|w| w.1)
+            )
+        );
+    }
+}
+
+#[test]
+fn a_campaign_of_errors_has_a_summary_without_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cases, summary) = (dir.path().join(CASES_FILE), dir.path().join(SUMMARY_FILE));
+    let errors: Vec<CaseRow> = rows().into_iter().filter(|r| r.metrics.is_none()).collect();
+    write_cases(&cases, &errors);
+    let s = table::write_summary(&cases, &summary, &metadata()).unwrap();
+    let metric_rows = s
+        .clone()
+        .lazy()
+        .filter(col("kind").eq(lit("metric")))
+        .collect()
+        .unwrap();
+    assert_eq!(metric_rows.height(), Metrics::NAMES.len());
+    assert_eq!(
+        metric_rows.column("count").unwrap().u64().unwrap().sum(),
+        Some(0)
+    );
+    assert_eq!(
+        metric_rows.column("p50").unwrap().null_count(),
+        Metrics::NAMES.len()
+    );
+    let failed = table::query(
+        dir.path(),
+        "SELECT count, failures, probability, wilson_low FROM summary WHERE name = 'failed'",
+    )
+    .unwrap();
+    assert_eq!(
+        failed.get_row(0).unwrap().0[..2],
+        [AnyValue::UInt64(0), AnyValue::UInt64(0)]
+    );
+    assert_eq!(
+        failed.get_row(0).unwrap().0[2..],
+        [AnyValue::Null, AnyValue::Null]
+    );
+}
+
+fn single_count(df: &DataFrame) -> u64 {
+    df.columns()[0]
+        .cast(&DataType::UInt64)
+        .unwrap()
+        .u64()
+        .unwrap()
+        .get(0)
+        .unwrap()
+}
+
+#[test]
+fn sql_counts_failures_and_joins_the_summary() {
+    let dir = campaign_dir();
+    let failed = table::query(dir.path(), "SELECT count(*) FROM cases WHERE failed").unwrap();
+    assert_eq!(single_count(&failed), 3);
+    let above_mean = table::query(
+        dir.path(),
+        "SELECT c.case_id FROM cases c CROSS JOIN (SELECT mean FROM summary \
+         WHERE kind = 'metric' AND name = 'residual_accel_rms_g') s \
+         WHERE c.residual_accel_rms_g > s.mean ORDER BY c.case_id",
+    )
+    .unwrap();
+    let ids: Vec<Option<u64>> = above_mean
+        .column("case_id")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .iter()
+        .collect();
+    // mean of 1, 5, 2, 3, 9 (e-8) is 4e-8
+    assert_eq!(ids, [Some(1), Some(5)]);
+    let flags = table::query(
+        dir.path(),
+        "SELECT name, failures FROM summary WHERE kind = 'flag' AND failures > 0 ORDER BY name",
+    )
+    .unwrap();
+    assert_eq!(flags.height(), 4, "{flags}");
+}
+
+#[test]
+fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
+    let dir = campaign_dir();
+    let err = table::query(dir.path(), "SELEC nothing").unwrap_err();
+    assert!(err.is_bad_input());
+    assert!(err.to_string().contains("SELEC nothing"), "{err}");
+
+    let missing = dir.path().join("nope");
+    let err = table::query(&missing, "SELECT 1").unwrap_err();
+    assert!(err.is_bad_input());
+    assert!(
+        err.to_string().contains(&missing.display().to_string()),
+        "{err}"
+    );
+
+    std::fs::remove_file(dir.path().join(SUMMARY_FILE)).unwrap();
+    let err = table::query(dir.path(), "SELECT * FROM summary").unwrap_err();
+    assert!(
+        err.to_string().contains("summary.parquet does not exist"),
+        "{err}"
+    );
+    assert!(table::query(dir.path(), "SELECT * FROM cases").is_ok());
+}
+
+#[test]
+fn sharded_case_tables_are_read_as_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = rows();
+    for (shard, part) in rows.chunks(4).enumerate() {
+        let shard_dir = dir.path().join(format!("shards/{shard:03}"));
+        std::fs::create_dir_all(&shard_dir).unwrap();
+        write_cases(&shard_dir.join(CASES_FILE), part);
+    }
+    let tables = open_tables(dir.path()).unwrap();
+    assert_eq!(tables.inputs, input_names());
+    assert!(tables.summary.is_none());
+    let ids = tables
+        .query("SELECT case_id FROM cases ORDER BY case_id")
+        .unwrap();
+    assert_eq!(ids.height(), rows.len());
+}
+
+#[test]
+fn python_reader_agrees_on_both_tables() {
+    let Some(python) = python_env::python() else {
+        return;
+    };
+    let dir = campaign_dir();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/check_parquet.py");
+    let out = Command::new(&python)
+        .arg(&script)
+        .arg(dir.path())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", python.display()));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "check_parquet.py failed:\n{stderr}");
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+
+    let mut keys: Vec<String> = metadata().into_iter().map(|(k, _)| k).collect();
+    keys.push("ARROW:schema".into());
+    keys.sort();
+    let cases = &got["cases"];
+    assert_eq!(cases["rows"], 6);
+    assert_eq!(cases["row_groups"], 2);
+    assert_eq!(cases["metadata"], serde_json::json!(keys));
+    let columns: Vec<(String, String)> = serde_json::from_value(cases["columns"].clone()).unwrap();
+    let names: Vec<String> = columns.iter().map(|(n, _)| n.clone()).collect();
+    assert_eq!(names, expected_columns());
+    for (name, arrow_type) in &columns {
+        let want = match name.as_str() {
+            "case_id" => "uint64",
+            "status" | "error" => "string_view",
+            n if Flags::NAMES.contains(&n) || n == "failed" => "bool",
+            _ => "double",
+        };
+        assert_eq!(arrow_type, want, "{name}");
+    }
+    let summary = &got["summary"];
+    assert_eq!(
+        summary["rows"],
+        INPUTS.len() + Metrics::NAMES.len() + Flags::NAMES.len() + 3
+    );
+    assert_eq!(summary["metadata"], serde_json::json!(keys));
+}
+
+// The command line, on the same tables.
+
+fn tethermc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args(args)
+        .output()
+        .expect("cannot start tethermc")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8(bytes.to_vec()).unwrap()
+}
+
+fn dir_arg(dir: &tempfile::TempDir) -> String {
+    dir.path().display().to_string()
+}
+
+#[test]
+fn query_prints_a_table_csv_and_json_or_writes_parquet() {
+    let dir = campaign_dir();
+    let d = dir_arg(&dir);
+    let sql = "SELECT case_id, status, error, failed, residual_accel_rms_g FROM cases \
+               WHERE case_id IN (1, 3) ORDER BY case_id";
+
+    let out = tethermc(&["query", &d, sql]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(
+        table.contains("shape: (2, 5)") && table.contains("diverged"),
+        "{table}"
+    );
+
+    let out = tethermc(&["query", &d, sql, "--format", "csv"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        text(&out.stdout),
+        "case_id,status,error,failed,residual_accel_rms_g\n\
+         1,ok,,true,5e-8\n\
+         3,error,diverged at t = 812.5 s,,\n"
+    );
+
+    let out = tethermc(&["query", &d, sql, "--format", "json"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let json = text(&out.stdout);
+    assert!(
+        json.starts_with(r#"[{"case_id":1,"status":"ok","#),
+        "keys in column order: {json}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(
+        v,
+        serde_json::json!([
+            {"case_id": 1, "status": "ok", "error": null, "failed": true, "residual_accel_rms_g": 5e-8},
+            {"case_id": 3, "status": "error", "error": "diverged at t = 812.5 s", "failed": null,
+             "residual_accel_rms_g": null},
+        ])
+    );
+
+    let file = dir.path().join("picked.parquet");
+    let out = tethermc(&["query", &d, sql, "--out", &file.display().to_string()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let picked = read(&file);
+    assert_eq!(picked.shape(), (2, 5));
+    let expected = table::query(dir.path(), sql).unwrap();
+    assert!(picked.equals_missing(&expected));
+}
+
+#[test]
+fn query_errors_exit_2_and_say_what() {
+    let dir = campaign_dir();
+    let missing = dir.path().join("no-such-campaign").display().to_string();
+    let out = tethermc(&["query", &missing, "SELECT 1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains(&missing),
+        "{}",
+        text(&out.stderr)
+    );
+
+    let out = tethermc(&["query", &dir_arg(&dir), "SELECT nosuchcolumn FROM cases"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("SQL query `SELECT nosuchcolumn FROM cases`: ")
+            && stderr.contains("not found"),
+        "{stderr}"
+    );
+
+    let out = tethermc(&["failures", &missing]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn failures_lists_the_worst_first_with_standout_inputs_and_traces() {
+    let dir = campaign_dir();
+    let traces = dir.path().join("traces");
+    std::fs::create_dir_all(&traces).unwrap();
+    std::fs::write(traces.join("case-000003.mcap"), b"dummy").unwrap();
+    let trace: PathBuf = traces.join("case-000003.mcap");
+
+    let out = tethermc(&["failures", &dir_arg(&dir)]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert!(lines[0].starts_with("4 of 6 cases failed"), "{stdout}");
+    // Error first, then 2 flags, then 1 flag with the larger rms, then the smaller one.
+    let first_cells: Vec<&str> = lines[2..]
+        .iter()
+        .map(|l| l.split_whitespace().next().unwrap())
+        .collect();
+    assert_eq!(first_cells, ["3", "2", "5", "1"], "{stdout}");
+    assert!(lines[2].contains("diverged") && lines[2].contains(&trace.display().to_string()));
+    assert!(lines[3].contains("slack,libration"), "{stdout}");
+    // Case 2's reel speed (2.0 against a mean of 0.77) stands out most.
+    let z = {
+        let v = [0.5, 0.6, 2.0, 0.55, 0.45, 0.5];
+        let mean = v.iter().sum::<f64>() / 6.0;
+        let std = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 5.0).sqrt();
+        (2.0 - mean) / std
+    };
+    assert!(
+        lines[3].contains(&format!("reel_speed_m_s=2.000 (z={z:+.1})")),
+        "{stdout}"
+    );
+
+    let out = tethermc(&[
+        "failures",
+        &dir_arg(&dir),
+        "--limit",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let list = v.as_array().unwrap();
+    assert_eq!(list.len(), 2);
+    assert_eq!(list[0]["trace"], trace.display().to_string());
+    assert_eq!(list[1]["case_id"], 2);
+    assert_eq!(
+        list[1]["flags"],
+        serde_json::json!(["flag_slack", "flag_libration"])
+    );
+    assert_eq!(list[1]["trace"], serde_json::Value::Null);
+    let top = &list[1]["inputs"][0];
+    assert_eq!(top["name"], "reel_speed_m_s");
+    assert!((top["z"].as_f64().unwrap() - z).abs() < 1e-12);
+}
