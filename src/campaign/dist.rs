@@ -1,0 +1,598 @@
+//! Probability distributions of the dispersed inputs, drawn two ways: [`Distribution::sample`]
+//! for Monte Carlo and [`Distribution::quantile`] (the inverse CDF) for Latin hypercube.
+//!
+//! A [`Dispersion`] applies a distribution to one parameter, either absolutely (the draw is the
+//! value) or relative to the nominal value (the draw is a factor: value = nominal x draw).
+//! The normal inverse CDF is Acklam's rational approximation refined by one Halley step against
+//! `libm::erfc`, accurate to a few units in the last place (tested against known quantiles).
+
+use rand::Rng;
+use rand_distr::Distribution as _;
+use std::f64::consts::{FRAC_1_SQRT_2, PI, SQRT_2};
+use std::fmt;
+
+/// A truncated normal whose window holds less probability than this is an error: it excludes
+/// (practically) everything.
+pub const MIN_TRUNCATION_MASS: f64 = 1e-12;
+
+/// Below this acceptance probability the truncated normal is drawn by inverse CDF instead of
+/// rejection (at most 1/0.01 = 100 normal draws per sample on average).
+const REJECTION_MIN_ACCEPTANCE: f64 = 0.01;
+
+/// Rejection gives up after this many tries and falls back to the inverse CDF (with an
+/// acceptance probability of at least 1 %, the chance of getting here is below 1e-40).
+const REJECTION_MAX_TRIES: usize = 10_000;
+
+/// The distributions a campaign file can name (`dist = "..."`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Distribution {
+    /// Always `value`.
+    Fixed { value: f64 },
+    /// Uniform on [low, high).
+    Uniform { low: f64, high: f64 },
+    /// Normal with mean and standard deviation `sd`.
+    Normal { mean: f64, sd: f64 },
+    /// A normal(mean, sd) conditioned on low < X < high: true truncation, never clipping.
+    TruncatedNormal {
+        mean: f64,
+        sd: f64,
+        low: f64,
+        high: f64,
+    },
+    /// exp(N(ln median, sigma^2)): `sigma` is the standard deviation of ln X.
+    LogNormal { median: f64, sigma: f64 },
+}
+
+/// An impossible distribution: which field is at fault (if one is) and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistError {
+    /// The campaign-file key at fault (`sd`, `low`, ...), `None` for the distribution as a whole.
+    pub field: Option<&'static str>,
+    pub message: String,
+}
+
+impl fmt::Display for DistError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for DistError {}
+
+impl Distribution {
+    /// The name used in campaign files (`dist = "truncated_normal"`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Distribution::Fixed { .. } => "fixed",
+            Distribution::Uniform { .. } => "uniform",
+            Distribution::Normal { .. } => "normal",
+            Distribution::TruncatedNormal { .. } => "truncated_normal",
+            Distribution::LogNormal { .. } => "lognormal",
+        }
+    }
+
+    /// Every kind name, for error messages.
+    pub const KINDS: [&'static str; 5] = [
+        "fixed",
+        "uniform",
+        "normal",
+        "truncated_normal",
+        "lognormal",
+    ];
+
+    /// The distribution's numbers as (campaign-file key, value), in a fixed order.
+    pub fn fields(&self) -> Vec<(&'static str, f64)> {
+        match *self {
+            Distribution::Fixed { value } => vec![("value", value)],
+            Distribution::Uniform { low, high } => vec![("low", low), ("high", high)],
+            Distribution::Normal { mean, sd } => vec![("mean", mean), ("sd", sd)],
+            Distribution::TruncatedNormal {
+                mean,
+                sd,
+                low,
+                high,
+            } => vec![("mean", mean), ("sd", sd), ("low", low), ("high", high)],
+            Distribution::LogNormal { median, sigma } => {
+                vec![("median", median), ("sigma", sigma)]
+            }
+        }
+    }
+
+    /// Checks that the distribution can be drawn from: finite numbers, sd >= 0, sigma >= 0,
+    /// low < high, a positive median, a truncation window that holds at least
+    /// [`MIN_TRUNCATION_MASS`] of the probability.
+    pub fn validate(&self) -> Result<(), DistError> {
+        let err = |field: Option<&'static str>, message: String| Err(DistError { field, message });
+        for (key, v) in self.fields() {
+            if !v.is_finite() {
+                return err(Some(key), format!("{key} must be a finite number, got {v}"));
+            }
+        }
+        match *self {
+            Distribution::Fixed { .. } => Ok(()),
+            Distribution::Uniform { low, high } => {
+                if low >= high {
+                    return err(
+                        Some("high"),
+                        format!("low must be < high, got low = {low}, high = {high}"),
+                    );
+                }
+                Ok(())
+            }
+            Distribution::Normal { sd, .. } => {
+                if sd < 0.0 {
+                    return err(Some("sd"), format!("sd must be >= 0, got {sd}"));
+                }
+                Ok(())
+            }
+            Distribution::TruncatedNormal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
+                if sd < 0.0 {
+                    return err(Some("sd"), format!("sd must be >= 0, got {sd}"));
+                }
+                if low >= high {
+                    return err(
+                        Some("high"),
+                        format!("low must be < high, got low = {low}, high = {high}"),
+                    );
+                }
+                let mass = Truncation::new(mean, sd, low, high).mass;
+                if mass.is_nan() || mass < MIN_TRUNCATION_MASS {
+                    return err(
+                        None,
+                        format!(
+                            "the window ({low}, {high}) holds P = {mass:e} of normal(mean = {mean}, sd = {sd}): it excludes practically everything (P must be >= {MIN_TRUNCATION_MASS:e})"
+                        ),
+                    );
+                }
+                Ok(())
+            }
+            Distribution::LogNormal { median, sigma } => {
+                if median <= 0.0 {
+                    return err(Some("median"), format!("median must be > 0, got {median}"));
+                }
+                if sigma < 0.0 {
+                    return err(
+                        Some("sigma"),
+                        format!("sigma (sd of ln) must be >= 0, got {sigma}"),
+                    );
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// One Monte Carlo draw. The distribution must be valid ([`Distribution::validate`]).
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        match *self {
+            Distribution::Fixed { value } => value,
+            Distribution::Uniform { low, high } => rand_distr::Uniform::new(low, high)
+                .expect("validated uniform")
+                .sample(rng),
+            Distribution::Normal { mean, sd } => rand_distr::Normal::new(mean, sd)
+                .expect("validated normal")
+                .sample(rng),
+            Distribution::TruncatedNormal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
+                let tr = Truncation::new(mean, sd, low, high);
+                if sd == 0.0 {
+                    return mean;
+                }
+                if tr.mass >= REJECTION_MIN_ACCEPTANCE {
+                    let normal = rand_distr::Normal::new(mean, sd).expect("validated normal");
+                    for _ in 0..REJECTION_MAX_TRIES {
+                        let x = normal.sample(rng);
+                        if x > low && x < high {
+                            return x;
+                        }
+                    }
+                }
+                let u: f64 = rand::distr::Open01.sample(rng);
+                tr.quantile(u)
+            }
+            Distribution::LogNormal { median, sigma } => {
+                rand_distr::LogNormal::new(median.ln(), sigma)
+                    .expect("validated lognormal")
+                    .sample(rng)
+            }
+        }
+    }
+
+    /// The inverse CDF at `u` (Latin hypercube). `u` is clamped to [2^-53, 1 - 2^-53], so that
+    /// u = 0 or 1 gives a finite value (about 8.1 sd out for a normal).
+    pub fn quantile(&self, u: f64) -> f64 {
+        let u = clamp_unit(u);
+        match *self {
+            Distribution::Fixed { value } => value,
+            Distribution::Uniform { low, high } => (low + u * (high - low)).min(high.next_down()),
+            Distribution::Normal { mean, sd } => mean + sd * normal_quantile(u),
+            Distribution::TruncatedNormal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
+                if sd == 0.0 {
+                    return mean;
+                }
+                Truncation::new(mean, sd, low, high).quantile(u)
+            }
+            Distribution::LogNormal { median, sigma } => {
+                median * (sigma * normal_quantile(u)).exp()
+            }
+        }
+    }
+
+    /// The mean, in closed form.
+    pub fn mean(&self) -> f64 {
+        match *self {
+            Distribution::Fixed { value } => value,
+            Distribution::Uniform { low, high } => 0.5 * (low + high),
+            Distribution::Normal { mean, .. } => mean,
+            Distribution::TruncatedNormal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
+                if sd == 0.0 {
+                    return mean;
+                }
+                let tr = Truncation::new(mean, sd, low, high);
+                mean + sd * (normal_pdf(tr.a) - normal_pdf(tr.b)) / tr.mass
+            }
+            Distribution::LogNormal { median, sigma } => median * (0.5 * sigma * sigma).exp(),
+        }
+    }
+
+    /// The standard deviation, in closed form.
+    pub fn sd(&self) -> f64 {
+        match *self {
+            Distribution::Fixed { .. } => 0.0,
+            Distribution::Uniform { low, high } => (high - low) / 12f64.sqrt(),
+            Distribution::Normal { sd, .. } => sd,
+            Distribution::TruncatedNormal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
+                if sd == 0.0 {
+                    return 0.0;
+                }
+                let tr = Truncation::new(mean, sd, low, high);
+                let (pa, pb) = (normal_pdf(tr.a), normal_pdf(tr.b));
+                let m = (pa - pb) / tr.mass;
+                sd * (1.0 + (tr.a * pa - tr.b * pb) / tr.mass - m * m).sqrt()
+            }
+            Distribution::LogNormal { median, sigma } => {
+                let s2 = sigma * sigma;
+                median * (0.5 * s2).exp() * (s2.exp_m1()).sqrt()
+            }
+        }
+    }
+}
+
+/// A distribution applied to one named input, absolutely or relative to its nominal value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dispersion {
+    /// A `Params::table()` name.
+    pub name: String,
+    pub dist: Distribution,
+    /// The draw is a factor on the nominal value (value = nominal x draw).
+    pub relative: bool,
+}
+
+impl Dispersion {
+    /// The input's value for a draw `x` of `dist`.
+    pub fn value(&self, nominal: f64, x: f64) -> f64 {
+        if self.relative {
+            nominal * x
+        } else {
+            x
+        }
+    }
+}
+
+/// Keeps `u` inside the open unit interval: [2^-53, 1 - 2^-53].
+fn clamp_unit(u: f64) -> f64 {
+    const LO: f64 = f64::EPSILON / 2.0;
+    if u.is_nan() {
+        return 0.5;
+    }
+    u.clamp(LO, 1.0 - LO)
+}
+
+/// Standardized truncation window a = (low - mean)/sd, b = (high - mean)/sd and its probability.
+struct Truncation {
+    mean: f64,
+    sd: f64,
+    low: f64,
+    high: f64,
+    a: f64,
+    b: f64,
+    mass: f64,
+}
+
+impl Truncation {
+    fn new(mean: f64, sd: f64, low: f64, high: f64) -> Self {
+        let (a, b) = if sd == 0.0 {
+            // A point mass: inside the window or not at all.
+            let side = |x: f64| {
+                if mean > x {
+                    f64::NEG_INFINITY
+                } else if mean < x {
+                    f64::INFINITY
+                } else {
+                    0.0
+                }
+            };
+            (side(low), side(high))
+        } else {
+            ((low - mean) / sd, (high - mean) / sd)
+        };
+        // Computed on the side of the tails, so that a far window keeps its relative precision.
+        let mass = if a >= 0.0 {
+            normal_sf(a) - normal_sf(b)
+        } else if b <= 0.0 {
+            normal_cdf(b) - normal_cdf(a)
+        } else {
+            1.0 - normal_cdf(a) - normal_sf(b)
+        };
+        Truncation {
+            mean,
+            sd,
+            low,
+            high,
+            a,
+            b,
+            mass: mass.max(0.0),
+        }
+    }
+
+    /// Inverse CDF of the truncated normal at u in (0, 1), working in whichever tail keeps
+    /// precision.
+    fn quantile(&self, u: f64) -> f64 {
+        let z = if self.a >= 0.0 {
+            // Upper tail: sf(z) = sf(a) - u P.
+            -normal_quantile(normal_sf(self.a) - u * self.mass)
+        } else if self.b <= 0.0 {
+            normal_quantile(normal_cdf(self.a) + u * self.mass)
+        } else {
+            let t = normal_cdf(self.a) + u * self.mass;
+            if t <= 0.5 {
+                normal_quantile(t)
+            } else {
+                -normal_quantile(normal_sf(self.b) + (1.0 - u) * self.mass)
+            }
+        };
+        // Rounding can land a hair outside the window; the draw itself never does.
+        let (lo, hi) = (self.low.next_up(), self.high.next_down());
+        let x = self.mean + self.sd * z;
+        if lo <= hi {
+            x.clamp(lo, hi)
+        } else {
+            0.5 * (self.low + self.high)
+        }
+    }
+}
+
+/// Standard normal density.
+pub fn normal_pdf(x: f64) -> f64 {
+    if x.is_infinite() {
+        return 0.0;
+    }
+    (-0.5 * x * x).exp() / (2.0 * PI).sqrt()
+}
+
+/// Standard normal CDF Phi(x), accurate in the lower tail.
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x * FRAC_1_SQRT_2)
+}
+
+/// Standard normal survival function 1 - Phi(x), accurate in the upper tail.
+pub fn normal_sf(x: f64) -> f64 {
+    0.5 * libm::erfc(x * FRAC_1_SQRT_2)
+}
+
+/// Standard normal inverse CDF Phi^-1(p) for p in (0, 1): Acklam's approximation (relative error
+/// 1.15e-9) refined by one Halley step against `libm::erfc`. The lower half is computed
+/// directly and the upper half by symmetry (1 - p is exact for p >= 0.5), so both tails keep
+/// full precision. p <= 0 gives -inf, p >= 1 gives +inf.
+pub fn normal_quantile(p: f64) -> f64 {
+    if p.is_nan() {
+        return f64::NAN;
+    }
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    if p > 0.5 {
+        return -lower_normal_quantile(1.0 - p);
+    }
+    lower_normal_quantile(p)
+}
+
+/// Phi^-1(p) for p in (0, 0.5].
+fn lower_normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e+01,
+        2.209460984245205e+02,
+        -2.759285104469687e+02,
+        1.38357751867269e+02,
+        -3.066479806614716e+01,
+        2.506628277459239e+00,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-03,
+        -3.223964580411365e-01,
+        -2.400758277161838e+00,
+        -2.549732539343734e+00,
+        4.374664141464968e+00,
+        2.938163982698783e+00,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-03,
+        3.224671290700398e-01,
+        2.445134137142996e+00,
+        3.754408661907416e+00,
+    ];
+    const P_LOW: f64 = 0.02425;
+    let x = if p < P_LOW {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    };
+    // Halley: e = Phi(x) - p, u = e / phi(x), x -= u / (1 + x u / 2).
+    let e = 0.5 * libm::erfc(-x / SQRT_2) - p;
+    let u = e * (2.0 * PI).sqrt() * (0.5 * x * x).exp();
+    if u.is_finite() {
+        x - u / (1.0 + 0.5 * x * u)
+    } else {
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference quantiles at the exact f64 values of p, computed with mpmath at 60 digits (root of ln Phi(x) = ln p).
+    const KNOWN: [(f64, f64); 14] = [
+        (0.5, 0.0),
+        (0.6, 0.2533471031357997),
+        (0.75, 0.6744897501960817),
+        (0.9, 1.2815515655446006),
+        (0.975, 1.9599639845400538),
+        (0.999, 3.090232306167813),
+        (0.999999, 4.753424308817087),
+        (0.3, -0.5244005127080408),
+        (0.02425, -1.972961051311885),
+        (1e-5, -4.264890793922825),
+        (1e-10, -6.361340902404057),
+        (1e-20, -9.262340089798407),
+        (1e-100, -21.273453560965326),
+        (1e-300, -37.0470962993612),
+    ];
+
+    #[test]
+    fn normal_quantile_matches_known_values_to_1e_12() {
+        for (p, x) in KNOWN {
+            let got = normal_quantile(p);
+            assert!(
+                (got - x).abs() <= 1e-12 * x.abs().max(1.0),
+                "Phi^-1({p}) = {got}, expected {x}"
+            );
+        }
+    }
+
+    #[test]
+    fn normal_quantile_inverts_the_cdf_and_is_antisymmetric() {
+        for k in 1..1000 {
+            let p = k as f64 / 1000.0;
+            let x = normal_quantile(p);
+            assert!((normal_cdf(x) - p).abs() < 4e-16, "p = {p}");
+            // 1 - p rounds by up to 2^-54, which moves the quantile by that over phi(x).
+            let slack = 1e-15 + f64::EPSILON / normal_pdf(x);
+            assert!((normal_quantile(1.0 - p) + x).abs() < slack, "p = {p}");
+        }
+        assert_eq!(normal_quantile(0.0), f64::NEG_INFINITY);
+        assert_eq!(normal_quantile(1.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn truncated_quantile_stays_inside_and_covers_the_window() {
+        let d = Distribution::TruncatedNormal {
+            mean: 0.0,
+            sd: 1.0,
+            low: 5.0,
+            high: 6.0,
+        };
+        d.validate().unwrap();
+        assert!((d.quantile(1e-9) - 5.0).abs() < 1e-6);
+        assert!((d.quantile(1.0 - 1e-9) - 6.0).abs() < 1e-3);
+        let mut prev = 5.0;
+        for k in 1..100 {
+            let x = d.quantile(k as f64 / 100.0);
+            assert!(x > prev && x < 6.0, "{x}");
+            prev = x;
+        }
+    }
+
+    #[test]
+    fn impossible_distributions_are_errors() {
+        let bad = [
+            (
+                Distribution::Normal {
+                    mean: 0.0,
+                    sd: -1.0,
+                },
+                Some("sd"),
+            ),
+            (
+                Distribution::Uniform {
+                    low: 1.0,
+                    high: 1.0,
+                },
+                Some("high"),
+            ),
+            (
+                Distribution::TruncatedNormal {
+                    mean: 0.0,
+                    sd: 1.0,
+                    low: 40.0,
+                    high: 41.0,
+                },
+                None,
+            ),
+            (
+                Distribution::LogNormal {
+                    median: 1.0,
+                    sigma: -0.1,
+                },
+                Some("sigma"),
+            ),
+            (
+                Distribution::LogNormal {
+                    median: 0.0,
+                    sigma: 0.1,
+                },
+                Some("median"),
+            ),
+            (Distribution::Fixed { value: f64::NAN }, Some("value")),
+            (
+                Distribution::Normal {
+                    mean: f64::INFINITY,
+                    sd: 1.0,
+                },
+                Some("mean"),
+            ),
+        ];
+        for (d, field) in bad {
+            let e = d.validate().unwrap_err();
+            assert_eq!(e.field, field, "{d:?}: {e}");
+        }
+    }
+}

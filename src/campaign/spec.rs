@@ -1,0 +1,1255 @@
+//! Campaign files: what to run, what to perturb and how, what counts as a failure.
+//!
+//! A campaign file is TOML. It is parsed into raw structs (`deny_unknown_fields`, spans kept
+//! with [`toml::Spanned`]) and then resolved into a validated [`Campaign`], so that every
+//! mistake is reported at load time as `file:line:column: field: message`, before anything is
+//! run or written. Loading never runs or writes anything.
+//!
+//! # Format
+//!
+//! ```toml
+//! name = "quickstart"        # required, [A-Za-z0-9_-]+; names the output dir reports/<name>/
+//! scenario = "deployment"    # required: "deployment" or "stationkeeping"
+//! cases = 300                # required, >= 1
+//! seed = 42                  # required: case i's inputs and noise come from (seed, i) alone
+//! duration_s = 20000         # default: the scenario's nominal duration (20,000 s / 14,000 s);
+//!                            #   deployment: >= t_E + 1000 s + transition_s, stationkeeping:
+//!                            #   > accel_window_s
+//! sampling = "monte_carlo"   # or "latin_hypercube" (at most 2^32 - 1 cases); default monte_carlo
+//!
+//! [integrator]               # optional; defaults shown
+//! rtol = 1e-9                # in (0, 1)
+//! max_step_s = inf           # > 0
+//! max_rhs_evals = 5000000    # >= 1; a case that needs more is an error row
+//!
+//! [set]                      # optional: fixed overrides of the nominal parameters
+//! theta_i_deg = 30           # any `tethermc params` name; flags take true/false or 1/0
+//!
+//! [dispersions]              # optional: one distribution per parameter (any name but flags)
+//! m1_kg = { dist = "normal", sd = 0.01, relative = true }
+//! ea_n = { dist = "uniform", low = 0.95, high = 1.05, relative = true }   # both tethers
+//! theta_i_deg = { dist = "truncated_normal", mean = 30, sd = 1, low = 28, high = 32 }
+//!
+//! [sensor]                   # optional: noise and bias on what the control law measures
+//! rate_hz = 1.0              # sample rate, > 0; each sample is held until the next
+//! theta_sd_deg = 0.0         # white noise, sd per sample, >= 0 (default 0)
+//! theta_bias_deg = 0.0       # constant per case: a number or an absolute distribution
+//! eps_sd_m = 0.0
+//! eps_bias_m = { dist = "normal", sd = 0.001 }
+//! length_sd_m = 0.0          # tether lengths (each tether its own noise, one bias for both)
+//! length_bias_m = 0.0
+//!
+//! [stationkeeping_lengths]   # optional
+//! mode = "design"            # or "trimmed": l_sk2 = l_sk1 m1_est / m3_est (MODEL.md)
+//! mass_estimate_error = { dist = "normal", sd = 0.001 }   # trimmed only (default 0): the
+//!                            # relative error e of each estimate, m_est = m (1 + e), m1 and m3
+//!                            # drawn independently
+//!
+//! [criteria]                 # optional; defaults shown
+//! slack_grace_s = 0.0        # slack starting before this time is ignored
+//! slack_max_duration_s = 0.0 # 0: any slack episode after the grace fails; else only longer ones
+//! overtension_n = 2000.0
+//! libration_deg = 5.0        # |theta| after the transition (station-keeping: whole run)
+//! microg_g = 1e-8            # residual_accel_rms_g above this fails
+//!
+//! [traces]                   # optional; defaults shown
+//! rate_hz = 1.0
+//! nominal = true             # trace the undispersed, noiseless run
+//! failed_max = 20            # trace at most this many failed cases
+//! worst = 3                  # and the worst N by residual accel and the worst N by settling time
+//! ```
+//!
+//! # Distributions
+//!
+//! `dist` is one of `fixed` (`value`), `uniform` (`low`, `high`), `normal` (`mean`, `sd`),
+//! `truncated_normal` (`mean`, `sd`, `low`, `high`; true truncation, never clipping) and
+//! `lognormal` (`median`, `sigma` = sd of ln). With `relative = true` (default false) the
+//! numbers are factors on the nominal value: value = nominal x draw. `mean` and `median`
+//! default to 1 when relative and to the nominal value when absolute. Sensor biases and mass
+//! estimate errors are absolute, with a nominal value of 0.
+//!
+//! Dispersions are drawn in the order of their names, then the sensor biases, then the mass
+//! estimate errors; [`Campaign::input_names`] lists the resulting columns.
+
+pub use super::dist::Dispersion;
+use super::dist::{DistError, Distribution};
+use crate::physics::params::{ParamSpec, Params, Range as ParamRange, Scenario};
+use crate::physics::sim::SimOptions;
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt::{self, Write as _};
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+/// After the deceleration starts, a deployment needs about this long before the Eq. 42 trigger
+/// (the paper's transition starts near 5,500 s, t_E = 4,478 s).
+pub const DEPLOYMENT_TRIGGER_MARGIN_S: f64 = 1_000.0;
+
+/// How the cases' inputs are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampling {
+    /// Independent draws per case from (seed, case).
+    MonteCarlo,
+    /// One sample per stratum of each input: from (seed, cases, case).
+    LatinHypercube,
+}
+
+impl Sampling {
+    pub fn name(self) -> &'static str {
+        match self {
+            Sampling::MonteCarlo => "monte_carlo",
+            Sampling::LatinHypercube => "latin_hypercube",
+        }
+    }
+}
+
+/// Noise and bias on what the control law measures (see [`super::noise::NoisySensor`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSpec {
+    pub rate_hz: f64,
+    pub theta_sd_deg: f64,
+    /// Absolute; drawn once per case.
+    pub theta_bias_deg: Distribution,
+    pub eps_sd_m: f64,
+    pub eps_bias_m: Distribution,
+    /// Each tether's length noise is independent; the bias is common to both.
+    pub length_sd_m: f64,
+    pub length_bias_m: Distribution,
+}
+
+/// How the station-keeping lengths are chosen (MODEL.md, "When the masses differ").
+#[derive(Debug, Clone, PartialEq)]
+pub enum SkLengths {
+    /// l_sk1, l_sk2 as in the parameters (from the design masses).
+    Design,
+    /// l_sk2 = l_sk1 m1_est / m3_est, with m_est = m (1 + e) and e ~ `mass_error` (absolute).
+    Trimmed { mass_error: Distribution },
+}
+
+/// Failure thresholds (see [`super::flags`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Criteria {
+    pub slack_grace_s: f64,
+    pub slack_max_duration_s: f64,
+    pub overtension_n: f64,
+    pub libration_deg: f64,
+    pub microg_g: f64,
+}
+
+impl Default for Criteria {
+    fn default() -> Self {
+        Criteria {
+            slack_grace_s: 0.0,
+            slack_max_duration_s: 0.0,
+            overtension_n: 2000.0,
+            libration_deg: 5.0,
+            microg_g: 1e-8,
+        }
+    }
+}
+
+/// Which cases get an MCAP trace.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceSpec {
+    pub rate_hz: f64,
+    pub nominal: bool,
+    pub failed_max: usize,
+    pub worst: usize,
+}
+
+impl Default for TraceSpec {
+    fn default() -> Self {
+        TraceSpec {
+            rate_hz: 1.0,
+            nominal: true,
+            failed_max: 20,
+            worst: 3,
+        }
+    }
+}
+
+/// A validated campaign: everything resolved, every default filled in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Campaign {
+    pub name: String,
+    pub scenario: Scenario,
+    pub cases: u64,
+    pub seed: u64,
+    pub duration_s: f64,
+    pub sampling: Sampling,
+    pub rtol: f64,
+    pub max_step_s: f64,
+    pub max_rhs_evals: u64,
+    /// Nominal parameters of the scenario with `[set]` applied.
+    pub base: Params,
+    /// Sorted by name: the draw order.
+    pub dispersions: Vec<Dispersion>,
+    pub sensor: Option<SensorSpec>,
+    pub sk_lengths: SkLengths,
+    pub criteria: Criteria,
+    pub traces: TraceSpec,
+}
+
+/// A campaign file that cannot be used. `Invalid` reads
+/// `campaigns/x.toml:12:5: dispersions.m1_kg.sd: sd must be >= 0, got -1`.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    #[error("{origin}: cannot read the campaign file: {source}")]
+    Read {
+        origin: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{origin}:{line}:{column}: {field}: {message}")]
+    Invalid {
+        origin: String,
+        /// 1-based.
+        line: usize,
+        /// 1-based, in characters.
+        column: usize,
+        /// Dotted path of the offending key (`dispersions.m1_kg.sd`), or `(syntax)`.
+        field: String,
+        message: String,
+    },
+}
+
+/// Input column names of the sensor biases, in draw order.
+pub const SENSOR_BIAS_NAMES: [&str; 3] = [
+    "sensor_theta_bias_deg",
+    "sensor_eps_bias_m",
+    "sensor_length_bias_m",
+];
+
+/// Input column names of trimmed station-keeping lengths: the two mass estimate errors (drawn),
+/// then the resulting l_sk2 (derived).
+pub const TRIMMED_NAMES: [&str; 3] = ["m1_estimate_error", "m3_estimate_error", "l_sk2_m"];
+
+impl Campaign {
+    /// Reads and validates a campaign file; errors name `path`.
+    pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| CampaignError::Read {
+            origin: origin.clone(),
+            source,
+        })?;
+        Campaign::parse(&text, &origin)
+    }
+
+    /// Parses and validates campaign text; errors name `origin` (a file name).
+    pub fn parse(text: &str, origin: &str) -> Result<Campaign, CampaignError> {
+        let cx = Cx { text, origin };
+        let raw: RawCampaign = toml::from_str(text).map_err(|e| cx.serde_error(&e))?;
+        resolve(&cx, raw)
+    }
+
+    /// Integration settings of every case.
+    pub fn sim_options(&self) -> SimOptions {
+        SimOptions {
+            duration_s: self.duration_s,
+            rtol: self.rtol,
+            max_step_s: self.max_step_s,
+            max_rhs_evals: self.max_rhs_evals,
+        }
+    }
+
+    /// Names of the sampled input columns: the dispersed parameters (by name), then the sensor
+    /// biases when a sensor is configured, then the mass estimate errors and the resulting
+    /// `l_sk2_m` when the lengths are trimmed (`l_sk2_m` cannot then be dispersed itself).
+    pub fn input_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.dispersions.iter().map(|d| d.name.clone()).collect();
+        if self.sensor.is_some() {
+            names.extend(SENSOR_BIAS_NAMES.iter().map(|s| s.to_string()));
+        }
+        if matches!(self.sk_lengths, SkLengths::Trimmed { .. }) {
+            names.extend(TRIMMED_NAMES.iter().map(|s| s.to_string()));
+        }
+        names
+    }
+
+    /// The resolved campaign as TOML, every default filled in and `[set]` holding every
+    /// parameter; [`Campaign::parse`] reads it back to an equal campaign.
+    pub fn to_toml(&self) -> String {
+        let mut s = String::new();
+        let f = fmt_f64;
+        let _ = writeln!(
+            s,
+            "# Resolved campaign: every default filled in, [set] holds every parameter."
+        );
+        let _ = writeln!(s, "name = \"{}\"", self.name);
+        let _ = writeln!(s, "scenario = \"{}\"", self.scenario.name());
+        let _ = writeln!(s, "cases = {}", self.cases);
+        let _ = writeln!(s, "seed = {}", self.seed);
+        let _ = writeln!(s, "duration_s = {}", f(self.duration_s));
+        let _ = writeln!(s, "sampling = \"{}\"", self.sampling.name());
+        let _ = writeln!(s, "\n[integrator]");
+        let _ = writeln!(s, "rtol = {}", f(self.rtol));
+        let _ = writeln!(s, "max_step_s = {}", f(self.max_step_s));
+        let _ = writeln!(s, "max_rhs_evals = {}", self.max_rhs_evals);
+        let _ = writeln!(s, "\n[set]");
+        for spec in Params::table() {
+            if is_alias(spec) {
+                continue;
+            }
+            let v = (spec.get)(&self.base);
+            if spec.range == ParamRange::Flag {
+                let _ = writeln!(s, "{} = {}", spec.name, v != 0.0);
+            } else {
+                let _ = writeln!(s, "{} = {}", spec.name, f(v));
+            }
+        }
+        let _ = writeln!(s, "\n[dispersions]");
+        for d in &self.dispersions {
+            let _ = writeln!(s, "{} = {}", d.name, inline_dist(&d.dist, Some(d.relative)));
+        }
+        if let Some(sensor) = &self.sensor {
+            let _ = writeln!(s, "\n[sensor]");
+            let _ = writeln!(s, "rate_hz = {}", f(sensor.rate_hz));
+            let _ = writeln!(s, "theta_sd_deg = {}", f(sensor.theta_sd_deg));
+            let _ = writeln!(
+                s,
+                "theta_bias_deg = {}",
+                number_or_dist(&sensor.theta_bias_deg)
+            );
+            let _ = writeln!(s, "eps_sd_m = {}", f(sensor.eps_sd_m));
+            let _ = writeln!(s, "eps_bias_m = {}", number_or_dist(&sensor.eps_bias_m));
+            let _ = writeln!(s, "length_sd_m = {}", f(sensor.length_sd_m));
+            let _ = writeln!(
+                s,
+                "length_bias_m = {}",
+                number_or_dist(&sensor.length_bias_m)
+            );
+        }
+        let _ = writeln!(s, "\n[stationkeeping_lengths]");
+        match &self.sk_lengths {
+            SkLengths::Design => {
+                let _ = writeln!(s, "mode = \"design\"");
+            }
+            SkLengths::Trimmed { mass_error } => {
+                let _ = writeln!(s, "mode = \"trimmed\"");
+                let _ = writeln!(s, "mass_estimate_error = {}", number_or_dist(mass_error));
+            }
+        }
+        let c = &self.criteria;
+        let _ = writeln!(s, "\n[criteria]");
+        let _ = writeln!(s, "slack_grace_s = {}", f(c.slack_grace_s));
+        let _ = writeln!(s, "slack_max_duration_s = {}", f(c.slack_max_duration_s));
+        let _ = writeln!(s, "overtension_n = {}", f(c.overtension_n));
+        let _ = writeln!(s, "libration_deg = {}", f(c.libration_deg));
+        let _ = writeln!(s, "microg_g = {}", f(c.microg_g));
+        let t = &self.traces;
+        let _ = writeln!(s, "\n[traces]");
+        let _ = writeln!(s, "rate_hz = {}", f(t.rate_hz));
+        let _ = writeln!(s, "nominal = {}", t.nominal);
+        let _ = writeln!(s, "failed_max = {}", t.failed_max);
+        let _ = writeln!(s, "worst = {}", t.worst);
+        s
+    }
+
+    /// FNV-1a 64 of [`Campaign::to_toml`], as 16 hex digits: equal for equal campaigns,
+    /// whatever the formatting, comments and defaults of the file they came from.
+    pub fn hash(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self.to_toml().bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
+
+/// Shortest text that reads back to the same f64, in a form TOML accepts (`1e-9`, `20000.0`,
+/// `inf`).
+fn fmt_f64(v: f64) -> String {
+    format!("{v:?}")
+}
+
+fn inline_dist(d: &Distribution, relative: Option<bool>) -> String {
+    let mut s = format!("{{ dist = \"{}\"", d.kind());
+    for (key, v) in d.fields() {
+        let _ = write!(s, ", {key} = {}", fmt_f64(v));
+    }
+    if let Some(r) = relative {
+        let _ = write!(s, ", relative = {r}");
+    }
+    s.push_str(" }");
+    s
+}
+
+fn number_or_dist(d: &Distribution) -> String {
+    match d {
+        Distribution::Fixed { value } => fmt_f64(*value),
+        other => inline_dist(other, None),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw file structs.
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCampaign {
+    name: Spanned<String>,
+    scenario: Spanned<Scenario>,
+    cases: Spanned<u64>,
+    seed: Spanned<u64>,
+    duration_s: Option<Spanned<f64>>,
+    sampling: Option<Spanned<Sampling>>,
+    integrator: Option<Spanned<RawIntegrator>>,
+    set: Option<Spanned<BTreeMap<Spanned<String>, Spanned<Number>>>>,
+    dispersions: Option<Spanned<BTreeMap<Spanned<String>, Spanned<RawDist>>>>,
+    sensor: Option<Spanned<RawSensor>>,
+    stationkeeping_lengths: Option<Spanned<RawSkLengths>>,
+    criteria: Option<Spanned<RawCriteria>>,
+    traces: Option<Spanned<RawTraces>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawIntegrator {
+    rtol: Option<Spanned<f64>>,
+    max_step_s: Option<Spanned<f64>>,
+    max_rhs_evals: Option<Spanned<u64>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum DistKind {
+    Fixed,
+    Uniform,
+    Normal,
+    TruncatedNormal,
+    #[serde(rename = "lognormal", alias = "log_normal")]
+    LogNormal,
+}
+
+#[derive(Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a distribution table such as { dist = \"normal\", sd = 0.01 }"
+)]
+struct RawDist {
+    dist: Spanned<DistKind>,
+    value: Option<Spanned<f64>>,
+    low: Option<Spanned<f64>>,
+    high: Option<Spanned<f64>>,
+    mean: Option<Spanned<f64>>,
+    sd: Option<Spanned<f64>>,
+    median: Option<Spanned<f64>>,
+    sigma: Option<Spanned<f64>>,
+    relative: Option<Spanned<bool>>,
+}
+
+/// A plain number (a fixed value) or a distribution table.
+enum RawDistOrNumber {
+    Number(f64),
+    Dist(Box<RawDist>),
+}
+
+impl<'de> Deserialize<'de> for RawDistOrNumber {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawDistOrNumber;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a number or a distribution table such as { dist = \"normal\", sd = 0.001 }",
+                )
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(RawDistOrNumber::Number(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(RawDistOrNumber::Number(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(RawDistOrNumber::Number(v))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+                RawDist::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(|d| RawDistOrNumber::Dist(Box::new(d)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A parameter value in `[set]`: a number, or a boolean for flags.
+struct Number(f64);
+
+impl<'de> Deserialize<'de> for Number {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Number;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number (or true/false for a flag)")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Number, E> {
+                Ok(Number(v))
+            }
+            fn visit_bool<E: de::Error>(self, v: bool) -> Result<Number, E> {
+                Ok(Number(if v { 1.0 } else { 0.0 }))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSensor {
+    rate_hz: Option<Spanned<f64>>,
+    theta_sd_deg: Option<Spanned<f64>>,
+    theta_bias_deg: Option<Spanned<RawDistOrNumber>>,
+    eps_sd_m: Option<Spanned<f64>>,
+    eps_bias_m: Option<Spanned<RawDistOrNumber>>,
+    length_sd_m: Option<Spanned<f64>>,
+    length_bias_m: Option<Spanned<RawDistOrNumber>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum SkMode {
+    Design,
+    Trimmed,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSkLengths {
+    mode: Option<Spanned<SkMode>>,
+    mass_estimate_error: Option<Spanned<RawDistOrNumber>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCriteria {
+    slack_grace_s: Option<Spanned<f64>>,
+    slack_max_duration_s: Option<Spanned<f64>>,
+    overtension_n: Option<Spanned<f64>>,
+    libration_deg: Option<Spanned<f64>>,
+    microg_g: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTraces {
+    rate_hz: Option<Spanned<f64>>,
+    nominal: Option<Spanned<bool>>,
+    failed_max: Option<Spanned<usize>>,
+    worst: Option<Spanned<usize>>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Errors with positions.
+
+/// The text being parsed and its name, for error positions.
+struct Cx<'a> {
+    text: &'a str,
+    origin: &'a str,
+}
+
+impl Cx<'_> {
+    fn err(
+        &self,
+        span: Range<usize>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> CampaignError {
+        let (line, column) = line_column(self.text, span.start);
+        CampaignError::Invalid {
+            origin: self.origin.to_string(),
+            line,
+            column,
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A toml/serde error: its span locates the key path in the document.
+    fn serde_error(&self, e: &toml::de::Error) -> CampaignError {
+        let span = e.span().unwrap_or(0..0);
+        let message = e.message().trim().to_string();
+        let field = match toml::de::DeTable::parse(self.text) {
+            Err(_) => "(syntax)".to_string(),
+            Ok(root) => {
+                let mut path = Vec::new();
+                // An empty span (serde's missing top-level field) points at no key.
+                if !span.is_empty() {
+                    find_path(root.get_ref(), span.start, &mut path);
+                }
+                if let Some(missing) = backticked_after(&message, "missing field ") {
+                    path.push(missing);
+                }
+                if path.is_empty() {
+                    "(top level)".to_string()
+                } else {
+                    path.join(".")
+                }
+            }
+        };
+        self.err(span, field, message)
+    }
+}
+
+/// 1-based line and column (in characters) of byte offset `pos`.
+fn line_column(text: &str, pos: usize) -> (usize, usize) {
+    let mut pos = pos.min(text.len());
+    while !text.is_char_boundary(pos) {
+        pos -= 1;
+    }
+    let before = &text[..pos];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
+}
+
+/// The name in backticks right after `prefix` in `message` (serde's "missing field `x`").
+fn backticked_after(message: &str, prefix: &str) -> Option<String> {
+    let rest = &message[message.find(prefix)? + prefix.len()..];
+    let rest = rest.strip_prefix('`')?;
+    Some(rest[..rest.find('`')?].to_string())
+}
+
+/// Appends to `path` the keys leading to the innermost key or value that contains byte `pos`.
+fn find_path(table: &toml::de::DeTable<'_>, pos: usize, path: &mut Vec<String>) -> bool {
+    for (key, value) in table.iter() {
+        if key.span().contains(&pos) {
+            path.push(key.get_ref().to_string());
+            return true;
+        }
+        if let toml::de::DeValue::Table(inner) = value.get_ref() {
+            path.push(key.get_ref().to_string());
+            if find_path(inner, pos, path) {
+                return true;
+            }
+            path.pop();
+        }
+        if value.span().contains(&pos) {
+            path.push(key.get_ref().to_string());
+            return true;
+        }
+    }
+    false
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resolution: raw structs to a validated Campaign.
+
+/// A requirement on a number: a test and how it reads in an error message.
+#[derive(Clone, Copy)]
+struct Rule {
+    ok: fn(f64) -> bool,
+    reads: &'static str,
+}
+
+const NON_NEGATIVE: Rule = Rule {
+    ok: |x| x.is_finite() && x >= 0.0,
+    reads: ">= 0 and finite",
+};
+const POSITIVE: Rule = Rule {
+    ok: |x| x.is_finite() && x > 0.0,
+    reads: "> 0 and finite",
+};
+const POSITIVE_OR_INF: Rule = Rule {
+    ok: |x| x > 0.0,
+    reads: "> 0 (inf for no limit)",
+};
+const UNIT_OPEN: Rule = Rule {
+    ok: |x| x > 0.0 && x < 1.0,
+    reads: "in (0, 1)",
+};
+
+/// `v` checked against `rule` (NaN never passes), else an error naming `path`.
+fn check(cx: &Cx, v: &Spanned<f64>, path: &str, rule: Rule) -> Result<f64, CampaignError> {
+    let x = *v.get_ref();
+    if x.is_nan() || !(rule.ok)(x) {
+        let key = path.rsplit('.').next().unwrap_or(path);
+        return Err(cx.err(
+            v.span(),
+            path,
+            format!("{key} must be {}, got {x}", rule.reads),
+        ));
+    }
+    Ok(x)
+}
+
+/// An optional number: checked when given, `default` otherwise.
+fn opt(
+    cx: &Cx,
+    v: &Option<Spanned<f64>>,
+    default: f64,
+    path: &str,
+    rule: Rule,
+) -> Result<f64, CampaignError> {
+    match v {
+        Some(v) => check(cx, v, path, rule),
+        None => Ok(default),
+    }
+}
+
+fn find_spec(name: &str) -> Option<&'static ParamSpec> {
+    Params::table().iter().find(|s| s.name == name)
+}
+
+/// Names that write the same field: setting one changes what the other reads
+/// (`ea_n` and `ea1_n`, `reel_speed_factor` and `reel_speed_factor2`).
+fn overlaps(a: &ParamSpec, b: &ParamSpec) -> bool {
+    let changes = |x: &ParamSpec, y: &ParamSpec| {
+        let p = Params::nominal(Scenario::Deployment);
+        let mut q = p.clone();
+        (x.set)(&mut q, probe_value(x, &p));
+        (y.get)(&q) != (y.get)(&p)
+    };
+    a.name != b.name && (changes(a, b) || changes(b, a))
+}
+
+/// A value different from the current one, within the parameter's range.
+fn probe_value(spec: &ParamSpec, p: &Params) -> f64 {
+    let v = (spec.get)(p);
+    match spec.range {
+        ParamRange::Flag => 1.0 - v,
+        ParamRange::Open(lo, hi) => 0.5 * (v + if v < 0.5 * (lo + hi) { hi } else { lo }),
+        _ => v * 1.5 + 1.0,
+    }
+}
+
+/// A name that sets several parameters at once (`ea_n`, `reel_speed_factor`).
+fn is_alias(spec: &ParamSpec) -> bool {
+    Params::table()
+        .iter()
+        .filter(|other| other.name != spec.name)
+        .filter(|other| {
+            let p = Params::nominal(Scenario::Deployment);
+            let mut q = p.clone();
+            (spec.set)(&mut q, probe_value(spec, &p));
+            (other.get)(&q) != (other.get)(&p)
+        })
+        .count()
+        >= 2
+}
+
+fn unknown_parameter(name: &str) -> String {
+    let valid: Vec<&str> = Params::table().iter().map(|s| s.name).collect();
+    format!(
+        "unknown parameter '{name}'; valid parameters: {}",
+        valid.join(", ")
+    )
+}
+
+fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
+    let name = resolve_name(cx, &raw.name)?;
+    let scenario = *raw.scenario.get_ref();
+    let cases = *raw.cases.get_ref();
+    if cases == 0 {
+        return Err(cx.err(raw.cases.span(), "cases", "cases must be >= 1, got 0"));
+    }
+    let sampling = raw
+        .sampling
+        .as_ref()
+        .map_or(Sampling::MonteCarlo, |s| *s.get_ref());
+    if sampling == Sampling::LatinHypercube && cases > u64::from(u32::MAX) {
+        return Err(cx.err(
+            raw.cases.span(),
+            "cases",
+            format!(
+                "latin_hypercube supports at most {} cases, got {cases}",
+                u32::MAX
+            ),
+        ));
+    }
+    let integrator = resolve_integrator(cx, raw.integrator.as_ref(), scenario)?;
+    let base = resolve_set(cx, raw.set.as_ref(), scenario)?;
+    let duration_s = resolve_duration(cx, &raw, scenario, &base)?;
+    let sk_lengths = resolve_sk_lengths(cx, raw.stationkeeping_lengths.as_ref())?;
+    let dispersions = resolve_dispersions(cx, raw.dispersions.as_ref(), &base, &sk_lengths)?;
+    let sensor = match &raw.sensor {
+        None => None,
+        Some(s) => Some(resolve_sensor(cx, s.get_ref())?),
+    };
+    let criteria = match &raw.criteria {
+        None => Criteria::default(),
+        Some(c) => resolve_criteria(cx, c.get_ref())?,
+    };
+    let traces = match &raw.traces {
+        None => TraceSpec::default(),
+        Some(t) => resolve_traces(cx, t.get_ref())?,
+    };
+    Ok(Campaign {
+        name,
+        scenario,
+        cases,
+        seed: *raw.seed.get_ref(),
+        duration_s,
+        sampling,
+        rtol: integrator.rtol,
+        max_step_s: integrator.max_step_s,
+        max_rhs_evals: integrator.max_rhs_evals,
+        base,
+        dispersions,
+        sensor,
+        sk_lengths,
+        criteria,
+        traces,
+    })
+}
+
+/// The name becomes a directory: [A-Za-z0-9_-]+.
+fn resolve_name(cx: &Cx, name: &Spanned<String>) -> Result<String, CampaignError> {
+    let n = name.get_ref();
+    let ok = !n.is_empty()
+        && n.chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-');
+    if !ok {
+        return Err(cx.err(
+            name.span(),
+            "name",
+            format!("name must be non-empty and use only [A-Za-z0-9_-] (it names the output directory), got \"{n}\""),
+        ));
+    }
+    Ok(n.clone())
+}
+
+/// `[integrator]` over the scenario's defaults; `duration_s` is set apart.
+fn resolve_integrator(
+    cx: &Cx,
+    raw: Option<&Spanned<RawIntegrator>>,
+    scenario: Scenario,
+) -> Result<SimOptions, CampaignError> {
+    let mut o = SimOptions::for_scenario(scenario);
+    if let Some(int) = raw {
+        let int = int.get_ref();
+        o.rtol = opt(cx, &int.rtol, o.rtol, "integrator.rtol", UNIT_OPEN)?;
+        o.max_step_s = opt(
+            cx,
+            &int.max_step_s,
+            o.max_step_s,
+            "integrator.max_step_s",
+            POSITIVE_OR_INF,
+        )?;
+        if let Some(m) = &int.max_rhs_evals {
+            if *m.get_ref() == 0 {
+                return Err(cx.err(
+                    m.span(),
+                    "integrator.max_rhs_evals",
+                    "max_rhs_evals must be >= 1, got 0",
+                ));
+            }
+            o.max_rhs_evals = *m.get_ref();
+        }
+    }
+    Ok(o)
+}
+
+/// The base parameters: the scenario's nominal with `[set]` applied, each value in its range
+/// and the whole consistent.
+fn resolve_set(
+    cx: &Cx,
+    raw: Option<&Spanned<BTreeMap<Spanned<String>, Spanned<Number>>>>,
+    scenario: Scenario,
+) -> Result<Params, CampaignError> {
+    let mut base = Params::nominal(scenario);
+    let Some(set) = raw else {
+        return Ok(base);
+    };
+    let mut seen: Vec<&'static ParamSpec> = Vec::new();
+    for (key, value) in set.get_ref() {
+        let path = format!("set.{}", key.get_ref());
+        let spec = known_param(cx, key, &path, &seen, "set")?;
+        seen.push(spec);
+        base.set(spec.name, value.get_ref().0)
+            .map_err(|e| cx.err(value.span(), &path, e.to_string()))?;
+    }
+    base.validate()
+        .map_err(|e| cx.err(set.span(), "set", e.to_string()))?;
+    Ok(base)
+}
+
+/// A `[set]` or `[dispersions]` key: a `Params::table()` name that does not overlap one
+/// already `seen` (`ea_n` with `ea1_n`).
+fn known_param(
+    cx: &Cx,
+    key: &Spanned<String>,
+    path: &str,
+    seen: &[&'static ParamSpec],
+    verb: &str,
+) -> Result<&'static ParamSpec, CampaignError> {
+    let name = key.get_ref().as_str();
+    let spec = find_spec(name).ok_or_else(|| cx.err(key.span(), path, unknown_parameter(name)))?;
+    if let Some(other) = seen.iter().find(|o| overlaps(o, spec)) {
+        return Err(cx.err(
+            key.span(),
+            path,
+            format!(
+                "{name} and {} {verb} the same parameter; give only one",
+                other.name
+            ),
+        ));
+    }
+    Ok(spec)
+}
+
+/// `duration_s`, long enough for the scenario to play out: a deployment to finish its
+/// transition, a station-keeping run to fill its micro-g window.
+fn resolve_duration(
+    cx: &Cx,
+    raw: &RawCampaign,
+    scenario: Scenario,
+    base: &Params,
+) -> Result<f64, CampaignError> {
+    let (long_enough, why): (Box<dyn Fn(f64) -> bool>, String) = match scenario {
+        Scenario::Deployment => {
+            let t_e = base.decel_start_s();
+            let min_s = t_e + DEPLOYMENT_TRIGGER_MARGIN_S + base.transition_s;
+            (
+                Box::new(move |d| d >= min_s),
+                format!(
+                    "a deployment needs at least {min_s:.0} s (t_E {t_e:.0} s + {DEPLOYMENT_TRIGGER_MARGIN_S} s + transition_s {} s) to finish the transition",
+                    base.transition_s
+                ),
+            )
+        }
+        Scenario::Stationkeeping => {
+            let window_s = base.accel_window_s;
+            (
+                Box::new(move |d| d > window_s),
+                format!("a station-keeping run must be longer than accel_window_s = {window_s} s (the residual micro-g window)"),
+            )
+        }
+    };
+    match &raw.duration_s {
+        Some(d) => {
+            let v = *d.get_ref();
+            if !(v.is_finite() && long_enough(v)) {
+                return Err(cx.err(
+                    d.span(),
+                    "duration_s",
+                    format!("duration_s = {v} s is too short: {why}"),
+                ));
+            }
+            Ok(v)
+        }
+        None => {
+            let v = scenario.nominal_duration_s();
+            if !long_enough(v) {
+                let span = raw.set.as_ref().map_or(0..0, |s| s.span());
+                return Err(cx.err(
+                    span,
+                    "duration_s",
+                    format!("the default duration_s = {v} s is too short for these parameters: {why}; set duration_s"),
+                ));
+            }
+            Ok(v)
+        }
+    }
+}
+
+fn resolve_sk_lengths(
+    cx: &Cx,
+    raw: Option<&Spanned<RawSkLengths>>,
+) -> Result<SkLengths, CampaignError> {
+    let Some(sk) = raw else {
+        return Ok(SkLengths::Design);
+    };
+    let sk = sk.get_ref();
+    let path = "stationkeeping_lengths.mass_estimate_error";
+    let mode = sk.mode.as_ref().map_or(SkMode::Design, |m| *m.get_ref());
+    match (mode, &sk.mass_estimate_error) {
+        (SkMode::Design, Some(e)) => Err(cx.err(
+            e.span(),
+            path,
+            "mass_estimate_error applies only to mode = \"trimmed\"",
+        )),
+        (SkMode::Design, None) => Ok(SkLengths::Design),
+        (SkMode::Trimmed, None) => Ok(SkLengths::Trimmed {
+            mass_error: Distribution::Fixed { value: 0.0 },
+        }),
+        (SkMode::Trimmed, Some(e)) => {
+            let d = absolute_dist(
+                cx,
+                e,
+                path,
+                "a mass estimate error is already a fraction of the mass",
+            )?;
+            if let Distribution::Fixed { value } = d {
+                if value <= -1.0 {
+                    return Err(cx.err(
+                        e.span(),
+                        path,
+                        format!("a mass estimate error must be > -1 (a positive estimated mass), got {value}"),
+                    ));
+                }
+            }
+            Ok(SkLengths::Trimmed { mass_error: d })
+        }
+    }
+}
+
+/// `[dispersions]`, sorted by name (the draw order).
+fn resolve_dispersions(
+    cx: &Cx,
+    raw: Option<&Spanned<BTreeMap<Spanned<String>, Spanned<RawDist>>>>,
+    base: &Params,
+    sk_lengths: &SkLengths,
+) -> Result<Vec<Dispersion>, CampaignError> {
+    let mut dispersions = Vec::new();
+    let Some(table) = raw else {
+        return Ok(dispersions);
+    };
+    let mut seen: Vec<&'static ParamSpec> = Vec::new();
+    for (key, value) in table.get_ref() {
+        let path = format!("dispersions.{}", key.get_ref());
+        let spec = known_param(cx, key, &path, &seen, "disperse")?;
+        seen.push(spec);
+        let name = spec.name;
+        if spec.range == ParamRange::Flag {
+            return Err(cx.err(
+                key.span(),
+                &path,
+                format!("{name} is a flag (0 or 1) and cannot be dispersed; fix it in [set]"),
+            ));
+        }
+        if name == "l_sk2_m" && matches!(sk_lengths, SkLengths::Trimmed { .. }) {
+            return Err(cx.err(
+                key.span(),
+                &path,
+                "l_sk2_m is computed by [stationkeeping_lengths] mode = \"trimmed\"; it cannot also be dispersed",
+            ));
+        }
+        let raw_dist = value.get_ref();
+        let relative = raw_dist.relative.as_ref().is_some_and(|r| *r.get_ref());
+        let nominal = (spec.get)(base);
+        if relative && nominal == 0.0 {
+            return Err(cx.err(
+                value.span(),
+                &path,
+                format!("a relative dispersion of {name} does nothing: its nominal value is 0; use an absolute one"),
+            ));
+        }
+        let center = if relative { 1.0 } else { nominal };
+        let dist = resolve_dist(cx, raw_dist, value.span(), &path, center)?;
+        if let Distribution::Fixed { value: x } = dist {
+            // A fixed value must be physical like any [set] value.
+            let v = if relative { nominal * x } else { x };
+            base.clone().set(name, v).map_err(|e| {
+                let span = raw_dist.value.as_ref().map_or(value.span(), |s| s.span());
+                cx.err(span, format!("{path}.value"), e.to_string())
+            })?;
+        }
+        dispersions.push(Dispersion {
+            name: name.to_string(),
+            dist,
+            relative,
+        });
+    }
+    Ok(dispersions)
+}
+
+fn resolve_sensor(cx: &Cx, s: &RawSensor) -> Result<SensorSpec, CampaignError> {
+    let sd = |v: &Option<Spanned<f64>>, key: &str| {
+        opt(cx, v, 0.0, &format!("sensor.{key}"), NON_NEGATIVE)
+    };
+    let bias = |v: &Option<Spanned<RawDistOrNumber>>, key: &str| match v {
+        None => Ok(Distribution::Fixed { value: 0.0 }),
+        Some(v) => absolute_dist(
+            cx,
+            v,
+            &format!("sensor.{key}"),
+            "a bias is absolute (its nominal value is 0)",
+        ),
+    };
+    Ok(SensorSpec {
+        rate_hz: opt(cx, &s.rate_hz, 1.0, "sensor.rate_hz", POSITIVE)?,
+        theta_sd_deg: sd(&s.theta_sd_deg, "theta_sd_deg")?,
+        theta_bias_deg: bias(&s.theta_bias_deg, "theta_bias_deg")?,
+        eps_sd_m: sd(&s.eps_sd_m, "eps_sd_m")?,
+        eps_bias_m: bias(&s.eps_bias_m, "eps_bias_m")?,
+        length_sd_m: sd(&s.length_sd_m, "length_sd_m")?,
+        length_bias_m: bias(&s.length_bias_m, "length_bias_m")?,
+    })
+}
+
+fn resolve_criteria(cx: &Cx, c: &RawCriteria) -> Result<Criteria, CampaignError> {
+    let d = Criteria::default();
+    Ok(Criteria {
+        slack_grace_s: opt(
+            cx,
+            &c.slack_grace_s,
+            d.slack_grace_s,
+            "criteria.slack_grace_s",
+            NON_NEGATIVE,
+        )?,
+        slack_max_duration_s: opt(
+            cx,
+            &c.slack_max_duration_s,
+            d.slack_max_duration_s,
+            "criteria.slack_max_duration_s",
+            NON_NEGATIVE,
+        )?,
+        overtension_n: opt(
+            cx,
+            &c.overtension_n,
+            d.overtension_n,
+            "criteria.overtension_n",
+            POSITIVE,
+        )?,
+        libration_deg: opt(
+            cx,
+            &c.libration_deg,
+            d.libration_deg,
+            "criteria.libration_deg",
+            POSITIVE,
+        )?,
+        microg_g: opt(cx, &c.microg_g, d.microg_g, "criteria.microg_g", POSITIVE)?,
+    })
+}
+
+fn resolve_traces(cx: &Cx, t: &RawTraces) -> Result<TraceSpec, CampaignError> {
+    let d = TraceSpec::default();
+    Ok(TraceSpec {
+        rate_hz: opt(cx, &t.rate_hz, d.rate_hz, "traces.rate_hz", POSITIVE)?,
+        nominal: t.nominal.as_ref().map_or(d.nominal, |n| *n.get_ref()),
+        failed_max: t.failed_max.as_ref().map_or(d.failed_max, |n| *n.get_ref()),
+        worst: t.worst.as_ref().map_or(d.worst, |n| *n.get_ref()),
+    })
+}
+
+/// A number or a distribution that must be absolute (nominal value 0): sensor biases and mass
+/// estimate errors.
+fn absolute_dist(
+    cx: &Cx,
+    v: &Spanned<RawDistOrNumber>,
+    path: &str,
+    why_absolute: &str,
+) -> Result<Distribution, CampaignError> {
+    match v.get_ref() {
+        RawDistOrNumber::Number(x) => {
+            if !x.is_finite() {
+                return Err(cx.err(v.span(), path, format!("{path} must be finite, got {x}")));
+            }
+            Ok(Distribution::Fixed { value: *x })
+        }
+        RawDistOrNumber::Dist(d) => {
+            if let Some(r) = &d.relative {
+                if *r.get_ref() {
+                    return Err(cx.err(
+                        r.span(),
+                        format!("{path}.relative"),
+                        format!("relative = true does not apply here: {why_absolute}"),
+                    ));
+                }
+            }
+            resolve_dist(cx, d, v.span(), path, 0.0)
+        }
+    }
+}
+
+/// A raw distribution table into a validated [`Distribution`]. `default_center` is what `mean`
+/// and `median` default to (1 when relative, the nominal value when absolute).
+fn resolve_dist(
+    cx: &Cx,
+    raw: &RawDist,
+    span: Range<usize>,
+    path: &str,
+    default_center: f64,
+) -> Result<Distribution, CampaignError> {
+    let kind = *raw.dist.get_ref();
+    let kind_name = match kind {
+        DistKind::Fixed => "fixed",
+        DistKind::Uniform => "uniform",
+        DistKind::Normal => "normal",
+        DistKind::TruncatedNormal => "truncated_normal",
+        DistKind::LogNormal => "lognormal",
+    };
+    let fields: [(&str, &Option<Spanned<f64>>); 7] = [
+        ("value", &raw.value),
+        ("low", &raw.low),
+        ("high", &raw.high),
+        ("mean", &raw.mean),
+        ("sd", &raw.sd),
+        ("median", &raw.median),
+        ("sigma", &raw.sigma),
+    ];
+    let (required, optional): (&[&str], &[&str]) = match kind {
+        DistKind::Fixed => (&["value"], &[]),
+        DistKind::Uniform => (&["low", "high"], &[]),
+        DistKind::Normal => (&["sd"], &["mean"]),
+        DistKind::TruncatedNormal => (&["sd", "low", "high"], &["mean"]),
+        DistKind::LogNormal => (&["sigma"], &["median"]),
+    };
+    let allowed: Vec<&str> = required.iter().chain(optional).copied().collect();
+    for (key, v) in fields {
+        if let Some(v) = v {
+            if !allowed.contains(&key) {
+                return Err(cx.err(
+                    v.span(),
+                    format!("{path}.{key}"),
+                    format!(
+                        "{key} does not apply to dist = \"{kind_name}\" (its fields: {})",
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    let get = |key: &str| -> Result<f64, CampaignError> {
+        let v = fields
+            .iter()
+            .find(|(k, _)| *k == key)
+            .and_then(|(_, v)| v.as_ref());
+        match v {
+            Some(v) => Ok(*v.get_ref()),
+            None if optional.contains(&key) => Ok(default_center),
+            None => Err(cx.err(
+                span.clone(),
+                format!("{path}.{key}"),
+                format!("dist = \"{kind_name}\" needs {key}"),
+            )),
+        }
+    };
+    let dist = match kind {
+        DistKind::Fixed => Distribution::Fixed {
+            value: get("value")?,
+        },
+        DistKind::Uniform => Distribution::Uniform {
+            low: get("low")?,
+            high: get("high")?,
+        },
+        DistKind::Normal => Distribution::Normal {
+            mean: get("mean")?,
+            sd: get("sd")?,
+        },
+        DistKind::TruncatedNormal => Distribution::TruncatedNormal {
+            mean: get("mean")?,
+            sd: get("sd")?,
+            low: get("low")?,
+            high: get("high")?,
+        },
+        DistKind::LogNormal => Distribution::LogNormal {
+            median: get("median")?,
+            sigma: get("sigma")?,
+        },
+    };
+    dist.validate()
+        .map_err(|DistError { field, message }| match field {
+            Some(key) => {
+                let at = fields
+                    .iter()
+                    .find(|(k, _)| *k == key)
+                    .and_then(|(_, v)| v.as_ref())
+                    .map_or(span.clone(), |v| v.span());
+                cx.err(at, format!("{path}.{key}"), message)
+            }
+            None => cx.err(span.clone(), path, message),
+        })?;
+    Ok(dist)
+}
