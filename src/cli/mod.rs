@@ -4,6 +4,8 @@
 pub mod failures;
 pub mod params;
 pub mod query;
+pub mod replay;
+pub mod run;
 pub mod sim;
 mod table;
 
@@ -31,6 +33,10 @@ pub enum Command {
     Query(query::QueryArgs),
     /// The failed cases of a campaign, worst first
     Failures(failures::FailuresArgs),
+    /// Run a dispersion campaign from a campaign file
+    Run(run::RunArgs),
+    /// Re-run one case of a finished campaign exactly and write its trace
+    Replay(replay::ReplayArgs),
 }
 
 /// A request that cannot be carried out as given (exit code 2).
@@ -40,6 +46,8 @@ pub enum UsageError {
     Set { arg: String, source: ParamError },
     #[error(transparent)]
     Params(#[from] ParamError),
+    #[error(transparent)]
+    Campaign(#[from] tethermc::campaign::spec::CampaignError),
 }
 
 /// 2 when the error is in what the user asked for, 1 when doing it failed.

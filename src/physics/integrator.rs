@@ -11,7 +11,10 @@
 /// Counters of the work done, for metrics and benchmarks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Stats {
+    /// Evaluations made to step (and restart): the same whatever is sampled.
     pub rhs_evals: u64,
+    /// Evaluations made for dense output (events, samples, traces).
+    pub dense_evals: u64,
     pub accepted_steps: u64,
     pub rejected_steps: u64,
 }
@@ -278,7 +281,7 @@ impl<const N: usize> Dop853<N> {
             f(self.t_old + C[s] * h, &ys, &mut out);
             self.k[s] = out;
         }
-        self.stats.rhs_evals += 3;
+        self.stats.dense_evals += 3;
         for i in 0..N {
             let dy = self.y[i] - self.y_old[i];
             self.dense[0][i] = dy;

@@ -32,6 +32,8 @@ pub struct Metrics {
     pub final_eps_m: f64,
     /// max |theta| after the end of the transition (whole run for station-keeping).
     pub max_theta_after_transition_deg: f64,
+    /// Right-hand-side evaluations of the steps (dense output, which depends on what is
+    /// recorded, is not counted), so that a traced re-run reports the same figure.
     pub rhs_evals: u64,
     pub steps: u64,
     pub rejected_steps: u64,

@@ -382,14 +382,13 @@ pub fn simulate_from(
         },
     };
     run.trace = run.rec.sample_interval_s().map(|dt| Grid { t0, dt, k: 0 });
-    if run.mode.slack.iter().any(|&s| s) {
-        for i in 0..2 {
-            if run.mode.slack[i] {
-                run.mode.slack[i] = false;
-                run.toggle_slack(i, t0);
-            }
-        }
+    // Sensor errors due at the start apply before anything moves; a tether that starts slack
+    // (stretch not positive under the first command) is reported as a slack onset at t0.
+    while sensor.next_update_s() <= t0 {
+        run.mode.control.measurement = sensor.update();
     }
+    run.mode.slack = [false; 2];
+    run.resync_slack(t0, &ic.y);
 
     let mut ig = Dop853::new(
         &mut rhs_for(model, run.mode),

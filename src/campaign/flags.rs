@@ -1,0 +1,64 @@
+//! Failure flags of one case, from its metrics and its event list, with the thresholds of the
+//! campaign's `[criteria]`.
+
+use super::spec::Criteria;
+use super::Flags;
+use crate::physics::metrics::Metrics;
+use crate::physics::recorder::{Event, EventKind};
+
+/// Slack episodes (onset, end) of both tethers; an episode still open at `t_end_s` ends there.
+pub fn slack_episodes(events: &[Event], t_end_s: f64) -> Vec<(f64, f64)> {
+    let mut open: [Option<f64>; 2] = [None; 2];
+    let mut out = Vec::new();
+    for e in events {
+        match e.kind {
+            EventKind::SlackOnset { tether } => open[tether as usize - 1] = Some(e.t_s),
+            EventKind::SlackEnd { tether } => {
+                if let Some(t0) = open[tether as usize - 1].take() {
+                    out.push((t0, e.t_s));
+                }
+            }
+            EventKind::PhaseChange { .. } => {}
+        }
+    }
+    out.extend(open.into_iter().flatten().map(|t0| (t0, t_end_s)));
+    out
+}
+
+/// Evaluates every flag. A NaN figure raises its flag: what cannot be shown to pass fails.
+pub fn evaluate(c: &Criteria, m: &Metrics, events: &[Event], t_end_s: f64) -> Flags {
+    let flag_slack = slack_episodes(events, t_end_s).iter().any(|&(on, off)| {
+        on >= c.slack_grace_s
+            && (c.slack_max_duration_s == 0.0 || off - on > c.slack_max_duration_s)
+    });
+    let exceeds = |v: f64, limit: f64| v.is_nan() || v > limit;
+    Flags {
+        flag_slack,
+        flag_overtension: exceeds(m.tension_max_1_n.max(m.tension_max_2_n), c.overtension_n),
+        flag_libration: exceeds(m.max_theta_after_transition_deg, c.libration_deg),
+        flag_unsettled: m.settling_time_s.is_none(),
+        flag_microg: exceeds(m.residual_accel_rms_g, c.microg_g),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ev(t_s: f64, kind: EventKind) -> Event {
+        Event { t_s, kind }
+    }
+
+    #[test]
+    fn episodes_pair_onsets_with_ends_per_tether_and_close_at_the_end() {
+        let events = [
+            ev(1.0, EventKind::SlackOnset { tether: 1 }),
+            ev(2.0, EventKind::SlackOnset { tether: 2 }),
+            ev(4.0, EventKind::SlackEnd { tether: 1 }),
+            ev(9.0, EventKind::SlackOnset { tether: 1 }),
+        ];
+        let mut ep = slack_episodes(&events, 10.0);
+        ep.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(ep, vec![(1.0, 4.0), (2.0, 10.0), (9.0, 10.0)]);
+    }
+}

@@ -1,0 +1,86 @@
+//! Dispersion campaigns: a campaign file ([`spec`]) says what to perturb and how
+//! ([`dist`], [`sampling`], [`noise`]); [`runner`] runs the cases in parallel and streams one
+//! row per case to Parquet ([`table`]); [`flags`] turns each case's metrics into failure flags.
+//! Depends on [`crate::physics`], never the reverse.
+
+pub mod dist;
+pub mod flags;
+pub mod noise;
+pub mod replay;
+pub mod runner;
+pub mod sampling;
+pub mod spec;
+pub mod table;
+
+use crate::physics::metrics::Metrics;
+
+/// How a case ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// The simulation ran to the end; metrics and flags are set.
+    Ok,
+    /// It diverged, produced NaN, exhausted its budget, panicked or had impossible inputs;
+    /// `error` says why.
+    Error,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Error => "error",
+        }
+    }
+}
+
+/// Failure flags of one case (thresholds from the campaign's `[criteria]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct Flags {
+    pub flag_slack: bool,
+    pub flag_overtension: bool,
+    pub flag_libration: bool,
+    pub flag_unsettled: bool,
+    pub flag_microg: bool,
+}
+
+impl Flags {
+    /// Column names, in order; `failed` follows them in the tables.
+    pub const NAMES: [&'static str; 5] = [
+        "flag_slack",
+        "flag_overtension",
+        "flag_libration",
+        "flag_unsettled",
+        "flag_microg",
+    ];
+
+    pub fn values(&self) -> [bool; 5] {
+        [
+            self.flag_slack,
+            self.flag_overtension,
+            self.flag_libration,
+            self.flag_unsettled,
+            self.flag_microg,
+        ]
+    }
+
+    /// Any flag raised.
+    pub fn failed(&self) -> bool {
+        self.values().iter().any(|&f| f)
+    }
+}
+
+/// One row of `cases.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseRow {
+    pub case_id: u64,
+    /// Sampled inputs, in the order of `Campaign::input_names()`.
+    pub inputs: Vec<f64>,
+    /// `None` when the case errored.
+    pub metrics: Option<Metrics>,
+    pub flags: Flags,
+    pub status: Status,
+    pub error: Option<String>,
+    /// Wall time of the case (the only column that differs between identical runs).
+    pub wall_ms: f64,
+}

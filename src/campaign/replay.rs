@@ -1,0 +1,104 @@
+//! Re-runs one case of a finished campaign from its stored `campaign.toml` and checks that the
+//! new row equals the stored one, column by column, bit for bit (all but `wall_ms`).
+
+use super::runner::{trace_case, trace_path, RunError};
+use super::sampling::Sampler;
+use super::spec::{Campaign, CampaignError};
+use super::table::{case_frame, query, TableError};
+use super::CaseRow;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Campaign(#[from] CampaignError),
+    #[error(transparent)]
+    Table(#[from] TableError),
+    #[error(transparent)]
+    Run(#[from] RunError),
+    #[error("case {case_id} is not in {dir} (the campaign has cases 0..{cases})")]
+    NoSuchCase {
+        case_id: u64,
+        cases: u64,
+        dir: PathBuf,
+    },
+    #[error("building the replayed row: {0}")]
+    Frame(#[from] polars::error::PolarsError),
+}
+
+/// One column whose replayed value differs from the stored one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Difference {
+    pub column: String,
+    pub stored: String,
+    pub replayed: String,
+}
+
+#[derive(Debug, Clone)]
+pub struct Replay {
+    pub row: CaseRow,
+    /// Columns compared (every column but `wall_ms`).
+    pub compared: usize,
+    pub differences: Vec<Difference>,
+    pub trace: PathBuf,
+}
+
+/// Replays case `case_id` of the campaign in `dir`, writing its trace to `trace` (default
+/// `dir/traces/case-NNNNNN.mcap`).
+pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, ReplayError> {
+    let c = Campaign::load(&dir.join("campaign.toml"))?;
+    if case_id >= c.cases {
+        return Err(ReplayError::NoSuchCase {
+            case_id,
+            cases: c.cases,
+            dir: dir.to_path_buf(),
+        });
+    }
+    let stored = query(
+        dir,
+        &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
+    )?;
+    if stored.height() != 1 {
+        return Err(ReplayError::NoSuchCase {
+            case_id,
+            cases: c.cases,
+            dir: dir.to_path_buf(),
+        });
+    }
+    let trace = trace.map_or_else(|| trace_path(dir, case_id), Path::to_path_buf);
+    if let Some(parent) = trace.parent() {
+        std::fs::create_dir_all(parent).map_err(|source| RunError::Io {
+            path: parent.to_path_buf(),
+            source,
+        })?;
+    }
+    let sampler = Sampler::new(&c);
+    let row = trace_case(&c, &sampler, Some(case_id), &trace)?.expect("a campaign case has a row");
+    let fresh = case_frame(std::slice::from_ref(&row), &c.input_names())?;
+    let mut differences = Vec::new();
+    let mut compared = 0;
+    for column in stored.columns() {
+        let name = column.name().as_str();
+        if name == "wall_ms" {
+            continue;
+        }
+        compared += 1;
+        let replayed = fresh.column(name)?;
+        if !column
+            .as_materialized_series()
+            .equals_missing(replayed.as_materialized_series())
+        {
+            differences.push(Difference {
+                column: name.to_string(),
+                stored: format!("{}", column.get(0)?),
+                replayed: format!("{}", replayed.get(0)?),
+            });
+        }
+    }
+    Ok(Replay {
+        row,
+        compared,
+        differences,
+        trace,
+    })
+}

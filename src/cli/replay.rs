@@ -1,0 +1,46 @@
+//! `tethermc replay`: re-runs one case of a finished campaign exactly, compares it with the
+//! stored row and writes its trace.
+
+use anyhow::Context;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use tethermc::campaign::replay::replay;
+
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// A campaign output directory (holds campaign.toml and cases.parquet)
+    dir: PathBuf,
+    /// The case to re-run
+    #[arg(long, value_name = "N")]
+    case: u64,
+    /// Where to write the trace [default: DIR/traces/case-NNNNNN.mcap]
+    #[arg(long, value_name = "FILE.mcap")]
+    trace: Option<PathBuf>,
+}
+
+/// Exit code 0 when every stored value is reproduced bit for bit, 1 otherwise.
+pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
+    let r = replay(&args.dir, args.case, args.trace.as_deref())
+        .with_context(|| format!("replaying case {} of {}", args.case, args.dir.display()))?;
+    println!(
+        "case {}: status {}, trace {}",
+        args.case,
+        r.row.status.name(),
+        r.trace.display()
+    );
+    if let Some(e) = &r.row.error {
+        println!("  error: {e}");
+    }
+    if r.differences.is_empty() {
+        println!("  all {} stored values reproduced bit for bit", r.compared);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("  {} of {} values differ:", r.differences.len(), r.compared);
+    for d in &r.differences {
+        println!(
+            "    {:<32} stored {:<24} replayed {}",
+            d.column, d.stored, d.replayed
+        );
+    }
+    Ok(ExitCode::from(1))
+}

@@ -1,0 +1,242 @@
+//! Campaigns end to end: determinism across thread counts, cases re-run alone, sensor noise,
+//! slack hunting, and what `tethermc run` writes.
+
+use std::path::Path;
+use tethermc::campaign::runner::{run_campaign, run_case, RunSettings};
+use tethermc::campaign::sampling::Sampler;
+use tethermc::campaign::spec::Campaign;
+use tethermc::campaign::Status;
+use tethermc::physics::params::{Params, Scenario};
+use tethermc::physics::recorder::{MemoryRecorder, NullRecorder};
+use tethermc::physics::sim::{simulate, SimOptions};
+
+/// A small station-keeping campaign: masses, EA and initial conditions dispersed, sensor noise.
+const SMALL: &str = r#"
+name = "small"
+scenario = "stationkeeping"
+cases = 24
+seed = 7
+duration_s = 3000
+sampling = "monte_carlo"
+[dispersions]
+m1_kg = { dist = "normal", sd = 0.01, relative = true }
+ea_n = { dist = "uniform", low = 0.9, high = 1.1, relative = true }
+theta_i_deg = { dist = "truncated_normal", mean = 1.0, sd = 0.5, low = 0.0, high = 2.0 }
+[sensor]
+rate_hz = 0.5
+theta_sd_deg = 0.01
+theta_bias_deg = { dist = "normal", mean = 0.0, sd = 0.005 }
+eps_sd_m = 0.002
+[traces]
+failed_max = 2
+worst = 1
+"#;
+
+fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFrame {
+    let settings = RunSettings {
+        out_dir: dir.to_path_buf(),
+        threads,
+        progress: false,
+    };
+    let r = run_campaign(c, &settings).unwrap();
+    assert_eq!(r.cases, c.cases);
+    let df = tethermc::campaign::table::query(dir, "SELECT * FROM cases ORDER BY case_id").unwrap();
+    df.drop("wall_ms").unwrap()
+}
+
+#[test]
+fn campaign_rows_are_identical_at_one_and_two_threads() {
+    let c = Campaign::parse(SMALL, "small.toml").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let one = run_in(&tmp.path().join("one"), &c, 1);
+    let two = run_in(&tmp.path().join("two"), &c, 2);
+    assert_eq!(one.height(), 24);
+    assert!(
+        one.equals_missing(&two),
+        "rows differ between 1 and 2 threads"
+    );
+    for f in [
+        "cases.parquet",
+        "summary.parquet",
+        "campaign.toml",
+        "manifest.json",
+    ] {
+        assert!(tmp.path().join("one").join(f).exists(), "{f}");
+    }
+    assert!(tmp.path().join("one/traces/nominal.mcap").exists());
+}
+
+#[test]
+fn a_case_run_alone_equals_the_same_case_inside_the_campaign() {
+    let c = Campaign::parse(SMALL, "small.toml").unwrap();
+    let sampler = Sampler::new(&c);
+    let forward: Vec<_> = (0..6)
+        .map(|i| run_case(&c, &sampler, i, &mut NullRecorder).row)
+        .collect();
+    // A fresh sampler, cases in reverse order: same inputs, same metrics, same flags.
+    let again = Sampler::new(&c);
+    for i in (0..6).rev() {
+        let mut alone = run_case(&c, &again, i, &mut NullRecorder).row;
+        alone.wall_ms = forward[i as usize].wall_ms;
+        assert_eq!(alone, forward[i as usize], "case {i}");
+    }
+}
+
+#[test]
+fn zero_sensor_noise_gives_exactly_the_noiseless_run() {
+    let text = SMALL
+        .replace("theta_sd_deg = 0.01", "theta_sd_deg = 0.0")
+        .replace("eps_sd_m = 0.002", "eps_sd_m = 0.0")
+        .replace(
+            "theta_bias_deg = { dist = \"normal\", mean = 0.0, sd = 0.005 }",
+            "theta_bias_deg = 0.0",
+        );
+    let noisy_off = Campaign::parse(&text, "quiet.toml").unwrap();
+    let no_sensor =
+        Campaign::parse(&SMALL[..SMALL.find("[sensor]").unwrap()], "nosensor.toml").unwrap();
+    let (a, b) = (Sampler::new(&noisy_off), Sampler::new(&no_sensor));
+    for i in 0..4 {
+        let ra = run_case(&noisy_off, &a, i, &mut NullRecorder).row;
+        let rb = run_case(&no_sensor, &b, i, &mut NullRecorder).row;
+        let (ma, mb) = (ra.metrics.unwrap(), rb.metrics.unwrap());
+        // Sensor updates restart the integrator, so step counts differ; the physics must not.
+        for ((name, va), (_, vb)) in ma.columns().zip(mb.columns()) {
+            if ["rhs_evals", "steps", "rejected_steps"].contains(&name) {
+                continue;
+            }
+            let (va, vb) = (va.unwrap_or(f64::NAN), vb.unwrap_or(f64::NAN));
+            let tol = 1e-6 * va.abs().max(vb.abs()).max(1e-12);
+            assert!(
+                (va - vb).abs() <= tol || (va.is_nan() && vb.is_nan()),
+                "case {i} {name}: {va} vs {vb}"
+            );
+        }
+    }
+}
+
+#[test]
+fn sensor_noise_of_a_known_sd_shows_in_what_the_reels_were_commanded() {
+    // Station-keeping, theta noise only: the law commands l_c1 = l_sk1 (1 - K theta_1,measured),
+    // so (1 - l_c1/l_sk1)/K - theta_1,true is the held noise at every sample.
+    let text = r#"
+name = "noise"
+scenario = "stationkeeping"
+cases = 1
+seed = 3
+duration_s = 4000
+[sensor]
+rate_hz = 1.0
+theta_sd_deg = 0.02
+"#;
+    let c = Campaign::parse(text, "noise.toml").unwrap();
+    let ci = Sampler::new(&c).case(0).unwrap();
+    let p = ci.params.clone();
+    let mut rec = MemoryRecorder::every(1.0);
+    tethermc::campaign::runner::simulate_case(&c, ci, &mut rec).unwrap();
+    let noise_deg: Vec<f64> = rec
+        .samples
+        .iter()
+        .skip(1)
+        .map(|s| {
+            let theta1 = s.theta_deg.to_radians() - s.eps_m / s.l_m[0];
+            ((1.0 - s.lc_m[0] / p.l_sk1_m) / p.k_theta_per_rad - theta1).to_degrees()
+        })
+        .collect();
+    let n = noise_deg.len() as f64;
+    let mean = noise_deg.iter().sum::<f64>() / n;
+    let sd = (noise_deg.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    eprintln!("recovered noise: n {n}, mean {mean:e} deg, sd {sd:e} deg (configured 0.02)");
+    // sd of a sample sd from ~4000 normal draws: 0.02/sqrt(2 n) = 2.2e-4 deg; allow 5 of them.
+    assert!((sd - 0.02).abs() < 5.0 * 0.02 / (2.0 * n).sqrt(), "{sd}");
+    assert!(mean.abs() < 5.0 * 0.02 / n.sqrt(), "{mean}");
+}
+
+#[test]
+fn slack_hunt_finds_slack_and_the_nominal_deployment_has_none() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/slack-hunt.toml");
+    let mut c = Campaign::load(&path).unwrap();
+    c.cases = 16;
+    let sampler = Sampler::new(&c);
+    let rows: Vec<_> = (0..c.cases)
+        .map(|i| run_case(&c, &sampler, i, &mut NullRecorder).row)
+        .collect();
+    let slack = rows
+        .iter()
+        .filter(|r| r.status == Status::Ok && r.flags.flag_slack)
+        .count();
+    eprintln!("slack-hunt: {slack} of {} cases went slack", rows.len());
+    assert!(slack >= 2, "slack-hunt must find slack cases");
+    let p = Params::nominal(Scenario::Deployment);
+    let m = simulate(
+        &p,
+        Scenario::Deployment,
+        &SimOptions::for_scenario(Scenario::Deployment),
+        &mut NullRecorder,
+    )
+    .unwrap()
+    .metrics;
+    assert_eq!(m.slack_events_1 + m.slack_events_2, 0);
+}
+
+#[test]
+fn a_bad_campaign_file_exits_2_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        SMALL.replace("sd = 0.01, relative", "sd = -0.01, relative"),
+    )
+    .unwrap();
+    let out_dir = tmp.path().join("out");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args([
+            "run",
+            bad.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("bad.toml:") && stderr.contains("m1_kg"),
+        "{stderr}"
+    );
+    assert!(!out_dir.exists(), "nothing may be written for bad input");
+}
+
+#[test]
+fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
+    let c = Campaign::parse(SMALL, "small.toml").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    run_in(tmp.path(), &c, 2);
+    for case in [0, 5, 23] {
+        let trace = tmp.path().join(format!("replay-{case}.mcap"));
+        let r = tethermc::campaign::replay::replay(tmp.path(), case, Some(&trace)).unwrap();
+        assert!(r.differences.is_empty(), "case {case}: {:?}", r.differences);
+        assert!(r.compared > 30);
+        let bytes = std::fs::read(&trace).unwrap();
+        let summary = mcap::Summary::read(&bytes)
+            .unwrap()
+            .expect("summary section");
+        assert!(summary.stats.unwrap().message_count > 100);
+    }
+    let err = tethermc::campaign::replay::replay(tmp.path(), 99, None).unwrap_err();
+    assert!(err.to_string().contains("case 99"), "{err}");
+
+    // A stored value one part in 1e15 off is caught.
+    use polars::prelude::*;
+    let cases = tmp.path().join("cases.parquet");
+    let mut df = tethermc::campaign::table::query(tmp.path(), "SELECT * FROM cases").unwrap();
+    df = df
+        .lazy()
+        .with_column(col("tension_max_1_n") * lit(1.0 + 1e-15))
+        .collect()
+        .unwrap();
+    tethermc::campaign::table::write_parquet(&mut df, &cases, &[]).unwrap();
+    let r = tethermc::campaign::replay::replay(tmp.path(), 5, None).unwrap();
+    let columns: Vec<&str> = r.differences.iter().map(|d| d.column.as_str()).collect();
+    assert_eq!(columns, ["tension_max_1_n"]);
+}
