@@ -1,6 +1,8 @@
 //! Campaigns end to end: determinism across thread counts, cases re-run alone, sensor noise,
 //! slack hunting, and what `tethermc run` writes.
 
+mod python_env;
+
 use std::path::Path;
 use tethermc::campaign::runner::{run_campaign, run_case, RunSettings};
 use tethermc::campaign::sampling::Sampler;
@@ -239,4 +241,126 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     let r = tethermc::campaign::replay::replay(tmp.path(), 5, None).unwrap();
     let columns: Vec<&str> = r.differences.iter().map(|d| d.column.as_str()).collect();
     assert_eq!(columns, ["tension_max_1_n"]);
+}
+
+/// The libration pump (K_theta < 0) drives the station-keeping run to a singular reel command
+/// near 5,300 s; impossible masses are rejected before running. Both become error rows.
+const DIVERGING: &str = r#"
+name = "diverging"
+scenario = "stationkeeping"
+cases = 10
+seed = 1
+duration_s = 6000
+[set]
+k_theta_per_rad = -0.55
+[dispersions]
+m2_kg = { dist = "normal", mean = 5000.0, sd = 6000.0 }
+"#;
+
+#[test]
+fn diverging_and_impossible_cases_are_error_rows_and_the_campaign_goes_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("diverging.toml");
+    std::fs::write(&file, DIVERGING).unwrap();
+    let dir = tmp.path().join("out");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let df = tethermc::campaign::table::query(
+        &dir,
+        "SELECT case_id, m2_kg, status, error FROM cases ORDER BY case_id",
+    )
+    .unwrap();
+    assert_eq!(df.height(), 10);
+    let status: Vec<_> = df
+        .column("status")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap())
+        .collect();
+    assert!(status.iter().all(|s| *s == "error"), "{df}");
+    let errors: Vec<_> = df
+        .column("error")
+        .unwrap()
+        .str()
+        .unwrap()
+        .iter()
+        .map(|s| s.unwrap())
+        .collect();
+    let m2: Vec<f64> = df
+        .column("m2_kg")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .iter()
+        .map(|v| v.unwrap())
+        .collect();
+    for (e, m) in errors.iter().zip(&m2) {
+        if *m <= 0.0 {
+            assert!(e.contains("rejected") && e.contains("m2_kg"), "{e}");
+        } else {
+            assert!(!e.contains("rejected"), "{e}");
+        }
+    }
+    assert!(
+        m2.iter().any(|&m| m <= 0.0) && m2.iter().any(|&m| m > 0.0),
+        "{m2:?}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["rows_per_status"]["error"], 10);
+}
+
+#[test]
+fn pyarrow_reads_the_tables_of_a_real_campaign() {
+    let Some(python) = python_env::python() else {
+        return;
+    };
+    let c = Campaign::parse(SMALL, "small.toml").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let polars_rows = run_in(tmp.path(), &c, 2);
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/check_parquet.py");
+    let out = std::process::Command::new(python)
+        .arg(script)
+        .arg(tmp.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["cases"]["rows"], 24);
+    let columns: Vec<&str> = report["cases"]["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c[0].as_str().unwrap())
+        .collect();
+    let mut expected: Vec<&str> = polars_rows
+        .get_column_names()
+        .iter()
+        .map(|n| n.as_str())
+        .collect();
+    expected.push("wall_ms");
+    assert_eq!(columns, expected);
+    for input in c.input_names() {
+        assert!(columns.contains(&input.as_str()), "{input}");
+    }
 }

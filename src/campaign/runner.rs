@@ -88,7 +88,10 @@ pub fn run_case(c: &Campaign, sampler: &Sampler, case_id: u64, rec: &mut dyn Rec
             (values, simulate_case(c, ci, rec))
         }
         Err(reason) => (
-            vec![f64::NAN; c.input_names().len()],
+            // The sampled values still show which one was impossible.
+            sampler
+                .values(case_id)
+                .unwrap_or_else(|_| vec![f64::NAN; c.input_names().len()]),
             Err(format!("rejected before running: {reason}")),
         ),
     };
