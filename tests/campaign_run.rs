@@ -34,6 +34,18 @@ failed_max = 2
 worst = 1
 "#;
 
+/// `tethermc run FILE --out DIR --quiet` with the real binary.
+fn tethermc_run(file: &Path, out_dir: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .arg("run")
+        .arg(file)
+        .arg("--out")
+        .arg(out_dir)
+        .arg("--quiet")
+        .output()
+        .unwrap()
+}
+
 fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFrame {
     let settings = RunSettings {
         out_dir: dir.to_path_buf(),
@@ -190,16 +202,7 @@ fn a_bad_campaign_file_exits_2_and_writes_nothing() {
     )
     .unwrap();
     let out_dir = tmp.path().join("out");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .args([
-            "run",
-            bad.to_str().unwrap(),
-            "--out",
-            out_dir.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
+    let out = tethermc_run(&bad, &out_dir);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
@@ -263,16 +266,7 @@ fn diverging_and_impossible_cases_are_error_rows_and_the_campaign_goes_on() {
     let file = tmp.path().join("diverging.toml");
     std::fs::write(&file, DIVERGING).unwrap();
     let dir = tmp.path().join("out");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
+    let out = tethermc_run(&file, &dir);
     assert_eq!(
         out.status.code(),
         Some(1),
