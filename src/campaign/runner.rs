@@ -8,12 +8,12 @@
 use super::flags::evaluate;
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
 use super::spec::Campaign;
-use super::table::{write_summary, CaseTableWriter, TableError};
+use super::table::{series_frame, write_summary, CaseTableWriter, FrameWriter, TableError};
 use super::{CaseRow, Flags, Status};
 use crate::physics::dynamics::Model;
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
-use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder};
+use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
 use crate::physics::scenario::initial_condition;
 use crate::physics::sim::{simulate_from, PerfectSensor, RunResult, Sensor, SimError};
 use crate::trace::{McapRecorder, RunInfo, Tee, TraceError};
@@ -114,6 +114,21 @@ pub fn run_case(c: &Campaign, sampler: &Sampler, case_id: u64, rec: &mut dyn Rec
             row: row(None, Flags::default(), Status::Error, Some(message)),
             result: None,
         },
+    }
+}
+
+/// Runs case `case_id` keeping its coarse history for `series.parquet`.
+fn run_with_history(c: &Campaign, sampler: &Sampler, case_id: u64) -> (CaseRow, Vec<Sample>) {
+    let interval = c.traces.series_interval_s;
+    if interval > 0.0 {
+        let mut rec = MemoryRecorder::every(interval);
+        let row = run_case(c, sampler, case_id, &mut rec).row;
+        (row, rec.samples)
+    } else {
+        (
+            run_case(c, sampler, case_id, &mut NullRecorder).row,
+            Vec::new(),
+        )
     }
 }
 
@@ -293,6 +308,20 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     let metadata = provenance(c, threads);
     let cases_tmp = dir.join("cases.parquet.partial");
     let mut writer = CaseTableWriter::create(&cases_tmp, &c.input_names(), &metadata)?;
+    let series_tmp = dir.join("series.parquet.partial");
+    let mut series_writer = if c.traces.series_interval_s > 0.0 {
+        let schema = series_frame(&[])
+            .map_err(|source| TableError::Polars {
+                path: series_tmp.clone(),
+                source,
+            })?
+            .schema()
+            .as_ref()
+            .clone();
+        Some(FrameWriter::create(&series_tmp, &schema, &metadata)?)
+    } else {
+        None
+    };
 
     let progress = progress_bar(c.cases, settings.progress);
     let failures = AtomicU64::new(0);
@@ -300,29 +329,37 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     let (mut ok, mut errors, mut failed) = (0, 0, 0);
     let mut waited_s = 0.0;
     // The writer thread takes each chunk while the pool simulates the next one.
-    let (send, receive) = sync_channel::<Vec<CaseRow>>(1);
+    let (send, receive) = sync_channel::<(Vec<CaseRow>, Vec<(u64, Sample)>)>(1);
     std::thread::scope(|scope| -> Result<(), RunError> {
-        let writing = scope.spawn(move || -> Result<CaseTableWriter, TableError> {
-            for rows in receive {
+        let series_path = series_tmp.clone();
+        let writing = scope.spawn(move || -> Result<_, TableError> {
+            for (rows, series) in receive {
                 writer.write(&rows)?;
+                if let Some(w) = series_writer.as_mut() {
+                    let df = series_frame(&series).map_err(|source| TableError::Polars {
+                        path: series_path.clone(),
+                        source,
+                    })?;
+                    w.write(&df)?;
+                }
             }
-            Ok(writer)
+            Ok((writer, series_writer))
         });
         let mut start = 0;
         while start < c.cases {
             let end = (start + CHUNK_CASES).min(c.cases);
-            let rows: Vec<CaseRow> = pool.install(|| {
+            let (rows, histories): (Vec<CaseRow>, Vec<Vec<Sample>>) = pool.install(|| {
                 (start..end)
                     .into_par_iter()
                     .map(|id| {
-                        let row = run_case(c, &sampler, id, &mut NullRecorder).row;
+                        let (row, history) = run_with_history(c, &sampler, id);
                         if row.status == Status::Error || row.flags.failed() {
                             failures.fetch_add(1, Ordering::Relaxed);
                         }
                         progress.inc(1);
-                        row
+                        (row, history)
                     })
-                    .collect()
+                    .unzip()
             });
             progress.set_message(format!("{} failing", failures.load(Ordering::Relaxed)));
             for row in &rows {
@@ -333,26 +370,40 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
                 failed += u64::from(row.status == Status::Error || row.flags.failed());
                 choice.offer(c, row);
             }
+            let series: Vec<(u64, Sample)> = rows
+                .iter()
+                .zip(histories)
+                .flat_map(|(row, h)| h.into_iter().map(move |s| (row.case_id, s)))
+                .collect();
             let t = Instant::now();
-            if send.send(rows).is_err() {
+            if send.send((rows, series)).is_err() {
                 break; // The writer stopped on an error, which join() reports.
             }
             waited_s += t.elapsed().as_secs_f64();
             start = end;
         }
         drop(send);
-        let writer = writing.join().expect("writer thread panicked")?;
+        let (writer, series_writer) = writing.join().expect("writer thread panicked")?;
         writer.finish()?;
+        if let Some(w) = series_writer {
+            w.finish()?;
+        }
         Ok(())
     })?;
     progress.finish_and_clear();
 
     let outside_started = Instant::now();
     let cases_path = dir.join("cases.parquet");
-    std::fs::rename(&cases_tmp, &cases_path).map_err(|source| RunError::Io {
-        path: cases_path.clone(),
-        source,
-    })?;
+    let rename = |from: &Path, to: &Path| {
+        std::fs::rename(from, to).map_err(|source| RunError::Io {
+            path: to.to_path_buf(),
+            source,
+        })
+    };
+    rename(&cases_tmp, &cases_path)?;
+    if c.traces.series_interval_s > 0.0 {
+        rename(&series_tmp, &dir.join("series.parquet"))?;
+    }
     write_summary(&cases_path, &dir.join("summary.parquet"), &metadata)?;
     let traces = write_traces(c, &sampler, &choice, dir, &pool)?;
     let outside_s = waited_s + outside_started.elapsed().as_secs_f64();

@@ -57,6 +57,7 @@
 //! nominal = true             # trace the undispersed, noiseless run
 //! failed_max = 20            # trace at most this many failed cases
 //! worst = 3                  # and the worst N by residual accel and the worst N by settling time
+//! series_interval_s = 100    # coarse history of every case in series.parquet (0: none)
 //! ```
 //!
 //! # Distributions
@@ -158,6 +159,8 @@ pub struct TraceSpec {
     pub nominal: bool,
     pub failed_max: usize,
     pub worst: usize,
+    /// Sample interval of every case's coarse history in `series.parquet`; 0 for none.
+    pub series_interval_s: f64,
 }
 
 impl Default for TraceSpec {
@@ -167,6 +170,7 @@ impl Default for TraceSpec {
             nominal: true,
             failed_max: 20,
             worst: 3,
+            series_interval_s: 100.0,
         }
     }
 }
@@ -345,6 +349,7 @@ impl Campaign {
         let _ = writeln!(s, "nominal = {}", t.nominal);
         let _ = writeln!(s, "failed_max = {}", t.failed_max);
         let _ = writeln!(s, "worst = {}", t.worst);
+        let _ = writeln!(s, "series_interval_s = {}", f(t.series_interval_s));
         s
     }
 
@@ -547,6 +552,7 @@ struct RawTraces {
     nominal: Option<Spanned<bool>>,
     failed_max: Option<Spanned<usize>>,
     worst: Option<Spanned<usize>>,
+    series_interval_s: Option<Spanned<f64>>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1120,6 +1126,13 @@ fn resolve_traces(cx: &Cx, t: &RawTraces) -> Result<TraceSpec, CampaignError> {
         nominal: t.nominal.as_ref().map_or(d.nominal, |n| *n.get_ref()),
         failed_max: t.failed_max.as_ref().map_or(d.failed_max, |n| *n.get_ref()),
         worst: t.worst.as_ref().map_or(d.worst, |n| *n.get_ref()),
+        series_interval_s: opt(
+            cx,
+            &t.series_interval_s,
+            d.series_interval_s,
+            "traces.series_interval_s",
+            NON_NEGATIVE,
+        )?,
     })
 }
 

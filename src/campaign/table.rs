@@ -11,6 +11,8 @@
 
 use super::{CaseRow, Flags, Status};
 use crate::physics::metrics::Metrics;
+use crate::physics::recorder::Sample;
+use crate::trace::history_fields;
 use polars::io::parquet::write::BatchedWriter;
 use polars::prelude::*;
 use polars::sql::SQLContext;
@@ -20,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 pub const CASES_FILE: &str = "cases.parquet";
 pub const SUMMARY_FILE: &str = "summary.parquet";
+pub const SERIES_FILE: &str = "series.parquet";
 /// Where the shards of a sharded campaign put their case tables, relative to its directory.
 pub const SHARD_CASES_GLOB: &str = "shards/*/cases.parquet";
 
@@ -207,12 +210,51 @@ pub fn write_parquet(
     Ok(())
 }
 
-/// Streams case rows to one Parquet file, one row group per [`write`](Self::write).
-pub struct CaseTableWriter {
+/// Streams frames of one schema to a Parquet file, one row group per [`write`](Self::write).
+pub struct FrameWriter {
     path: PathBuf,
-    input_names: Vec<String>,
     writer: BatchedWriter<BufWriter<File>>,
     rows: u64,
+}
+
+impl FrameWriter {
+    /// Creates (or truncates) `path`; `metadata` goes into the file's key-value metadata.
+    pub fn create(
+        path: &Path,
+        schema: &Schema,
+        metadata: &[(String, String)],
+    ) -> Result<Self, TableError> {
+        let writer = parquet_writer(path, metadata)?
+            .batched(schema)
+            .map_err(polars_at(path))?;
+        Ok(FrameWriter {
+            path: path.to_path_buf(),
+            writer,
+            rows: 0,
+        })
+    }
+
+    /// Appends `df` as one row group (nothing for an empty frame).
+    pub fn write(&mut self, df: &DataFrame) -> Result<(), TableError> {
+        if df.height() == 0 {
+            return Ok(());
+        }
+        self.writer.write_batch(df).map_err(polars_at(&self.path))?;
+        self.rows += df.height() as u64;
+        Ok(())
+    }
+
+    /// Writes the footer; returns the number of rows written.
+    pub fn finish(self) -> Result<u64, TableError> {
+        self.writer.finish().map_err(polars_at(&self.path))?;
+        Ok(self.rows)
+    }
+}
+
+/// Streams case rows to `cases.parquet`.
+pub struct CaseTableWriter {
+    frames: FrameWriter,
+    input_names: Vec<String>,
 }
 
 impl CaseTableWriter {
@@ -227,35 +269,38 @@ impl CaseTableWriter {
             .schema()
             .as_ref()
             .clone();
-        let writer = parquet_writer(path, metadata)?
-            .batched(&schema)
-            .map_err(polars_at(path))?;
         Ok(CaseTableWriter {
-            path: path.to_path_buf(),
+            frames: FrameWriter::create(path, &schema, metadata)?,
             input_names: input_names.to_vec(),
-            writer,
-            rows: 0,
         })
     }
 
     /// Appends `rows` as one row group (nothing for an empty slice).
     pub fn write(&mut self, rows: &[CaseRow]) -> Result<(), TableError> {
-        if rows.is_empty() {
-            return Ok(());
-        }
-        let df = case_frame(rows, &self.input_names).map_err(polars_at(&self.path))?;
-        self.writer
-            .write_batch(&df)
-            .map_err(polars_at(&self.path))?;
-        self.rows += rows.len() as u64;
-        Ok(())
+        let df = case_frame(rows, &self.input_names).map_err(polars_at(&self.frames.path))?;
+        self.frames.write(&df)
     }
 
     /// Writes the footer; returns the number of rows written.
     pub fn finish(self) -> Result<u64, TableError> {
-        self.writer.finish().map_err(polars_at(&self.path))?;
-        Ok(self.rows)
+        self.frames.finish()
     }
+}
+
+/// The coarse history of cases for `series.parquet`: `case_id`, then the columns of
+/// `tethermc sim --csv` (without the phase).
+pub fn series_frame(samples: &[(u64, Sample)]) -> PolarsResult<DataFrame> {
+    let mut columns = vec![Column::new(
+        "case_id".into(),
+        samples.iter().map(|s| s.0).collect::<Vec<u64>>(),
+    )];
+    let fields: Vec<_> = samples.iter().map(|(_, s)| history_fields(s)).collect();
+    let zero = Sample::zero();
+    for (j, (name, _)) in history_fields(&zero).iter().enumerate() {
+        let values: Vec<f64> = fields.iter().map(|f| f[j].1).collect();
+        columns.push(Column::new((*name).into(), values));
+    }
+    DataFrame::new(samples.len(), columns)
 }
 
 /// The 95 % Wilson score interval of a proportion, `None` without trials.
@@ -453,6 +498,8 @@ pub struct Tables {
     pub inputs: Vec<String>,
     /// `DIR/summary.parquet`, when it exists.
     pub summary: Option<LazyFrame>,
+    /// `DIR/series.parquet` (every case's coarse history), when it exists.
+    pub series: Option<LazyFrame>,
 }
 
 /// Opens the tables of the campaign in `dir` (reading their footers only).
@@ -479,17 +526,22 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             what: "case table (nor any shards/*/cases.parquet)",
         });
     };
-    let summary_file = dir.join(SUMMARY_FILE);
-    let summary = if summary_file.is_file() {
-        Some(scan(&summary_file, false)?.0)
-    } else {
-        None
+    let optional = |name: &str| -> Result<Option<LazyFrame>, TableError> {
+        let file = dir.join(name);
+        Ok(if file.is_file() {
+            Some(scan(&file, false)?.0)
+        } else {
+            None
+        })
     };
+    let summary = optional(SUMMARY_FILE)?;
+    let series = optional(SERIES_FILE)?;
     Ok(Tables {
         dir: dir.to_path_buf(),
         cases,
         inputs: input_names(&schema),
         summary,
+        series,
     })
 }
 
@@ -500,6 +552,9 @@ impl Tables {
         ctx.register("cases", self.cases.clone());
         if let Some(summary) = &self.summary {
             ctx.register("summary", summary.clone());
+        }
+        if let Some(series) = &self.series {
+            ctx.register("series", series.clone());
         }
         ctx.execute(sql)
             .and_then(LazyFrame::collect)

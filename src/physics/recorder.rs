@@ -28,6 +28,26 @@ pub struct Sample {
     pub position_m: [[f64; 2]; 3],
 }
 
+impl Sample {
+    /// An all-zero sample (field names, tests).
+    pub const fn zero() -> Self {
+        Sample {
+            t_s: 0.0,
+            phase: Phase::Fixed,
+            theta_deg: 0.0,
+            eps_m: 0.0,
+            l_m: [0.0; 2],
+            l_rate_m_s: [0.0; 2],
+            lc_m: [0.0; 2],
+            ld_m: [0.0; 2],
+            tension_n: [0.0; 2],
+            accel_lab_g: [0.0; 2],
+            accel_lab_abs_g: 0.0,
+            position_m: [[0.0; 2]; 3],
+        }
+    }
+}
+
 /// What can happen at an instant.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]

@@ -10,6 +10,32 @@ use std::path::Path;
 pub const CSV_HEADER: &str = "t_s,theta_deg,eps_m,l1_m,l2_m,lc1_m,lc2_m,T1_N,T2_N,a_lab_g,\
 ld1_m,ld2_m,l1_rate_m_s,l2_rate_m_s,accel_lab_x_g,accel_lab_z_g,phase";
 
+/// Number of numeric columns of a history row.
+pub const HISTORY_FIELD_COUNT: usize = 16;
+
+/// The numeric columns of a history row, in [`CSV_HEADER`] order (the CSV adds `phase`;
+/// the campaign's `series.parquet` adds `case_id`).
+pub fn history_fields(s: &Sample) -> [(&'static str, f64); HISTORY_FIELD_COUNT] {
+    [
+        ("t_s", s.t_s),
+        ("theta_deg", s.theta_deg),
+        ("eps_m", s.eps_m),
+        ("l1_m", s.l_m[0]),
+        ("l2_m", s.l_m[1]),
+        ("lc1_m", s.lc_m[0]),
+        ("lc2_m", s.lc_m[1]),
+        ("T1_N", s.tension_n[0]),
+        ("T2_N", s.tension_n[1]),
+        ("a_lab_g", s.accel_lab_abs_g),
+        ("ld1_m", s.ld_m[0]),
+        ("ld2_m", s.ld_m[1]),
+        ("l1_rate_m_s", s.l_rate_m_s[0]),
+        ("l2_rate_m_s", s.l_rate_m_s[1]),
+        ("accel_lab_x_g", s.accel_lab_g[0]),
+        ("accel_lab_z_g", s.accel_lab_g[1]),
+    ]
+}
+
 /// Writes samples as rows of [`CSV_HEADER`]; events are not recorded. `{}` formatting of f64
 /// round-trips, so the values are exactly those of the run.
 pub struct CsvRecorder<W: Write = BufWriter<File>> {
@@ -56,27 +82,13 @@ impl<W: Write> Recorder for CsvRecorder<W> {
         if self.error.is_some() {
             return;
         }
-        let row = writeln!(
-            self.w,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.t_s,
-            s.theta_deg,
-            s.eps_m,
-            s.l_m[0],
-            s.l_m[1],
-            s.lc_m[0],
-            s.lc_m[1],
-            s.tension_n[0],
-            s.tension_n[1],
-            s.accel_lab_abs_g,
-            s.ld_m[0],
-            s.ld_m[1],
-            s.l_rate_m_s[0],
-            s.l_rate_m_s[1],
-            s.accel_lab_g[0],
-            s.accel_lab_g[1],
-            s.phase.name(),
-        );
+        let mut line = String::with_capacity(320);
+        for (_, v) in history_fields(s) {
+            line.push_str(&v.to_string());
+            line.push(',');
+        }
+        line.push_str(s.phase.name());
+        let row = writeln!(self.w, "{line}");
         self.error = row.err().map(TraceError::from);
     }
 }
@@ -142,5 +154,17 @@ mod tests {
         }
         let err = rec.finish().err().expect("an error");
         assert!(err.to_string().contains("disk full"), "{err}");
+    }
+}
+
+#[cfg(test)]
+mod header_tests {
+    use super::*;
+
+    #[test]
+    fn header_lists_the_history_fields_then_phase() {
+        let s = Sample::zero();
+        let names: Vec<&str> = history_fields(&s).iter().map(|f| f.0).collect();
+        assert_eq!(format!("{},phase", names.join(",")), CSV_HEADER);
     }
 }

@@ -4,10 +4,9 @@
 mod csv;
 mod mcap;
 
-pub use self::csv::{CsvRecorder, CSV_HEADER};
+pub use self::csv::{history_fields, CsvRecorder, CSV_HEADER, HISTORY_FIELD_COUNT};
 pub use self::mcap::{McapRecorder, RunInfo, EVENTS_TOPIC, RUN_METADATA, STATE_TOPIC};
 
-use crate::physics::control::Phase;
 use crate::physics::recorder::{Event, Recorder, Sample};
 
 /// Why a trace could not be written. Recorder methods return nothing, so a recorder keeps the
@@ -57,21 +56,7 @@ pub fn state_fields(s: &Sample) -> [(&'static str, f64); STATE_FIELD_COUNT] {
 
 /// The names of [`state_fields`], in the same order.
 pub fn state_field_names() -> [&'static str; STATE_FIELD_COUNT] {
-    const ZERO: Sample = Sample {
-        t_s: 0.0,
-        phase: Phase::Fixed,
-        theta_deg: 0.0,
-        eps_m: 0.0,
-        l_m: [0.0; 2],
-        l_rate_m_s: [0.0; 2],
-        lc_m: [0.0; 2],
-        ld_m: [0.0; 2],
-        tension_n: [0.0; 2],
-        accel_lab_g: [0.0; 2],
-        accel_lab_abs_g: 0.0,
-        position_m: [[0.0; 2]; 3],
-    };
-    state_fields(&ZERO).map(|(name, _)| name)
+    state_fields(&Sample::zero()).map(|(name, _)| name)
 }
 
 /// Sends every sample and event of a run to several recorders. The run samples at the shortest
