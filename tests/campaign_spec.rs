@@ -168,7 +168,8 @@ fn defaults_fill_a_minimal_file() {
             rate_hz: 1.0,
             nominal: true,
             failed_max: 20,
-            worst: 3
+            worst: 3,
+            series_interval_s: 100.0,
         }
     );
     assert!(c.input_names().is_empty());
