@@ -3,41 +3,54 @@
 
 use std::hint::black_box;
 use std::time::Instant;
+
+/// CPU time of this thread: unlike wall time, it does not count what other processes take
+/// on a shared machine.
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::NullRecorder;
 use tethermc::physics::sim::{simulate, SimOptions};
 
 fn main() {
     println!(
-        "{:<16} {:>10} {:>9} {:>9} {:>12} {:>11}",
-        "scenario", "rhs_evals", "accepted", "rejected", "ns/rhs_eval", "ms/run"
+        "{:<16} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}",
+        "scenario", "rhs_evals", "accepted", "rejected", "ns/rhs_eval", "ms/run_cpu", "ms/run_wall"
     );
     for scenario in [Scenario::Deployment, Scenario::Stationkeeping] {
         let p = Params::nominal(scenario);
         let opts = SimOptions::for_scenario(scenario);
         let first = simulate(&p, scenario, &opts, &mut NullRecorder).expect("nominal run");
-        // Repeat for at least a second of wall time; report the best of five batches.
+        // Batches of about 0.2 s; the best of five, in thread CPU time and in wall time.
         let once = Instant::now();
         simulate(&p, scenario, &opts, &mut NullRecorder).unwrap();
-        let per_run = once.elapsed().as_secs_f64();
-        let reps = ((0.2 / per_run) as usize).max(5);
-        let mut best = f64::INFINITY;
+        let reps = ((0.2 / once.elapsed().as_secs_f64()) as usize).max(5);
+        let (mut best_cpu, mut best_wall) = (f64::INFINITY, f64::INFINITY);
         for _ in 0..5 {
-            let t = Instant::now();
+            let (wall, cpu) = (Instant::now(), thread_cpu_s());
             for _ in 0..reps {
                 black_box(simulate(black_box(&p), scenario, &opts, &mut NullRecorder).unwrap());
             }
-            best = best.min(t.elapsed().as_secs_f64() / reps as f64);
+            best_cpu = best_cpu.min((thread_cpu_s() - cpu) / reps as f64);
+            best_wall = best_wall.min(wall.elapsed().as_secs_f64() / reps as f64);
         }
         let m = &first.metrics;
         println!(
-            "{:<16} {:>10} {:>9} {:>9} {:>12.1} {:>11.3}",
+            "{:<16} {:>10} {:>9} {:>9} {:>12.1} {:>12.3} {:>12.3}",
             scenario.name(),
             m.rhs_evals,
             m.steps,
             m.rejected_steps,
-            best * 1e9 / m.rhs_evals as f64,
-            best * 1e3
+            best_cpu * 1e9 / m.rhs_evals as f64,
+            best_cpu * 1e3,
+            best_wall * 1e3
         );
     }
 }

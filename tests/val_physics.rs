@@ -349,3 +349,44 @@ fn val_line_configuration_balances_forces() {
     let cm: f64 = (0..3).map(|i| m[i] * cfg.s_m[i]).sum();
     assert!(cm.abs() < 1e-9);
 }
+
+#[test]
+fn val_model_1_and_model_2_give_the_same_station_keeping_history() {
+    use tethermc::physics::integrator::{Dop853, Tolerances};
+    use tethermc::physics::model1::Model1;
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let model = Model::new(&p);
+    let ic = tethermc::physics::scenario::initial_condition(&p, Scenario::Stationkeeping, &model);
+    let mut rec = MemoryRecorder::every(50.0);
+    simulate(&p, Scenario::Stationkeeping, &opts(6000.0, 1e-10), &mut rec).unwrap();
+
+    let m1 = Model1::new(&p);
+    let mut f = |t: f64, q: &[f64; 10], dq: &mut [f64; 10]| m1.rhs(t, q, dq);
+    let q0 = Model1::from_cartesian_at_rest(&ic.y);
+    let tol = Tolerances {
+        rtol: 1e-10,
+        atol: [
+            1e-12, 1e-10, 1e-8, 1e-8, 1e-15, 1e-13, 1e-11, 1e-11, 1e-10, 1e-10,
+        ],
+    };
+    let mut ig = Dop853::new(&mut f, 0.0, q0, tol, f64::INFINITY);
+    let (mut worst_theta_deg, mut worst_eps_m, mut worst_l1_m) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for s in &rec.samples[1..] {
+        while ig.t() < s.t_s {
+            ig.step(&mut f, s.t_s).unwrap();
+        }
+        let q = *ig.y();
+        worst_theta_deg = worst_theta_deg.max((q[0].to_degrees() - s.theta_deg).abs());
+        worst_eps_m = worst_eps_m.max((q[1] - s.eps_m).abs());
+        // Model 1's l_1 is the projection on the m1-m3 line; the tether is sqrt(l1^2 + eps^2).
+        worst_l1_m = worst_l1_m.max((q[2].hypot(q[1]) - s.l_m[0]).abs());
+    }
+    eprintln!(
+        "model 1 vs 2 over 6000 s: theta {worst_theta_deg:e} deg, eps {worst_eps_m:e} m, l1 {worst_l1_m:e} m"
+    );
+    // Eq. 17 neglects terms of relative order (eps/l)^2 ~ 1e-8 here; against a libration of
+    // 1 deg, an eps of 0.1 m and a 918-m tether the histories must agree to 1e-6 deg, 0.1 mm.
+    assert!(worst_theta_deg < 1e-6, "{worst_theta_deg}");
+    assert!(worst_eps_m < 1e-4, "{worst_eps_m}");
+    assert!(worst_l1_m < 1e-4, "{worst_l1_m}");
+}

@@ -7,6 +7,7 @@ pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;
+pub mod model1;
 pub mod params;
 pub mod recorder;
 pub mod scenario;
