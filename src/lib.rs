@@ -1,6 +1,8 @@
 //! tethermc: dispersion campaigns for the three-mass tethered micro-g laboratory.
-//! [`physics`] is the model and its integrator (no I/O); [`trace`] writes a run's history.
+//! [`physics`] is the model and its integrator (no I/O); [`trace`] writes a run's history;
+//! [`report`] turns campaigns and the nominal runs into figures and pages.
 
 pub mod campaign;
 pub mod physics;
+pub mod report;
 pub mod trace;

@@ -2,6 +2,7 @@
 //! work; these modules parse, validate and print.
 
 pub mod failures;
+pub mod paper;
 pub mod params;
 pub mod query;
 pub mod replay;
@@ -21,8 +22,8 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// Subcommands. Campaigns (`run`), their queries (`query`, `failures`), `replay` and
-/// `report` will join these.
+/// Subcommands: one run (`sim`, `params`), campaigns (`run`), their queries (`query`,
+/// `failures`), `replay`, and the paper's figures (`paper`). `report` will join these.
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
     /// Simulate one scenario and print its metrics
@@ -37,6 +38,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Re-run one case of a finished campaign exactly and write its trace
     Replay(replay::ReplayArgs),
+    /// Rerun the paper's nominal scenarios: Figs. 4 and 5 and its stated figures
+    Paper(paper::PaperArgs),
 }
 
 /// A request that cannot be carried out as given (exit code 2).
