@@ -33,6 +33,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Command::Params(a) => cli::params::run(&a)?,
         Command::Query(a) => cli::query::run(&a)?,
         Command::Failures(a) => cli::failures::run(&a)?,
+        Command::Report(a) => cli::report::run(&a)?,
         Command::Paper(a) => cli::paper::run(&a)?,
         Command::Run(a) => return cli::run::run(&a),
         Command::Replay(a) => return cli::replay::run(&a),

@@ -6,6 +6,7 @@ pub mod paper;
 pub mod params;
 pub mod query;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod sim;
 mod table;
@@ -23,7 +24,7 @@ pub struct Cli {
 }
 
 /// Subcommands: one run (`sim`, `params`), campaigns (`run`), their queries (`query`,
-/// `failures`), `replay`, and the paper's figures (`paper`). `report` will join these.
+/// `failures`), `replay` and `report`, and the paper's figures (`paper`).
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
     /// Simulate one scenario and print its metrics
@@ -38,6 +39,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Re-run one case of a finished campaign exactly and write its trace
     Replay(replay::ReplayArgs),
+    /// Write DIR/report.html: one self-contained page on a finished campaign
+    Report(report::ReportArgs),
     /// Rerun the paper's nominal scenarios: Figs. 4 and 5 and its stated figures
     Paper(paper::PaperArgs),
 }

@@ -1,9 +1,14 @@
-//! Reports: the reproduction of the paper's Figs. 4 and 5 (`tethermc paper`). [`plot`] draws
-//! PNG figures with plotters and [`paper`] reruns the nominal scenarios. Reads the physics;
-//! nothing depends on it.
+//! Reports: the campaign report (`tethermc report DIR`, one self-contained `report.html`) and
+//! the reproduction of the paper's Figs. 4 and 5 (`tethermc paper`). [`stats`] holds the
+//! statistics, [`plot`] draws PNG figures with plotters, [`html`] writes the page, [`campaign`]
+//! gathers a campaign's tables into the report and [`paper`] reruns the nominal scenarios.
+//! Reads campaign directories and the physics; nothing depends on it.
 
+pub mod campaign;
+pub mod html;
 pub mod paper;
 pub mod plot;
+pub mod stats;
 
 /// How every report prints a number: four significant digits, fixed notation from 1e-3 to
 /// 1e6 and scientific outside, trailing zeros dropped ("0.01333", "305.7", "1.25e-9", "0").

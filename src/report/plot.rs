@@ -8,6 +8,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
+use std::ops::Range;
 use std::sync::Once;
 
 /// The only font of every figure (assets/README.md): plotters has no font of its own here.
@@ -24,8 +25,8 @@ pub const RED: RGBColor = RGBColor(214, 39, 40);
 pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
 pub const GREY: RGBColor = RGBColor(150, 150, 150);
 pub const DARK: RGBColor = RGBColor(30, 30, 30);
-/// Colours of successive series (worst cases, ...).
-pub const PALETTE: [RGBColor; 4] = [RED, ORANGE, PURPLE, GREEN];
+/// Colours of successive series (worst cases, ...); red is kept for requirements and failures.
+pub const PALETTE: [RGBColor; 3] = [ORANGE, PURPLE, GREEN];
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
@@ -107,8 +108,11 @@ impl Axis {
         }
     }
 
-    fn tick(&self, u: f64) -> String {
+    /// The label of the tick at plot coordinate `u` on an axis `span` long.
+    fn tick(&self, u: f64, span: f64) -> String {
         if self.categories.is_empty() {
+            // A tick at zero computed as 1e-16 is zero.
+            let u = if u.abs() < 1e-9 * span { 0.0 } else { u };
             return self.scale.label(u);
         }
         let i = u.round();
@@ -178,7 +182,7 @@ fn register_embedded_font() {
 
 /// The smallest range holding `values`, padded by 4 % (a unit either side when they are all
 /// equal or there are none).
-fn padded_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+fn padded_range(values: impl Iterator<Item = f64>) -> Range<f64> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
@@ -195,6 +199,61 @@ fn padded_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     lo - pad..hi + pad
 }
 
+/// The corner of the plot that the fewest drawn points fall in (the upper right on a tie),
+/// for the legend.
+fn legend_corner(points: &[(f64, f64)], x: &Range<f64>, y: &Range<f64>) -> SeriesLabelPosition {
+    // The legend box covers about 40 % of the width and 35 % of the height.
+    let (left, right) = (
+        x.start + 0.4 * (x.end - x.start),
+        x.end - 0.4 * (x.end - x.start),
+    );
+    let (low, high) = (
+        y.start + 0.35 * (y.end - y.start),
+        y.end - 0.35 * (y.end - y.start),
+    );
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            right,
+            f64::INFINITY,
+            high,
+            f64::INFINITY,
+        ),
+        (
+            SeriesLabelPosition::UpperLeft,
+            f64::NEG_INFINITY,
+            left,
+            high,
+            f64::INFINITY,
+        ),
+        (
+            SeriesLabelPosition::LowerRight,
+            right,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            low,
+        ),
+        (
+            SeriesLabelPosition::LowerLeft,
+            f64::NEG_INFINITY,
+            left,
+            f64::NEG_INFINITY,
+            low,
+        ),
+    ];
+    let inside = |&(_, x0, x1, y0, y1): &(SeriesLabelPosition, f64, f64, f64, f64)| {
+        points
+            .iter()
+            .filter(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1)
+            .count()
+    };
+    corners
+        .iter()
+        .min_by_key(|c| inside(c))
+        .map(|c| c.0.clone())
+        .unwrap_or(SeriesLabelPosition::UpperRight)
+}
+
 impl Figure {
     pub fn new(title: &str, x: Axis, y: Axis) -> Self {
         Figure {
@@ -208,6 +267,14 @@ impl Figure {
     pub fn layer(mut self, shape: Shape, color: RGBColor, label: &str) -> Self {
         self.layers.push(Layer::new(shape, color, label));
         self
+    }
+
+    /// What the figure shows, in words: its title and axes (alt text).
+    pub fn description(&self) -> String {
+        format!(
+            "{}. Horizontal axis: {}; vertical axis: {}.",
+            self.title, self.x.label, self.y.label
+        )
     }
 
     /// Every (x, y) a layer occupies, in plot coordinates (either may be NaN: no constraint).
@@ -287,8 +354,9 @@ impl Figure {
             .y_label_area_size(78)
             .build_cartesian_2d(x_range.clone(), y_range.clone())
             .map_err(err)?;
-        let x_tick = |u: &f64| self.x.tick(*u);
-        let y_tick = |u: &f64| self.y.tick(*u);
+        let (x_span, y_span) = (x_range.end - x_range.start, y_range.end - y_range.start);
+        let x_tick = |u: &f64| self.x.tick(*u, x_span);
+        let y_tick = |u: &f64| self.y.tick(*u, y_span);
         let mut mesh = chart.configure_mesh();
         mesh.x_desc(self.x.label.as_str())
             .y_desc(self.y.label.as_str())
@@ -299,8 +367,16 @@ impl Figure {
             .max_light_lines(1)
             .light_line_style(RGBColor(240, 240, 240))
             .bold_line_style(RGBColor(215, 215, 215));
+        // One tick more than the categories, or the decades, so that plotters steps by one.
         if !self.x.categories.is_empty() {
             mesh.x_labels(self.x.categories.len() + 1).disable_x_mesh();
+        }
+        let decades = |span: f64| (span.ceil() as usize + 1).max(3);
+        if self.x.scale == Scale::Log {
+            mesh.x_labels(decades(x_span));
+        }
+        if self.y.scale == Scale::Log {
+            mesh.y_labels(decades(y_span));
         }
         mesh.draw().map_err(err)?;
         for layer in &self.layers {
@@ -312,7 +388,7 @@ impl Figure {
                 .label_font((FONT, 14))
                 .background_style(WHITE.mix(0.85))
                 .border_style(GREY)
-                .position(SeriesLabelPosition::UpperRight)
+                .position(legend_corner(&extent, &x_range, &y_range))
                 .draw()
                 .map_err(err)?;
         }
@@ -323,8 +399,8 @@ impl Figure {
         &self,
         chart: &mut Chart,
         layer: &Layer,
-        x_range: &std::ops::Range<f64>,
-        y_range: &std::ops::Range<f64>,
+        x_range: &Range<f64>,
+        y_range: &Range<f64>,
     ) -> Result<(), String> {
         let err = |e: DrawingAreaErrorKind<_>| e.to_string();
         let (fx, fy) = (|v| self.x.scale.forward(v), |v| self.y.scale.forward(v));
@@ -413,10 +489,9 @@ mod tests {
         assert_eq!(Scale::Log.label(-8.0), "1e-8");
         assert_eq!(Scale::Down.label(Scale::Down.forward(250.0)), "250");
         let cats = Axis::categorical("flag", vec!["slack".into(), "microg".into()]);
-        assert_eq!(
-            (cats.tick(1.0), cats.tick(0.5), cats.tick(2.0)),
-            ("microg".into(), "".into(), "".into())
-        );
+        let ticks = [1.0, 0.5, 2.0].map(|u| cats.tick(u, 2.0));
+        assert_eq!(ticks, ["microg", "", ""]);
+        assert_eq!(Axis::linear("x").tick(-1.1e-16, 1.0), "0");
     }
 
     #[test]

@@ -1,0 +1,807 @@
+//! The campaign report, `DIR/report.html`: the campaign at a glance, failure probabilities,
+//! metric histograms, what drives the failures and the time histories, read from a campaign
+//! directory (`campaign.toml`, `manifest.json`, the `cases`, `summary` and `series` tables) and
+//! a rerun of the nominal case. The tables are printed from the same SQL that `tethermc query`
+//! runs, formatted with [`number`], so the page and a query agree digit for digit.
+
+use super::html::{Page, Row};
+use super::number;
+use super::plot::{Axis, Figure, PlotError, Scale, Shape, BLUE, DARK, PALETTE, RED};
+use super::stats::{histogram, ks_distance, spearman, standardised_difference};
+use crate::campaign::runner::simulate_case;
+use crate::campaign::sampling::nominal_inputs;
+use crate::campaign::spec::{Campaign, CampaignError, SkLengths};
+use crate::campaign::table::{open_tables, TableError, Tables};
+use crate::physics::metrics::Metrics;
+use crate::physics::params::Params;
+use crate::physics::recorder::{MemoryRecorder, Sample};
+use crate::trace::history_fields;
+use polars::prelude::*;
+use std::path::{Path, PathBuf};
+
+pub const REPORT_FILE: &str = "report.html";
+/// Sampling of the nominal rerun's history.
+pub const NOMINAL_INTERVAL_S: f64 = 10.0;
+pub const HISTOGRAM_BINS: usize = 30;
+/// How many worst cases the time histories show at most.
+pub const WORST_CASES: usize = 3;
+
+/// The flag rows of the summary, as the report prints them.
+pub const FLAG_SQL: &str = "SELECT name, failures, count, probability, wilson_low, wilson_high \
+                            FROM summary WHERE kind = 'flag'";
+/// The status rows of the summary.
+pub const STATUS_SQL: &str = "SELECT name, count, probability FROM summary WHERE kind = 'status'";
+const CASES_SQL: &str = "SELECT * FROM cases WHERE status = 'ok' ORDER BY case_id";
+
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Campaign(#[from] CampaignError),
+    /// Not transparent, so that the exit code sees a bad-input `TableError` in the chain.
+    #[error("reading the campaign tables")]
+    Table(#[from] TableError),
+    #[error("processing the campaign tables")]
+    Polars(#[from] PolarsError),
+    #[error("{}: {message}", path.display())]
+    Manifest { path: PathBuf, message: String },
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error("writing {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// Writes `dir/report.html` and returns its path.
+pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
+    let html = render(dir)?;
+    let path = dir.join(REPORT_FILE);
+    std::fs::write(&path, html).map_err(|source| ReportError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
+/// The report of the campaign in `dir`, as one HTML document.
+pub fn render(dir: &Path) -> Result<String, ReportError> {
+    // The tables first: a directory that is not there is the user's mistake (exit code 2).
+    let tables = open_tables(dir)?;
+    let campaign = Campaign::load(&dir.join("campaign.toml"))?;
+    let manifest = read_manifest(dir)?;
+    let cases = Cases::read(&tables)?;
+    let nominal = NominalRun::simulate(&campaign);
+    let mut page = Page::new(&format!("Campaign report: {}", campaign.name));
+    glance(&mut page, &campaign, &manifest, &tables)?;
+    failures(&mut page, &campaign, &tables)?;
+    histograms(&mut page, &campaign, &cases, &nominal)?;
+    drivers(&mut page, &cases, &nominal)?;
+    histories(&mut page, &campaign, &tables, &cases, &nominal)?;
+    Ok(page.finish())
+}
+
+fn read_manifest(dir: &Path) -> Result<serde_json::Value, ReportError> {
+    let path = dir.join("manifest.json");
+    let fail = |message: String| ReportError::Manifest {
+        path: path.clone(),
+        message,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| fail(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| fail(e.to_string()))
+}
+
+/// A column as f64, nulls as NaN (booleans as 0 and 1).
+fn floats(df: &DataFrame, name: &str) -> PolarsResult<Vec<f64>> {
+    let c = df.column(name)?.cast(&DataType::Float64)?;
+    Ok(c.f64()?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+}
+
+/// The rows of a query result as table rows: floats through [`number`], nulls as "—"; each
+/// row's id is `prefix` and its first cell.
+fn frame_rows(df: &DataFrame, prefix: &str) -> PolarsResult<Vec<Row>> {
+    (0..df.height())
+        .map(|i| {
+            let cells = df
+                .columns()
+                .iter()
+                .map(|c| {
+                    Ok(match c.get(i)? {
+                        AnyValue::Null => "—".to_string(),
+                        AnyValue::Float64(x) => number(x),
+                        AnyValue::String(s) => s.to_string(),
+                        other => other.to_string(),
+                    })
+                })
+                .collect::<PolarsResult<Vec<String>>>()?;
+            let id = format!("{prefix}{}", cells[0]);
+            Ok(Row::new(cells).with_id(id))
+        })
+        .collect()
+}
+
+/// Draws `fig` into the page, described (title and axes) in its alt text.
+fn show(page: &mut Page, fig: &Figure, caption: &str) -> Result<(), ReportError> {
+    page.figure(&fig.png()?, &fig.description(), caption);
+    Ok(())
+}
+
+/// A query result as a table, followed by the query.
+fn query_table(page: &mut Page, tables: &Tables, id: &str, sql: &str) -> Result<(), ReportError> {
+    let df = tables.query(sql)?;
+    let header: Vec<&str> = df.columns().iter().map(|c| c.name().as_str()).collect();
+    page.table(id, &header, &frame_rows(&df, &format!("{id}-"))?);
+    page.query(sql);
+    Ok(())
+}
+
+/// The cases that ran (status ok), column by column.
+struct Cases {
+    ids: Vec<u64>,
+    inputs: Vec<(String, Vec<f64>)>,
+    metrics: Vec<Vec<f64>>,
+    failed: Vec<bool>,
+}
+
+impl Cases {
+    fn read(tables: &Tables) -> Result<Self, ReportError> {
+        let df = tables.query(CASES_SQL)?;
+        let ids = df.column("case_id")?.cast(&DataType::UInt64)?;
+        let ids = ids.u64()?.iter().map(|v| v.unwrap_or(0)).collect();
+        let inputs = tables
+            .inputs
+            .iter()
+            .map(|n| Ok((n.clone(), floats(&df, n)?)))
+            .collect::<PolarsResult<_>>()?;
+        let metrics = Metrics::NAMES
+            .iter()
+            .map(|n| floats(&df, n))
+            .collect::<PolarsResult<_>>()?;
+        let failed = floats(&df, "failed")?.iter().map(|&f| f == 1.0).collect();
+        Ok(Cases {
+            ids,
+            inputs,
+            metrics,
+            failed,
+        })
+    }
+
+    fn metric(&self, name: &str) -> &[f64] {
+        let j = Metrics::NAMES.iter().position(|n| *n == name);
+        &self.metrics[j.unwrap_or_else(|| panic!("{name} is not a metric"))]
+    }
+
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    fn failures(&self) -> usize {
+        self.failed.iter().filter(|&&f| f).count()
+    }
+}
+
+/// The nominal case rerun: its inputs, metrics and history (`None` when it errors).
+struct NominalRun {
+    inputs: Vec<f64>,
+    run: Result<(Metrics, Vec<Sample>), String>,
+}
+
+impl NominalRun {
+    fn simulate(c: &Campaign) -> Self {
+        let ci = nominal_inputs(c);
+        let inputs = ci.values.clone();
+        let mut rec = MemoryRecorder::every(NOMINAL_INTERVAL_S);
+        let run = simulate_case(c, ci, &mut rec).map(|(r, _)| (r.metrics, rec.samples));
+        NominalRun { inputs, run }
+    }
+
+    fn metric(&self, name: &str) -> Option<f64> {
+        let (m, _) = self.run.as_ref().ok()?;
+        m.columns().find(|(n, _)| *n == name)?.1
+    }
+
+    /// The nominal history of a `series` column: (t_s, value).
+    fn history(&self, column: &str) -> Vec<(f64, f64)> {
+        let Ok((_, samples)) = &self.run else {
+            return Vec::new();
+        };
+        samples
+            .iter()
+            .filter_map(|s| {
+                let fields = history_fields(s);
+                let v = fields.iter().find(|(n, _)| *n == column)?.1;
+                Some((s.t_s, v))
+            })
+            .collect()
+    }
+}
+
+/// An input's axis label: its name with the unit of the parameter it disperses.
+fn input_label(name: &str) -> String {
+    match Params::table().iter().find(|s| s.name == name) {
+        Some(spec) if spec.unit != "-" => format!("{name} ({})", spec.unit),
+        _ => name.to_string(),
+    }
+}
+
+fn glance(
+    page: &mut Page,
+    c: &Campaign,
+    manifest: &serde_json::Value,
+    tables: &Tables,
+) -> Result<(), ReportError> {
+    page.section("glance", "The campaign at a glance");
+    let field = |key: &str| match &manifest[key] {
+        serde_json::Value::Null => "—".to_string(),
+        serde_json::Value::Number(n) => n.as_f64().map_or(n.to_string(), number),
+        v => v.as_str().map_or(v.to_string(), str::to_string),
+    };
+    let sensor = c.sensor.as_ref().map_or("perfect".to_string(), |s| {
+        format!("noise and bias, sampled at {} Hz", number(s.rate_hz))
+    });
+    let lengths = match c.sk_lengths {
+        SkLengths::Design => "design (l_sk as given)",
+        SkLengths::Trimmed { .. } => "trimmed to the estimated masses",
+    };
+    let rows = [
+        ("campaign", c.name.clone()),
+        ("scenario", c.scenario.name().to_string()),
+        ("cases", c.cases.to_string()),
+        ("seed", c.seed.to_string()),
+        ("sampling", c.sampling.name().to_string()),
+        ("duration of each case (s)", number(c.duration_s)),
+        ("integrator rtol", number(c.rtol)),
+        ("sensors", sensor),
+        ("station-keeping lengths", lengths.to_string()),
+        ("wall time (s)", field("wall_s")),
+        ("threads", field("threads")),
+        ("tethermc version", field("tethermc_version")),
+    ];
+    let rows: Vec<Row> = rows
+        .into_iter()
+        .map(|(k, v)| Row::new(vec![k.to_string(), v]))
+        .collect();
+    page.table("campaign", &["", "value"], &rows);
+
+    page.heading("Dispersions");
+    let nominal = nominal_inputs(c);
+    let rows: Vec<Row> = c
+        .dispersions
+        .iter()
+        .zip(&nominal.values)
+        .map(|(d, nominal)| {
+            let fields: Vec<String> = d
+                .dist
+                .fields()
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", number(*v)))
+                .collect();
+            let relative = if d.relative {
+                "factor on nominal"
+            } else {
+                "absolute"
+            };
+            Row::new(vec![
+                input_label(&d.name),
+                d.dist.kind().to_string(),
+                fields.join(", "),
+                relative.to_string(),
+                number(*nominal),
+            ])
+            .with_id(format!("dispersion-{}", d.name))
+        })
+        .collect();
+    page.table(
+        "dispersions",
+        &[
+            "input",
+            "distribution",
+            "parameters",
+            "applied as",
+            "nominal",
+        ],
+        &rows,
+    );
+
+    page.heading("Cases per status");
+    query_table(page, tables, "status", STATUS_SQL)
+}
+
+fn failures(page: &mut Page, c: &Campaign, tables: &Tables) -> Result<(), ReportError> {
+    page.section("failures", "Failure probability per flag");
+    let k = &c.criteria;
+    let longer = if k.slack_max_duration_s > 0.0 {
+        format!(" for longer than {} s", number(k.slack_max_duration_s))
+    } else {
+        String::new()
+    };
+    page.paragraph(&format!(
+        "A case raises flag_slack when a tether goes slack after {} s{longer}; \
+         flag_overtension when a tension exceeds {} N; flag_libration when |theta| exceeds {} \
+         deg after the transition; flag_microg when the residual acceleration (RMS over the end \
+         window) exceeds {} g; flag_unsettled when it never settles. `failed` is any flag. \
+         Intervals are 95 % Wilson score intervals over the cases that ran.",
+        number(k.slack_grace_s),
+        number(k.overtension_n),
+        number(k.libration_deg),
+        number(k.microg_g)
+    ));
+    let df = tables.query(FLAG_SQL)?;
+    let names: Vec<String> = df
+        .column("name")?
+        .str()?
+        .iter()
+        .map(|s| {
+            s.unwrap_or_default()
+                .trim_start_matches("flag_")
+                .to_string()
+        })
+        .collect();
+    let p = floats(&df, "probability")?;
+    let (lo, hi) = (floats(&df, "wilson_low")?, floats(&df, "wilson_high")?);
+    let x = |i: usize| i as f64;
+    let bars = (0..p.len())
+        .map(|i| (x(i) - 0.35, x(i) + 0.35, p[i]))
+        .collect();
+    let whiskers = (0..p.len()).map(|i| (x(i), lo[i], hi[i])).collect();
+    let fig = Figure::new(
+        "Failure probability per flag, with its 95 % Wilson interval",
+        Axis::categorical("flag", names),
+        Axis::linear("probability of failure"),
+    )
+    .layer(Shape::Bars(bars), BLUE, "probability")
+    .layer(Shape::ErrorBars(whiskers), DARK, "95 % interval");
+    show(
+        page,
+        &fig,
+        "Fraction of the cases that raise each flag; whiskers: 95 % Wilson interval.",
+    )?;
+    query_table(page, tables, "flags", FLAG_SQL)
+}
+
+/// A histogram of the report: which metrics (summed), how to label and scale them.
+struct HistogramSpec {
+    metrics: &'static [&'static str],
+    title: &'static str,
+    label: &'static str,
+    scale: Scale,
+    /// What a missing value means, for the caption.
+    missing: &'static str,
+}
+
+const HISTOGRAMS: [HistogramSpec; 5] = [
+    HistogramSpec {
+        metrics: &["settling_time_s"],
+        title: "Settling time",
+        label: "settling time (s)",
+        scale: Scale::Linear,
+        missing: "never settled",
+    },
+    HistogramSpec {
+        metrics: &["residual_accel_rms_g"],
+        title: "Residual acceleration at the g-laboratory (RMS over the end window)",
+        label: "residual acceleration |a_lab|, RMS (g)",
+        scale: Scale::Log,
+        missing: "no value",
+    },
+    HistogramSpec {
+        metrics: &["tension_min_1_n"],
+        title: "Minimum tension in tether 1",
+        label: "minimum tension T1 (N)",
+        scale: Scale::Linear,
+        missing: "no value",
+    },
+    HistogramSpec {
+        metrics: &["tension_min_2_n"],
+        title: "Minimum tension in tether 2",
+        label: "minimum tension T2 (N)",
+        scale: Scale::Linear,
+        missing: "no value",
+    },
+    HistogramSpec {
+        metrics: &["slack_time_1_s", "slack_time_2_s"],
+        title: "Slack time, tethers 1 and 2 together",
+        label: "total slack time (s)",
+        scale: Scale::Linear,
+        missing: "no value",
+    },
+];
+
+/// Histogram bars of `values` on `scale`: equal bins in plot coordinates.
+fn histogram_bars(values: &[f64], scale: Scale) -> Vec<(f64, f64, f64)> {
+    let u: Vec<f64> = values
+        .iter()
+        .map(|&v| scale.forward(v))
+        .filter(|u| u.is_finite())
+        .collect();
+    let (mut lo, mut hi) = u
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if u.is_empty() {
+        return Vec::new();
+    }
+    // All equal (no slack anywhere): one bar of unit width.
+    let bins = if lo == hi {
+        (lo, hi) = (lo - 0.5, hi + 0.5);
+        1
+    } else {
+        HISTOGRAM_BINS
+    };
+    let width = (hi - lo) / bins as f64;
+    histogram(&u, lo, hi, bins)
+        .into_iter()
+        .enumerate()
+        .map(|(k, n)| {
+            let edge = |k: usize| scale.inverse(lo + k as f64 * width);
+            (edge(k), edge(k + 1), n as f64)
+        })
+        .collect()
+}
+
+fn histograms(
+    page: &mut Page,
+    c: &Campaign,
+    cases: &Cases,
+    nominal: &NominalRun,
+) -> Result<(), ReportError> {
+    page.section("histograms", "Distributions of the key metrics");
+    if let Err(e) = &nominal.run {
+        page.paragraph(&format!(
+            "The nominal case failed to run, so it is not marked: {e}"
+        ));
+    }
+    for spec in &HISTOGRAMS {
+        let values: Vec<f64> = (0..cases.len())
+            .map(|i| spec.metrics.iter().map(|m| cases.metric(m)[i]).sum())
+            .collect();
+        let nominal_value: Option<f64> = spec
+            .metrics
+            .iter()
+            .map(|m| nominal.metric(m))
+            .sum::<Option<f64>>();
+        let mut fig = Figure::new(
+            &format!("{}: {} cases", spec.title, cases.len()),
+            Axis::new(spec.label, spec.scale),
+            Axis::linear("cases"),
+        )
+        .layer(Shape::Bars(histogram_bars(&values, spec.scale)), BLUE, "");
+        if let Some(v) = nominal_value {
+            fig = fig.layer(
+                Shape::VLine(v),
+                DARK,
+                &format!("nominal case: {}", number(v)),
+            );
+        }
+        if spec.scale == Scale::Log {
+            let req = c.criteria.microg_g;
+            fig = fig.layer(
+                Shape::VLine(req),
+                RED,
+                &format!("requirement {} g", number(req)),
+            );
+        }
+        let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        let missing = values.len() - finite.len();
+        let mut caption = format!("{}: histogram over the cases that ran", spec.title);
+        if let [first, rest @ ..] = finite.as_slice() {
+            if rest.iter().all(|v| v == first) {
+                caption += &format!("; every one at {}", number(*first));
+            }
+        }
+        if missing > 0 {
+            caption += &format!("; {missing} cases {} (not shown)", spec.missing);
+        }
+        if nominal_value.is_none() {
+            caption += "; the nominal case has no value";
+        }
+        show(page, &fig, &caption)?;
+    }
+    Ok(())
+}
+
+/// How an input separates the failed cases from the passed ones.
+struct Driver {
+    input: usize,
+    ks: Option<f64>,
+    d: Option<f64>,
+    mean_passed: f64,
+    mean_failed: f64,
+}
+
+fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), ReportError> {
+    page.section("drivers", "What drives failures");
+    if cases.inputs.is_empty() {
+        page.paragraph("The campaign disperses no input.");
+        return Ok(());
+    }
+    page.heading("Spearman rank correlation of each metric with each input");
+    // rho[input][metric]
+    let rho: Vec<Vec<Option<f64>>> = cases
+        .inputs
+        .iter()
+        .map(|(_, x)| cases.metrics.iter().map(|m| spearman(x, m)).collect())
+        .collect();
+    let rows: Vec<Row> = Metrics::NAMES
+        .iter()
+        .enumerate()
+        .map(|(j, metric)| {
+            let r: Vec<Option<f64>> = rho.iter().map(|by_metric| by_metric[j]).collect();
+            let mut row = Row::new(
+                std::iter::once(metric.to_string())
+                    .chain(r.iter().map(|v| v.map_or("—".into(), number)))
+                    .collect(),
+            )
+            .with_id(format!("rho-{metric}"));
+            row.shade = std::iter::once(0.0)
+                .chain(r.iter().map(|v| v.map_or(0.0, f64::abs)))
+                .collect();
+            row
+        })
+        .collect();
+    let header: Vec<&str> = std::iter::once("metric")
+        .chain(cases.inputs.iter().map(|(n, _)| n.as_str()))
+        .collect();
+    page.table("spearman", &header, &rows);
+    page.paragraph("Over the cases that ran; \"—\" where a metric is constant or missing.");
+
+    page.heading("Failed against passed cases, ranked");
+    let split = |x: &[f64], failed: bool| -> Vec<f64> {
+        x.iter()
+            .zip(&cases.failed)
+            .filter(|(v, &f)| f == failed && v.is_finite())
+            .map(|(v, _)| *v)
+            .collect()
+    };
+    let mut ranked: Vec<Driver> = cases
+        .inputs
+        .iter()
+        .enumerate()
+        .map(|(input, (_, x))| {
+            let (f, p) = (split(x, true), split(x, false));
+            Driver {
+                input,
+                ks: ks_distance(&f, &p),
+                d: standardised_difference(&f, &p),
+                mean_passed: super::stats::mean(&p),
+                mean_failed: super::stats::mean(&f),
+            }
+        })
+        .collect();
+    let strength = |d: &Driver| {
+        let max_rho = rho[d.input]
+            .iter()
+            .flatten()
+            .fold(0.0, |a: f64, r| a.max(r.abs()));
+        (d.ks.unwrap_or(-1.0), max_rho)
+    };
+    ranked.sort_by(|a, b| {
+        let (sa, sb) = (strength(a), strength(b));
+        sb.0.total_cmp(&sa.0).then(sb.1.total_cmp(&sa.1))
+    });
+    page.paragraph(&format!(
+        "{} of {} cases failed. KS distance: the largest gap between the input's distribution \
+         functions over the failed and the passed cases (0: same distribution, 1: disjoint). \
+         Standardised difference: (mean failed - mean passed) / pooled standard deviation.",
+        cases.failures(),
+        cases.len()
+    ));
+    let opt = |v: Option<f64>| v.map_or("—".to_string(), number);
+    let rows: Vec<Row> = ranked
+        .iter()
+        .enumerate()
+        .map(|(rank, d)| {
+            let name = &cases.inputs[d.input].0;
+            Row::new(vec![
+                (rank + 1).to_string(),
+                name.clone(),
+                opt(d.ks),
+                opt(d.d),
+                opt(Some(d.mean_passed).filter(|v| v.is_finite())),
+                opt(Some(d.mean_failed).filter(|v| v.is_finite())),
+            ])
+            .with_id(format!("driver-{name}"))
+        })
+        .collect();
+    page.table(
+        "drivers",
+        &[
+            "rank",
+            "input",
+            "KS distance",
+            "standardised difference",
+            "mean, passed",
+            "mean, failed",
+        ],
+        &rows,
+    );
+
+    if let [a, b, ..] = ranked.as_slice() {
+        let (xa, xb) = (&cases.inputs[a.input], &cases.inputs[b.input]);
+        let group = |failed: bool| -> Vec<(f64, f64)> {
+            (0..cases.len())
+                .filter(|&i| cases.failed[i] == failed)
+                .map(|i| (xa.1[i], xb.1[i]))
+                .collect()
+        };
+        let nominal_point = vec![(nominal.inputs[a.input], nominal.inputs[b.input])];
+        let fig = Figure::new(
+            &format!("The two strongest inputs: {} against {}", xb.0, xa.0),
+            Axis::linear(&input_label(&xa.0)),
+            Axis::linear(&input_label(&xb.0)),
+        )
+        .layer(Shape::Points(group(false)), BLUE, "passed")
+        .layer(Shape::Points(group(true)), RED, "failed")
+        .layer(Shape::Points(nominal_point), DARK, "nominal");
+        show(
+            page,
+            &fig,
+            &format!(
+                "{} and {}, the top two of the ranking above; failed cases in red.",
+                xa.0, xb.0
+            ),
+        )?;
+    }
+    Ok(())
+}
+
+/// A quantity of the time histories: its `series` column, label and scale.
+const HISTORIES: [(&str, &str, &str, Scale); 5] = [
+    (
+        "theta_deg",
+        "Libration angle",
+        "libration angle θ (deg)",
+        Scale::Linear,
+    ),
+    (
+        "eps_m",
+        "Lateral displacement of m2",
+        "lateral displacement ε (m)",
+        Scale::Linear,
+    ),
+    (
+        "l1_m",
+        "Tether 1 length",
+        "tether 1 length l1 (m)",
+        Scale::Linear,
+    ),
+    (
+        "T1_N",
+        "Tension in tether 1",
+        "tension in tether 1 T1 (N)",
+        Scale::Linear,
+    ),
+    (
+        "a_lab_g",
+        "Residual acceleration at the g-laboratory",
+        "residual acceleration |a_lab| (g)",
+        Scale::Log,
+    ),
+];
+
+/// The worst cases, each with why: highest residual micro-g, longest (or no) settling, lowest
+/// minimum tension in tether 1.
+fn worst_cases(cases: &Cases) -> Vec<(u64, &'static str)> {
+    let pick = |metric: &str, key: fn(f64) -> f64| {
+        let v = cases.metric(metric);
+        (0..cases.len())
+            .max_by(|&a, &b| key(v[a]).total_cmp(&key(v[b])).then(b.cmp(&a)))
+            .map(|i| cases.ids[i])
+    };
+    let candidates = [
+        (
+            pick("residual_accel_rms_g", |v| v),
+            "highest residual micro-g",
+        ),
+        (
+            pick("settling_time_s", |v| {
+                if v.is_nan() {
+                    f64::INFINITY
+                } else {
+                    v
+                }
+            }),
+            "longest settling",
+        ),
+        (
+            pick("tension_min_1_n", |v| -v),
+            "lowest tension in tether 1",
+        ),
+    ];
+    let mut out: Vec<(u64, &'static str)> = Vec::new();
+    for (id, why) in candidates {
+        if let Some(id) = id.filter(|id| out.iter().all(|(o, _)| o != id)) {
+            out.push((id, why));
+        }
+    }
+    out.truncate(WORST_CASES);
+    out
+}
+
+fn histories(
+    page: &mut Page,
+    c: &Campaign,
+    tables: &Tables,
+    cases: &Cases,
+    nominal: &NominalRun,
+) -> Result<(), ReportError> {
+    page.section("histories", "Time histories");
+    let Some(series) = &tables.series else {
+        page.paragraph("No series.parquet in this campaign (traces.series_interval_s = 0).");
+        return Ok(());
+    };
+    let quantile = |q: f64, name: &str, suffix: &str| {
+        col(name)
+            .quantile(lit(q), QuantileMethod::Linear)
+            .alias(format!("{name}{suffix}"))
+    };
+    let aggs: Vec<Expr> = HISTORIES
+        .iter()
+        .flat_map(|(name, ..)| [quantile(0.05, name, "_p05"), quantile(0.95, name, "_p95")])
+        .collect();
+    let envelope = series
+        .clone()
+        .group_by([col("t_s")])
+        .agg(aggs)
+        .sort(["t_s"], Default::default())
+        .collect()?;
+    let t = floats(&envelope, "t_s")?;
+    let worst = worst_cases(cases);
+    let mut worst_series = Vec::new();
+    for (id, _) in &worst {
+        let df = series
+            .clone()
+            .filter(col("case_id").eq(lit(*id)))
+            .sort(["t_s"], Default::default())
+            .collect()?;
+        worst_series.push(df);
+    }
+    let who: Vec<String> = worst
+        .iter()
+        .map(|(id, why)| format!("case {id} ({why})"))
+        .collect();
+    page.paragraph(&format!(
+        "The nominal case (rerun, sampled every {} s) and the worst cases: {}; over the band \
+         between the 5th and 95th percentiles of all cases at each instant (series.parquet, \
+         every {} s).",
+        number(NOMINAL_INTERVAL_S),
+        if who.is_empty() {
+            "none".to_string()
+        } else {
+            who.join(", ")
+        },
+        number(c.traces.series_interval_s)
+    ));
+    for (name, title, label, scale) in HISTORIES {
+        let (lo, hi) = (
+            floats(&envelope, &format!("{name}_p05"))?,
+            floats(&envelope, &format!("{name}_p95"))?,
+        );
+        let band = (0..t.len()).map(|i| (t[i], lo[i], hi[i])).collect();
+        let mut fig = Figure::new(
+            &format!("{title}: nominal, worst cases and the p5-p95 envelope"),
+            Axis::linear("time (s)"),
+            Axis::new(label, scale),
+        )
+        .layer(Shape::Band(band), BLUE, "p5-p95 of all cases");
+        for (k, (df, who)) in worst_series.iter().zip(&who).enumerate() {
+            let points = floats(df, "t_s")?
+                .into_iter()
+                .zip(floats(df, name)?)
+                .collect();
+            fig = fig.layer(Shape::Line(points), PALETTE[k % PALETTE.len()], who);
+        }
+        fig = fig.layer(Shape::Line(nominal.history(name)), DARK, "nominal");
+        if scale == Scale::Log {
+            let req = c.criteria.microg_g;
+            fig = fig.layer(
+                Shape::HLine(req),
+                RED,
+                &format!("requirement {} g", number(req)),
+            );
+        }
+        show(page, &fig, &format!("{title} against time."))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,224 @@
+//! `tethermc report DIR` on a small campaign: every section is there, every figure is a PNG
+//! that decodes, nothing is fetched from elsewhere, and the numbers in its tables are those of
+//! `tethermc query` on the same directory, formatted by `tethermc::report::number`.
+
+use std::path::Path;
+use std::process::{Command, Output};
+use tethermc::report::campaign::{FLAG_SQL, STATUS_SQL};
+use tethermc::report::number;
+use tethermc::report::plot::SIZE;
+use tethermc::report::stats::spearman;
+
+/// Deployments with slow and fast initial reel-out (slack) and dispersed masses (micro-g).
+const CAMPAIGN: &str = r#"
+name = "report-test"
+scenario = "deployment"
+cases = 16
+seed = 11
+[dispersions]
+reel_speed_factor1 = { dist = "uniform", low = 0.85, high = 1.1 }
+m3_kg = { dist = "normal", sd = 0.01, relative = true }
+theta_i_deg = { dist = "normal", mean = 30, sd = 1 }
+[traces]
+nominal = false
+failed_max = 0
+worst = 0
+"#;
+
+fn tethermc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args(args)
+        .output()
+        .expect("cannot start tethermc")
+}
+
+fn ok(out: Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The cells of the row `<tr id="{id}">`.
+fn row(html: &str, id: &str) -> Vec<String> {
+    let start = html
+        .find(&format!("<tr id=\"{id}\">"))
+        .unwrap_or_else(|| panic!("no row {id}"));
+    let end = start + html[start..].find("</tr>").unwrap();
+    html[start..end]
+        .split("<td")
+        .skip(1)
+        .map(|cell| {
+            let text = &cell[cell.find('>').unwrap() + 1..];
+            text[..text.find("</td>").unwrap()].to_string()
+        })
+        .collect()
+}
+
+/// The header cells of `<table id="{id}">`.
+fn header(html: &str, id: &str) -> Vec<String> {
+    let start = html.find(&format!("<table id=\"{id}\">")).unwrap();
+    let end = start + html[start..].find("</tr>").unwrap();
+    html[start..end]
+        .split("<th>")
+        .skip(1)
+        .map(|h| h.trim_end_matches("</th>").to_string())
+        .collect()
+}
+
+/// `tethermc query DIR SQL --format csv`, as rows of fields (no field here has a comma).
+fn query_csv(dir: &Path, sql: &str) -> Vec<Vec<String>> {
+    let text = ok(tethermc(&[
+        "query",
+        dir.to_str().unwrap(),
+        sql,
+        "--format",
+        "csv",
+    ]));
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+/// A CSV field as the report prints it: floats (written with a '.' or an exponent) through
+/// `number`, nulls as "—", integers and names as they are.
+fn formatted(field: &str) -> String {
+    match field.parse::<f64>() {
+        Ok(x) if field.contains(['.', 'e']) => number(x),
+        _ if field.is_empty() => "—".to_string(),
+        _ => field.to_string(),
+    }
+}
+
+fn run_report() -> (tempfile::TempDir, String) {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("campaign.toml");
+    std::fs::write(&file, CAMPAIGN).unwrap();
+    let dir = tmp.path().join("out");
+    let run = tethermc(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(run.status.code().is_some_and(|c| c <= 1), "{run:?}");
+    let printed = ok(tethermc(&["report", dir.to_str().unwrap()]));
+    let path = dir.join("report.html");
+    assert_eq!(printed.trim(), path.to_str().unwrap());
+    let html = std::fs::read_to_string(path).unwrap();
+    (tmp, html)
+}
+
+#[test]
+fn report_holds_every_section_and_only_inline_pngs() {
+    let (_tmp, html) = run_report();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.ends_with("</html>\n"));
+    for section in ["glance", "failures", "histograms", "drivers", "histories"] {
+        assert!(
+            html.contains(&format!("<section id=\"{section}\">")),
+            "{section}"
+        );
+    }
+    for table in [
+        "campaign",
+        "dispersions",
+        "status",
+        "flags",
+        "spearman",
+        "drivers",
+    ] {
+        assert!(html.contains(&format!("<table id=\"{table}\">")), "{table}");
+    }
+    for dispersed in ["m3_kg", "reel_speed_factor1", "theta_i_deg"] {
+        row(&html, &format!("dispersion-{dispersed}"));
+        row(&html, &format!("driver-{dispersed}"));
+    }
+    // Self-contained: every src is a data URI, nothing links out.
+    assert_eq!(
+        html.matches("src=\"").count(),
+        html.matches("src=\"data:image/png;base64,").count()
+    );
+    for outside in ["http:", "https:", "<script", "<link"] {
+        assert!(!html.contains(outside), "{outside}");
+    }
+    // Flags, five histograms, the scatter plot, five time histories.
+    let images: Vec<&str> = html
+        .split("src=\"data:image/png;base64,")
+        .skip(1)
+        .map(|s| &s[..s.find('"').unwrap()])
+        .collect();
+    assert_eq!(images.len(), 12);
+    use base64::Engine as _;
+    for b64 in images {
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(b64)
+            .unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size()];
+        let frame = reader.next_frame(&mut pixels).unwrap();
+        assert_eq!((frame.width, frame.height), SIZE);
+    }
+    // Titles say what is shown and the axes carry units: the alt text of each figure.
+    for text in [
+        "Horizontal axis: settling time (s); vertical axis: cases.",
+        "Horizontal axis: residual acceleration |a_lab|, RMS (g)",
+        "Horizontal axis: minimum tension T1 (N)",
+        "Horizontal axis: minimum tension T2 (N)",
+        "Horizontal axis: total slack time (s)",
+        "Horizontal axis: flag; vertical axis: probability of failure.",
+        "vertical axis: libration angle θ (deg).",
+        "vertical axis: lateral displacement ε (m).",
+        "vertical axis: tether 1 length l1 (m).",
+        "vertical axis: tension in tether 1 T1 (N).",
+        "vertical axis: residual acceleration |a_lab| (g).",
+    ] {
+        assert!(html.contains(text), "{text}");
+    }
+    // The nominal case is marked in every histogram.
+    assert!(!html.contains("nominal case has no value"));
+}
+
+#[test]
+fn report_tables_equal_tethermc_query() {
+    let (tmp, html) = run_report();
+    let dir = tmp.path().join("out");
+    let flags = query_csv(&dir, FLAG_SQL);
+    assert_eq!(flags.len(), 6, "five flags and failed");
+    for fields in &flags {
+        let expect: Vec<String> = fields.iter().map(|f| formatted(f)).collect();
+        assert_eq!(row(&html, &format!("flags-{}", fields[0])), expect);
+    }
+    let failed = flags.iter().find(|f| f[0] == "failed").unwrap();
+    assert_ne!(failed[1], "0", "the test campaign has failures: {failed:?}");
+    for fields in query_csv(&dir, STATUS_SQL) {
+        let expect: Vec<String> = fields.iter().map(|f| formatted(f)).collect();
+        assert_eq!(row(&html, &format!("status-{}", fields[0])), expect);
+    }
+    // A Spearman cell against the same pairs read back with a query.
+    let columns = header(&html, "spearman");
+    let k = columns
+        .iter()
+        .position(|c| c == "reel_speed_factor1")
+        .unwrap();
+    let pairs = query_csv(
+        &dir,
+        "SELECT reel_speed_factor1, tension_min_1_n FROM cases WHERE status = 'ok' ORDER BY case_id",
+    );
+    let (x, y): (Vec<f64>, Vec<f64>) = pairs
+        .iter()
+        .map(|p| (p[0].parse::<f64>().unwrap(), p[1].parse::<f64>().unwrap()))
+        .unzip();
+    let rho = spearman(&x, &y).unwrap();
+    assert_eq!(row(&html, "rho-tension_min_1_n")[k], number(rho));
+}
+
+#[test]
+fn report_on_a_missing_directory_is_bad_input() {
+    let out = tethermc(&["report", "/nonexistent/campaign"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("/nonexistent/campaign"), "{stderr}");
+}
