@@ -45,18 +45,18 @@ fn every_figure_is_committed_referenced_and_drawn() {
     let runs = PaperRuns::simulate().unwrap();
     let text = readme(&runs);
     for f in &FIGURES {
-        let committed = std::fs::read(paper_dir().join(f.file)).unwrap();
-        assert_eq!(png_size(&committed), SIZE, "{}", f.file);
+        let committed = std::fs::read(paper_dir().join(f.file())).unwrap();
+        assert_eq!(png_size(&committed), SIZE, "{}", f.file());
         assert!(
-            text.contains(&format!("]({})", f.file)),
+            text.contains(&format!("]({})", f.file())),
             "README shows {}",
-            f.file
+            f.file()
         );
         assert_eq!(
             png_size(&f.figure(&runs).png().unwrap()),
             SIZE,
             "{}",
-            f.file
+            f.file()
         );
     }
     let ids: Vec<&str> = FIGURES.iter().map(|f| f.id).collect();

@@ -318,9 +318,10 @@ fn failures(page: &mut Page, c: &Campaign, tables: &Tables) -> Result<(), Report
     page.paragraph(&format!(
         "A case raises flag_slack when a tether goes slack after {} s{longer}; \
          flag_overtension when a tension exceeds {} N; flag_libration when |theta| exceeds {} \
-         deg after the transition; flag_microg when the residual acceleration (RMS over the end \
-         window) exceeds {} g; flag_unsettled when it never settles. `failed` is any flag. \
-         Intervals are 95 % Wilson score intervals over the cases that ran.",
+         deg after the transition (station-keeping: over the whole run); flag_microg when the \
+         residual acceleration (RMS over the end window) exceeds {} g; flag_unsettled when it \
+         never settles. failed: any flag raised. Intervals are 95 % Wilson score intervals over \
+         the cases that ran.",
         number(k.slack_grace_s),
         number(k.overtension_n),
         number(k.libration_deg),

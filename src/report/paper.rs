@@ -130,10 +130,13 @@ fn relative_to_cm(s: &Sample, p: &Params, i: usize) -> [f64; 2] {
 pub struct PaperFigure {
     /// "4a".
     pub id: &'static str,
-    pub file: &'static str,
-    pub title: &'static str,
+    /// Names the file: fig4a-tether1-length.png.
+    slug: &'static str,
+    /// What it shows, after "Fig. 4a".
+    what: &'static str,
     pub scenario: Scenario,
-    x: Quantity,
+    /// `None`: against time.
+    x: Option<Quantity>,
     y: Quantity,
 }
 
@@ -142,92 +145,93 @@ pub const FIGURES: [PaperFigure; 12] = {
     use Scenario::{Deployment as D, Stationkeeping as S};
     const fn fig(
         id: &'static str,
-        file: &'static str,
-        title: &'static str,
+        slug: &'static str,
+        what: &'static str,
         scenario: Scenario,
         y: Quantity,
     ) -> PaperFigure {
         PaperFigure {
             id,
-            file,
-            title,
+            slug,
+            what,
             scenario,
-            x: TIME,
+            x: None,
             y,
         }
     }
     [
         fig(
             "4a",
-            "fig4a-tether1-length.png",
-            "Fig. 4a  Station-keeping: tether 1 length",
+            "tether1-length",
+            "Station-keeping: tether 1 length",
             S,
             Quantity::linear("tether 1 length l1 (m)", |s, _| s.l_m[0]),
         ),
         fig(
             "4b",
-            "fig4b-damper1-length.png",
-            "Fig. 4b  Station-keeping: damper 1 length",
+            "damper1-length",
+            "Station-keeping: damper 1 length",
             S,
             Quantity::linear("damper 1 length ld1 (m)", |s, _| s.ld_m[0]),
         ),
         fig(
             "4c",
-            "fig4c-theta.png",
-            "Fig. 4c  Station-keeping: libration angle",
+            "theta",
+            "Station-keeping: libration angle",
             S,
             Quantity::linear("libration angle θ (deg)", |s, _| s.theta_deg),
         ),
         fig(
             "4d",
-            "fig4d-eps.png",
-            "Fig. 4d  Station-keeping: lateral displacement of m2",
+            "eps",
+            "Station-keeping: lateral displacement of m2",
             S,
             Quantity::linear("lateral displacement ε (m)", |s, _| s.eps_m),
         ),
         fig(
             "4e",
-            "fig4e-accel-horizontal.png",
-            "Fig. 4e  Station-keeping: horizontal acceleration at the g-laboratory",
+            "accel-horizontal",
+            "Station-keeping: horizontal acceleration at the g-laboratory",
             S,
             Quantity::linear("horizontal acceleration a_x (g)", |s, _| s.accel_lab_g[0]),
         ),
         fig(
             "4f",
-            "fig4f-accel-vertical.png",
-            "Fig. 4f  Station-keeping: vertical acceleration at the g-laboratory",
+            "accel-vertical",
+            "Station-keeping: vertical acceleration at the g-laboratory",
             S,
             Quantity::linear("vertical acceleration a_z (g)", |s, _| s.accel_lab_g[1]),
         ),
         fig(
             "5a",
-            "fig5a-tether1-length.png",
-            "Fig. 5a  Deployment: tether 1 length",
+            "tether1-length",
+            "Deployment: tether 1 length",
             D,
             Quantity::linear("tether 1 length l1 (m)", |s, _| s.l_m[0]),
         ),
         fig(
             "5b",
-            "fig5b-tether1-speed.png",
-            "Fig. 5b  Deployment: tether 1 speed",
+            "tether1-speed",
+            "Deployment: tether 1 speed",
             D,
             Quantity::linear("tether 1 speed dl1/dt (m/s)", |s, _| s.l_rate_m_s[0]),
         ),
         fig(
             "5c",
-            "fig5c-theta.png",
-            "Fig. 5c  Deployment: libration angle",
+            "theta",
+            "Deployment: libration angle",
             D,
             Quantity::linear("libration angle θ (deg)", |s, _| s.theta_deg),
         ),
         PaperFigure {
             id: "5d",
-            file: "fig5d-m1-trajectory.png",
-            title: "Fig. 5d  Deployment: trajectory of mass 1 relative to the C.M. (side view)",
+            slug: "m1-trajectory",
+            what: "Deployment: trajectory of mass 1 relative to the C.M. (side view)",
             scenario: D,
-            x: Quantity::linear("x, along the flight direction (m)", |s, p| {
-                relative_to_cm(s, p, 0)[0]
-            }),
+            x: Some(Quantity::linear(
+                "x, along the flight direction (m)",
+                |s, p| relative_to_cm(s, p, 0)[0],
+            )),
             y: Quantity {
                 label: "z, toward the Earth (m)",
                 value: |s, p| relative_to_cm(s, p, 0)[1],
@@ -236,15 +240,15 @@ pub const FIGURES: [PaperFigure; 12] = {
         },
         fig(
             "5e",
-            "fig5e-eps.png",
-            "Fig. 5e  Deployment: lateral displacement of m2",
+            "eps",
+            "Deployment: lateral displacement of m2",
             D,
             Quantity::linear("lateral displacement ε (m)", |s, _| s.eps_m),
         ),
         fig(
             "5f",
-            "fig5f-tension1.png",
-            "Fig. 5f  Deployment: tension in tether 1",
+            "tension1",
+            "Deployment: tension in tether 1",
             D,
             Quantity::linear("tension in tether 1 T1 (N)", |s, _| s.tension_n[0]),
         ),
@@ -252,21 +256,32 @@ pub const FIGURES: [PaperFigure; 12] = {
 };
 
 impl PaperFigure {
+    /// "fig4a-tether1-length.png".
+    pub fn file(&self) -> String {
+        format!("fig{}-{}.png", self.id, self.slug)
+    }
+
+    /// "Fig. 4a  Station-keeping: tether 1 length".
+    pub fn title(&self) -> String {
+        format!("Fig. {}  {}", self.id, self.what)
+    }
+
     /// The figure for `runs`. Time plots of the deployment mark the phase switches.
     pub fn figure(&self, runs: &PaperRuns) -> Figure {
         let run = runs.of(self.scenario);
         let p = &run.params;
+        let x = self.x.unwrap_or(TIME);
         let points = run
             .samples
             .iter()
-            .map(|s| ((self.x.value)(s, p), (self.y.value)(s, p)))
+            .map(|s| ((x.value)(s, p), (self.y.value)(s, p)))
             .collect();
         let mut fig = Figure::new(
-            self.title,
-            Axis::new(self.x.label, self.x.scale),
+            &self.title(),
+            Axis::new(x.label, x.scale),
             Axis::new(self.y.label, self.y.scale),
         );
-        if self.scenario == Scenario::Deployment && self.x.label == TIME.label {
+        if self.scenario == Scenario::Deployment && self.x.is_none() {
             let m = &run.result.metrics;
             let switches = [m.decel_start_s, m.transition_start_s, m.transition_end_s];
             for (k, t) in switches.into_iter().flatten().enumerate() {
@@ -655,7 +670,7 @@ pub fn readme(runs: &PaperRuns) -> String {
         for pair in figures.chunks(2) {
             let cells: Vec<String> = pair
                 .iter()
-                .map(|f| format!("![Fig. {}]({})<br>{}", f.id, f.file, f.title))
+                .map(|f| format!("![Fig. {}]({})<br>{}", f.id, f.file(), f.title()))
                 .collect();
             let _ = writeln!(w, "| {} |", cells.join(" | "));
         }
@@ -690,7 +705,7 @@ pub fn write(dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
     let runs = PaperRuns::simulate()?;
     let mut written = Vec::new();
     for f in &FIGURES {
-        let path = dir.join(f.file);
+        let path = dir.join(f.file());
         std::fs::write(&path, f.figure(&runs).png()?).map_err(io(&path))?;
         written.push(path);
     }

@@ -200,58 +200,32 @@ fn padded_range(values: impl Iterator<Item = f64>) -> Range<f64> {
 }
 
 /// The corner of the plot that the fewest drawn points fall in (the upper right on a tie),
-/// for the legend.
+/// for the legend, which covers about 40 % of the width and 35 % of the height.
 fn legend_corner(points: &[(f64, f64)], x: &Range<f64>, y: &Range<f64>) -> SeriesLabelPosition {
-    // The legend box covers about 40 % of the width and 35 % of the height.
-    let (left, right) = (
-        x.start + 0.4 * (x.end - x.start),
-        x.end - 0.4 * (x.end - x.start),
-    );
-    let (low, high) = (
-        y.start + 0.35 * (y.end - y.start),
-        y.end - 0.35 * (y.end - y.start),
-    );
-    let corners = [
-        (
-            SeriesLabelPosition::UpperRight,
-            right,
-            f64::INFINITY,
-            high,
-            f64::INFINITY,
-        ),
-        (
-            SeriesLabelPosition::UpperLeft,
-            f64::NEG_INFINITY,
-            left,
-            high,
-            f64::INFINITY,
-        ),
-        (
-            SeriesLabelPosition::LowerRight,
-            right,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            low,
-        ),
-        (
-            SeriesLabelPosition::LowerLeft,
-            f64::NEG_INFINITY,
-            left,
-            f64::NEG_INFINITY,
-            low,
-        ),
-    ];
-    let inside = |&(_, x0, x1, y0, y1): &(SeriesLabelPosition, f64, f64, f64, f64)| {
+    use SeriesLabelPosition::{LowerLeft, LowerRight, UpperLeft, UpperRight};
+    // Whether v lies in the `fraction` of range r at its top (or bottom) end.
+    let near = |v: f64, r: &Range<f64>, fraction: f64, top: bool| {
+        let t = (v - r.start) / (r.end - r.start);
+        if top {
+            t >= 1.0 - fraction
+        } else {
+            t <= fraction
+        }
+    };
+    [
+        (UpperRight, true, true),
+        (UpperLeft, false, true),
+        (LowerRight, true, false),
+        (LowerLeft, false, false),
+    ]
+    .into_iter()
+    .min_by_key(|&(_, right, upper)| {
         points
             .iter()
-            .filter(|p| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1)
+            .filter(|p| near(p.0, x, 0.4, right) && near(p.1, y, 0.35, upper))
             .count()
-    };
-    corners
-        .iter()
-        .min_by_key(|c| inside(c))
-        .map(|c| c.0.clone())
-        .unwrap_or(SeriesLabelPosition::UpperRight)
+    })
+    .map_or(UpperRight, |corner| corner.0)
 }
 
 impl Figure {
