@@ -37,10 +37,11 @@ fn solve4(mut m: [[f64; 4]; 4], mut r: [f64; 4]) -> [f64; 4] {
             .unwrap_or(c);
         m.swap(c, p);
         r.swap(c, p);
+        let pivot = m[c];
         for i in c + 1..4 {
-            let f = m[i][c] / m[c][c];
-            for j in c..4 {
-                m[i][j] -= f * m[c][j];
+            let f = m[i][c] / pivot[c];
+            for (mij, pj) in m[i][c..].iter_mut().zip(&pivot[c..]) {
+                *mij -= f * pj;
             }
             r[i] -= f * r[c];
         }
