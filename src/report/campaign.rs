@@ -7,7 +7,7 @@
 use super::html::{Page, Row};
 use super::number;
 use super::plot::{Axis, Figure, PlotError, Scale, Shape, BLUE, DARK, PALETTE, RED};
-use super::stats::{histogram, ks_distance, spearman, standardised_difference};
+use super::stats::{histogram, ks_distance, mean, spearman, standardised_difference};
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths};
@@ -565,8 +565,8 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
                 input,
                 ks: ks_distance(&f, &p),
                 d: standardised_difference(&f, &p),
-                mean_passed: super::stats::mean(&p),
-                mean_failed: super::stats::mean(&f),
+                mean_passed: mean(&p),
+                mean_failed: mean(&f),
             }
         })
         .collect();
