@@ -1,5 +1,6 @@
 //! Campaign throughput: the deployment-dispersion campaign (20,000-s deployments) at 1 and 2
-//! threads, the parallel speed-up and the share of wall time spent outside the simulations.
+//! threads, the parallel speed-up, the share of wall time spent writing tables (waiting for
+//! the writer, closing the tables, the summary) and the fixed cost of the traced re-runs.
 //! Prints figures; asserts nothing about time. `cargo bench --bench campaign [-- CASES]`.
 
 use tethermc::campaign::runner::{run_campaign, RunSettings};
@@ -16,8 +17,8 @@ fn main() {
     campaign.cases = cases;
     let dir = tempfile::tempdir().expect("temp dir");
     println!(
-        "{:<8} {:>7} {:>9} {:>10} {:>9} {:>14}",
-        "threads", "cases", "wall_s", "cases/s", "speed-up", "outside_sim_%"
+        "{:<8} {:>7} {:>9} {:>10} {:>9} {:>10} {:>9}",
+        "threads", "cases", "wall_s", "cases/s", "speed-up", "writing_%", "traces_s"
     );
     let mut single = None;
     for threads in [1, 2] {
@@ -30,13 +31,14 @@ fn main() {
         let rate = r.cases as f64 / r.wall_s;
         let base = *single.get_or_insert(r.wall_s);
         println!(
-            "{:<8} {:>7} {:>9.2} {:>10.0} {:>9.2} {:>14.2}",
+            "{:<8} {:>7} {:>9.2} {:>10.0} {:>9.2} {:>10.2} {:>9.2}",
             threads,
             r.cases,
             r.wall_s,
             rate,
             base / r.wall_s,
-            100.0 * r.outside_s / r.wall_s
+            100.0 * r.writing_s / r.wall_s,
+            r.traces_s
         );
     }
 }

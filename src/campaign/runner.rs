@@ -66,9 +66,12 @@ pub struct RunReport {
     pub failed: u64,
     pub threads: usize,
     pub wall_s: f64,
-    /// Seconds spent outside the simulations of the main pass (sampling excluded): waiting for
-    /// the writer, the summary, the traces.
-    pub outside_s: f64,
+    /// Seconds the main pass waited for the Parquet writer, and the time to close the tables
+    /// and write the summary afterwards: the writing that is not simulation.
+    pub writing_s: f64,
+    /// Seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2 worst
+    /// + 1` runs, whatever the number of cases).
+    pub traces_s: f64,
     pub traces: Vec<PathBuf>,
 }
 
@@ -405,8 +408,10 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         rename(&series_tmp, &dir.join("series.parquet"))?;
     }
     write_summary(&cases_path, &dir.join("summary.parquet"), &metadata)?;
+    let writing_s = waited_s + outside_started.elapsed().as_secs_f64();
+    let traces_started = Instant::now();
     let traces = write_traces(c, &sampler, &choice, dir, &pool)?;
-    let outside_s = waited_s + outside_started.elapsed().as_secs_f64();
+    let traces_s = traces_started.elapsed().as_secs_f64();
     let report = RunReport {
         out_dir: dir.clone(),
         cases: c.cases,
@@ -415,7 +420,8 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         failed,
         threads,
         wall_s: started.elapsed().as_secs_f64(),
-        outside_s,
+        writing_s,
+        traces_s,
         traces,
     };
     write_file("manifest.json", &manifest(c, &report))?;
