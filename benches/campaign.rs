@@ -23,9 +23,8 @@ fn main() {
     let mut single = None;
     for threads in [1, 2] {
         let settings = RunSettings {
-            out_dir: dir.path().join(format!("t{threads}")),
             threads,
-            progress: false,
+            ..RunSettings::new(&dir.path().join(format!("t{threads}")))
         };
         let r = run_campaign(&campaign, &settings).expect("campaign runs");
         let rate = r.cases as f64 / r.wall_s;

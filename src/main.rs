@@ -36,6 +36,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Command::Report(a) => cli::report::run(&a)?,
         Command::Paper(a) => cli::paper::run(&a)?,
         Command::Run(a) => return cli::run::run(&a),
+        Command::Merge(a) => return cli::run::merge_shards(&a),
         Command::Replay(a) => return cli::replay::run(&a),
     }
     Ok(ExitCode::SUCCESS)

@@ -10,7 +10,7 @@ use tethermc::campaign::spec::Campaign;
 use tethermc::campaign::Status;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::{MemoryRecorder, NullRecorder};
-use tethermc::physics::sim::{simulate, SimOptions};
+use tethermc::physics::sim::{simulate, SimOptions, Unwatched};
 
 /// A small station-keeping campaign: masses, EA and initial conditions dispersed, sensor noise.
 const SMALL: &str = r#"
@@ -48,9 +48,8 @@ fn tethermc_run(file: &Path, out_dir: &Path) -> std::process::Output {
 
 fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFrame {
     let settings = RunSettings {
-        out_dir: dir.to_path_buf(),
         threads,
-        progress: false,
+        ..RunSettings::new(dir)
     };
     let r = run_campaign(c, &settings).unwrap();
     assert_eq!(r.cases, c.cases);
@@ -85,12 +84,12 @@ fn a_case_run_alone_equals_the_same_case_inside_the_campaign() {
     let c = Campaign::parse(SMALL, "small.toml").unwrap();
     let sampler = Sampler::new(&c);
     let forward: Vec<_> = (0..6)
-        .map(|i| run_case(&c, &sampler, i, &mut NullRecorder).row)
+        .map(|i| run_case(&c, &sampler, i, &mut NullRecorder, &Unwatched).row)
         .collect();
     // A fresh sampler, cases in reverse order: same inputs, same metrics, same flags.
     let again = Sampler::new(&c);
     for i in (0..6).rev() {
-        let mut alone = run_case(&c, &again, i, &mut NullRecorder).row;
+        let mut alone = run_case(&c, &again, i, &mut NullRecorder, &Unwatched).row;
         alone.wall_ms = forward[i as usize].wall_ms;
         assert_eq!(alone, forward[i as usize], "case {i}");
     }
@@ -110,8 +109,8 @@ fn zero_sensor_noise_gives_exactly_the_noiseless_run() {
         Campaign::parse(&SMALL[..SMALL.find("[sensor]").unwrap()], "nosensor.toml").unwrap();
     let (a, b) = (Sampler::new(&noisy_off), Sampler::new(&no_sensor));
     for i in 0..4 {
-        let ra = run_case(&noisy_off, &a, i, &mut NullRecorder).row;
-        let rb = run_case(&no_sensor, &b, i, &mut NullRecorder).row;
+        let ra = run_case(&noisy_off, &a, i, &mut NullRecorder, &Unwatched).row;
+        let rb = run_case(&no_sensor, &b, i, &mut NullRecorder, &Unwatched).row;
         let (ma, mb) = (ra.metrics.unwrap(), rb.metrics.unwrap());
         // Sensor updates restart the integrator, so step counts differ; the physics must not.
         for ((name, va), (_, vb)) in ma.columns().zip(mb.columns()) {
@@ -146,7 +145,8 @@ theta_sd_deg = 0.02
     let ci = Sampler::new(&c).case(0).unwrap();
     let p = ci.params.clone();
     let mut rec = MemoryRecorder::every(1.0);
-    tethermc::campaign::runner::simulate_case(&c, ci, &mut rec).unwrap();
+    tethermc::campaign::runner::simulate_case(&c, ci, &mut rec, &tethermc::physics::sim::Unwatched)
+        .unwrap();
     let noise_deg: Vec<f64> = rec
         .samples
         .iter()
@@ -172,7 +172,7 @@ fn slack_hunt_finds_slack_and_the_nominal_deployment_has_none() {
     c.cases = 16;
     let sampler = Sampler::new(&c);
     let rows: Vec<_> = (0..c.cases)
-        .map(|i| run_case(&c, &sampler, i, &mut NullRecorder).row)
+        .map(|i| run_case(&c, &sampler, i, &mut NullRecorder, &Unwatched).row)
         .collect();
     let slack = rows
         .iter()
@@ -247,7 +247,8 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
 }
 
 /// The libration pump (K_theta < 0) drives the station-keeping run to a singular reel command
-/// near 5,300 s; impossible masses are rejected before running. Both become error rows.
+/// near 5,300 s (an error row); impossible masses are rejected before running (a rejected
+/// row).
 const DIVERGING: &str = r#"
 name = "diverging"
 scenario = "stationkeeping"
@@ -261,7 +262,7 @@ m2_kg = { dist = "normal", mean = 5000.0, sd = 6000.0 }
 "#;
 
 #[test]
-fn diverging_and_impossible_cases_are_error_rows_and_the_campaign_goes_on() {
+fn diverging_and_impossible_cases_are_error_and_rejected_rows_and_the_campaign_goes_on() {
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("diverging.toml");
     std::fs::write(&file, DIVERGING).unwrap();
@@ -287,7 +288,6 @@ fn diverging_and_impossible_cases_are_error_rows_and_the_campaign_goes_on() {
         .iter()
         .map(|s| s.unwrap())
         .collect();
-    assert!(status.iter().all(|s| *s == "error"), "{df}");
     let errors: Vec<_> = df
         .column("error")
         .unwrap()
@@ -304,11 +304,12 @@ fn diverging_and_impossible_cases_are_error_rows_and_the_campaign_goes_on() {
         .iter()
         .map(|v| v.unwrap())
         .collect();
-    for (e, m) in errors.iter().zip(&m2) {
+    for ((e, m), s) in errors.iter().zip(&m2).zip(&status) {
         if *m <= 0.0 {
-            assert!(e.contains("rejected") && e.contains("m2_kg"), "{e}");
+            assert_eq!(*s, "rejected", "{df}");
+            assert!(e.contains("m2_kg"), "{e}");
         } else {
-            assert!(!e.contains("rejected"), "{e}");
+            assert_eq!(*s, "error", "{df}");
         }
     }
     assert!(
@@ -317,7 +318,11 @@ fn diverging_and_impossible_cases_are_error_rows_and_the_campaign_goes_on() {
     );
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(manifest["rows_per_status"]["error"], 10);
+    let rows = &manifest["rows_per_status"];
+    let rejected = m2.iter().filter(|&&m| m <= 0.0).count();
+    assert_eq!(rows["rejected"], rejected);
+    assert_eq!(rows["error"], 10 - rejected);
+    assert_eq!(rows["ok"], 0);
 }
 
 #[test]

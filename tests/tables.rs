@@ -255,7 +255,7 @@ fn summary_agrees_with_statistics_computed_here() {
     );
     assert_eq!(
         s.height(),
-        INPUTS.len() + Metrics::NAMES.len() + Flags::NAMES.len() + 1 + 2
+        INPUTS.len() + Metrics::NAMES.len() + Flags::NAMES.len() + 1 + Status::ALL.len()
     );
     let row = |kind: &str, name: &str| -> usize {
         let kinds = s.column("kind").unwrap().str().unwrap();
@@ -321,7 +321,7 @@ fn summary_agrees_with_statistics_computed_here() {
         );
         assert_eq!(f("mean", i), None);
     }
-    for (status, count) in [("ok", 5), ("error", 1)] {
+    for (status, count) in [("ok", 5), ("error", 1), ("timeout", 0), ("rejected", 0)] {
         let i = row("status", status);
         assert_eq!(u("count", i), Some(count));
         assert!(close(f("probability", i).unwrap(), count as f64 / 6.0));
@@ -491,7 +491,7 @@ fn python_reader_agrees_on_both_tables() {
     let summary = &got["summary"];
     assert_eq!(
         summary["rows"],
-        INPUTS.len() + Metrics::NAMES.len() + Flags::NAMES.len() + 3
+        INPUTS.len() + Metrics::NAMES.len() + Flags::NAMES.len() + 1 + Status::ALL.len()
     );
     assert_eq!(summary["metadata"], serde_json::json!(keys));
 }

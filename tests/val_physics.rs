@@ -11,7 +11,7 @@ use tethermc::physics::recorder::{MemoryRecorder, Recorder, Sample};
 use tethermc::physics::scenario::{
     line_configuration, orbit_centre_offset_m, place, station_keeping_equilibrium, InitialCondition,
 };
-use tethermc::physics::sim::{simulate, simulate_from, PerfectSensor, SimOptions};
+use tethermc::physics::sim::{simulate, simulate_from, PerfectSensor, SimOptions, Unwatched};
 
 /// Reels locked at the station-keeping lengths, dampers as given.
 fn fixed_mode(slack: [bool; 2]) -> Mode {
@@ -42,7 +42,7 @@ fn run_fixed(
         y,
         mode: fixed_mode(slack),
     };
-    simulate_from(p, &model, ic, o, &mut PerfectSensor, rec)
+    simulate_from(p, &model, ic, o, &mut PerfectSensor, rec, &Unwatched)
         .unwrap()
         .final_state
 }

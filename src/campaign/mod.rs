@@ -5,10 +5,13 @@
 
 pub mod dist;
 pub mod flags;
+pub mod merge;
 pub mod noise;
+pub mod parts;
 pub mod replay;
 pub mod runner;
 pub mod sampling;
+pub mod shard;
 pub mod spec;
 pub mod table;
 
@@ -20,16 +23,25 @@ use crate::physics::metrics::Metrics;
 pub enum Status {
     /// The simulation ran to the end; metrics and flags are set.
     Ok,
-    /// It diverged, produced NaN, exhausted its budget, panicked or had impossible inputs;
-    /// `error` says why.
+    /// It diverged, produced NaN or panicked; `error` says why.
     Error,
+    /// It exhausted its budget of RHS evaluations or wall-clock seconds; `error` says which.
+    Timeout,
+    /// Its sampled inputs are physically impossible (a non-positive mass or length, tethers too
+    /// long for the orbit, no equilibrium, ...), so it was not run; `error` says why.
+    Rejected,
 }
 
 impl Status {
+    /// Every status, in the order of the summary's rows.
+    pub const ALL: [Status; 4] = [Status::Ok, Status::Error, Status::Timeout, Status::Rejected];
+
     pub fn name(self) -> &'static str {
         match self {
             Status::Ok => "ok",
             Status::Error => "error",
+            Status::Timeout => "timeout",
+            Status::Rejected => "rejected",
         }
     }
 }
@@ -83,4 +95,11 @@ pub struct CaseRow {
     pub error: Option<String>,
     /// Wall time of the case (the only column that differs between identical runs).
     pub wall_ms: f64,
+}
+
+impl CaseRow {
+    /// Failed: any flag raised, or the case did not run to the end.
+    pub fn failed(&self) -> bool {
+        self.status != Status::Ok || self.flags.failed()
+    }
 }

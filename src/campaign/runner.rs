@@ -1,31 +1,51 @@
-//! Runs a campaign: cases in parallel on a rayon pool, rows streamed to `cases.parquet` in
-//! case order by a writer thread, then the summary, the traces of the nominal, failed and worst
-//! cases, the resolved campaign and a manifest.
+//! Runs a campaign: cases in parallel on a rayon pool, rows streamed by a writer thread into
+//! crash-safe part files ([`super::parts`]), then joined in case order into the tables, with
+//! the summary, the traces of the nominal, failed and worst cases and a manifest.
 //!
 //! Case i depends on (campaign, i) alone (see [`super::sampling`]), so the rows are the same
-//! at any thread count, and [`run_case`] re-runs any case exactly.
+//! at any thread count, in any shard, before or after a resume, and [`run_case`] re-runs any
+//! case exactly. (The one exception is a case that hits its wall-clock budget, which depends
+//! on the machine by nature.)
 
 use super::flags::evaluate;
+use super::parts::{
+    concat, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR, STATE_FILE,
+};
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
+use super::shard::{Shard, SHARDS_DIR};
 use super::spec::Campaign;
-use super::table::{series_frame, write_summary, CaseTableWriter, FrameWriter, TableError};
+use super::table::{
+    case_schema, scan, series_schema, write_summary, TableError, CASES_FILE, SERIES_FILE,
+    SUMMARY_FILE,
+};
 use super::{CaseRow, Flags, Status};
 use crate::physics::dynamics::Model;
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
-use crate::physics::scenario::initial_condition;
-use crate::physics::sim::{simulate_from, PerfectSensor, RunResult, Sensor, SimError};
+use crate::physics::scenario::{equilibrium_problem, initial_condition};
+use crate::physics::sim::{simulate_from, PerfectSensor, RunResult, Sensor, SimError, Watchdog};
 use crate::trace::{McapRecorder, RunInfo, Tee, TraceError};
+use polars::prelude::*;
 use rayon::prelude::*;
+use std::cell::Cell;
+use std::collections::BTreeMap;
+use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::sync_channel;
-use std::time::Instant;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-/// Cases per chunk: the unit of parallel work handed to the writer (one Parquet row group).
+/// Cases per chunk: the unit of parallel work handed to the writer.
 pub const CHUNK_CASES: u64 = 512;
+/// A part file closes after this many cases ...
+pub const PART_MAX_CASES: usize = 4096;
+/// ... or this many seconds, whichever comes first.
+pub const PART_MAX_S: f64 = 10.0;
+/// The manifest of a finished run directory: written last, so its presence means complete.
+pub const MANIFEST_FILE: &str = "manifest.json";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -45,34 +65,108 @@ pub enum RunError {
     },
     #[error("thread pool: {0}")]
     Pool(#[from] rayon::ThreadPoolBuildError),
+    #[error(
+        "{} holds an interrupted run ({done} of {total} cases done): continue it with \
+         --resume, or delete {}/{PARTS_DIR} to start over", dir.display(), dir.display()
+    )]
+    Unfinished { dir: PathBuf, done: u64, total: u64 },
+    #[error("cannot resume the run in {}: {reason}", dir.display())]
+    CannotResume { dir: PathBuf, reason: String },
+    #[error(
+        "interrupted: {done} of {total} cases are safe in {}; continue with the same command \
+         and --resume", dir.display()
+    )]
+    Interrupted { dir: PathBuf, done: u64, total: u64 },
+    #[error("{}: {message}", dir.display())]
+    Shards { dir: PathBuf, message: String },
+}
+
+impl RunError {
+    /// The error is in what the user asked for (resume the wrong run, merge what is not
+    /// there), not in carrying it out.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            RunError::Unfinished { .. } | RunError::CannotResume { .. } => true,
+            RunError::Shards { .. } => true,
+            RunError::Table(t) => t.is_bad_input(),
+            _ => false,
+        }
+    }
 }
 
 /// Where and how to run.
 #[derive(Debug, Clone)]
 pub struct RunSettings {
+    /// The campaign directory (a shard runs in `out_dir/shards/I-of-N/`).
     pub out_dir: PathBuf,
     /// Worker threads; 0 lets rayon choose (one per core).
     pub threads: usize,
     pub progress: bool,
+    /// Run only this shard of the cases.
+    pub shard: Option<Shard>,
+    /// Continue the interrupted run in the directory (a fresh start when there is none).
+    pub resume: bool,
+    /// A part file closes after this many cases or seconds.
+    pub part_max_cases: usize,
+    pub part_max_s: f64,
+    /// Set (by a signal handler) to stop: running cases are abandoned, finished ones kept.
+    pub cancel: Arc<AtomicBool>,
 }
 
-/// What a finished campaign reports.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+impl RunSettings {
+    /// A whole run into `out_dir`, defaults otherwise.
+    pub fn new(out_dir: &Path) -> RunSettings {
+        RunSettings {
+            out_dir: out_dir.to_path_buf(),
+            threads: 0,
+            progress: false,
+            shard: None,
+            resume: false,
+            part_max_cases: PART_MAX_CASES,
+            part_max_s: PART_MAX_S,
+            cancel: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// The directory this run writes: the campaign directory or the shard's.
+    pub fn run_dir(&self) -> PathBuf {
+        match self.shard {
+            Some(s) => s.dir(&self.out_dir),
+            None => self.out_dir.clone(),
+        }
+    }
+}
+
+/// What a finished run directory reports (also stored in its `manifest.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunReport {
     pub out_dir: PathBuf,
+    /// Rows in the directory's tables (a shard: its cases).
     pub cases: u64,
     pub ok: u64,
     pub errors: u64,
+    pub timeouts: u64,
+    pub rejected: u64,
+    /// Any flag raised or status not ok.
     pub failed: u64,
+    /// Rows kept from an earlier, interrupted run of the same campaign (`--resume`).
+    pub resumed: u64,
     pub threads: usize,
     pub wall_s: f64,
-    /// Seconds the main pass waited for the Parquet writer, and the time to close the tables
-    /// and write the summary afterwards: the writing that is not simulation.
+    /// Seconds the main pass waited for the writer, plus joining the parts into the tables and
+    /// the summary afterwards: the writing that is not simulation.
     pub writing_s: f64,
     /// Seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2 worst
     /// + 1` runs, whatever the number of cases).
     pub traces_s: f64,
     pub traces: Vec<PathBuf>,
+}
+
+impl RunReport {
+    /// Rows whose status is not ok.
+    pub fn not_ok(&self) -> u64 {
+        self.errors + self.timeouts + self.rejected
+    }
 }
 
 /// The result of one case: its row and, when it ran, the simulation's result.
@@ -81,21 +175,71 @@ pub struct CaseRun {
     pub result: Option<RunResult>,
 }
 
-/// Runs case `case_id` of `c`, recording into `rec` (a trace, or nothing). Divergence, NaN, an
-/// exhausted budget, a panic or impossible sampled inputs become an error row.
-pub fn run_case(c: &Campaign, sampler: &Sampler, case_id: u64, rec: &mut dyn Recorder) -> CaseRun {
+/// The per-case budget and the stop request, checked while a case integrates.
+pub struct CaseWatch<'a> {
+    deadline: Option<Instant>,
+    budget_s: f64,
+    cancel: &'a AtomicBool,
+    cancelled: Cell<bool>,
+}
+
+impl<'a> CaseWatch<'a> {
+    /// Starts the clock of a case with a budget of `budget_s` seconds (infinite: none).
+    pub fn start(budget_s: f64, cancel: &'a AtomicBool) -> CaseWatch<'a> {
+        CaseWatch {
+            deadline: Duration::try_from_secs_f64(budget_s)
+                .ok()
+                .and_then(|d| Instant::now().checked_add(d)),
+            budget_s,
+            cancel,
+            cancelled: Cell::new(false),
+        }
+    }
+
+    /// The case was abandoned because the run is stopping (its row is not kept).
+    pub fn cancelled(&self) -> bool {
+        self.cancelled.get()
+    }
+}
+
+impl Watchdog for CaseWatch<'_> {
+    fn check(&self) -> Option<String> {
+        if self.cancel.load(Ordering::Relaxed) {
+            self.cancelled.set(true);
+            return Some("the run is stopping".into());
+        }
+        match self.deadline {
+            Some(d) if Instant::now() >= d => Some(format!(
+                "wall-clock budget of {} s per case exhausted",
+                self.budget_s
+            )),
+            _ => None,
+        }
+    }
+}
+
+/// Runs case `case_id` of `c`, recording into `rec` (a trace, or nothing). Impossible sampled
+/// inputs are a `rejected` row, an exhausted budget a `timeout` row, divergence, NaN or a panic
+/// an `error` row.
+pub fn run_case(
+    c: &Campaign,
+    sampler: &Sampler,
+    case_id: u64,
+    rec: &mut dyn Recorder,
+    watch: &dyn Watchdog,
+) -> CaseRun {
     let started = Instant::now();
     let (inputs, outcome) = match sampler.case(case_id) {
         Ok(ci) => {
             let values = ci.values.clone();
-            (values, simulate_case(c, ci, rec))
+            (values, simulate_case(c, ci, rec, watch))
         }
         Err(reason) => (
             // The sampled values still show which one was impossible.
             sampler
                 .values(case_id)
                 .unwrap_or_else(|_| vec![f64::NAN; c.input_names().len()]),
-            Err(format!("rejected before running: {reason}")),
+            Err((Status::Rejected, reason)),
         ),
     };
     let wall_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -113,38 +257,56 @@ pub fn run_case(c: &Campaign, sampler: &Sampler, case_id: u64, rec: &mut dyn Rec
             row: row(Some(result.metrics.clone()), flags, Status::Ok, None),
             result: Some(result),
         },
-        Err(message) => CaseRun {
-            row: row(None, Flags::default(), Status::Error, Some(message)),
+        Err((status, message)) => CaseRun {
+            row: row(None, Flags::default(), status, Some(message)),
             result: None,
         },
     }
 }
 
-/// Runs case `case_id` keeping its coarse history for `series.parquet`.
-fn run_with_history(c: &Campaign, sampler: &Sampler, case_id: u64) -> (CaseRow, Vec<Sample>) {
+/// Runs case `case_id` keeping its coarse history for `series.parquet`; `None` when the run
+/// is stopping and the case was abandoned.
+fn run_with_history(
+    c: &Campaign,
+    sampler: &Sampler,
+    case_id: u64,
+    cancel: &AtomicBool,
+) -> Option<(CaseRow, Vec<Sample>)> {
+    if cancel.load(Ordering::Relaxed) {
+        return None;
+    }
+    let watch = CaseWatch::start(c.max_case_wall_s, cancel);
     let interval = c.traces.series_interval_s;
-    if interval > 0.0 {
+    let (row, history) = if interval > 0.0 {
         let mut rec = MemoryRecorder::every(interval);
-        let row = run_case(c, sampler, case_id, &mut rec).row;
+        let row = run_case(c, sampler, case_id, &mut rec, &watch).row;
         (row, rec.samples)
     } else {
-        (
-            run_case(c, sampler, case_id, &mut NullRecorder).row,
-            Vec::new(),
-        )
-    }
+        let row = run_case(c, sampler, case_id, &mut NullRecorder, &watch).row;
+        (row, Vec::new())
+    };
+    (!watch.cancelled()).then_some((row, history))
 }
+
+/// How a case that did not run to the end ended, and why.
+pub type CaseFailure = (Status, String);
 
 /// Simulates prepared inputs; the event list feeds the slack flag.
 pub fn simulate_case(
     c: &Campaign,
     ci: CaseInputs,
     rec: &mut dyn Recorder,
-) -> Result<(RunResult, Flags), String> {
+    watch: &dyn Watchdog,
+) -> Result<(RunResult, Flags), CaseFailure> {
+    if let Err(e) = ci.params.validate() {
+        return Err((Status::Rejected, e.to_string()));
+    }
+    if let Some(reason) = equilibrium_problem(&ci.params, c.scenario) {
+        return Err((Status::Rejected, reason));
+    }
     let mut events = MemoryRecorder::events_only();
     let opts = c.sim_options();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        ci.params.validate().map_err(SimError::from)?;
         let model = Model::new(&ci.params);
         let ic = initial_condition(&ci.params, c.scenario, &model);
         let mut perfect = PerfectSensor;
@@ -154,7 +316,7 @@ pub fn simulate_case(
             None => &mut perfect,
         };
         let mut tee = Tee::new(vec![&mut events, rec]);
-        simulate_from(&ci.params, &model, ic, &opts, sensor, &mut tee)
+        simulate_from(&ci.params, &model, ic, &opts, sensor, &mut tee, watch)
     }));
     match outcome {
         Ok(Ok(result)) => {
@@ -166,8 +328,14 @@ pub fn simulate_case(
             );
             Ok((result, flags))
         }
-        Ok(Err(e)) => Err(e.to_string()),
-        Err(panic) => Err(format!("panicked: {}", panic_message(&panic))),
+        Ok(Err(e @ (SimError::Budget { .. } | SimError::Stopped { .. }))) => {
+            Err((Status::Timeout, e.to_string()))
+        }
+        Ok(Err(e)) => Err((Status::Error, e.to_string())),
+        Err(panic) => Err((
+            Status::Error,
+            format!("panicked: {}", panic_message(&panic)),
+        )),
     }
 }
 
@@ -178,60 +346,23 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// The cases worth a trace, chosen while the rows stream past.
-#[derive(Debug, Default)]
-struct TraceChoice {
-    failed: Vec<u64>,
-    /// (residual_accel_rms_g, case) and (settling time, never = infinity, case), worst first.
-    worst_microg: Vec<(f64, u64)>,
-    worst_settling: Vec<(f64, u64)>,
-}
-
-impl TraceChoice {
-    fn offer(&mut self, c: &Campaign, row: &CaseRow) {
-        let failed = row.status == Status::Error || row.flags.failed();
-        if failed && self.failed.len() < c.traces.failed_max {
-            self.failed.push(row.case_id);
-        }
-        if let Some(m) = &row.metrics {
-            let n = c.traces.worst;
-            keep_worst(
-                &mut self.worst_microg,
-                (m.residual_accel_rms_g, row.case_id),
-                n,
-            );
-            let settle = m.settling_time_s.unwrap_or(f64::INFINITY);
-            keep_worst(&mut self.worst_settling, (settle, row.case_id), n);
-        }
-    }
-
-    fn cases(&self) -> Vec<u64> {
-        let mut ids: Vec<u64> = self
-            .failed
-            .iter()
-            .copied()
-            .chain(self.worst_microg.iter().map(|w| w.1))
-            .chain(self.worst_settling.iter().map(|w| w.1))
-            .collect();
-        ids.sort_unstable();
-        ids.dedup();
-        ids
-    }
-}
-
-/// Keeps the `n` largest values (ties: lower case id first), largest first.
-fn keep_worst(list: &mut Vec<(f64, u64)>, item: (f64, u64), n: usize) {
-    if n == 0 || item.0.is_nan() {
-        return;
-    }
-    list.push(item);
-    list.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    list.truncate(n);
-}
-
-/// Trace file of case `id` inside a campaign directory.
+/// Trace file of case `case_id` inside a campaign directory.
 pub fn trace_path(dir: &Path, case_id: u64) -> PathBuf {
     dir.join("traces").join(format!("case-{case_id:06}.mcap"))
+}
+
+/// The trace of case `case_id` in a campaign directory or, before a merge, in one of its
+/// shards; `None` when there is none.
+pub fn find_trace(dir: &Path, case_id: u64) -> Option<PathBuf> {
+    let direct = trace_path(dir, case_id);
+    if direct.is_file() {
+        return Some(direct);
+    }
+    let shards = std::fs::read_dir(dir.join(SHARDS_DIR)).ok()?;
+    shards
+        .flatten()
+        .map(|shard| trace_path(&shard.path(), case_id))
+        .find(|p| p.is_file())
 }
 
 /// Runs `run` with an MCAP recorder at `path` for a case with parameters `params`; `run`
@@ -272,7 +403,9 @@ pub fn trace_case(
                 .case(id)
                 .map_or_else(|_| c.base.clone(), |ci| ci.params);
             traced(c, &params, path, |rec| {
-                let run = run_case(c, sampler, id, rec);
+                let never = AtomicBool::new(false);
+                let watch = CaseWatch::start(c.max_case_wall_s, &never);
+                let run = run_case(c, sampler, id, rec, &watch);
                 let metrics = run.result.map(|r| r.metrics);
                 (Some(run.row), metrics)
             })
@@ -281,177 +414,453 @@ pub fn trace_case(
             let inputs = nominal_inputs(c);
             let params = inputs.params.clone();
             traced(c, &params, path, |rec| {
-                let metrics = simulate_case(c, inputs, rec).ok().map(|(r, _)| r.metrics);
+                let never = AtomicBool::new(false);
+                let watch = CaseWatch::start(c.max_case_wall_s, &never);
+                let metrics = simulate_case(c, inputs, rec, &watch)
+                    .ok()
+                    .map(|(r, _)| r.metrics);
                 (None, metrics)
             })
         }
     }
 }
 
-/// Runs the whole campaign into `settings.out_dir`.
+/// Runs the campaign (or the shard of it that `settings` names) into its directory:
+/// continuing an interrupted run when `settings.resume`, refusing to mix runs otherwise.
 pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, RunError> {
     let started = Instant::now();
-    let dir = &settings.out_dir;
-    let mkdir = |path: PathBuf| {
-        std::fs::create_dir_all(&path).map_err(|source| RunError::OutputDir { path, source })
-    };
-    mkdir(dir.clone())?;
-    mkdir(dir.join("traces"))?;
-    let write_file = |name: &str, text: &str| {
-        let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|source| RunError::Io { path, source })
-    };
-    write_file("campaign.toml", &c.to_toml())?;
+    let shard = settings.shard.unwrap_or(Shard::WHOLE);
+    let top = &settings.out_dir;
+    let dir = settings.run_dir();
+    let range = shard.cases(c.cases);
+    let total = range.end - range.start;
+    let series = c.traces.series_interval_s > 0.0;
+    mkdir(top)?;
+    mkdir(&dir)?;
+    if settings.shard.is_some() {
+        shared_campaign_file(c, top)?;
+    }
+    let state = RunState::of(c, shard);
+    let parts_dir = dir.join(PARTS_DIR);
+    let state_path = parts_dir.join(STATE_FILE);
+    if state_path.is_file() {
+        let cannot = |reason| RunError::CannotResume {
+            dir: dir.clone(),
+            reason,
+        };
+        let old: RunState = read_json(&state_path).map_err(cannot)?;
+        if let Some(reason) = old.mismatch(&state) {
+            return Err(cannot(reason));
+        }
+        if !settings.resume {
+            let parts = scan_parts(&parts_dir, series)?;
+            return Err(RunError::Unfinished {
+                dir: dir.clone(),
+                done: parts.iter().map(|p| p.rows).sum(),
+                total,
+            });
+        }
+    } else {
+        if settings.resume {
+            if let Some(report) = finished_run(&dir, &state)? {
+                return Ok(report);
+            }
+        }
+        start_fresh(&dir, &state)?;
+    }
+    write_atomic(&dir.join("campaign.toml"), &c.to_toml())?;
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(settings.threads)
         .build()?;
-    let threads = pool.current_num_threads();
-    let sampler = Sampler::new(c);
-    let metadata = provenance(c, threads);
-    let cases_tmp = dir.join("cases.parquet.partial");
-    let mut writer = CaseTableWriter::create(&cases_tmp, &c.input_names(), &metadata)?;
-    let series_tmp = dir.join("series.parquet.partial");
-    let mut series_writer = if c.traces.series_interval_s > 0.0 {
-        let schema = series_frame(&[])
-            .map_err(|source| TableError::Polars {
-                path: series_tmp.clone(),
-                source,
-            })?
-            .schema()
-            .as_ref()
-            .clone();
-        Some(FrameWriter::create(&series_tmp, &schema, &metadata)?)
-    } else {
-        None
-    };
+    let metadata = provenance(c, pool.current_num_threads());
+    let earlier = scan_parts(&parts_dir, series)?;
+    let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
+    let todo = missing(range.clone(), &earlier);
 
-    let progress = progress_bar(c.cases, settings.progress);
+    let sampler = Sampler::new(c);
+    let progress = progress_bar(total, settings.progress);
+    progress.set_position(resumed);
     let failures = AtomicU64::new(0);
-    let mut choice = TraceChoice::default();
-    let (mut ok, mut errors, mut failed) = (0, 0, 0);
+    let cancel = &*settings.cancel;
     let mut waited_s = 0.0;
+    let mut writer = PartWriter::new(
+        &parts_dir,
+        c,
+        &metadata,
+        settings.part_max_cases,
+        Duration::try_from_secs_f64(settings.part_max_s).unwrap_or(Duration::MAX),
+    );
     // The writer thread takes each chunk while the pool simulates the next one.
-    let (send, receive) = sync_channel::<(Vec<CaseRow>, Vec<(u64, Sample)>)>(1);
-    std::thread::scope(|scope| -> Result<(), RunError> {
-        let series_path = series_tmp.clone();
-        let writing = scope.spawn(move || -> Result<_, TableError> {
-            for (rows, series) in receive {
-                writer.write(&rows)?;
-                if let Some(w) = series_writer.as_mut() {
-                    let df = series_frame(&series).map_err(|source| TableError::Polars {
-                        path: series_path.clone(),
-                        source,
-                    })?;
-                    w.write(&df)?;
+    let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(1);
+    let written = std::thread::scope(|scope| -> Result<u64, RunError> {
+        let writing = scope.spawn(move || -> Result<u64, TableError> {
+            for chunk in receive {
+                for (row, history) in chunk {
+                    writer.push(row, history)?;
                 }
             }
-            Ok((writer, series_writer))
+            writer.flush()?;
+            Ok(writer.written)
         });
-        let mut start = 0;
-        while start < c.cases {
-            let end = (start + CHUNK_CASES).min(c.cases);
-            let (rows, histories): (Vec<CaseRow>, Vec<Vec<Sample>>) = pool.install(|| {
-                (start..end)
-                    .into_par_iter()
-                    .map(|id| {
-                        let (row, history) = run_with_history(c, &sampler, id);
-                        if row.status == Status::Error || row.flags.failed() {
+        'chunks: for ids in todo.iter().flat_map(|gap| chunks(gap.clone())) {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
+            let done: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
+                ids.into_par_iter()
+                    .filter_map(|id| {
+                        let run = run_with_history(c, &sampler, id, cancel)?;
+                        if run.0.failed() {
                             failures.fetch_add(1, Ordering::Relaxed);
                         }
                         progress.inc(1);
-                        (row, history)
+                        Some(run)
                     })
-                    .unzip()
+                    .collect()
             });
             progress.set_message(format!("{} failing", failures.load(Ordering::Relaxed)));
-            for row in &rows {
-                match row.status {
-                    Status::Ok => ok += 1,
-                    Status::Error => errors += 1,
-                }
-                failed += u64::from(row.status == Status::Error || row.flags.failed());
-                choice.offer(c, row);
-            }
-            let series: Vec<(u64, Sample)> = rows
-                .iter()
-                .zip(histories)
-                .flat_map(|(row, h)| h.into_iter().map(move |s| (row.case_id, s)))
-                .collect();
             let t = Instant::now();
-            if send.send((rows, series)).is_err() {
-                break; // The writer stopped on an error, which join() reports.
+            if send.send(done).is_err() {
+                break 'chunks; // The writer stopped on an error, which join() reports.
             }
             waited_s += t.elapsed().as_secs_f64();
-            start = end;
         }
         drop(send);
-        let (writer, series_writer) = writing.join().expect("writer thread panicked")?;
-        writer.finish()?;
-        if let Some(w) = series_writer {
-            w.finish()?;
-        }
-        Ok(())
+        Ok(writing.join().expect("writer thread panicked")?)
     })?;
     progress.finish_and_clear();
-
-    let outside_started = Instant::now();
-    let cases_path = dir.join("cases.parquet");
-    let rename = |from: &Path, to: &Path| {
-        std::fs::rename(from, to).map_err(|source| RunError::Io {
-            path: to.to_path_buf(),
-            source,
-        })
-    };
-    rename(&cases_tmp, &cases_path)?;
-    if c.traces.series_interval_s > 0.0 {
-        rename(&series_tmp, &dir.join("series.parquet"))?;
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RunError::Interrupted {
+            dir: dir.clone(),
+            done: resumed + written,
+            total,
+        });
     }
-    write_summary(&cases_path, &dir.join("summary.parquet"), &metadata)?;
-    let writing_s = waited_s + outside_started.elapsed().as_secs_f64();
-    let traces_started = Instant::now();
-    let traces = write_traces(c, &sampler, &choice, dir, &pool)?;
-    let traces_s = traces_started.elapsed().as_secs_f64();
-    let report = RunReport {
-        out_dir: dir.clone(),
-        cases: c.cases,
-        ok,
-        errors,
-        failed,
-        threads,
-        wall_s: started.elapsed().as_secs_f64(),
-        writing_s,
-        traces_s,
-        traces,
-    };
-    write_file("manifest.json", &manifest(c, &report))?;
+
+    let parts = scan_parts(&parts_dir, series)?;
+    let left = missing(range, &parts);
+    if !left.is_empty() {
+        return Err(RunError::Io {
+            path: parts_dir,
+            source: std::io::Error::other(format!("cases {left:?} are missing from the parts")),
+        });
+    }
+    let case_files: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
+    let series_files: Vec<PathBuf> = parts.iter().filter_map(|p| p.series.clone()).collect();
+    let report = Finish {
+        c,
+        dir: &dir,
+        shard,
+        metadata: &metadata,
+        pool: &pool,
+        started,
+        waited_s,
+        resumed,
+        merged_shards: None,
+    }
+    .write(&case_files, &series_files)?;
+    std::fs::remove_dir_all(&parts_dir).map_err(|source| RunError::Io {
+        path: parts_dir,
+        source,
+    })?;
     Ok(report)
+}
+
+/// The ids of `gap` in chunks of at most [`CHUNK_CASES`].
+fn chunks(gap: Range<u64>) -> impl Iterator<Item = Range<u64>> {
+    let end = gap.end;
+    gap.step_by(CHUNK_CASES as usize)
+        .map(move |a| a..(a + CHUNK_CASES).min(end))
+}
+
+fn mkdir(path: &Path) -> Result<(), RunError> {
+    std::fs::create_dir_all(path).map_err(|source| RunError::OutputDir {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Writes `text` to `path` through a temporary file, so that readers see all of it or none.
+fn write_atomic(path: &Path, text: &str) -> Result<(), RunError> {
+    let tmp = temp_path(path);
+    let io = |source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    std::fs::write(&tmp, text).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The campaign file that the shards of a campaign directory share; the shards of one
+/// directory must all run the same campaign.
+fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
+    let path = top.join("campaign.toml");
+    if path.is_file() {
+        let there = Campaign::load(&path).map(|o| o.hash());
+        if there.as_deref().ok() == Some(c.hash().as_str()) {
+            return Ok(());
+        }
+        return Err(RunError::Shards {
+            dir: top.to_path_buf(),
+            message: format!(
+                "{} holds another campaign; the shards of one directory run one campaign \
+                 (choose another --out)",
+                path.display()
+            ),
+        });
+    }
+    // Shards may start at once: each writes its own temporary, and all write the same text.
+    let tmp = top.join(format!("campaign.toml.{}.tmp", std::process::id()));
+    let io = |source| RunError::Io {
+        path: path.clone(),
+        source,
+    };
+    std::fs::write(&tmp, c.to_toml()).map_err(io)?;
+    std::fs::rename(&tmp, &path).map_err(io)
+}
+
+/// The report of a finished run of the same campaign in `dir`, if there is one.
+fn finished_run(dir: &Path, state: &RunState) -> Result<Option<RunReport>, RunError> {
+    let path = dir.join(MANIFEST_FILE);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let cannot = |reason| RunError::CannotResume {
+        dir: dir.to_path_buf(),
+        reason,
+    };
+    let manifest: Manifest = read_json(&path).map_err(cannot)?;
+    match manifest.state.mismatch(state) {
+        Some(reason) => Err(cannot(format!("its finished run does not match: {reason}"))),
+        None => Ok(Some(manifest.report)),
+    }
+}
+
+/// Clears the outputs of an earlier run in `dir` and records which run the new parts belong to.
+fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Io { path, source }
+    };
+    for name in [MANIFEST_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE] {
+        let path = dir.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(io(&path))?;
+        }
+    }
+    for sub in ["traces", PARTS_DIR] {
+        let path = dir.join(sub);
+        if path.is_dir() {
+            std::fs::remove_dir_all(&path).map_err(io(&path))?;
+        }
+    }
+    let parts = dir.join(PARTS_DIR);
+    mkdir(&parts)?;
+    let json = serde_json::to_string_pretty(state).expect("the run state serialises") + "\n";
+    write_atomic(&parts.join(STATE_FILE), &json)
+}
+
+/// `manifest.json`: which run, and what it reported. Written last: a run directory with a
+/// manifest is complete.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Manifest {
+    #[serde(flatten)]
+    pub state: RunState,
+    pub scenario: String,
+    pub seed: u64,
+    pub rows_per_status: BTreeMap<String, u64>,
+    /// The number of shards joined by `tethermc merge`, when it wrote this directory.
+    pub merged_shards: Option<u64>,
+    #[serde(flatten)]
+    pub report: RunReport,
+}
+
+/// Joins the parts (or shards) of a run into the final tables of `dir`, then the summary,
+/// the traces and the manifest, which is written last.
+pub(crate) struct Finish<'a> {
+    pub c: &'a Campaign,
+    pub dir: &'a Path,
+    pub shard: Shard,
+    pub metadata: &'a [(String, String)],
+    pub pool: &'a rayon::ThreadPool,
+    pub started: Instant,
+    pub waited_s: f64,
+    pub resumed: u64,
+    pub merged_shards: Option<u64>,
+}
+
+impl Finish<'_> {
+    pub fn write(
+        &self,
+        case_files: &[PathBuf],
+        series_files: &[PathBuf],
+    ) -> Result<RunReport, RunError> {
+        let (c, dir) = (self.c, self.dir);
+        let joining = Instant::now();
+        let polars_at = |path: PathBuf| move |source| TableError::Polars { path, source };
+        let cases_path = dir.join(CASES_FILE);
+        let schema = case_schema(&c.input_names()).map_err(polars_at(cases_path.clone()))?;
+        concat(case_files, &cases_path, &schema, self.metadata)?;
+        if c.traces.series_interval_s > 0.0 {
+            let path = dir.join(SERIES_FILE);
+            let schema = series_schema().map_err(polars_at(path.clone()))?;
+            concat(series_files, &path, &schema, self.metadata)?;
+        }
+        write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
+        let counts = Counts::of(&cases_path)?;
+        let writing_s = self.waited_s + joining.elapsed().as_secs_f64();
+
+        let traces_started = Instant::now();
+        mkdir(&dir.join("traces"))?;
+        let chosen = chosen_traces(c, &cases_path)?;
+        let traces = write_traces(c, &chosen, dir, self.pool)?;
+        let report = RunReport {
+            out_dir: dir.to_path_buf(),
+            cases: counts.rows,
+            ok: counts.status[0],
+            errors: counts.status[1],
+            timeouts: counts.status[2],
+            rejected: counts.status[3],
+            failed: counts.failed,
+            resumed: self.resumed,
+            threads: self.pool.current_num_threads(),
+            wall_s: self.started.elapsed().as_secs_f64(),
+            writing_s,
+            traces_s: traces_started.elapsed().as_secs_f64(),
+            traces,
+        };
+        let manifest = Manifest {
+            state: RunState::of(c, self.shard),
+            scenario: c.scenario.name().to_string(),
+            seed: c.seed,
+            rows_per_status: Status::ALL
+                .iter()
+                .zip(counts.status)
+                .map(|(s, n)| (s.name().to_string(), n))
+                .collect(),
+            merged_shards: self.merged_shards,
+            report: report.clone(),
+        };
+        let json = serde_json::to_string_pretty(&manifest).expect("the manifest serialises");
+        write_atomic(&dir.join(MANIFEST_FILE), &(json + "\n"))?;
+        Ok(report)
+    }
+}
+
+/// Rows per status and failed rows of a `cases` table.
+struct Counts {
+    rows: u64,
+    /// In the order of [`Status::ALL`].
+    status: [u64; 4],
+    failed: u64,
+}
+
+impl Counts {
+    fn of(cases: &Path) -> Result<Counts, TableError> {
+        let (lf, _) = scan(cases, false)?;
+        let polars_at = |source| TableError::Polars {
+            path: cases.to_path_buf(),
+            source,
+        };
+        let mut exprs = vec![len().alias("rows"), failed_expr().sum().alias("failed")];
+        for s in Status::ALL {
+            exprs.push(col("status").eq(lit(s.name())).sum().alias(s.name()));
+        }
+        let df = lf.select(exprs).collect().map_err(polars_at)?;
+        let get = |name: &str| -> Result<u64, TableError> {
+            let c = df
+                .column(name)
+                .and_then(|c| c.cast(&DataType::UInt64))
+                .map_err(polars_at)?;
+            Ok(c.u64().map_err(polars_at)?.get(0).unwrap_or(0))
+        };
+        let mut status = [0; 4];
+        for (n, s) in status.iter_mut().zip(Status::ALL) {
+            *n = get(s.name())?;
+        }
+        Ok(Counts {
+            rows: get("rows")?,
+            status,
+            failed: get("failed")?,
+        })
+    }
+}
+
+/// A row failed: a flag raised, or a status other than ok.
+fn failed_expr() -> Expr {
+    col("status")
+        .neq(lit(Status::Ok.name()))
+        .or(col("failed").fill_null(lit(false)))
+}
+
+/// The cases worth a trace, read off the finished `cases` table: the first `failed_max`
+/// failed cases in case order, and the `worst` highest by residual micro-g and by settling
+/// time (never settled counts as infinite; ties: lower case id first).
+fn chosen_traces(c: &Campaign, cases: &Path) -> Result<Vec<u64>, TableError> {
+    let (lf, _) = scan(cases, false)?;
+    let polars_at = |source| TableError::Polars {
+        path: cases.to_path_buf(),
+        source,
+    };
+    let ok = col("status").eq(lit(Status::Ok.name()));
+    let worst = |key: Expr, n: usize| {
+        lf.clone()
+            .filter(ok.clone().and(key.clone().is_not_null()))
+            .sort_by_exprs(
+                [key, col("case_id")],
+                SortMultipleOptions::default().with_order_descending_multi([true, false]),
+            )
+            .limit(n as IdxSize)
+    };
+    let settling = col("settling_time_s").fill_null(lit(f64::INFINITY));
+    let queries = [
+        lf.clone()
+            .filter(failed_expr())
+            .sort(["case_id"], SortMultipleOptions::default())
+            .limit(c.traces.failed_max as IdxSize),
+        worst(col("residual_accel_rms_g"), c.traces.worst),
+        worst(settling, c.traces.worst),
+    ];
+    let mut ids = Vec::new();
+    for q in queries {
+        let df = q.select([col("case_id")]).collect().map_err(polars_at)?;
+        let column = df.column("case_id").map_err(polars_at)?;
+        ids.extend(column.u64().map_err(polars_at)?.into_no_null_iter());
+    }
+    ids.sort_unstable();
+    ids.dedup();
+    Ok(ids)
 }
 
 fn write_traces(
     c: &Campaign,
-    sampler: &Sampler,
-    choice: &TraceChoice,
+    chosen: &[u64],
     dir: &Path,
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<PathBuf>, RunError> {
-    let mut jobs: Vec<(PathBuf, Option<u64>)> = choice
-        .cases()
-        .into_iter()
-        .map(|id| (trace_path(dir, id), Some(id)))
+    let sampler = Sampler::new(c);
+    let mut jobs: Vec<(PathBuf, Option<u64>)> = chosen
+        .iter()
+        .map(|&id| (trace_path(dir, id), Some(id)))
         .collect();
     if c.traces.nominal {
         jobs.push((dir.join("traces").join("nominal.mcap"), None));
     }
     pool.install(|| {
         jobs.par_iter()
-            .map(|(path, id)| trace_case(c, sampler, *id, path).map(|_| path.clone()))
+            .map(|(path, id)| trace_case(c, &sampler, *id, path).map(|_| path.clone()))
             .collect()
     })
 }
 
 /// Key-value provenance stored in the Parquet files.
-fn provenance(c: &Campaign, threads: usize) -> Vec<(String, String)> {
+pub(crate) fn provenance(c: &Campaign, threads: usize) -> Vec<(String, String)> {
     let created = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
@@ -469,23 +878,6 @@ fn provenance(c: &Campaign, threads: usize) -> Vec<(String, String)> {
     .into_iter()
     .map(|(k, v)| (k.to_string(), v))
     .collect()
-}
-
-fn manifest(c: &Campaign, r: &RunReport) -> String {
-    let json = serde_json::json!({
-        "tethermc_version": env!("CARGO_PKG_VERSION"),
-        "campaign": c.name,
-        "campaign_hash": c.hash(),
-        "scenario": c.scenario.name(),
-        "seed": c.seed,
-        "cases": c.cases,
-        "threads": r.threads,
-        "wall_s": r.wall_s,
-        "rows_per_status": { Status::Ok.name(): r.ok, Status::Error.name(): r.errors },
-        "failed": r.failed,
-        "traces": r.traces.iter().map(|p| p.file_name().unwrap_or_default().to_string_lossy()).collect::<Vec<_>>(),
-    });
-    serde_json::to_string_pretty(&json).expect("manifest serialises") + "\n"
 }
 
 fn progress_bar(cases: u64, visible: bool) -> indicatif::ProgressBar {

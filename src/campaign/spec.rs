@@ -20,7 +20,8 @@
 //! [integrator]               # optional; defaults shown
 //! rtol = 1e-9                # in (0, 1)
 //! max_step_s = inf           # > 0
-//! max_rhs_evals = 5000000    # >= 1; a case that needs more is an error row
+//! max_rhs_evals = 5000000    # >= 1; a case that needs more is a "timeout" row
+//! max_case_wall_s = 60.0     # > 0 (inf: none); a case running longer is a "timeout" row
 //!
 //! [set]                      # optional: fixed overrides of the nominal parameters
 //! theta_i_deg = 30           # any `tethermc params` name; flags take true/false or 1/0
@@ -187,6 +188,8 @@ pub struct Campaign {
     pub rtol: f64,
     pub max_step_s: f64,
     pub max_rhs_evals: u64,
+    /// Wall-clock budget of one case; the only setting whose effect depends on the machine.
+    pub max_case_wall_s: f64,
     /// Nominal parameters of the scenario with `[set]` applied.
     pub base: Params,
     /// Sorted by name: the draw order.
@@ -219,6 +222,9 @@ pub enum CampaignError {
         message: String,
     },
 }
+
+/// Default wall-clock budget of one case (`[integrator] max_case_wall_s`).
+pub const DEFAULT_MAX_CASE_WALL_S: f64 = 60.0;
 
 /// Input column names of the sensor biases, in draw order.
 pub const SENSOR_BIAS_NAMES: [&str; 3] = [
@@ -292,6 +298,7 @@ impl Campaign {
         let _ = writeln!(s, "rtol = {}", f(self.rtol));
         let _ = writeln!(s, "max_step_s = {}", f(self.max_step_s));
         let _ = writeln!(s, "max_rhs_evals = {}", self.max_rhs_evals);
+        let _ = writeln!(s, "max_case_wall_s = {}", f(self.max_case_wall_s));
         let _ = writeln!(s, "\n[set]");
         for spec in Params::table() {
             if is_alias(spec) {
@@ -417,6 +424,7 @@ struct RawIntegrator {
     rtol: Option<Spanned<f64>>,
     max_step_s: Option<Spanned<f64>>,
     max_rhs_evals: Option<Spanned<u64>>,
+    max_case_wall_s: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -774,6 +782,16 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         ));
     }
     let integrator = resolve_integrator(cx, raw.integrator.as_ref(), scenario)?;
+    let max_case_wall_s = match raw.integrator.as_ref() {
+        Some(int) => opt(
+            cx,
+            &int.get_ref().max_case_wall_s,
+            DEFAULT_MAX_CASE_WALL_S,
+            "integrator.max_case_wall_s",
+            POSITIVE_OR_INF,
+        )?,
+        None => DEFAULT_MAX_CASE_WALL_S,
+    };
     let base = resolve_set(cx, raw.set.as_ref(), scenario)?;
     let duration_s = resolve_duration(cx, &raw, scenario, &base)?;
     let sk_lengths = resolve_sk_lengths(cx, raw.stationkeeping_lengths.as_ref())?;
@@ -800,6 +818,7 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         rtol: integrator.rtol,
         max_step_s: integrator.max_step_s,
         max_rhs_evals: integrator.max_rhs_evals,
+        max_case_wall_s,
         base,
         dispersions,
         sensor,

@@ -29,9 +29,6 @@ pub const SHARD_CASES_GLOB: &str = "shards/*/cases.parquet";
 /// z of the two-sided 95 % normal interval, Phi^-1(0.975).
 pub const WILSON_Z_95: f64 = 1.959963984540054;
 
-/// Every status, in the order of the summary's status rows.
-const STATUSES: [Status; 2] = [Status::Ok, Status::Error];
-
 /// A statistic of the summary's input and metric rows.
 #[derive(Clone, Copy)]
 enum Stat {
@@ -83,6 +80,8 @@ pub enum TableError {
     Polars { path: PathBuf, source: PolarsError },
     #[error("{}: {what} not found", path.display())]
     NotFound { path: PathBuf, what: &'static str },
+    #[error("{}: {message}", path.display())]
+    Corrupt { path: PathBuf, message: String },
     #[error(
         "SQL query `{sql}`{}",
         summary_missing.as_ref().map_or(String::new(), |p| format!(
@@ -264,11 +263,7 @@ impl CaseTableWriter {
         input_names: &[String],
         metadata: &[(String, String)],
     ) -> Result<Self, TableError> {
-        let schema = case_frame(&[], input_names)
-            .map_err(polars_at(path))?
-            .schema()
-            .as_ref()
-            .clone();
+        let schema = case_schema(input_names).map_err(polars_at(path))?;
         Ok(CaseTableWriter {
             frames: FrameWriter::create(path, &schema, metadata)?,
             input_names: input_names.to_vec(),
@@ -413,7 +408,7 @@ fn summarize(cases: LazyFrame, inputs: &[String]) -> PolarsResult<DataFrame> {
         exprs.push(col(name).count().alias(key(name, "count")));
         exprs.push(col(name).sum().alias(key(name, "failures")));
     }
-    for s in STATUSES {
+    for s in Status::ALL {
         let e = col("status").eq(lit(s.name())).sum();
         exprs.push(e.alias(key(s.name(), "status")));
     }
@@ -453,7 +448,7 @@ fn summarize(cases: LazyFrame, inputs: &[String]) -> PolarsResult<DataFrame> {
         );
     }
     let cases = get_count("\u{1f}cases")?;
-    for s in STATUSES {
+    for s in Status::ALL {
         let count = get_count(&key(s.name(), "status"))?;
         let stats = [None; STATS.len()];
         rows.push("status", s.name(), count, stats, None, Some((count, cases)));
@@ -476,9 +471,19 @@ pub fn write_summary(
     Ok(df)
 }
 
+/// The schema of the `cases` table of a campaign with these inputs.
+pub fn case_schema(input_names: &[String]) -> PolarsResult<Schema> {
+    Ok(case_frame(&[], input_names)?.schema().as_ref().clone())
+}
+
+/// The schema of the `series` table.
+pub fn series_schema() -> PolarsResult<Schema> {
+    Ok(series_frame(&[])?.schema().as_ref().clone())
+}
+
 /// A lazy scan of `path` (a glob when `glob`), with its schema, which reading the footer
 /// checks.
-fn scan(path: &Path, glob: bool) -> Result<(LazyFrame, SchemaRef), TableError> {
+pub(crate) fn scan(path: &Path, glob: bool) -> Result<(LazyFrame, SchemaRef), TableError> {
     let args = ScanArgsParquet {
         glob,
         ..Default::default()
@@ -489,6 +494,15 @@ fn scan(path: &Path, glob: bool) -> Result<(LazyFrame, SchemaRef), TableError> {
     Ok((lf, schema))
 }
 
+/// Some shard of `dir` holds the table file `name`.
+fn shard_files(dir: &Path, name: &str) -> bool {
+    std::fs::read_dir(dir.join("shards"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .any(|shard| shard.path().join(name).is_file())
+}
+
 /// The tables of a campaign directory.
 pub struct Tables {
     dir: PathBuf,
@@ -496,9 +510,10 @@ pub struct Tables {
     pub cases: LazyFrame,
     /// The input columns of `cases`.
     pub inputs: Vec<String>,
-    /// `DIR/summary.parquet`, when it exists.
+    /// `DIR/summary.parquet`, when it exists; before the shards are merged, the summary of
+    /// all their cases.
     pub summary: Option<LazyFrame>,
-    /// `DIR/series.parquet` (every case's coarse history), when it exists.
+    /// `DIR/series.parquet` (every case's coarse history), when it exists (or the shards').
     pub series: Option<LazyFrame>,
 }
 
@@ -511,11 +526,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         });
     }
     let single = dir.join(CASES_FILE);
-    let sharded = std::fs::read_dir(dir.join("shards"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .any(|shard| shard.path().join(CASES_FILE).is_file());
+    let sharded = shard_files(dir, CASES_FILE);
     let (cases, schema) = if single.is_file() {
         scan(&single, false)?
     } else if sharded {
@@ -530,16 +541,27 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         let file = dir.join(name);
         Ok(if file.is_file() {
             Some(scan(&file, false)?.0)
+        } else if !single.is_file() && sharded && shard_files(dir, name) {
+            Some(scan(&dir.join("shards").join("*").join(name), true)?.0)
         } else {
             None
         })
     };
-    let summary = optional(SUMMARY_FILE)?;
+    let inputs = input_names(&schema);
+    let summary = match optional(SUMMARY_FILE)? {
+        // Before a merge: the summary of all shards' cases, computed here.
+        Some(_) if !single.is_file() => Some(
+            summarize(cases.clone(), &inputs)
+                .map_err(polars_at(dir))?
+                .lazy(),
+        ),
+        other => other,
+    };
     let series = optional(SERIES_FILE)?;
     Ok(Tables {
         dir: dir.to_path_buf(),
         cases,
-        inputs: input_names(&schema),
+        inputs,
         summary,
         series,
     })

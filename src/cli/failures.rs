@@ -8,6 +8,7 @@ use super::table;
 use polars::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
+use tethermc::campaign::runner::find_trace;
 use tethermc::campaign::table::open_tables;
 use tethermc::campaign::{Flags, Status};
 
@@ -55,8 +56,8 @@ struct Failure {
 
 pub fn run(args: &FailuresArgs) -> anyhow::Result<()> {
     let tables = open_tables(&args.dir)?;
-    let is_error = col("status").eq(lit(Status::Error.name()));
-    let is_failed = is_error.clone().or(col("failed").fill_null(lit(false)));
+    let did_not_run = col("status").neq(lit(Status::Ok.name()));
+    let is_failed = did_not_run.clone().or(col("failed").fill_null(lit(false)));
 
     // One pass for the counts and the mean and spread of each input, one for the worst cases.
     let mut totals = vec![
@@ -92,7 +93,7 @@ pub fn run(args: &FailuresArgs) -> anyhow::Result<()> {
         .clone()
         .filter(is_failed)
         .sort_by_exprs(
-            [is_error, flags_raised, col(RANK_METRIC), col("case_id")],
+            [did_not_run, flags_raised, col(RANK_METRIC), col("case_id")],
             SortMultipleOptions::default()
                 .with_order_descending_multi([true, true, true, false])
                 .with_nulls_last(true),
@@ -167,9 +168,6 @@ fn failures(
                 .collect();
             standouts.sort_by(|a, b| b.z.abs().total_cmp(&a.z.abs()));
             standouts.truncate(STANDOUT_INPUTS);
-            let trace = dir
-                .join("traces")
-                .join(format!("case-{:06}.mcap", case_ids[i]));
             Failure {
                 case_id: case_ids[i],
                 status: status[i].clone().unwrap_or_default(),
@@ -182,7 +180,7 @@ fn failures(
                     .collect(),
                 rank_metric: rank_metric[i],
                 standouts,
-                trace: trace.is_file().then_some(trace),
+                trace: find_trace(dir, case_ids[i]),
             }
         })
         .collect())

@@ -11,6 +11,7 @@ pub mod run;
 pub mod sim;
 mod table;
 
+use tethermc::campaign::runner::RunError;
 use tethermc::campaign::table::TableError;
 use tethermc::physics::params::ParamError;
 use tethermc::physics::sim::SimError;
@@ -35,8 +36,10 @@ pub enum Command {
     Query(query::QueryArgs),
     /// The failed cases of a campaign, worst first
     Failures(failures::FailuresArgs),
-    /// Run a dispersion campaign from a campaign file
+    /// Run a dispersion campaign (or one shard of it) from a campaign file
     Run(run::RunArgs),
+    /// Join the finished shards of a campaign directory into its tables and traces
+    Merge(run::MergeArgs),
     /// Re-run one case of a finished campaign exactly and write its trace
     Replay(replay::ReplayArgs),
     /// Write DIR/report.html: one self-contained page on a finished campaign
@@ -54,6 +57,8 @@ pub enum UsageError {
     Params(#[from] ParamError),
     #[error(transparent)]
     Campaign(#[from] tethermc::campaign::spec::CampaignError),
+    #[error("{0}")]
+    Option(String),
 }
 
 /// 2 when the error is in what the user asked for, 1 when doing it failed.
@@ -63,6 +68,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<TableError>()
                 .is_some_and(TableError::is_bad_input)
+            || cause
+                .downcast_ref::<RunError>()
+                .is_some_and(RunError::is_bad_input)
             || matches!(
                 cause.downcast_ref::<SimError>(),
                 Some(SimError::Params(_) | SimError::Options(_))

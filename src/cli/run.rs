@@ -1,11 +1,21 @@
-//! `tethermc run`: a campaign file in, Parquet tables, traces and a manifest out.
+//! `tethermc run`: a campaign file in, Parquet tables, traces and a manifest out; and
+//! `tethermc merge`, which joins the shards of a campaign directory.
 
 use super::UsageError;
 use anyhow::Context;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use tethermc::campaign::runner::{run_campaign, RunSettings};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use tethermc::campaign::merge::merge;
+use tethermc::campaign::runner::{
+    run_campaign, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S,
+};
+use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
+
+/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
+pub const INTERRUPTED_EXIT: u8 = 130;
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -17,51 +27,142 @@ pub struct RunArgs {
     /// Worker threads [default: one per core]
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Run only shard I of N (0 <= I < N), into DIR/shards/I-of-N/; `tethermc merge DIR` joins them
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+    /// Continue an interrupted run in DIR: keep its finished parts, run only the missing cases
+    #[arg(long)]
+    resume: bool,
+    /// Close a part file (a checkpoint) after this many cases
+    #[arg(long, value_name = "N", default_value_t = PART_MAX_CASES)]
+    part_cases: usize,
+    /// ... or after this many seconds
+    #[arg(long, value_name = "S", default_value_t = PART_MAX_S)]
+    part_seconds: f64,
     /// No progress bar and no summary
     #[arg(long)]
     quiet: bool,
 }
 
-/// Exit code 0 when every case ran, 1 when some errored (they are rows with status "error").
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// A campaign directory whose shards/ all finished
+    dir: PathBuf,
+    /// Threads for the traces [default: one per core]
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+/// SIGINT and SIGTERM (Ctrl-C, a scheduler's time limit) set the returned flag, which stops the
+/// run cleanly; a second one ends the process at once.
+fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(
+            signal,
+            i32::from(INTERRUPTED_EXIT),
+            Arc::clone(&flag),
+        )
+        .context("installing the signal handler")?;
+        signal_hook::flag::register(signal, Arc::clone(&flag))
+            .context("installing the signal handler")?;
+    }
+    Ok(flag)
+}
+
+/// Exit code 0 when every case ran, 1 when some did not (rows with status error, timeout or
+/// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
+    if !(args.part_seconds > 0.0) {
+        return Err(UsageError::Option(format!(
+            "--part-seconds {} must be positive",
+            args.part_seconds
+        ))
+        .into());
+    }
     let out_dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&campaign.name));
     let settings = RunSettings {
-        out_dir: out_dir.clone(),
         threads: args.threads.unwrap_or(0),
         progress: !args.quiet,
+        shard: args.shard,
+        resume: args.resume,
+        part_max_cases: args.part_cases,
+        part_max_s: args.part_seconds,
+        cancel: stop_on_signals()?,
+        ..RunSettings::new(&out_dir)
     };
-    let report = run_campaign(&campaign, &settings)
-        .with_context(|| format!("campaign {} into {}", campaign.name, out_dir.display()))?;
+    let what = match args.shard {
+        Some(s) => format!("shard {s} of campaign {}", campaign.name),
+        None => format!("campaign {}", campaign.name),
+    };
+    let report = match run_campaign(&campaign, &settings) {
+        Ok(report) => report,
+        Err(e @ tethermc::campaign::runner::RunError::Interrupted { .. }) => {
+            eprintln!("{e}");
+            return Ok(ExitCode::from(INTERRUPTED_EXIT));
+        }
+        Err(e) => return Err(e).with_context(|| format!("{what} into {}", out_dir.display())),
+    };
     if !args.quiet {
         println!(
-            "{}: {} {} cases in {:.2} s on {} threads ({:.0} cases/s)",
-            campaign.name,
+            "{what}: {} {} cases in {:.2} s on {} threads ({:.0} cases/s){}",
             report.cases,
             campaign.scenario,
             report.wall_s,
             report.threads,
-            report.cases as f64 / report.wall_s
+            (report.cases - report.resumed) as f64 / report.wall_s,
+            if report.resumed > 0 {
+                format!(", {} kept from the interrupted run", report.resumed)
+            } else {
+                String::new()
+            }
         );
-        println!(
-            "  {} ok, {} errors; {} failed (any flag or error); {} traces",
-            report.ok,
-            report.errors,
-            report.failed,
-            report.traces.len()
-        );
-        let dir = out_dir.display();
-        println!("  results in {dir}/ (cases.parquet, summary.parquet, traces/)");
+        print_outcome(&report, &out_dir, args.shard.is_some());
+    }
+    Ok(exit_code(&report))
+}
+
+fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
+    println!(
+        "  {} ok, {} errors, {} timeouts, {} rejected; {} failed (any flag or not ok); {} traces",
+        report.ok,
+        report.errors,
+        report.timeouts,
+        report.rejected,
+        report.failed,
+        report.traces.len()
+    );
+    let dir = out_dir.display();
+    println!(
+        "  results in {}/ (cases.parquet, summary.parquet, traces/)",
+        report.out_dir.display()
+    );
+    if shard {
+        println!("  when every shard has run: tethermc merge {dir}");
+    } else {
         println!(
             "  next: tethermc failures {dir}    tethermc query {dir} \"SELECT * FROM summary\""
         );
     }
-    Ok(if report.errors == 0 {
+}
+
+fn exit_code(report: &RunReport) -> ExitCode {
+    if report.not_ok() == 0 {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
-    })
+    }
+}
+
+/// Exit code as `run`'s: 0 when every case ran, 1 when some did not.
+pub fn merge_shards(args: &MergeArgs) -> anyhow::Result<ExitCode> {
+    let report = merge(&args.dir, args.threads.unwrap_or(0))
+        .with_context(|| format!("merging the shards of {}", args.dir.display()))?;
+    println!("merged {} cases in {:.2} s", report.cases, report.wall_s);
+    print_outcome(&report, &args.dir, false);
+    Ok(exit_code(&report))
 }

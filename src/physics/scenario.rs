@@ -17,6 +17,9 @@ pub struct LineConfiguration {
     pub damper_m: [f64; 2],
 }
 
+/// Most fixed-point passes of [`line_configuration`].
+const LINE_PASSES: usize = 10_000;
+
 /// The configuration in which tensions balance `gain * m_outer * s_outer` on the end masses
 /// (gain = 3 Omega^2 for the static equilibrium, 3 Omega^2 cos^2 theta_c - alpha^2 for the
 /// steady deployment), with stretch T l_c/EA and damper length T/k (Eqs. 27, 29).
@@ -32,8 +35,9 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
         tension_n,
         damper_m: [0.0; 2],
     };
-    // Fixed point: the stretch is ~1 % of the length, so this contracts by ~1e-2 per pass.
-    for _ in 0..40 {
+    // Fixed point: it contracts by ~T/EA per pass (~1e-2 at nominal values); it stops when a
+    // pass changes nothing.
+    for _ in 0..LINE_PASSES {
         let mut l_m = [0.0; 2];
         let mut damper_m = [0.0; 2];
         for i in 0..2 {
@@ -47,6 +51,9 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
         let s1 = (m[1] * l_m[0] + m[2] * (l_m[0] + l_m[1])) / m_tot;
         let s_m = [s1, s1 - l_m[0], s1 - l_m[0] - l_m[1]];
         tension_n = [gain_per_s2 * m[0] * s_m[0], -gain_per_s2 * m[2] * s_m[2]];
+        if l_m == cfg.l_m && tension_n == cfg.tension_n {
+            break;
+        }
         cfg = LineConfiguration {
             s_m,
             l_m,
@@ -55,6 +62,50 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
         };
     }
     cfg
+}
+
+/// Why `p` has no taut starting equilibrium for `scenario` (`None` when it has one): a tension
+/// that is not positive, or a stretch that grows without bound because the tethers are too soft
+/// for the gravity-gradient tension (T l_c / EA ~ l_c: the fixed point of
+/// [`line_configuration`] does not settle).
+pub fn equilibrium_problem(p: &Params, scenario: Scenario) -> Option<String> {
+    let w = p.omega_rad_s();
+    let (gain, lc_m) = match scenario {
+        Scenario::Stationkeeping => (3.0 * w * w, [p.l_sk1_m, p.l_sk2_m]),
+        Scenario::Deployment => (deployment_gain_per_s2(p), [p.l_i1_m, p.l_i2_m]),
+    };
+    let cfg = line_configuration(p, lc_m, gain);
+    let ea = [p.ea1_n, p.ea2_n];
+    let k = [p.damper_k1_n_per_m, p.damper_k2_n_per_m];
+    for i in 0..2 {
+        let damper_m = if p.dampers_on {
+            cfg.tension_n[i] / k[i]
+        } else {
+            0.0
+        };
+        let l_m = lc_m[i] + cfg.tension_n[i] * lc_m[i] / ea[i] + damper_m;
+        let settled = (l_m - cfg.l_m[i]).abs() <= 1e-9 * l_m;
+        if !(cfg.tension_n[i] > 0.0 && l_m.is_finite() && settled) {
+            return Some(format!(
+                "no taut equilibrium: tether {} (EA = {} N, natural length {} m) does not settle \
+                 under the tension that holds the line taut ({:.4e} N after {} passes)",
+                i + 1,
+                ea[i],
+                lc_m[i],
+                cfg.tension_n[i],
+                LINE_PASSES
+            ));
+        }
+    }
+    None
+}
+
+/// T / (m_outer s_outer) of the steady deployment: 3 Omega^2 cos^2 theta_c - alpha^2.
+fn deployment_gain_per_s2(p: &Params) -> f64 {
+    let w = p.omega_rad_s();
+    let alpha = p.alpha_per_s();
+    let cos_c = p.theta_c_deg.to_radians().cos();
+    3.0 * w * w * cos_c * cos_c - alpha * alpha
 }
 
 /// Places a line configuration at angle `theta_rad` and moves m2 across it by `eps_m` along
@@ -133,11 +184,8 @@ fn station_keeping_start(p: &Params, model: &Model) -> InitialCondition {
 /// T/m_outer = (3 Omega^2 cos^2 theta_c - alpha^2) s_outer; m2 moved by eps_I; velocities
 /// r' = alpha r, then each tether's separation rate scaled by its reel-speed factor.
 fn deployment_start(p: &Params, model: &Model) -> InitialCondition {
-    let w = p.omega_rad_s();
     let alpha = p.alpha_per_s();
-    let cos_c = p.theta_c_deg.to_radians().cos();
-    let gain = 3.0 * w * w * cos_c * cos_c - alpha * alpha;
-    let cfg = line_configuration(p, [p.l_i1_m, p.l_i2_m], gain);
+    let cfg = line_configuration(p, [p.l_i1_m, p.l_i2_m], deployment_gain_per_s2(p));
     let theta = p.theta_i_deg.to_radians();
     let mut y = place(p, &cfg, theta, p.eps_i_m);
     for i in 0..3 {
@@ -177,6 +225,26 @@ pub fn orbit_centre_offset_m(p: &Params, y: &State) -> f64 {
 mod tests {
     use super::*;
     use crate::physics::geometry::attitude;
+
+    #[test]
+    fn impossible_equilibria_are_named() {
+        for scenario in [Scenario::Stationkeeping, Scenario::Deployment] {
+            assert_eq!(
+                equilibrium_problem(&Params::nominal(scenario), scenario),
+                None
+            );
+            // T l_c / EA > l_c: each pass stretches the line further.
+            let mut soft = Params::nominal(scenario);
+            soft.ea1_n = 0.01;
+            let why = equilibrium_problem(&soft, scenario).expect("too soft");
+            assert!(why.contains("tether 1"), "{why}");
+        }
+        // Soft but holding (T l_c / EA ~ 0.7 l_c): an equilibrium exists and is found.
+        let mut soft = Params::nominal(Scenario::Stationkeeping);
+        soft.ea1_n = 450.0;
+        soft.ea2_n = 450.0;
+        assert_eq!(equilibrium_problem(&soft, Scenario::Stationkeeping), None);
+    }
 
     #[test]
     fn station_keeping_equilibrium_matches_model_md() {

@@ -81,6 +81,26 @@ impl Sensor for PerfectSensor {
     }
 }
 
+/// Asked every [`WATCH_EVERY_STEPS`] steps whether to give up: the caller's wall-clock budget,
+/// an interruption. The core reads no clock itself.
+pub trait Watchdog {
+    /// `Some(reason)` stops the run with [`SimError::Stopped`].
+    fn check(&self) -> Option<String>;
+}
+
+/// Never stops a run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Unwatched;
+
+impl Watchdog for Unwatched {
+    fn check(&self) -> Option<String> {
+        None
+    }
+}
+
+/// Steps between two [`Watchdog::check`]s (a nominal deployment takes about 2,000).
+pub const WATCH_EVERY_STEPS: u32 = 64;
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     #[error(transparent)]
@@ -89,6 +109,8 @@ pub enum SimError {
     Integrator(#[from] IntegratorError),
     #[error("budget of {budget} right-hand-side evaluations exhausted at t = {t_s:.3} s")]
     Budget { budget: u64, t_s: f64 },
+    #[error("stopped at t = {t_s:.3} s: {reason}")]
+    Stopped { reason: String, t_s: f64 },
     #[error("unphysical state: {0}")]
     Unphysical(String),
     #[error("invalid option: {0}")]
@@ -129,7 +151,7 @@ pub fn simulate(
     p.validate()?;
     let model = Model::new(p);
     let ic = initial_condition(p, scenario, &model);
-    simulate_from(p, &model, ic, opts, &mut PerfectSensor, rec)
+    simulate_from(p, &model, ic, opts, &mut PerfectSensor, rec, &Unwatched)
 }
 
 fn rhs_for(model: &Model, mode: Mode) -> impl FnMut(f64, &State, &mut State) + '_ {
@@ -338,7 +360,8 @@ impl Run<'_> {
     }
 }
 
-/// Runs from an explicit initial condition, with a sensor model. `model` must be built from `p`.
+/// Runs from an explicit initial condition, with a sensor model, asking `watch` now and then
+/// whether to go on. `model` must be built from `p`.
 pub fn simulate_from(
     p: &Params,
     model: &Model,
@@ -346,6 +369,7 @@ pub fn simulate_from(
     opts: &SimOptions,
     sensor: &mut dyn Sensor,
     rec: &mut dyn Recorder,
+    watch: &dyn Watchdog,
 ) -> Result<RunResult, SimError> {
     opts.validate()?;
     let t0 = ic.t_s;
@@ -409,6 +433,7 @@ pub fn simulate_from(
     let excess0 = run.settling.excess(attitude(&ic.y), ts0.l_m[0]);
     run.acc.settle(t0, excess0, None);
 
+    let mut unwatched_steps = 0;
     while ig.t() < t_end {
         let evals = ig.stats().rhs_evals;
         if evals > opts.max_rhs_evals {
@@ -416,6 +441,16 @@ pub fn simulate_from(
                 budget: opts.max_rhs_evals,
                 t_s: ig.t(),
             });
+        }
+        unwatched_steps += 1;
+        if unwatched_steps == WATCH_EVERY_STEPS {
+            unwatched_steps = 0;
+            if let Some(reason) = watch.check() {
+                return Err(SimError::Stopped {
+                    reason,
+                    t_s: ig.t(),
+                });
+            }
         }
         let law = &model.law;
         let phase_time = match run.mode.control.phase {

@@ -8,6 +8,7 @@ use super::html::{Page, Row};
 use super::number;
 use super::plot::{Axis, Figure, PlotError, Scale, Shape, BLUE, DARK, PALETTE, RED};
 use super::stats::{histogram, ks_distance, mean, spearman, standardised_difference};
+use crate::campaign::merge::manifest_json;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths};
@@ -15,6 +16,7 @@ use crate::campaign::table::{open_tables, TableError, Tables};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, Sample};
+use crate::physics::sim::Unwatched;
 use crate::trace::history_fields;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
@@ -81,14 +83,12 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
     Ok(page.finish())
 }
 
+/// The directory's manifest, or before a merge the one made from its finished shards.
 fn read_manifest(dir: &Path) -> Result<serde_json::Value, ReportError> {
-    let path = dir.join("manifest.json");
-    let fail = |message: String| ReportError::Manifest {
-        path: path.clone(),
-        message,
-    };
-    let text = std::fs::read_to_string(&path).map_err(|e| fail(e.to_string()))?;
-    serde_json::from_str(&text).map_err(|e| fail(e.to_string()))
+    manifest_json(dir).ok_or_else(|| ReportError::Manifest {
+        path: dir.join("manifest.json"),
+        message: "missing or unreadable (and no finished shards)".into(),
+    })
 }
 
 /// A column as f64, nulls as NaN (booleans as 0 and 1).
@@ -191,7 +191,9 @@ impl NominalRun {
         let ci = nominal_inputs(c);
         let inputs = ci.values.clone();
         let mut rec = MemoryRecorder::every(NOMINAL_INTERVAL_S);
-        let run = simulate_case(c, ci, &mut rec).map(|(r, _)| (r.metrics, rec.samples));
+        let run = simulate_case(c, ci, &mut rec, &Unwatched)
+            .map(|(r, _)| (r.metrics, rec.samples))
+            .map_err(|(_, message)| message);
         NominalRun { inputs, run }
     }
 

@@ -1,0 +1,212 @@
+//! `tethermc merge`: joins the shards of a campaign directory (`DIR/shards/I-of-N/`, see
+//! [`super::shard`]) into the tables, summary, traces and manifest that one unsharded run of
+//! the campaign writes, after checking that every shard is complete and that together they
+//! hold every case exactly once.
+
+use super::parts::parquet_rows;
+use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE};
+use super::shard::{Shard, SHARDS_DIR};
+use super::spec::Campaign;
+use super::table::{scan, TableError, CASES_FILE, SERIES_FILE};
+use polars::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The shards found in `dir/shards/`, sorted by count then index.
+pub fn shards_in(dir: &Path) -> Vec<Shard> {
+    let mut shards: Vec<Shard> = std::fs::read_dir(dir.join(SHARDS_DIR))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| Shard::from_dir_name(&e.file_name().to_string_lossy()))
+        .collect();
+    shards.sort_by_key(|s| (s.count, s.index));
+    shards
+}
+
+/// The finished manifests of the shards of `dir`, in shard order, after checking that they
+/// are the N shards of one split of the campaign `c`, all complete.
+pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)>, RunError> {
+    let fail = |message: String| RunError::Shards {
+        dir: dir.to_path_buf(),
+        message,
+    };
+    let shards = shards_in(dir);
+    let Some(count) = shards.first().map(|s| s.count) else {
+        return Err(fail(format!(
+            "no shards in {}/ (run `tethermc run CAMPAIGN --out {} --shard I/N` for each I)",
+            SHARDS_DIR,
+            dir.display()
+        )));
+    };
+    if let Some(other) = shards.iter().find(|s| s.count != count) {
+        return Err(fail(format!(
+            "shards of two splits: {} and {} (keep one split; remove the other from {SHARDS_DIR}/)",
+            shards[0].dir_name(),
+            other.dir_name()
+        )));
+    }
+    let mut manifests = Vec::new();
+    let mut unfinished = Vec::new();
+    for index in 0..count {
+        let shard = Shard { index, count };
+        let path = shard.dir(dir).join(MANIFEST_FILE);
+        if !path.is_file() {
+            unfinished.push(shard.dir_name());
+            continue;
+        }
+        let manifest: Manifest = read_json(&path).map_err(fail)?;
+        let here = super::parts::RunState::of(c, shard);
+        if let Some(reason) = manifest.state.mismatch(&here) {
+            return Err(fail(format!("shard {}: {reason}", shard.dir_name())));
+        }
+        manifests.push((shard, manifest));
+    }
+    if !unfinished.is_empty() {
+        return Err(fail(format!(
+            "{} of {count} shards missing or unfinished (no manifest.json): {}; run them \
+             (with --resume if they were interrupted), then merge",
+            unfinished.len(),
+            unfinished.join(", ")
+        )));
+    }
+    Ok(manifests)
+}
+
+/// Checks that the shard tables hold every case id of the campaign exactly once.
+fn check_case_ids(dir: &Path, c: &Campaign, files: &[PathBuf]) -> Result<(), RunError> {
+    let fail = |message: String| RunError::Shards {
+        dir: dir.to_path_buf(),
+        message,
+    };
+    let glob = dir.join(SHARDS_DIR).join("*").join(CASES_FILE);
+    let polars_at = |source| TableError::Polars {
+        path: glob.clone(),
+        source,
+    };
+    let mut rows = 0;
+    for (file, shard) in files.iter().zip(0..) {
+        let expect = Shard {
+            index: shard,
+            count: files.len() as u64,
+        }
+        .cases(c.cases);
+        let (lf, _) = scan(file, false)?;
+        let df = lf
+            .select([
+                len().alias("rows"),
+                col("case_id").n_unique().alias("unique"),
+                col("case_id").min().alias("min"),
+                col("case_id").max().alias("max"),
+            ])
+            .collect()
+            .map_err(polars_at)?;
+        let get = |name: &str| -> Result<Option<u64>, TableError> {
+            let column = df
+                .column(name)
+                .and_then(|c| c.cast(&DataType::UInt64))
+                .map_err(polars_at)?;
+            Ok(column.u64().map_err(polars_at)?.get(0))
+        };
+        let n = get("rows")?.unwrap_or(0);
+        let unique = get("unique")?.unwrap_or(0);
+        let span = (get("min")?, get("max")?);
+        let wanted = (expect.end > expect.start).then(|| (expect.start, expect.end - 1));
+        let got = match span {
+            (Some(a), Some(b)) => Some((a, b)),
+            _ => None,
+        };
+        if n != expect.end - expect.start || unique != n || got != wanted {
+            return Err(fail(format!(
+                "{} holds {n} rows ({unique} distinct case ids, span {got:?}); shard {shard} of \
+                 {} must hold cases {expect:?} once each",
+                file.display(),
+                files.len()
+            )));
+        }
+        rows += n;
+    }
+    if rows != c.cases {
+        return Err(fail(format!(
+            "the shards hold {rows} cases, the campaign has {}",
+            c.cases
+        )));
+    }
+    Ok(())
+}
+
+/// Merges the shards of the campaign directory `dir` (whose `campaign.toml` the shards wrote)
+/// into `dir/cases.parquet`, `summary.parquet`, `series.parquet`, `traces/` and
+/// `manifest.json`, exactly what an unsharded run writes (but for `wall_ms` and the
+/// provenance). The shards stay as they are.
+pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    if !dir.is_dir() {
+        return Err(RunError::Table(TableError::NotFound {
+            path: dir.to_path_buf(),
+            what: "campaign directory",
+        }));
+    }
+    let campaign_file = dir.join("campaign.toml");
+    let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
+        dir: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let shards = complete_shards(dir, &c)?;
+    let case_files: Vec<PathBuf> = shards
+        .iter()
+        .map(|(s, _)| s.dir(dir).join(CASES_FILE))
+        .collect();
+    check_case_ids(dir, &c, &case_files)?;
+    let series_files: Vec<PathBuf> = if c.traces.series_interval_s > 0.0 {
+        shards
+            .iter()
+            .map(|(s, _)| s.dir(dir).join(SERIES_FILE))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for f in &series_files {
+        parquet_rows(f)?;
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
+    metadata.push(("merged_shards".into(), shards.len().to_string()));
+    Finish {
+        c: &c,
+        dir,
+        shard: Shard::WHOLE,
+        metadata: &metadata,
+        pool: &pool,
+        started,
+        waited_s: 0.0,
+        resumed: 0,
+        merged_shards: Some(shards.len() as u64),
+    }
+    .write(&case_files, &series_files)
+}
+
+/// The manifest of a campaign directory: its own when it ran whole or was merged, else one
+/// made from its finished shards (wall time summed, the version and threads of the first),
+/// for reports on a sharded directory before the merge. `None` when there is neither.
+pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
+    let own = dir.join(MANIFEST_FILE);
+    if own.is_file() {
+        return read_json(&own).ok();
+    }
+    let manifests: Vec<Manifest> = shards_in(dir)
+        .iter()
+        .filter_map(|s| read_json(&s.dir(dir).join(MANIFEST_FILE)).ok())
+        .collect();
+    let first = manifests.first()?;
+    let wall_s: f64 = manifests.iter().map(|m| m.report.wall_s).sum();
+    Some(serde_json::json!({
+        "tethermc_version": first.state.tethermc_version,
+        "threads": first.report.threads,
+        "wall_s": wall_s,
+        "shards_finished": manifests.len(),
+        "shards": first.state.shard.count,
+    }))
+}

@@ -1,0 +1,408 @@
+//! Part files: how a running campaign reaches the disk so that a crash, a kill or a full disk
+//! never loses a finished part nor leaves a truncated file that looks complete.
+//!
+//! Rows go to `RUN_DIR/parts/` in parts of contiguous case ids, closed after a bounded number of
+//! cases or seconds. A part is written under a temporary name (`*.tmp`) and renamed when its
+//! footer is on disk: first `series-F-N.parquet`, then `cases-F-N.parquet` (cases F..F+N), so
+//! a part is complete exactly when its `cases-` file exists. `parts/run.json` says which
+//! campaign, tool version and shard the parts belong to; [`scan_parts`] lists the complete
+//! parts of an interrupted run (removing the debris of an unfinished one), and [`concat`]
+//! streams them, in case order, into the final tables.
+
+use super::shard::Shard;
+use super::spec::Campaign;
+use super::table::{case_frame, series_frame, write_parquet, FrameWriter, TableError};
+use super::CaseRow;
+use crate::physics::recorder::Sample;
+use polars::prelude::*;
+use std::fs::File;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The part directory inside a run directory.
+pub const PARTS_DIR: &str = "parts";
+/// The run state inside the part directory.
+pub const STATE_FILE: &str = "run.json";
+/// Rows read at a time when parts are joined: bounds the memory of [`concat`].
+pub const CONCAT_SLICE_ROWS: usize = 50_000;
+
+/// Which run the parts of a directory belong to: `--resume` refuses to mix runs.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RunState {
+    pub tethermc_version: String,
+    pub campaign: String,
+    pub campaign_hash: String,
+    /// Cases in the whole campaign (the shard runs a part of them).
+    pub campaign_cases: u64,
+    pub shard: Shard,
+}
+
+impl RunState {
+    pub fn of(c: &Campaign, shard: Shard) -> RunState {
+        RunState {
+            tethermc_version: env!("CARGO_PKG_VERSION").to_string(),
+            campaign: c.name.clone(),
+            campaign_hash: c.hash(),
+            campaign_cases: c.cases,
+            shard,
+        }
+    }
+
+    /// Why parts written under `self` cannot be continued by a run of `now` (`None`: they can).
+    pub fn mismatch(&self, now: &RunState) -> Option<String> {
+        if self.tethermc_version != now.tethermc_version {
+            Some(format!(
+                "it was started by tethermc {}, this is tethermc {}",
+                self.tethermc_version, now.tethermc_version
+            ))
+        } else if self.campaign_hash != now.campaign_hash {
+            Some(format!(
+                "it was started from another campaign (`{}`, resolved hash {}; the file now \
+                 gives `{}`, hash {})",
+                self.campaign, self.campaign_hash, now.campaign, now.campaign_hash
+            ))
+        } else if self.shard != now.shard {
+            Some(format!(
+                "it ran shard {} and this run asks for shard {}",
+                self.shard, now.shard
+            ))
+        } else {
+            None
+        }
+    }
+}
+
+/// One complete part: cases `first..first + rows`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    pub first: u64,
+    pub rows: u64,
+    pub cases: PathBuf,
+    /// `None` when the campaign keeps no series.
+    pub series: Option<PathBuf>,
+}
+
+impl Part {
+    pub fn ids(&self) -> Range<u64> {
+        self.first..self.first + self.rows
+    }
+}
+
+fn part_name(kind: &str, first: u64, rows: u64) -> String {
+    format!("{kind}-{first:012}-{rows:06}.parquet")
+}
+
+/// `(first, rows)` of a name written by [`part_name`].
+fn parse_part_name(name: &str, kind: &str) -> Option<(u64, u64)> {
+    let rest = name.strip_prefix(kind)?.strip_prefix('-')?;
+    let rest = rest.strip_suffix(".parquet")?;
+    let (first, rows) = rest.split_once('-')?;
+    let part = (first.parse().ok()?, rows.parse().ok()?);
+    (part_name(kind, part.0, part.1) == name).then_some(part)
+}
+
+fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {
+    move |source| TableError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The complete parts in `parts_dir`, in case order. Removes what an interrupted writer left
+/// behind (temporary files, a series part whose case part never landed). Fails when a part
+/// file is unreadable or two parts overlap: such a directory was not written by tethermc.
+pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableError> {
+    let mut parts = Vec::new();
+    let mut series_files = Vec::new();
+    let entries = std::fs::read_dir(parts_dir).map_err(io_at(parts_dir))?;
+    for entry in entries {
+        let path = entry.map_err(io_at(parts_dir))?.path();
+        let name = path
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        if name.ends_with(".tmp") {
+            std::fs::remove_file(&path).map_err(io_at(&path))?;
+        } else if let Some((first, rows)) = parse_part_name(&name, "cases") {
+            parts.push(Part {
+                first,
+                rows,
+                series: series.then(|| parts_dir.join(part_name("series", first, rows))),
+                cases: path,
+            });
+        } else if parse_part_name(&name, "series").is_some() {
+            series_files.push(path);
+        }
+    }
+    for path in series_files {
+        if !parts.iter().any(|p| p.series.as_ref() == Some(&path)) {
+            std::fs::remove_file(&path).map_err(io_at(&path))?;
+        }
+    }
+    parts.sort_by_key(|p| p.first);
+    for pair in parts.windows(2) {
+        if pair[1].first < pair[0].ids().end {
+            return Err(TableError::Corrupt {
+                path: pair[1].cases.clone(),
+                message: format!(
+                    "overlaps {} (cases {:?} and {:?})",
+                    pair[0].cases.display(),
+                    pair[0].ids(),
+                    pair[1].ids()
+                ),
+            });
+        }
+    }
+    for part in &parts {
+        let rows = parquet_rows(&part.cases)?;
+        if rows != part.rows {
+            return Err(TableError::Corrupt {
+                path: part.cases.clone(),
+                message: format!("holds {rows} rows, its name says {}", part.rows),
+            });
+        }
+        if let Some(s) = &part.series {
+            if !s.is_file() {
+                return Err(TableError::Corrupt {
+                    path: s.clone(),
+                    message: "is missing: its case part exists".into(),
+                });
+            }
+        }
+    }
+    Ok(parts)
+}
+
+/// The ids of `range` that no part holds, as contiguous ranges.
+pub fn missing(range: Range<u64>, parts: &[Part]) -> Vec<Range<u64>> {
+    let mut gaps = Vec::new();
+    let mut next = range.start;
+    for p in parts {
+        let ids = p.ids();
+        if ids.start > next {
+            gaps.push(next..ids.start.min(range.end));
+        }
+        next = next.max(ids.end);
+    }
+    if next < range.end {
+        gaps.push(next..range.end);
+    }
+    gaps.retain(|g| !g.is_empty());
+    gaps
+}
+
+/// Rows in the footer of a Parquet file.
+pub fn parquet_rows(path: &Path) -> Result<u64, TableError> {
+    let file = File::open(path).map_err(io_at(path))?;
+    let rows = ParquetReader::new(file)
+        .num_rows()
+        .map_err(|source| TableError::Polars {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    Ok(rows as u64)
+}
+
+/// Writes rows to part files as they come (in case order within a part).
+pub struct PartWriter {
+    dir: PathBuf,
+    input_names: Vec<String>,
+    metadata: Vec<(String, String)>,
+    series: bool,
+    max_cases: usize,
+    max_age: Duration,
+    rows: Vec<CaseRow>,
+    samples: Vec<(u64, Sample)>,
+    opened: Instant,
+    /// Rows written in complete parts.
+    pub written: u64,
+}
+
+impl PartWriter {
+    /// Parts go to `dir`; each closes after `max_cases` cases or `max_age`, whichever first.
+    pub fn new(
+        dir: &Path,
+        c: &Campaign,
+        metadata: &[(String, String)],
+        max_cases: usize,
+        max_age: Duration,
+    ) -> PartWriter {
+        PartWriter {
+            dir: dir.to_path_buf(),
+            input_names: c.input_names(),
+            metadata: metadata.to_vec(),
+            series: c.traces.series_interval_s > 0.0,
+            max_cases: max_cases.max(1),
+            max_age,
+            rows: Vec::new(),
+            samples: Vec::new(),
+            opened: Instant::now(),
+            written: 0,
+        }
+    }
+
+    /// Adds a finished case; a case that does not follow the last one starts a new part.
+    pub fn push(&mut self, row: CaseRow, history: Vec<Sample>) -> Result<(), TableError> {
+        if self
+            .rows
+            .last()
+            .is_some_and(|last| last.case_id + 1 != row.case_id)
+        {
+            self.flush()?;
+        }
+        if self.rows.is_empty() {
+            self.opened = Instant::now();
+        }
+        let id = row.case_id;
+        self.samples.extend(history.into_iter().map(|s| (id, s)));
+        self.rows.push(row);
+        if self.rows.len() >= self.max_cases || self.opened.elapsed() >= self.max_age {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the open part, if any: temporary files, then the renames that complete it.
+    pub fn flush(&mut self) -> Result<(), TableError> {
+        let Some(first) = self.rows.first().map(|r| r.case_id) else {
+            return Ok(());
+        };
+        let n = self.rows.len() as u64;
+        let polars_at = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| TableError::Polars { path, source }
+        };
+        let mut landed = Vec::new();
+        if self.series {
+            let path = self.dir.join(part_name("series", first, n));
+            let mut df = series_frame(&self.samples).map_err(polars_at(&path))?;
+            landed.push((df_to_temp(&mut df, &path, &self.metadata)?, path));
+        }
+        let path = self.dir.join(part_name("cases", first, n));
+        let mut df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
+        landed.push((df_to_temp(&mut df, &path, &self.metadata)?, path));
+        for (tmp, path) in landed {
+            std::fs::rename(&tmp, &path).map_err(io_at(&path))?;
+        }
+        self.written += n;
+        self.rows.clear();
+        self.samples.clear();
+        Ok(())
+    }
+}
+
+/// Writes `df` to `path.tmp`, removing it again when the write fails; returns the temporary.
+fn df_to_temp(
+    df: &mut DataFrame,
+    path: &Path,
+    metadata: &[(String, String)],
+) -> Result<PathBuf, TableError> {
+    let tmp = temp_path(path);
+    write_parquet(df, &tmp, metadata).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    Ok(tmp)
+}
+
+/// `path` + `.tmp`: where a file is written before it is renamed into place.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".tmp");
+    PathBuf::from(name)
+}
+
+/// Streams the Parquet files `inputs`, in order, into one file at `output` with `schema`
+/// (written to a temporary and renamed when complete); returns the rows written. The output
+/// has row groups of exactly [`CONCAT_SLICE_ROWS`] rows (the last one fewer), whatever the
+/// inputs, so the same rows give the same file, and the same summary statistics to the last
+/// bit, however the parts or shards fell; memory holds at most two such groups.
+pub fn concat(
+    inputs: &[PathBuf],
+    output: &Path,
+    schema: &Schema,
+    metadata: &[(String, String)],
+) -> Result<u64, TableError> {
+    let tmp = temp_path(output);
+    let write = || -> Result<u64, TableError> {
+        let mut writer = FrameWriter::create(&tmp, schema, metadata)?;
+        let polars_at = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| TableError::Polars { path, source }
+        };
+        let mut pending: Option<DataFrame> = None;
+        for input in inputs {
+            let total = parquet_rows(input)? as usize;
+            let mut offset = 0;
+            while offset < total {
+                let file = File::open(input).map_err(io_at(input))?;
+                let df = ParquetReader::new(file)
+                    .with_slice(Some((offset, CONCAT_SLICE_ROWS)))
+                    .finish()
+                    .map_err(polars_at(input))?;
+                offset += df.height().max(1);
+                let mut all = match pending.take() {
+                    Some(mut p) => {
+                        p.vstack_mut(&df).map_err(polars_at(input))?;
+                        p
+                    }
+                    None => df,
+                };
+                while all.height() >= CONCAT_SLICE_ROWS {
+                    let rest = all.slice(CONCAT_SLICE_ROWS as i64, usize::MAX);
+                    write_group(all.slice(0, CONCAT_SLICE_ROWS), &mut writer)?;
+                    all = rest;
+                }
+                pending = Some(all);
+            }
+        }
+        if let Some(rest) = pending {
+            write_group(rest, &mut writer)?;
+        }
+        writer.finish()
+    };
+    let rows = write().inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    std::fs::rename(&tmp, output).map_err(io_at(output))?;
+    Ok(rows)
+}
+
+/// Writes `df` as one row group.
+fn write_group(mut df: DataFrame, writer: &mut FrameWriter) -> Result<(), TableError> {
+    df.rechunk_mut();
+    writer.write(&df)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn part_names_round_trip() {
+        let name = part_name("cases", 1024, 512);
+        assert_eq!(name, "cases-000000001024-000512.parquet");
+        assert_eq!(parse_part_name(&name, "cases"), Some((1024, 512)));
+        assert_eq!(parse_part_name(&name, "series"), None);
+        assert_eq!(parse_part_name("cases-1024-512.parquet", "cases"), None);
+        assert_eq!(parse_part_name(&(name + ".tmp"), "cases"), None);
+    }
+
+    #[test]
+    fn missing_ranges_are_the_gaps_between_parts() {
+        let part = |first, rows| Part {
+            first,
+            rows,
+            cases: PathBuf::new(),
+            series: None,
+        };
+        assert_eq!(missing(0..10, &[]), vec![0..10]);
+        assert_eq!(missing(0..10, &[part(0, 10)]), Vec::<Range<u64>>::new());
+        assert_eq!(
+            missing(5..20, &[part(5, 3), part(10, 2), part(15, 5)]),
+            vec![8..10, 12..15]
+        );
+        assert_eq!(missing(0..4, &[part(2, 2)]), vec![0..2]);
+    }
+}
