@@ -1,0 +1,486 @@
+//! Campaigns that outgrow one process and survive faults, with the real binary: shards run as
+//! separate processes and merged equal the unsharded run; a run killed (SIGKILL) or stopped
+//! (SIGINT) and resumed equals an uninterrupted one; a full disk or a read-only directory is a
+//! clear error with nothing presented as complete; runaway cases time out and impossible ones
+//! are rejected, each a row.
+
+use polars::prelude::DataFrame;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use tethermc::campaign::table::query;
+
+fn tethermc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tethermc"))
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `tethermc run FILE --out DIR --quiet ARGS...`.
+fn run(file: &Path, out: &Path, args: &[&str]) -> Output {
+    tethermc()
+        .arg("run")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Every row of `table` in case order (then time), without `wall_ms`.
+fn table(dir: &Path, table: &str) -> DataFrame {
+    let order = if table == "series" {
+        "case_id, t_s"
+    } else {
+        "case_id"
+    };
+    let df = query(dir, &format!("SELECT * FROM {table} ORDER BY {order}")).unwrap();
+    match df.drop("wall_ms") {
+        Ok(d) => d,
+        Err(_) => df,
+    }
+}
+
+fn summary(dir: &Path) -> DataFrame {
+    query(dir, "SELECT * FROM summary ORDER BY kind, name").unwrap()
+}
+
+/// The two directories hold the same cases, series and summary (bit for bit, nulls equal).
+fn assert_same_tables(a: &Path, b: &Path) {
+    for name in ["cases", "series"] {
+        let (x, y) = (table(a, name), table(b, name));
+        assert!(x.height() > 0, "{name} is empty");
+        assert!(x.equals_missing(&y), "{name} differs:\n{x}\n{y}");
+    }
+    assert!(summary(a).equals_missing(&summary(b)), "summaries differ");
+}
+
+fn file_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Deployments with dispersed masses, EA, initial state and reel speeds: some fail.
+const SHARDED: &str = r#"
+name = "sharded"
+scenario = "deployment"
+cases = 90
+seed = 11
+[dispersions]
+m1_kg = { dist = "uniform", low = 0.99, high = 1.01, relative = true }
+ea_n = { dist = "uniform", low = 0.95, high = 1.05, relative = true }
+theta_i_deg = { dist = "normal", mean = 30, sd = 0.5 }
+reel_speed_factor1 = { dist = "uniform", low = 0.9, high = 1.1 }
+[criteria]
+slack_grace_s = 30.0
+libration_deg = 6.0
+[traces]
+failed_max = 3
+worst = 1
+series_interval_s = 500
+"#;
+
+#[test]
+fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "sharded.toml", SHARDED);
+    let whole = tmp.path().join("whole");
+    let out = run(&file, &whole, &[]);
+    assert!(out.status.success(), "{}", text(&out));
+
+    // Shards 0, 2 and 3 run at once, as a job array would; merging without shard 1 fails.
+    let sharded = tmp.path().join("sharded");
+    let spawn = |i: u32| {
+        tethermc()
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(&sharded)
+            .arg("--quiet")
+            .arg("--threads=1")
+            .arg(format!("--shard={i}/4"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let children: Vec<_> = [0, 2, 3].into_iter().map(spawn).collect();
+    for child in children {
+        let out = child.wait_with_output().unwrap();
+        assert!(out.status.success(), "{}", text(&out));
+    }
+    let early = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    assert_eq!(early.status.code(), Some(2), "{}", text(&early));
+    assert!(text(&early).contains("1-of-4"), "{}", text(&early));
+    assert!(!sharded.join("cases.parquet").exists());
+    let out = spawn(1).wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+
+    // Before the merge, the tools read the shards.
+    assert_eq!(table(&sharded, "cases").height(), 90);
+    assert!(table(&whole, "cases").equals_missing(&table(&sharded, "cases")));
+    let failures = tethermc()
+        .args(["failures", "--format", "json"])
+        .arg(&sharded)
+        .output()
+        .unwrap();
+    assert!(failures.status.success(), "{}", text(&failures));
+    let listed: serde_json::Value = serde_json::from_slice(&failures.stdout).unwrap();
+    let listed = listed.as_array().unwrap();
+    assert!(!listed.is_empty(), "the campaign has failures");
+    let traced = listed.iter().filter(|f| f["trace"].is_string()).count();
+    assert!(traced >= 1, "shard traces are found: {listed:?}");
+    let replay = tethermc()
+        .arg("replay")
+        .arg(&sharded)
+        .args(["--case", "50", "--trace"])
+        .arg(tmp.path().join("replayed.mcap"))
+        .output()
+        .unwrap();
+    assert!(replay.status.success(), "{}", text(&replay));
+    let report = tethermc().arg("report").arg(&sharded).output().unwrap();
+    assert!(report.status.success(), "{}", text(&report));
+    assert!(sharded.join("report.html").is_file());
+
+    let merged = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    assert!(merged.status.success(), "{}", text(&merged));
+    assert_same_tables(&whole, &sharded);
+    // The same traces, byte for byte: chosen from the merged table, not per shard.
+    let traces = file_names(&whole.join("traces"));
+    assert!(traces.len() >= 3, "{traces:?}");
+    assert_eq!(traces, file_names(&sharded.join("traces")));
+    for name in &traces {
+        let a = std::fs::read(whole.join("traces").join(name)).unwrap();
+        let b = std::fs::read(sharded.join("traces").join(name)).unwrap();
+        assert!(a == b, "trace {name} differs");
+    }
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(sharded.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["merged_shards"], 4);
+    assert_eq!(manifest["cases"], 90);
+}
+
+/// Long enough in the debug profile (about 1.5 ms a case) to be stopped part-way.
+const LONG: &str = r#"
+name = "long"
+scenario = "deployment"
+cases = 1600
+seed = 5
+[dispersions]
+m3_kg = { dist = "normal", sd = 0.01, relative = true }
+theta_i_deg = { dist = "normal", mean = 30, sd = 0.5 }
+[traces]
+nominal = false
+failed_max = 0
+worst = 0
+series_interval_s = 1000
+"#;
+
+/// Complete parts in `dir/parts/` and the rows they hold (from their names).
+fn parts_rows(dir: &Path) -> u64 {
+    file_names(&dir.join("parts"))
+        .iter()
+        .filter(|n| n.starts_with("cases-") && n.ends_with(".parquet"))
+        .map(|n| {
+            let rows = n.trim_end_matches(".parquet").rsplit('-').next().unwrap();
+            rows.parse::<u64>().unwrap()
+        })
+        .sum()
+}
+
+/// Starts a one-thread run that checkpoints every 0.2 s and waits until a part has landed.
+fn start_and_wait_for_a_part(file: &Path, out: &Path) -> std::process::Child {
+    let mut child = tethermc()
+        .arg("run")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--threads=1", "--part-seconds=0.2"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while parts_rows(out) == 0 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its first part"
+        );
+        assert!(started.elapsed() < Duration::from_secs(120), "no part");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child
+}
+
+#[test]
+fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let reference = tmp.path().join("reference");
+    let out = run(&file, &reference, &[]);
+    assert!(out.status.success(), "{}", text(&out));
+
+    // kill -9 mid-campaign: complete parts stay, nothing claims to be finished.
+    let killed = tmp.path().join("killed");
+    let mut child = start_and_wait_for_a_part(&file, &killed);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = parts_rows(&killed);
+    assert!(kept > 0 && kept < 1600, "{kept} cases kept");
+    for name in ["manifest.json", "cases.parquet", "summary.parquet"] {
+        assert!(!killed.join(name).exists(), "{name} after a kill");
+    }
+    // Without --resume the interrupted run is not overwritten.
+    let refused = run(&file, &killed, &[]);
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(text(&refused).contains("--resume"), "{}", text(&refused));
+    assert_eq!(parts_rows(&killed), kept);
+    // Nor continued by another campaign.
+    let other = write(
+        tmp.path(),
+        "other.toml",
+        &LONG.replace("seed = 5", "seed = 6"),
+    );
+    let refused = run(&other, &killed, &["--resume"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(
+        text(&refused).contains("another campaign"),
+        "{}",
+        text(&refused)
+    );
+    let resumed = tethermc()
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&killed)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    assert!(resumed.status.success(), "{}", text(&resumed));
+    assert!(
+        text(&resumed).contains(&format!("{kept} kept from the interrupted run")),
+        "{}",
+        text(&resumed)
+    );
+    assert_same_tables(&reference, &killed);
+    assert!(
+        !killed.join("parts").exists(),
+        "parts are removed when joined"
+    );
+
+    // Ctrl-C: a clean stop with exit code 130 and the way to resume.
+    let stopped = tmp.path().join("stopped");
+    let child = start_and_wait_for_a_part(&file, &stopped);
+    let pid = i32::try_from(child.id()).unwrap();
+    // SAFETY: signalling our own child, which has not been reaped yet.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", text(&out));
+    assert!(text(&out).contains("--resume"), "{}", text(&out));
+    assert!(!stopped.join("manifest.json").exists());
+    let kept = parts_rows(&stopped);
+    assert!(kept > 0, "finished cases are kept");
+    let out = run(&file, &stopped, &["--resume"]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert_same_tables(&reference, &stopped);
+}
+
+/// A small campaign for the write failures.
+const SMALL: &str = r#"
+name = "small"
+scenario = "stationkeeping"
+cases = 40
+seed = 3
+duration_s = 1500
+[dispersions]
+m1_kg = { dist = "normal", sd = 0.01, relative = true }
+[traces]
+nominal = false
+worst = 0
+"#;
+
+#[test]
+fn a_full_disk_is_an_error_that_loses_nothing_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "small.toml", SMALL);
+    let out_dir = tmp.path().join("full");
+    // The file-size limit stands in for a full disk: writes past 16 KiB fail with EFBIG.
+    let mut command = tethermc();
+    command
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--quiet");
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            let limit = libc::rlimit {
+                rlim_cur: 16 * 1024,
+                rlim_max: 16 * 1024,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let out = command.output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(text(&out).contains("File too large"), "{}", text(&out));
+    assert!(
+        text(&out).contains("parts"),
+        "names the file: {}",
+        text(&out)
+    );
+    for name in ["manifest.json", "cases.parquet", "summary.parquet"] {
+        assert!(!out_dir.join(name).exists(), "{name} after a failed write");
+    }
+    let debris: Vec<String> = file_names(&out_dir.join("parts"))
+        .into_iter()
+        .filter(|n| n.ends_with(".tmp") || n.ends_with(".parquet"))
+        .collect();
+    assert!(debris.is_empty(), "{debris:?}");
+
+    let reference = tmp.path().join("reference");
+    assert!(run(&file, &reference, &[]).status.success());
+    let out = run(&file, &out_dir, &["--resume"]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert_same_tables(&reference, &out_dir);
+}
+
+#[test]
+fn a_read_only_directory_is_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "small.toml", SMALL);
+    let out_dir = tmp.path().join("read-only");
+    std::fs::create_dir(&out_dir).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |path: &Path, m| std::fs::set_permissions(path, std::fs::Permissions::from_mode(m));
+    mode(tmp.path(), 0o755).unwrap();
+    mode(&file, 0o644).unwrap();
+    mode(&out_dir, 0o555).unwrap();
+    let mut command = tethermc();
+    command
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--quiet");
+    // Root writes anywhere: the run drops to `nobody`, for whom the directory is read-only.
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            if libc::geteuid() == 0 && (libc::setgid(65534) != 0 || libc::setuid(65534) != 0) {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let out = command.output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(text(&out).contains("Permission denied"), "{}", text(&out));
+    assert!(
+        text(&out).contains(&out_dir.display().to_string()),
+        "{}",
+        text(&out)
+    );
+    assert!(
+        file_names(&out_dir).is_empty(),
+        "{:?}",
+        file_names(&out_dir)
+    );
+}
+
+#[test]
+fn runaway_cases_time_out_and_impossible_ones_are_rejected() {
+    let tmp = tempfile::tempdir().unwrap();
+    let status = |dir: &Path| -> Vec<(String, String)> {
+        let df = query(dir, "SELECT status, error FROM cases ORDER BY case_id").unwrap();
+        let s = df.column("status").unwrap().str().unwrap().clone();
+        let e = df.column("error").unwrap().str().unwrap().clone();
+        s.iter()
+            .zip(e.iter())
+            .map(|(s, e)| (s.unwrap().to_string(), e.unwrap_or("").to_string()))
+            .collect()
+    };
+    let base = "scenario = \"stationkeeping\"\ncases = 4\nseed = 1\nduration_s = 6000\n\
+                [traces]\nnominal = false\n";
+    let cases = [
+        // A station-keeping run of 6,000 s needs some thousands of evaluations.
+        (
+            "[integrator]\nmax_rhs_evals = 300\n",
+            "timeout",
+            "right-hand-side evaluations",
+        ),
+        // Far less than the milliseconds a case takes (checked every 64 of its ~170 steps).
+        (
+            "[integrator]\nmax_case_wall_s = 1e-5\n",
+            "timeout",
+            "wall-clock budget",
+        ),
+        // T l / EA > l: no taut equilibrium to start from.
+        (
+            "[dispersions]\nea1_n = { dist = \"uniform\", low = 0.001, high = 0.01 }\n",
+            "rejected",
+            "no taut equilibrium",
+        ),
+        // Tethers of 1,000 km do not fit Hill's equations.
+        (
+            "[dispersions]\nl_sk2_m = { dist = \"uniform\", low = 1e6, high = 2e6 }\n",
+            "rejected",
+            "too long",
+        ),
+        // A negative length after sampling.
+        (
+            "[dispersions]\nl_sk1_m = { dist = \"uniform\", low = -20, high = -10 }\n",
+            "rejected",
+            "l_sk1_m",
+        ),
+    ];
+    for (i, (extra, want, why)) in cases.iter().enumerate() {
+        // [traces] is last in `base`, so the extra table goes before it.
+        let (head, traces) = base.split_at(base.find("[traces]").unwrap());
+        let file = write(
+            tmp.path(),
+            &format!("c{i}.toml"),
+            &format!("name = \"c{i}\"\n{head}{extra}{traces}"),
+        );
+        let dir = tmp.path().join(format!("c{i}"));
+        let out = run(&file, &dir, &[]);
+        assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+        let rows = status(&dir);
+        assert_eq!(rows.len(), 4);
+        for (s, e) in &rows {
+            assert_eq!(s, want, "{extra}: {e}");
+            assert!(e.contains(why), "{extra}: {e}");
+        }
+        let manifest: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+        assert_eq!(manifest["rows_per_status"][want], 4);
+    }
+}
