@@ -484,3 +484,45 @@ fn runaway_cases_time_out_and_impossible_ones_are_rejected() {
         assert_eq!(manifest["rows_per_status"][want], 4);
     }
 }
+
+/// With a real Slurm (`.ci/run` starts a single-node one with `scripts/slurm-local.sh` and sets
+/// `TETHERMC_SLURM=1`): `scripts/slurm-campaign.sh` submits a job array of 3 shards and a
+/// dependent merge, whose tables equal the unsharded run's.
+#[test]
+fn slurm_job_array_runs_the_shards_and_merges() {
+    if std::env::var("TETHERMC_SLURM").as_deref() != Ok("1") {
+        eprintln!("skipped: no Slurm here (TETHERMC_SLURM=1 after scripts/slurm-local.sh)");
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let campaign = SHARDED.replace("cases = 90", "cases = 30");
+    let file = write(tmp.path(), "sharded.toml", &campaign);
+    let whole = tmp.path().join("whole");
+    assert!(run(&file, &whole, &[]).status.success());
+    let out_dir = tmp.path().join("slurm");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-campaign.sh");
+    let submitted = Command::new("bash")
+        .arg(&script)
+        .arg(&file)
+        .arg("3")
+        .arg(&out_dir)
+        .env("TETHERMC", env!("CARGO_BIN_EXE_tethermc"))
+        .env("TETHERMC_CPUS", "1")
+        .output()
+        .unwrap();
+    assert!(submitted.status.success(), "{}", text(&submitted));
+    let started = Instant::now();
+    while !out_dir.join("manifest.json").is_file() {
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "no merge after 300 s; logs in {}",
+            out_dir.join("slurm").display()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    assert_eq!(
+        file_names(&out_dir.join("shards")),
+        ["0-of-3", "1-of-3", "2-of-3"]
+    );
+    assert_same_tables(&whole, &out_dir);
+}

@@ -25,7 +25,7 @@ pub const PARTS_DIR: &str = "parts";
 /// The run state inside the part directory.
 pub const STATE_FILE: &str = "run.json";
 /// Rows read at a time when parts are joined: bounds the memory of [`concat`].
-pub const CONCAT_SLICE_ROWS: usize = 50_000;
+pub const CONCAT_SLICE_ROWS: usize = 16_384;
 
 /// Which run the parts of a directory belong to: `--resume` refuses to mix runs.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -160,6 +160,16 @@ pub struct RunReport {
     /// + 1` runs, whatever the number of cases).
     pub traces_s: f64,
     pub traces: Vec<PathBuf>,
+    /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
+    pub peak_rss_mib: Option<f64>,
+}
+
+/// Peak resident memory of this process, in MiB, from `/proc/self/status` (Linux only).
+fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }
 
 impl RunReport {
@@ -734,6 +744,7 @@ impl Finish<'_> {
             writing_s,
             traces_s: traces_started.elapsed().as_secs_f64(),
             traces,
+            peak_rss_mib: peak_rss_mib(),
         };
         let manifest = Manifest {
             state: RunState::of(c, self.shard),

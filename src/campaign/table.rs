@@ -397,13 +397,8 @@ fn summarize(cases: LazyFrame, inputs: &[String]) -> PolarsResult<DataFrame> {
         .collect();
     let flags: Vec<&str> = Flags::NAMES.iter().copied().chain(["failed"]).collect();
 
+    // One column at a time: the quantiles hold a whole column, not the whole table.
     let mut exprs = vec![len().alias("\u{1f}cases")];
-    for &(_, name) in &values {
-        exprs.push(col(name).count().alias(key(name, "count")));
-        for (stat, s) in STATS {
-            exprs.push(s.of(name).alias(key(name, stat)));
-        }
-    }
     for &name in &flags {
         exprs.push(col(name).count().alias(key(name, "count")));
         exprs.push(col(name).sum().alias(key(name, "failures")));
@@ -412,7 +407,15 @@ fn summarize(cases: LazyFrame, inputs: &[String]) -> PolarsResult<DataFrame> {
         let e = col("status").eq(lit(s.name())).sum();
         exprs.push(e.alias(key(s.name(), "status")));
     }
-    let one = cases.select(exprs).collect()?;
+    let mut one = cases.clone().select(exprs).collect()?;
+    for &(_, name) in &values {
+        let mut exprs = vec![col(name).count().alias(key(name, "count"))];
+        for (stat, s) in STATS {
+            exprs.push(s.of(name).alias(key(name, stat)));
+        }
+        let stats = cases.clone().select(exprs).collect()?;
+        one.hstack_mut(stats.columns())?;
+    }
     let get = |k: &str| -> PolarsResult<Option<f64>> {
         let c = one.column(k)?.cast(&DataType::Float64)?;
         Ok(c.f64()?.get(0))

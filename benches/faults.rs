@@ -1,0 +1,166 @@
+//! The cost of surviving faults: the deployment-dispersion campaign run as one part (no
+//! checkpoints), with the default checkpoints, with frequent checkpoints and as 4 shards run
+//! one after another and merged, each against the first (median of 3 runs, traces off, so that
+//! only the mechanism is measured); then the peak memory of the `tethermc run` process for
+//! station-keeping campaigns of 1,000-s cases at growing case counts. Prints figures; asserts
+//! nothing about time.
+//!
+//! `cargo bench --bench faults [-- CASES [MEMORY_CASES...]]` (defaults: 10,000; 10,000 and
+//! 100,000). `cargo test --bench faults -- CASES ...` runs it in the debug profile.
+
+use std::path::Path;
+use std::time::Instant;
+use tethermc::campaign::merge::merge;
+use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
+use tethermc::campaign::shard::Shard;
+use tethermc::campaign::spec::Campaign;
+
+const REPEATS: usize = 3;
+const SHARDS: u64 = 4;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Median wall time of `REPEATS` runs of `once` (each in a fresh directory).
+fn timed(dir: &Path, label: &str, once: impl Fn(&Path)) -> f64 {
+    let walls = (0..REPEATS)
+        .map(|r| {
+            let out = dir.join(format!("{label}-{r}"));
+            let t = Instant::now();
+            once(&out);
+            let wall = t.elapsed().as_secs_f64();
+            std::fs::remove_dir_all(&out).expect("cleans up");
+            wall
+        })
+        .collect();
+    median(walls)
+}
+
+fn overheads(cases: u64) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/deployment-dispersion.toml");
+    let mut c = Campaign::load(&path).expect("shipped campaign loads");
+    c.cases = cases;
+    c.traces.nominal = false;
+    c.traces.failed_max = 0;
+    c.traces.worst = 0;
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let parts = |max_cases: usize, max_s: f64| {
+        let c = &c;
+        move |out: &Path| {
+            let settings = RunSettings {
+                threads: 2,
+                part_max_cases: max_cases,
+                part_max_s: max_s,
+                ..RunSettings::new(out)
+            };
+            run_campaign(c, &settings).expect("campaign runs");
+        }
+    };
+    let plain = timed(tmp.path(), "plain", parts(usize::MAX, f64::INFINITY));
+    let rows = [
+        (
+            format!("parts of {PART_MAX_CASES} cases / {PART_MAX_S} s (default)"),
+            timed(tmp.path(), "default", parts(PART_MAX_CASES, PART_MAX_S)),
+        ),
+        (
+            "parts of 512 cases".to_string(),
+            timed(tmp.path(), "frequent", parts(512, f64::INFINITY)),
+        ),
+        (
+            format!("{SHARDS} shards in turn + merge"),
+            timed(tmp.path(), "sharded", |out| {
+                for index in 0..SHARDS {
+                    let settings = RunSettings {
+                        threads: 2,
+                        shard: Some(Shard {
+                            index,
+                            count: SHARDS,
+                        }),
+                        ..RunSettings::new(out)
+                    };
+                    run_campaign(&c, &settings).expect("shard runs");
+                }
+                merge(out, 2).expect("shards merge");
+            }),
+        ),
+    ];
+    println!("{cases} deployment cases of 20,000 s, 2 threads, median of {REPEATS} runs");
+    println!(
+        "{:<40} {:>9} {:>10} {:>11}",
+        "run", "wall_s", "cases/s", "overhead_%"
+    );
+    println!(
+        "{:<40} {:>9.3} {:>10.0} {:>11}",
+        "one part (no checkpoints)",
+        plain,
+        cases as f64 / plain,
+        "-"
+    );
+    for (label, wall) in rows {
+        println!(
+            "{:<40} {:>9.3} {:>10.0} {:>11.2}",
+            label,
+            wall,
+            cases as f64 / wall,
+            100.0 * (wall / plain - 1.0)
+        );
+    }
+}
+
+/// Runs `tethermc run` on `cases` station-keeping cases of 1,000 s in a child process and
+/// returns (wall seconds, peak resident memory in MiB as the run's manifest records it: the
+/// child's own high-water mark, which a parent's rusage would inflate with its own pages).
+fn peak_memory(cases: u64, dir: &Path) -> (f64, f64) {
+    let file = dir.join(format!("memory-{cases}.toml"));
+    let text = format!(
+        "name = \"memory\"\nscenario = \"stationkeeping\"\ncases = {cases}\nseed = 9\n\
+         duration_s = 1000\n[set]\naccel_window_s = 500\n[dispersions]\n\
+         m1_kg = {{ dist = \"normal\", sd = 0.01, relative = true }}\n\
+         ea_n = {{ dist = \"uniform\", low = 0.9, high = 1.1, relative = true }}\n\
+         [traces]\nnominal = false\nfailed_max = 0\nworst = 0\n"
+    );
+    std::fs::write(&file, text).expect("writes the campaign");
+    let out = dir.join(format!("memory-{cases}"));
+    let t = Instant::now();
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .arg("run")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .status()
+        .expect("tethermc starts");
+    let wall = t.elapsed().as_secs_f64();
+    assert!(status.success(), "the memory campaign ran");
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).expect("manifest"))
+            .expect("manifest is JSON");
+    let mib = manifest["peak_rss_mib"].as_f64().unwrap_or(f64::NAN);
+    (wall, mib)
+}
+
+fn main() {
+    let numbers: Vec<u64> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let cases = numbers.first().copied().unwrap_or(10_000);
+    let memory_cases = if numbers.len() > 1 {
+        numbers[1..].to_vec()
+    } else {
+        vec![10_000, 100_000]
+    };
+    overheads(cases);
+    let tmp = tempfile::tempdir().expect("temp dir");
+    println!("\nstation-keeping cases of 1,000 s, `tethermc run` as a child process");
+    println!(
+        "{:>9} {:>9} {:>10} {:>13}",
+        "cases", "wall_s", "cases/s", "peak_rss_MiB"
+    );
+    for n in memory_cases {
+        let (wall, mib) = peak_memory(n, tmp.path());
+        println!("{n:>9} {wall:>9.2} {:>10.0} {mib:>13.1}", n as f64 / wall);
+    }
+}
