@@ -181,6 +181,19 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         serde_json::from_slice(&std::fs::read(sharded.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["merged_shards"], 4);
     assert_eq!(manifest["cases"], 90);
+
+    // A shard of another campaign is refused by name.
+    let shard_manifest = sharded.join("shards/2-of-4/manifest.json");
+    let original = std::fs::read_to_string(&shard_manifest).unwrap();
+    let hash = manifest["campaign_hash"].as_str().unwrap();
+    std::fs::write(&shard_manifest, original.replace(hash, "0123456789abcdef")).unwrap();
+    let refused = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(
+        text(&refused).contains("2-of-4") && text(&refused).contains("another campaign"),
+        "{}",
+        text(&refused)
+    );
 }
 
 /// Long enough in the debug profile (about 1.5 ms a case) to be stopped part-way.
@@ -258,7 +271,16 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
     assert!(text(&refused).contains("--resume"), "{}", text(&refused));
     assert_eq!(parts_rows(&killed), kept);
-    // Nor continued by another campaign.
+    // Nor continued by another tethermc version ...
+    let state = killed.join("parts/run.json");
+    let original = std::fs::read_to_string(&state).unwrap();
+    let version = format!("\"{}\"", env!("CARGO_PKG_VERSION"));
+    std::fs::write(&state, original.replace(&version, "\"0.0.0-older\"")).unwrap();
+    let refused = run(&file, &killed, &["--resume"]);
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(text(&refused).contains("0.0.0-older"), "{}", text(&refused));
+    std::fs::write(&state, original).unwrap();
+    // ... or by another campaign.
     let other = write(
         tmp.path(),
         "other.toml",

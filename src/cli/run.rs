@@ -74,7 +74,7 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
-    if !(args.part_seconds > 0.0) {
+    if args.part_seconds.is_nan() || args.part_seconds <= 0.0 {
         return Err(UsageError::Option(format!(
             "--part-seconds {} must be positive",
             args.part_seconds
