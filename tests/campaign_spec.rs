@@ -1,10 +1,15 @@
 //! Campaign files: the shipped ones load and round-trip; every class of bad input is an error
 //! naming the file, line, column and field.
 
+use rand::rngs::ChaCha8Rng;
+use rand::{RngExt, SeedableRng};
+use std::fmt::Write as _;
+use std::panic;
 use std::path::{Path, PathBuf};
 use tethermc::campaign::dist::Distribution;
+use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::{Campaign, CampaignError, Criteria, Sampling, SkLengths, TraceSpec};
-use tethermc::physics::params::{Params, Scenario};
+use tethermc::physics::params::{Params, Range as ParamRange, Scenario};
 
 const ORIGIN: &str = "campaigns/bad.toml";
 
@@ -576,5 +581,717 @@ fn a_missing_file_is_an_error_naming_it() {
         e.to_string()
             .starts_with("campaigns/no-such-campaign.toml: "),
         "{e}"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hostile input: thousands of files generated from scratch or mutated from the shipped campaigns
+// and the module-doc example. `Campaign::parse` never panics; it gives a campaign whose resolved
+// form reads back to the same hash and whose first and last cases can be sampled, or an error
+// at a real line and column that names a field. `fuzz/fuzz_targets/campaign_parser.rs` checks
+// the same on arbitrary bytes.
+
+/// Inputs fed by [`property_parse_never_panics_and_locates_every_error`].
+const PROPERTY_INPUTS: usize = 6_000;
+
+/// Seed of the generator ("hostile" in ASCII).
+const PROPERTY_SEED: u64 = 0x0068_6f73_7469_6c65;
+
+/// Latin hypercube campaigns larger than this (cases x inputs) are not sampled: the permutations
+/// alone would take 4 bytes per cell.
+const PROPERTY_MAX_LHS_CELLS: u64 = 2_000_000;
+
+/// Values that break parsers and validators, in TOML syntax.
+const HOSTILE: &[&str] = &[
+    "-1",
+    "0",
+    "1",
+    "-0.0",
+    "0.5",
+    "1e309",
+    "-1e309",
+    "1e308",
+    "-1.7976931348623157e308",
+    "5e-324",
+    "nan",
+    "+nan",
+    "-nan",
+    "inf",
+    "+inf",
+    "-inf",
+    "18446744073709551616",
+    "18446744073709551615",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "4294967295",
+    "4294967296",
+    "0x7fffffff",
+    "0o777",
+    "1_000",
+    "00",
+    "1e",
+    "\"\"",
+    "\"normal\"",
+    "\"uniform\"",
+    "\"trimmed\"",
+    "\"latin_hypercube\"",
+    "\"stationkeeping\"",
+    "\"\\u0000\"",
+    "'''multi\nline'''",
+    "\"\"\"\n\"\"\"",
+    "[]",
+    "[1, 2]",
+    "[[1], [\"a\"]]",
+    "{}",
+    "{ a = 1 }",
+    "{ dist = \"normal\" }",
+    "{ dist = \"fixed\", value = 1e308 }",
+    "{ dist = \"uniform\", low = -1e308, high = 1e308 }",
+    "{ dist = \"normal\", mean = 1e308, sd = 1e308 }",
+    "{ dist = \"lognormal\", median = 1e-300, sigma = 700 }",
+    "{ dist = \"truncated_normal\", sd = 1e-300, low = -1e-300, high = 1e-300 }",
+    "true",
+    "false",
+    "1979-05-27T07:32:00Z",
+    "07:32:00",
+    "",
+    "=",
+    "{",
+    "[",
+];
+
+/// Keys of every table of the format, for renaming (separated by spaces).
+const KEYS: &str =
+    "name scenario cases seed duration_s sampling integrator rtol max_step_s max_rhs_evals \
+    max_case_wall_s set dispersions dist value low high mean sd median sigma relative sensor \
+    rate_hz theta_sd_deg theta_bias_deg eps_sd_m eps_bias_m length_sd_m length_bias_m \
+    stationkeeping_lengths mode mass_estimate_error criteria slack_grace_s \
+    slack_max_duration_s overtension_n libration_deg microg_g traces nominal failed_max \
+    worst series_interval_s";
+
+/// Lines to insert: unknown keys and tables, repeated and nested tables, dotted keys.
+const INSERTS: &[&str] = &[
+    "bogus = 1",
+    "[bogus]",
+    "[set]",
+    "[dispersions]",
+    "[sensor]",
+    "[integrator]",
+    "[criteria]",
+    "[traces]",
+    "[stationkeeping_lengths]",
+    "[[set]]",
+    "[set.m1_kg]",
+    "[dispersions.m1_kg]\ndist = \"normal\"\nsd = 0.01\nrelative = true",
+    "[dispersions.m2_kg]\nsd = 1",
+    "set.m1_kg = 91000",
+    "dispersions.m2_kg = { dist = \"fixed\", value = 5000 }",
+    "dispersions.m3_kg.dist = \"normal\"",
+    "sensor = 1",
+    "integrator = { rtol = 1e-8 }",
+    "x = { y = { z = [1, { w = 2 }] } }",
+    "\"\" = 1",
+    "'quoted key' = 1",
+    "\"m1_kg\" = 1",
+    "# a comment",
+    "",
+    "\u{feff}",
+    "[",
+    "]",
+    "=",
+];
+
+/// Characters to write over others.
+const CHARS: &str = "[]{}=,.\"'#\n\r \t09-+e_x\\\0\u{7f}\u{feff}é日\u{10ffff}";
+
+fn pick<'a, T>(rng: &mut ChaCha8Rng, items: &'a [T]) -> &'a T {
+    &items[rng.random_range(0..items.len())]
+}
+
+fn pick_key(rng: &mut ChaCha8Rng) -> &'static str {
+    let keys: Vec<&'static str> = KEYS.split_whitespace().collect();
+    keys[rng.random_range(0..keys.len())]
+}
+
+/// The example in the module doc of `src/campaign/spec.rs`.
+fn doc_example() -> String {
+    let lines: Vec<&str> = include_str!("../src/campaign/spec.rs")
+        .lines()
+        .skip_while(|l| l.trim() != "//! ```toml")
+        .skip(1)
+        .take_while(|l| l.trim() != "//! ```")
+        .map(|l| {
+            l.strip_prefix("//! ")
+                .unwrap_or(l.trim_start_matches("//!"))
+        })
+        .collect();
+    assert!(lines.len() > 20, "the module doc has its toml example");
+    lines.join("\n") + "\n"
+}
+
+/// What the mutations start from: the shipped campaigns, the module-doc example (as documented,
+/// and with the trimmed lengths its mass estimate error needs), a minimal file.
+fn mutation_sources() -> Vec<String> {
+    let mut texts: Vec<String> = shipped()
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    let doc = doc_example();
+    let trimmed = doc.replacen("mode = \"design\"", "mode = \"trimmed\"", 1);
+    parse(&trimmed);
+    texts.extend([doc, trimmed, BASE.to_string()]);
+    texts
+}
+
+/// Byte offsets just after each `=` that is not the last character.
+fn equals_positions(text: &str) -> Vec<usize> {
+    text.match_indices('=').map(|(i, _)| i + 1).collect()
+}
+
+/// The value after the `=` at `pos - 1`: up to the next `,`, `}`, newline or `#` (a whole inline
+/// table or array when it starts with `{` or `[`).
+fn value_span(text: &str, pos: usize) -> std::ops::Range<usize> {
+    let rest = &text[pos..];
+    let start = pos + (rest.len() - rest.trim_start_matches([' ', '\t']).len());
+    let tail = &text[start..];
+    let end = match tail.chars().next() {
+        Some('{') => tail.find('}').map(|i| i + 1),
+        Some('[') => tail.find(']').map(|i| i + 1),
+        _ => tail.find([',', '}', '\n', '#']),
+    }
+    .unwrap_or(tail.len());
+    start..start + end
+}
+
+/// The key before the `=` at `pos - 1`.
+fn key_span(text: &str, pos: usize) -> std::ops::Range<usize> {
+    let before = text[..pos - 1].trim_end_matches([' ', '\t']);
+    let start = before
+        .rfind(|c: char| !(c.is_ascii_alphanumeric() || "_-.\"'".contains(c)))
+        .map_or(0, |i| i + before[i..].chars().next().unwrap().len_utf8());
+    start..before.len()
+}
+
+fn hostile_value(rng: &mut ChaCha8Rng) -> String {
+    match rng.random_range(0..12) {
+        0 => format!("\"{}\"", "x".repeat(rng.random_range(1_000..20_000))),
+        1 => format!("[{}]", vec!["1"; rng.random_range(0..200)].join(", ")),
+        2 => format!(
+            "{:e}",
+            rng.random::<f64>() * 10f64.powi(rng.random_range(-320..320))
+        ),
+        3 => rng.random::<u64>().to_string(),
+        _ => pick(rng, HOSTILE).to_string(),
+    }
+}
+
+/// One random edit of `text`.
+fn mutate(rng: &mut ChaCha8Rng, text: &mut String) {
+    let mut lines: Vec<String> = text.split('\n').map(str::to_string).collect();
+    let n = lines.len();
+    match rng.random_range(0..12) {
+        0 => {
+            lines.remove(rng.random_range(0..n));
+            *text = lines.join("\n");
+        }
+        1 => {
+            let i = rng.random_range(0..n);
+            let line = lines[i].clone();
+            lines.insert(rng.random_range(0..=n), line);
+            *text = lines.join("\n");
+        }
+        2 => {
+            lines.swap(rng.random_range(0..n), rng.random_range(0..n));
+            *text = lines.join("\n");
+        }
+        3 => {
+            let mut at = rng.random_range(0..=text.len());
+            while !text.is_char_boundary(at) {
+                at -= 1;
+            }
+            text.truncate(at);
+        }
+        4 if !text.is_empty() => {
+            // May break UTF-8: what is left is read lossily, as a file would be by a tolerant tool.
+            let mut bytes = std::mem::take(text).into_bytes();
+            let i = rng.random_range(0..bytes.len());
+            if rng.random_bool(0.5) {
+                bytes[i] ^= 1 << rng.random_range(0..8);
+            } else {
+                bytes[i] = rng.random_range(0..128);
+            }
+            *text = String::from_utf8_lossy(&bytes).into_owned();
+        }
+        5 if !text.is_empty() => {
+            let chars: Vec<char> = text.chars().collect();
+            let i = rng.random_range(0..chars.len());
+            let c = CHARS
+                .chars()
+                .nth(rng.random_range(0..CHARS.chars().count()))
+                .unwrap();
+            *text = chars[..i]
+                .iter()
+                .chain([c].iter())
+                .chain(&chars[i + usize::from(rng.random_bool(0.7))..])
+                .collect();
+        }
+        6..=8 => {
+            let eq = equals_positions(text);
+            if !eq.is_empty() {
+                let span = value_span(text, *pick(rng, &eq));
+                text.replace_range(span, &hostile_value(rng));
+            }
+        }
+        9 => {
+            let eq = equals_positions(text);
+            if !eq.is_empty() {
+                let span = key_span(text, *pick(rng, &eq));
+                let key = text[span.clone()].to_string();
+                let new = match rng.random_range(0..6) {
+                    0 => pick(rng, Params::table()).name.to_string(),
+                    1 => pick_key(rng).to_string(),
+                    2 if key.len() > 1 => {
+                        let i = rng.random_range(0..key.len());
+                        key.chars()
+                            .enumerate()
+                            .filter(|&(j, _)| j != i)
+                            .map(|(_, c)| c)
+                            .collect()
+                    }
+                    3 => format!("{key}x"),
+                    4 => format!("\"{key}\""),
+                    _ => format!("{}.{key}", pick_key(rng)),
+                };
+                text.replace_range(span, &new);
+            }
+        }
+        10 => {
+            let insert = if rng.random_bool(0.3) {
+                let spec = pick(rng, Params::table());
+                format!("{} = {}", spec.name, hostile_value(rng))
+            } else {
+                pick(rng, INSERTS).to_string()
+            };
+            lines.insert(rng.random_range(0..=n), insert);
+            *text = lines.join("\n");
+        }
+        _ => {
+            // A table header replaced by another (keys land in the wrong table).
+            let headers: Vec<usize> = (0..n).filter(|&i| lines[i].starts_with('[')).collect();
+            if !headers.is_empty() {
+                let i = *pick(rng, &headers);
+                lines[i] = format!("[{}]", pick_key(rng));
+                *text = lines.join("\n");
+            }
+        }
+    }
+}
+
+/// A width for numbers near `center`: relative widths from 1e-4 to 1 on a log scale, and one
+/// time in 20 any magnitude from 1e-320 to f64::MAX.
+fn spread(rng: &mut ChaCha8Rng, center: f64) -> f64 {
+    if rng.random_bool(0.05) {
+        return 10f64.powf(rng.random_range(-320.0..308.26)).min(f64::MAX);
+    }
+    let scale = if center == 0.0 { 1.0 } else { center.abs() };
+    scale * 10f64.powf(rng.random_range(-4.0..0.0))
+}
+
+/// A distribution table around `center`, usually well-formed, sometimes with a field missing, a
+/// field of another kind or an impossible number.
+fn random_dist(rng: &mut ChaCha8Rng, center: f64, relative: Option<bool>) -> String {
+    let kind = *pick(
+        rng,
+        &[
+            "fixed",
+            "uniform",
+            "normal",
+            "truncated_normal",
+            "lognormal",
+            "log_normal",
+            "gaussian",
+        ],
+    );
+    let w = spread(rng, center);
+    let mut fields: Vec<(&str, f64)> = match kind {
+        "fixed" => vec![("value", center)],
+        "uniform" => vec![("low", center - w), ("high", center + w)],
+        "normal" | "gaussian" => vec![("mean", center), ("sd", w)],
+        "truncated_normal" => vec![
+            ("mean", center),
+            ("sd", w),
+            ("low", center - w * rng.random_range(0.1..3.0)),
+            ("high", center + w * rng.random_range(0.1..3.0)),
+        ],
+        _ => vec![
+            ("median", center.abs()),
+            ("sigma", rng.random_range(0.0..0.3)),
+        ],
+    };
+    if rng.random_bool(0.4) {
+        fields.retain(|(k, _)| !["mean", "median"].contains(k));
+    }
+    if rng.random_bool(0.05) && !fields.is_empty() {
+        fields.remove(rng.random_range(0..fields.len()));
+    }
+    if rng.random_bool(0.05) {
+        fields.push((
+            *pick(
+                rng,
+                &["value", "low", "high", "mean", "sd", "median", "sigma"],
+            ),
+            w,
+        ));
+    }
+    let mut s = format!("{{ dist = \"{kind}\"");
+    for (k, v) in fields {
+        if rng.random_bool(0.03) {
+            let _ = write!(s, ", {k} = {}", pick(rng, HOSTILE));
+        } else {
+            let _ = write!(s, ", {k} = {v:?}");
+        }
+    }
+    if let Some(r) = relative {
+        let _ = write!(s, ", relative = {r}");
+    }
+    s + " }"
+}
+
+/// A campaign from scratch: a random scenario, integrator, `[set]` and `[dispersions]` of random
+/// parameters, sensor, lengths, criteria and traces.
+fn random_campaign(rng: &mut ChaCha8Rng, i: usize) -> String {
+    let scenario = if rng.random_bool(0.5) {
+        Scenario::Deployment
+    } else {
+        Scenario::Stationkeeping
+    };
+    let nominal = Params::nominal(scenario);
+    let mut s = String::new();
+    let _ = writeln!(s, "name = \"generated-{i}\"");
+    let _ = writeln!(s, "scenario = \"{}\"", scenario.name());
+    let _ = writeln!(s, "cases = {}", rng.random_range(1..2_000u32));
+    let _ = writeln!(s, "seed = {}", rng.random::<u64>() >> 1);
+    if rng.random_bool(0.3) {
+        let _ = writeln!(s, "duration_s = {:?}", rng.random_range(1_000.0..40_000.0));
+    }
+    if rng.random_bool(0.5) {
+        let sampling = pick(rng, &["monte_carlo", "latin_hypercube"]);
+        let _ = writeln!(s, "sampling = \"{sampling}\"");
+    }
+    if rng.random_bool(0.3) {
+        let _ = writeln!(
+            s,
+            "[integrator]\nrtol = {:e}",
+            10f64.powf(rng.random_range(-12.0..-3.0))
+        );
+        let _ = writeln!(s, "max_step_s = {:?}", rng.random_range(1.0..500.0));
+        let _ = writeln!(s, "max_rhs_evals = {}", rng.random_range(1..10_000_000u32));
+    }
+    let table = Params::table();
+    if rng.random_bool(0.5) {
+        let _ = writeln!(s, "[set]");
+        for _ in 0..rng.random_range(1..4) {
+            let spec = pick(rng, table);
+            if spec.range == ParamRange::Flag {
+                let _ = writeln!(s, "{} = {}", spec.name, rng.random_bool(0.5));
+            } else {
+                let v = (spec.get)(&nominal) * rng.random_range(0.9..1.1);
+                let _ = writeln!(s, "{} = {v:?}", spec.name);
+            }
+        }
+    }
+    let _ = writeln!(s, "[dispersions]");
+    for _ in 0..rng.random_range(0..8) {
+        let spec = pick(rng, table);
+        let relative = rng.random_bool(0.5);
+        let center = if relative { 1.0 } else { (spec.get)(&nominal) };
+        let r = if relative || rng.random_bool(0.5) {
+            Some(relative)
+        } else {
+            None
+        };
+        let _ = writeln!(s, "{} = {}", spec.name, random_dist(rng, center, r));
+    }
+    if rng.random_bool(0.3) {
+        let _ = writeln!(s, "[sensor]\nrate_hz = {:?}", rng.random_range(0.01..10.0));
+        for key in ["theta_sd_deg", "eps_sd_m", "length_sd_m"] {
+            if rng.random_bool(0.5) {
+                let _ = writeln!(s, "{key} = {:e}", spread(rng, 1e-3));
+            }
+        }
+        for key in ["theta_bias_deg", "eps_bias_m", "length_bias_m"] {
+            if rng.random_bool(0.5) {
+                let _ = writeln!(s, "{key} = {}", random_dist(rng, 0.0, None));
+            } else if rng.random_bool(0.5) {
+                let _ = writeln!(s, "{key} = {:e}", spread(rng, 1e-2));
+            }
+        }
+    }
+    if rng.random_bool(0.3) {
+        let _ = writeln!(s, "[stationkeeping_lengths]\nmode = \"trimmed\"");
+        if rng.random_bool(0.5) {
+            let _ = writeln!(s, "mass_estimate_error = {}", random_dist(rng, 0.0, None));
+        }
+    }
+    if rng.random_bool(0.3) {
+        let _ = writeln!(
+            s,
+            "[criteria]\nslack_grace_s = {:?}",
+            rng.random_range(0.0..100.0)
+        );
+        let _ = writeln!(s, "overtension_n = {:?}", rng.random_range(100.0..5_000.0));
+        let _ = writeln!(
+            s,
+            "microg_g = {:e}",
+            10f64.powf(rng.random_range(-10.0..-5.0))
+        );
+    }
+    if rng.random_bool(0.3) {
+        let _ = writeln!(s, "[traces]\nrate_hz = {:?}", rng.random_range(0.1..10.0));
+        let _ = writeln!(s, "nominal = {}", rng.random_bool(0.5));
+        let _ = writeln!(s, "failed_max = {}", rng.random_range(0..50));
+    }
+    s
+}
+
+/// Tallies of the property test.
+#[derive(Default)]
+struct Tally {
+    ok: usize,
+    err: usize,
+    /// Ok campaigns whose first and last cases were sampled.
+    sampled: usize,
+    /// Sampled cases that were rejected as physically impossible (an `Err` from `case`).
+    rejected_cases: usize,
+    /// Ok Latin hypercube campaigns too large to sample here.
+    too_large: usize,
+    fields: std::collections::BTreeSet<String>,
+}
+
+/// Why `text` breaks the property, if it does.
+fn property_violation(text: &str, tally: &mut Tally) -> Option<String> {
+    let parsed = match panic::catch_unwind(|| Campaign::parse(text, ORIGIN)) {
+        Ok(p) => p,
+        Err(p) => return Some(format!("Campaign::parse panicked: {}", panic_message(&*p))),
+    };
+    let c = match parsed {
+        Ok(c) => c,
+        Err(CampaignError::Invalid {
+            line,
+            column,
+            field,
+            message,
+            ..
+        }) => {
+            tally.err += 1;
+            let lines: Vec<&str> = text.split('\n').collect();
+            if !(1..=text.lines().count() + 1).contains(&line) {
+                return Some(format!(
+                    "line {line} of {} lines: {field}: {message}",
+                    lines.len()
+                ));
+            }
+            let width = lines[line - 1].chars().count();
+            if !(1..=width + 1).contains(&column) {
+                return Some(format!(
+                    "column {column} of a {width}-character line {line}: {field}: {message}"
+                ));
+            }
+            if field.is_empty() || message.trim().is_empty() {
+                return Some(format!(
+                    "empty field or message: {line}:{column}: '{field}': '{message}'"
+                ));
+            }
+            tally.fields.insert(field);
+            return None;
+        }
+        Err(other) => return Some(format!("not an Invalid error: {other}")),
+    };
+    tally.ok += 1;
+    let resolved = c.to_toml();
+    match Campaign::parse(&resolved, "resolved") {
+        Ok(back) if back.hash() == c.hash() && back == c => {}
+        Ok(_) => {
+            return Some(format!(
+                "the resolved form reads back differently:\n{resolved}"
+            ))
+        }
+        Err(e) => return Some(format!("the resolved form does not parse: {e}\n{resolved}")),
+    }
+    let inputs = c.input_names().len() as u64;
+    if c.sampling == Sampling::LatinHypercube
+        && c.cases.saturating_mul(inputs) > PROPERTY_MAX_LHS_CELLS
+    {
+        tally.too_large += 1;
+        return None;
+    }
+    let sampled = panic::catch_unwind(|| {
+        let sampler = Sampler::new(&c);
+        [0, c.cases - 1].map(|id| {
+            let values = sampler.values(id);
+            let case = sampler.case(id);
+            if let Ok(case) = &case {
+                assert_eq!(case.values.len(), c.input_names().len());
+                assert_eq!(values.as_ref(), Ok(&case.values));
+            }
+            case.is_err()
+        })
+    });
+    match sampled {
+        Ok(rejected) => {
+            tally.sampled += 1;
+            tally.rejected_cases += rejected.iter().filter(|&&r| r).count();
+            None
+        }
+        Err(p) => Some(format!(
+            "sampling case 0 or the last case panicked: {}",
+            panic_message(&*p)
+        )),
+    }
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("(no message)")
+}
+
+/// The input as a Rust string literal, cut to a readable length.
+fn shown(text: &str) -> String {
+    let cut: String = text.chars().take(4_000).collect();
+    format!(
+        "{cut:?}{}",
+        if cut.len() < text.len() { " (cut)" } else { "" }
+    )
+}
+
+#[test]
+fn property_parse_never_panics_and_locates_every_error() {
+    let started = std::time::Instant::now();
+    let sources = mutation_sources();
+    let mut rng = ChaCha8Rng::seed_from_u64(PROPERTY_SEED);
+    let mut tally = Tally::default();
+    let mut violations = Vec::new();
+    for i in 0..PROPERTY_INPUTS {
+        let mut text = if rng.random_bool(0.25) {
+            random_campaign(&mut rng, i)
+        } else {
+            pick(&mut rng, &sources).clone()
+        };
+        // 0 to 4 edits, fewer more often.
+        let edits = [0, 1, 1, 1, 2, 2, 3, 4][rng.random_range(0..8)];
+        for _ in 0..edits {
+            mutate(&mut rng, &mut text);
+        }
+        if let Some(why) = property_violation(&text, &mut tally) {
+            violations.push(format!("input {i}: {why}\n--- input:\n{}", shown(&text)));
+        }
+    }
+    let n = PROPERTY_INPUTS;
+    let share = |k: usize| 100.0 * k as f64 / n as f64;
+    println!(
+        "{n} inputs: {} ok ({:.1} %), {} errors ({:.1} %) naming {} distinct fields; {} sampled ({} cases rejected), {} too large to sample; {:.1} s",
+        tally.ok,
+        share(tally.ok),
+        tally.err,
+        share(tally.err),
+        tally.fields.len(),
+        tally.sampled,
+        tally.rejected_cases,
+        tally.too_large,
+        started.elapsed().as_secs_f64(),
+    );
+    assert!(
+        violations.is_empty(),
+        "{} of {n} inputs break the property; the first:\n{}",
+        violations.len(),
+        violations
+            .iter()
+            .take(3)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n\n")
+    );
+    assert_eq!(tally.ok + tally.err, n);
+    assert!(
+        share(tally.ok) >= 5.0 && share(tally.err) >= 5.0,
+        "a degenerate generator"
+    );
+    assert!(
+        tally.fields.len() >= 30,
+        "errors reach few fields: {:?}",
+        tally.fields
+    );
+    assert!(
+        tally.sampled >= n / 20 && tally.rejected_cases > 0,
+        "few campaigns sampled"
+    );
+}
+
+/// Regression (found by the property test): a uniform whose width high - low overflows f64
+/// (low = -1e308, high = 1e308) loaded, then every Monte Carlo case panicked in rand's Uniform
+/// ("validated uniform"). It is now a load-time error at `high`, wherever a distribution goes.
+#[test]
+fn regress_uniform_wider_than_f64_max_is_an_error_at_high() {
+    let wide = "{ dist = \"uniform\", low = -1e308, high = 1e308 }";
+    let text = format!("{BASE}[dispersions]\nm1_kg = {wide}\n");
+    let m = invalid(&text, "1e308 }", "dispersions.m1_kg.high");
+    assert!(m.contains("high - low must be a finite number"), "{m}");
+    let text = format!(
+        "{BASE}[dispersions]\nm1_kg = {{ dist = \"uniform\", low = -1e308, high = 1e308, relative = true }}\n"
+    );
+    invalid(&text, "1e308,", "dispersions.m1_kg.high");
+    let text = format!("{BASE}[sensor]\neps_bias_m = {wide}\n");
+    invalid(&text, "1e308 }", "sensor.eps_bias_m.high");
+    let text = format!(
+        "{BASE}[stationkeeping_lengths]\nmode = \"trimmed\"\nmass_estimate_error = {wide}\n"
+    );
+    invalid(
+        &text,
+        "1e308 }",
+        "stationkeeping_lengths.mass_estimate_error.high",
+    );
+    // A width just below f64::MAX loads and samples.
+    let c = parse(&format!(
+        "{BASE}[sensor]\neps_bias_m = {{ dist = \"uniform\", low = -8e307, high = 8e307 }}\n"
+    ));
+    let sampler = Sampler::new(&c);
+    for id in 0..c.cases {
+        let bias = sampler.values(id).unwrap()[1];
+        assert!(bias.abs() <= 8e307, "{bias}");
+    }
+}
+
+/// Regression (found by the property test): an empty key (`"" = 1`) was reported with an empty
+/// field, and a quoted key with a dot (`"a.b"`) read as two keys. A key that cannot be written
+/// bare is now quoted in the field, as TOML writes it.
+#[test]
+fn regress_keys_that_are_not_bare_are_quoted_in_the_field() {
+    let m = invalid(&format!("{BASE}\"\" = 1\n"), "\"\" =", "\"\"");
+    assert!(m.contains("unknown field ``"), "{m}");
+    invalid(&format!("{BASE}[\"\"]\n"), "\"\"]", "\"\"");
+    invalid(
+        &format!("{BASE}[sensor]\n\"\" = 1\n"),
+        "\"\" =",
+        "sensor.\"\"",
+    );
+    invalid(
+        &format!("{BASE}[sensor]\n\"a.b\" = 1\n"),
+        "\"a.b\"",
+        "sensor.\"a.b\"",
+    );
+    invalid(&format!("{BASE}[set]\n\"\" = 1\n"), "\"\" =", "set.\"\"");
+    invalid(
+        &format!("{BASE}[dispersions]\n\"m 1\" = {{ dist = \"normal\", sd = 1 }}\n"),
+        "\"m 1\"",
+        "dispersions.\"m 1\"",
+    );
+    // A bare key reads the same, quoted in the file or not.
+    invalid(
+        &format!("{BASE}[set]\n\"m4_kg\" = 1\n"),
+        "\"m4_kg\"",
+        "set.m4_kg",
     );
 }

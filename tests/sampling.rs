@@ -587,3 +587,52 @@ fn the_noise_sequence_is_reproducible_and_independent_of_queries() {
     let from_case = case_inputs(&c, 5).unwrap().sensor.unwrap();
     assert_eq!(from_case.sequence(200), reference);
 }
+
+/// A draw that overflows (normal(1e308, 1e308) passes f64::MAX for z > 0.8) rejects its case
+/// with the reason; no case runs with an infinite input.
+#[test]
+fn a_sampled_input_that_overflows_rejects_its_case() {
+    let c = campaign(
+        r#"
+name = "overflow"
+scenario = "stationkeeping"
+cases = 60
+seed = 2
+[sensor]
+theta_bias_deg = { dist = "normal", mean = 1e308, sd = 1e308 }
+"#,
+    );
+    let sampler = Sampler::new(&c);
+    let (mut rejected, mut ran) = (0, 0);
+    for i in 0..c.cases {
+        match sampler.case(i) {
+            Ok(ci) => {
+                assert!(ci.values.iter().all(|v| v.is_finite()), "{:?}", ci.values);
+                ran += 1;
+            }
+            Err(reason) => {
+                assert!(reason.contains("not finite"), "{reason}");
+                rejected += 1;
+            }
+        }
+    }
+    assert!(rejected > 0 && ran > 0, "{rejected} rejected, {ran} ran");
+}
+
+#[test]
+fn latin_hypercube_size_is_bounded_at_load_time() {
+    let text = |cases: u64| {
+        format!(
+            "name = \"big\"\nscenario = \"stationkeeping\"\ncases = {cases}\nseed = 1\n\
+             sampling = \"latin_hypercube\"\n"
+        )
+    };
+    let max = tethermc::campaign::spec::LHS_MAX_CASES;
+    assert!(Campaign::parse(&text(max), "big.toml").is_ok());
+    let err = Campaign::parse(&text(max + 1), "big.toml").unwrap_err();
+    let message = err.to_string();
+    assert!(
+        message.starts_with("big.toml:3:9: cases:") && message.contains("monte_carlo"),
+        "{message}"
+    );
+}

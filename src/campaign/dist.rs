@@ -117,6 +117,13 @@ impl Distribution {
                         format!("low must be < high, got low = {low}, high = {high}"),
                     );
                 }
+                // The sampler needs the width as a number (rand's Uniform refuses an infinite one).
+                if !(high - low).is_finite() {
+                    return err(
+                        Some("high"),
+                        format!("the width high - low must be a finite number, got low = {low}, high = {high}"),
+                    );
+                }
                 Ok(())
             }
             Distribution::Normal { sd, .. } => {
@@ -538,6 +545,27 @@ mod tests {
             let x = d.quantile(k as f64 / 100.0);
             assert!(x > prev && x < 6.0, "{x}");
             prev = x;
+        }
+    }
+
+    /// Regression: low = -1e308, high = 1e308 validated, then `sample` panicked ("validated
+    /// uniform"): rand's Uniform refuses a width that overflows to inf.
+    #[test]
+    fn regress_uniform_wider_than_f64_max_is_invalid_not_a_sampling_panic() {
+        let wide = Distribution::Uniform {
+            low: -1e308,
+            high: 1e308,
+        };
+        assert_eq!(wide.validate().unwrap_err().field, Some("high"));
+        let widest = Distribution::Uniform {
+            low: -f64::MAX / 2.0,
+            high: f64::MAX / 2.0,
+        };
+        widest.validate().unwrap();
+        let mut rng = <rand::rngs::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        for _ in 0..100 {
+            let x = widest.sample(&mut rng);
+            assert!(x.abs() <= f64::MAX / 2.0, "{x}");
         }
     }
 

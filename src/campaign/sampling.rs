@@ -233,8 +233,11 @@ impl Sampler {
                 }
             }
         }
-        let mut rejection = None;
-        if self.trimmed {
+        let mut rejection = values
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|i| format!("sampled input {} = {} is not finite", i + 1, values[i]));
+        if rejection.is_none() && self.trimmed {
             let m1_est = params.m1_kg * (1.0 + mass_error[0]);
             let m3_est = params.m3_kg * (1.0 + mass_error[1]);
             let l_sk2_m = params.l_sk1_m * m1_est / m3_est;
@@ -275,7 +278,8 @@ struct Draw {
 fn lhs_permutation(seed: u64, cases: u64, dimension: u64) -> Vec<u32> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ LHS_SEED_SALT);
     rng.set_stream(dimension);
-    let n = u32::try_from(cases).expect("a validated Latin hypercube has at most u32::MAX cases");
+    let n =
+        u32::try_from(cases).expect("a validated Latin hypercube has at most LHS_MAX_CASES cases");
     let mut perm: Vec<u32> = (0..n).collect();
     for i in (1..perm.len()).rev() {
         let j = rng.random_range(0..=i as u64) as usize;

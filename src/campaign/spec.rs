@@ -15,7 +15,7 @@
 //! duration_s = 20000         # default: the scenario's nominal duration (20,000 s / 14,000 s);
 //!                            #   deployment: >= t_E + 1000 s + transition_s, stationkeeping:
 //!                            #   > accel_window_s
-//! sampling = "monte_carlo"   # or "latin_hypercube" (at most 2^32 - 1 cases); default monte_carlo
+//! sampling = "monte_carlo"   # or "latin_hypercube" (at most 10,000,000 cases); default monte_carlo
 //!
 //! [integrator]               # optional; defaults shown
 //! rtol = 1e-9                # in (0, 1)
@@ -222,6 +222,9 @@ pub enum CampaignError {
         message: String,
     },
 }
+
+/// Most cases of a Latin hypercube: its permutations take 4 bytes per case and input.
+pub const LHS_MAX_CASES: u64 = 10_000_000;
 
 /// Default wall-clock budget of one case (`[integrator] max_case_wall_s`).
 pub const DEFAULT_MAX_CASE_WALL_S: f64 = 60.0;
@@ -638,22 +641,36 @@ fn backticked_after(message: &str, prefix: &str) -> Option<String> {
 fn find_path(table: &toml::de::DeTable<'_>, pos: usize, path: &mut Vec<String>) -> bool {
     for (key, value) in table.iter() {
         if key.span().contains(&pos) {
-            path.push(key.get_ref().to_string());
+            path.push(dotted_key(key.get_ref()));
             return true;
         }
         if let toml::de::DeValue::Table(inner) = value.get_ref() {
-            path.push(key.get_ref().to_string());
+            path.push(dotted_key(key.get_ref()));
             if find_path(inner, pos, path) {
                 return true;
             }
             path.pop();
         }
         if value.span().contains(&pos) {
-            path.push(key.get_ref().to_string());
+            path.push(dotted_key(key.get_ref()));
             return true;
         }
     }
     false
+}
+
+/// A key as a part of a dotted field path: bare when TOML allows it (`m1_kg`), else quoted
+/// (`""`, `"a.b"`), so that a field is never empty and its dots always separate keys.
+fn dotted_key(key: &str) -> String {
+    let bare = !key.is_empty()
+        && key
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-');
+    if bare {
+        key.to_string()
+    } else {
+        format!("{key:?}")
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -771,13 +788,13 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         .sampling
         .as_ref()
         .map_or(Sampling::MonteCarlo, |s| *s.get_ref());
-    if sampling == Sampling::LatinHypercube && cases > u64::from(u32::MAX) {
+    if sampling == Sampling::LatinHypercube && cases > LHS_MAX_CASES {
         return Err(cx.err(
             raw.cases.span(),
             "cases",
             format!(
-                "latin_hypercube supports at most {} cases, got {cases}",
-                u32::MAX
+                "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation \
+                 of the cases per input), got {cases}; use monte_carlo"
             ),
         ));
     }
@@ -888,7 +905,7 @@ fn resolve_set(
     };
     let mut seen: Vec<&'static ParamSpec> = Vec::new();
     for (key, value) in set.get_ref() {
-        let path = format!("set.{}", key.get_ref());
+        let path = format!("set.{}", dotted_key(key.get_ref()));
         let spec = known_param(cx, key, &path, &seen, "set")?;
         seen.push(spec);
         base.set(spec.name, value.get_ref().0)
@@ -1032,7 +1049,7 @@ fn resolve_dispersions(
     };
     let mut seen: Vec<&'static ParamSpec> = Vec::new();
     for (key, value) in table.get_ref() {
-        let path = format!("dispersions.{}", key.get_ref());
+        let path = format!("dispersions.{}", dotted_key(key.get_ref()));
         let spec = known_param(cx, key, &path, &seen, "disperse")?;
         seen.push(spec);
         let name = spec.name;
