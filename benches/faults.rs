@@ -1,19 +1,31 @@
-//! The cost of surviving faults: the deployment-dispersion campaign run as one part (no
-//! checkpoints), with the default checkpoints, with frequent checkpoints and as 4 shards run
-//! one after another and merged, each against the first (median of 3 runs, traces off, so that
-//! only the mechanism is measured); then the peak memory of the `tethermc run` process for
+//! The cost of surviving faults: the deployment-dispersion campaign run with its part files
+//! (one written at the end, the default checkpoints, frequent checkpoints) and as 4 shards run
+//! one after another and merged, each against a plain run (one streaming pass into the final
+//! files, as before part files existed; median of 3 runs, traces off, so that only the
+//! mechanism is measured); then the peak memory of the `tethermc run` process for
 //! station-keeping campaigns of 1,000-s cases at growing case counts. Prints figures; asserts
 //! nothing about time.
 //!
 //! `cargo bench --bench faults [-- CASES [MEMORY_CASES...]]` (defaults: 10,000; 10,000 and
 //! 100,000). `cargo test --bench faults -- CASES ...` runs it in the debug profile.
 
+use rayon::prelude::*;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::sync_channel;
 use std::time::Instant;
 use tethermc::campaign::merge::merge;
-use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
+use tethermc::campaign::runner::{
+    run_campaign, run_case, CaseWatch, RunSettings, CHUNK_CASES, PART_MAX_CASES, PART_MAX_S,
+};
+use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
+use tethermc::campaign::table::{
+    series_frame, series_schema, write_summary, CaseTableWriter, FrameWriter,
+};
+use tethermc::campaign::CaseRow;
+use tethermc::physics::recorder::{MemoryRecorder, Sample};
 
 const REPEATS: usize = 3;
 const SHARDS: u64 = 4;
@@ -58,8 +70,21 @@ fn overheads(cases: u64) {
             run_campaign(c, &settings).expect("campaign runs");
         }
     };
-    let plain = timed(tmp.path(), "plain", parts(usize::MAX, f64::INFINITY));
+    // The baseline: a plain run as tethermc made them before part files, one pass that
+    // streams each chunk's rows and series to the final files, then the summary.
+    let sampler = Sampler::new(&c);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("pool");
+    let plain = timed(tmp.path(), "plain", |out| {
+        plain_run(&c, &sampler, &pool, out)
+    });
     let rows = [
+        (
+            "one part, written at the end".to_string(),
+            timed(tmp.path(), "one-part", parts(usize::MAX, f64::INFINITY)),
+        ),
         (
             format!("parts of {PART_MAX_CASES} cases / {PART_MAX_S} s (default)"),
             timed(tmp.path(), "default", parts(PART_MAX_CASES, PART_MAX_S)),
@@ -93,7 +118,7 @@ fn overheads(cases: u64) {
     );
     println!(
         "{:<40} {:>9.3} {:>10.0} {:>11}",
-        "one part (no checkpoints)",
+        "plain: one streaming pass, no parts",
         plain,
         cases as f64 / plain,
         "-"
@@ -107,6 +132,52 @@ fn overheads(cases: u64) {
             100.0 * (wall / plain - 1.0)
         );
     }
+}
+
+/// One pass without checkpoints: chunks of cases simulated on `pool` while a writer thread
+/// streams the previous chunk to `cases.parquet` and `series.parquet`; then the summary.
+fn plain_run(c: &Campaign, sampler: &Sampler, pool: &rayon::ThreadPool, out: &Path) {
+    std::fs::create_dir_all(out).expect("dir");
+    let cases_path = out.join("cases.parquet");
+    let mut cases = CaseTableWriter::create(&cases_path, &c.input_names(), &[]).expect("cases");
+    let schema = series_schema().expect("series schema");
+    let mut series =
+        FrameWriter::create(&out.join("series.parquet"), &schema, &[]).expect("series");
+    let never = AtomicBool::new(false);
+    let (send, receive) = sync_channel::<(Vec<CaseRow>, Vec<(u64, Sample)>)>(1);
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            for (rows, samples) in receive {
+                cases.write(&rows).expect("writes cases");
+                series
+                    .write(&series_frame(&samples).expect("frame"))
+                    .expect("writes series");
+            }
+            cases.finish().expect("closes cases");
+            series.finish().expect("closes series");
+        });
+        for start in (0..c.cases).step_by(CHUNK_CASES as usize) {
+            let ids = start..(start + CHUNK_CASES).min(c.cases);
+            let runs: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
+                ids.into_par_iter()
+                    .map(|id| {
+                        let watch = CaseWatch::start(c.max_case_wall_s, &never);
+                        let mut rec = MemoryRecorder::every(c.traces.series_interval_s);
+                        let row = run_case(c, sampler, id, &mut rec, &watch).row;
+                        (row, rec.samples)
+                    })
+                    .collect()
+            });
+            let samples = runs
+                .iter()
+                .flat_map(|(row, h)| h.iter().map(|s| (row.case_id, *s)))
+                .collect();
+            let rows = runs.into_iter().map(|(row, _)| row).collect();
+            send.send((rows, samples)).expect("writer takes the chunk");
+        }
+        drop(send);
+    });
+    write_summary(&cases_path, &out.join("summary.parquet"), &[]).expect("summary");
 }
 
 /// Runs `tethermc run` on `cases` station-keeping cases of 1,000 s in a child process and

@@ -193,11 +193,12 @@ fn parquet_writer(
 ) -> Result<ParquetWriter<BufWriter<File>>, TableError> {
     let file = File::create(path).map_err(io_at(path))?;
     Ok(ParquetWriter::new(BufWriter::new(file))
-        .with_compression(ParquetCompression::Zstd(None))
+        .with_compression(ParquetCompression::Lz4Raw)
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata.to_vec()))))
 }
 
-/// Writes `df` to a new Parquet file (zstd) with `metadata` as its key-value metadata.
+/// Writes `df` to a new Parquet file (LZ4: a third of zstd's cost on the float columns, which
+/// hardly compress) with `metadata` as its key-value metadata.
 pub fn write_parquet(
     df: &mut DataFrame,
     path: &Path,
@@ -283,7 +284,8 @@ impl CaseTableWriter {
 }
 
 /// The coarse history of cases for `series.parquet`: `case_id`, then the columns of
-/// `tethermc sim --csv` (without the phase).
+/// `tethermc sim --csv` (without the phase): `t_s` as Float64, the others as Float32 (seven
+/// digits are plenty for envelopes and plots, and the table is by far the largest output).
 pub fn series_frame(samples: &[(u64, Sample)]) -> PolarsResult<DataFrame> {
     let mut columns = vec![Column::new(
         "case_id".into(),
@@ -292,8 +294,13 @@ pub fn series_frame(samples: &[(u64, Sample)]) -> PolarsResult<DataFrame> {
     let fields: Vec<_> = samples.iter().map(|(_, s)| history_fields(s)).collect();
     let zero = Sample::zero();
     for (j, (name, _)) in history_fields(&zero).iter().enumerate() {
-        let values: Vec<f64> = fields.iter().map(|f| f[j].1).collect();
-        columns.push(Column::new((*name).into(), values));
+        if j == 0 {
+            let t_s: Vec<f64> = fields.iter().map(|f| f[j].1).collect();
+            columns.push(Column::new((*name).into(), t_s));
+        } else {
+            let values: Vec<f32> = fields.iter().map(|f| f[j].1 as f32).collect();
+            columns.push(Column::new((*name).into(), values));
+        }
     }
     DataFrame::new(samples.len(), columns)
 }
