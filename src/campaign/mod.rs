@@ -1,7 +1,9 @@
 //! Dispersion campaigns: a campaign file ([`spec`]) says what to perturb and how
-//! ([`dist`], [`sampling`], [`noise`]); [`runner`] runs the cases in parallel and streams one
-//! row per case to Parquet ([`table`]); [`flags`] turns each case's metrics into failure flags.
-//! Depends on [`crate::physics`], never the reverse.
+//! ([`dist`], [`sampling`], [`noise`]); [`runner`] runs the cases in parallel, or one
+//! [`shard`] of them, and streams one row per case into crash-safe part files ([`parts`]) that
+//! become the Parquet tables ([`table`]); [`merge`] joins the shards; [`flags`] turns each
+//! case's metrics into failure flags; [`replay`] re-runs one case. Depends on
+//! [`crate::physics`], never the reverse.
 
 pub mod dist;
 pub mod flags;
