@@ -138,6 +138,11 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert!(!sharded.join("cases.parquet").exists());
     let out = spawn(1).wait_with_output().unwrap();
     assert!(out.status.success(), "{}", text(&out));
+    // Another split into the same directory is refused before it writes anything.
+    let other = run(&file, &sharded, &["--shard=0/3"]);
+    assert_eq!(other.status.code(), Some(2), "{}", text(&other));
+    assert!(text(&other).contains("another split"), "{}", text(&other));
+    assert!(!sharded.join("shards/0-of-3").exists());
 
     // Before the merge, the tools read the shards.
     assert_eq!(table(&sharded, "cases").height(), 90);

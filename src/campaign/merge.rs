@@ -5,24 +5,12 @@
 
 use super::parts::parquet_rows;
 use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE};
-use super::shard::{Shard, SHARDS_DIR};
+use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{scan, TableError, CASES_FILE, SERIES_FILE};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The shards found in `dir/shards/`, sorted by count then index.
-pub fn shards_in(dir: &Path) -> Vec<Shard> {
-    let mut shards: Vec<Shard> = std::fs::read_dir(dir.join(SHARDS_DIR))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| Shard::from_dir_name(&e.file_name().to_string_lossy()))
-        .collect();
-    shards.sort_by_key(|s| (s.count, s.index));
-    shards
-}
 
 /// The finished manifests of the shards of `dir`, in shard order, after checking that they
 /// are the N shards of one split of the campaign `c`, all complete.

@@ -12,7 +12,7 @@ use super::parts::{
     concat, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR, STATE_FILE,
 };
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
-use super::shard::{Shard, SHARDS_DIR};
+use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{
     case_schema, scan, series_schema, write_summary, TableError, CASES_FILE, SERIES_FILE,
@@ -446,10 +446,21 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     let total = range.end - range.start;
     let series = c.traces.series_interval_s > 0.0;
     mkdir(top)?;
-    mkdir(&dir)?;
-    if settings.shard.is_some() {
+    if let Some(shard) = settings.shard {
         shared_campaign_file(c, top)?;
+        if let Some(other) = shards_in(top).into_iter().find(|s| s.count != shard.count) {
+            return Err(RunError::Shards {
+                dir: top.to_path_buf(),
+                message: format!(
+                    "{SHARDS_DIR}/ holds shard {} of another split; the shards of one directory \
+                     split it one way (remove {SHARDS_DIR}/{} or choose another --out)",
+                    other.dir_name(),
+                    other.dir_name()
+                ),
+            });
+        }
     }
+    mkdir(&dir)?;
     let state = RunState::of(c, shard);
     let parts_dir = dir.join(PARTS_DIR);
     let state_path = parts_dir.join(STATE_FILE);

@@ -89,6 +89,18 @@ impl Shard {
     }
 }
 
+/// The shards found in `dir/shards/`, sorted by count then index.
+pub fn shards_in(dir: &Path) -> Vec<Shard> {
+    let mut shards: Vec<Shard> = std::fs::read_dir(dir.join(SHARDS_DIR))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| Shard::from_dir_name(&e.file_name().to_string_lossy()))
+        .collect();
+    shards.sort_by_key(|s| (s.count, s.index));
+    shards
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
