@@ -1,5 +1,5 @@
 //! The cost of surviving faults: the deployment-dispersion campaign run with its part files
-//! (one written at the end, the default checkpoints, frequent checkpoints) and as 4 shards run
+//! (one written at the end, the default checkpoints, large parts) and as 4 shards run
 //! one after another and merged, each against a plain run (one streaming pass into the final
 //! files, as before part files existed; median of 3 runs, traces off, so that only the
 //! mechanism is measured); then the peak memory of the `tethermc run` process for
@@ -90,8 +90,8 @@ fn overheads(cases: u64) {
             timed(tmp.path(), "default", parts(PART_MAX_CASES, PART_MAX_S)),
         ),
         (
-            "parts of 512 cases".to_string(),
-            timed(tmp.path(), "frequent", parts(512, f64::INFINITY)),
+            "parts of 4096 cases".to_string(),
+            timed(tmp.path(), "large", parts(4096, f64::INFINITY)),
         ),
         (
             format!("{SHARDS} shards in turn + merge"),

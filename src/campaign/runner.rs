@@ -40,8 +40,10 @@ use std::time::{Duration, Instant};
 
 /// Cases per chunk: the unit of parallel work handed to the writer.
 pub const CHUNK_CASES: u64 = 512;
-/// A part file closes after this many cases ...
-pub const PART_MAX_CASES: usize = 4096;
+/// A part file closes after this many cases (one chunk: small parts are written while the
+/// next chunk runs; a 4,096-case part stalls the pool while it is encoded, 7 % of the wall time
+/// in `benches/faults.rs` against 1.5 %) ...
+pub const PART_MAX_CASES: usize = CHUNK_CASES as usize;
 /// ... or this many seconds, whichever comes first.
 pub const PART_MAX_S: f64 = 10.0;
 /// The manifest of a finished run directory: written last, so its presence means complete.
