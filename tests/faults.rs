@@ -43,6 +43,27 @@ fn run(file: &Path, out: &Path, args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `tethermc run FILE --out DIR --quiet ARGS...` started in the background, output captured.
+fn spawn_run(file: &Path, out: &Path, args: &[&str]) -> std::process::Child {
+    tethermc()
+        .arg("run")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// [`run`], which must succeed.
+fn run_ok(file: &Path, out: &Path, args: &[&str]) {
+    let output = run(file, out, args);
+    assert!(output.status.success(), "{}", text(&output));
+}
+
 /// Every row of `table` in case order (then time), without `wall_ms`.
 fn table(dir: &Path, table: &str) -> DataFrame {
     let order = if table == "series" {
@@ -108,25 +129,11 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write(tmp.path(), "sharded.toml", SHARDED);
     let whole = tmp.path().join("whole");
-    let out = run(&file, &whole, &[]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_ok(&file, &whole, &[]);
 
     // Shards 0, 2 and 3 run at once, as a job array would; merging without shard 1 fails.
     let sharded = tmp.path().join("sharded");
-    let spawn = |i: u32| {
-        tethermc()
-            .arg("run")
-            .arg(&file)
-            .arg("--out")
-            .arg(&sharded)
-            .arg("--quiet")
-            .arg("--threads=1")
-            .arg(format!("--shard={i}/4"))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
+    let spawn = |i: u32| spawn_run(&file, &sharded, &["--threads=1", &format!("--shard={i}/4")]);
     let children: Vec<_> = [0, 2, 3].into_iter().map(spawn).collect();
     for child in children {
         let out = child.wait_with_output().unwrap();
@@ -231,16 +238,7 @@ fn parts_rows(dir: &Path) -> u64 {
 
 /// Starts a one-thread run that checkpoints every 0.2 s and waits until a part has landed.
 fn start_and_wait_for_a_part(file: &Path, out: &Path) -> std::process::Child {
-    let mut child = tethermc()
-        .arg("run")
-        .arg(file)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--threads=1", "--part-seconds=0.2"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_run(file, out, &["--threads=1", "--part-seconds=0.2"]);
     let started = Instant::now();
     while parts_rows(out) == 0 {
         assert!(
@@ -258,8 +256,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write(tmp.path(), "long.toml", LONG);
     let reference = tmp.path().join("reference");
-    let out = run(&file, &reference, &[]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_ok(&file, &reference, &[]);
 
     // kill -9 mid-campaign: complete parts stay, nothing claims to be finished.
     let killed = tmp.path().join("killed");
@@ -330,8 +327,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     assert!(!stopped.join("manifest.json").exists());
     let kept = parts_rows(&stopped);
     assert!(kept > 0, "finished cases are kept");
-    let out = run(&file, &stopped, &["--resume"]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_ok(&file, &stopped, &["--resume"]);
     assert_same_tables(&reference, &stopped);
 }
 
@@ -394,9 +390,8 @@ fn a_full_disk_is_an_error_that_loses_nothing_and_resumes() {
     assert!(debris.is_empty(), "{debris:?}");
 
     let reference = tmp.path().join("reference");
-    assert!(run(&file, &reference, &[]).status.success());
-    let out = run(&file, &out_dir, &["--resume"]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_ok(&file, &reference, &[]);
+    run_ok(&file, &out_dir, &["--resume"]);
     assert_same_tables(&reference, &out_dir);
 }
 
@@ -525,7 +520,7 @@ fn slurm_job_array_runs_the_shards_and_merges() {
     let campaign = SHARDED.replace("cases = 90", "cases = 30");
     let file = write(tmp.path(), "sharded.toml", &campaign);
     let whole = tmp.path().join("whole");
-    assert!(run(&file, &whole, &[]).status.success());
+    run_ok(&file, &whole, &[]);
     let out_dir = tmp.path().join("slurm");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-campaign.sh");
     let submitted = Command::new("bash")
