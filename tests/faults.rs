@@ -30,28 +30,27 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
-/// `tethermc run FILE --out DIR --quiet ARGS...`.
-fn run(file: &Path, out: &Path, args: &[&str]) -> Output {
-    tethermc()
+/// The command `tethermc run FILE --out DIR --quiet ARGS...`.
+fn run_command(file: &Path, out: &Path, args: &[&str]) -> Command {
+    let mut command = tethermc();
+    command
         .arg("run")
         .arg(file)
         .arg("--out")
         .arg(out)
         .arg("--quiet")
-        .args(args)
-        .output()
-        .unwrap()
+        .args(args);
+    command
+}
+
+/// [`run_command`], run to its end.
+fn run(file: &Path, out: &Path, args: &[&str]) -> Output {
+    run_command(file, out, args).output().unwrap()
 }
 
 /// `tethermc run FILE --out DIR --quiet ARGS...` started in the background, output captured.
 fn spawn_run(file: &Path, out: &Path, args: &[&str]) -> std::process::Child {
-    tethermc()
-        .arg("run")
-        .arg(file)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(args)
+    run_command(file, out, args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -351,13 +350,7 @@ fn a_full_disk_is_an_error_that_loses_nothing_and_resumes() {
     let file = write(tmp.path(), "small.toml", SMALL);
     let out_dir = tmp.path().join("full");
     // The file-size limit stands in for a full disk: writes past 16 KiB fail with EFBIG.
-    let mut command = tethermc();
-    command
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out_dir)
-        .arg("--quiet");
+    let mut command = run_command(&file, &out_dir, &[]);
     // SAFETY: only async-signal-safe calls between fork and exec.
     unsafe {
         command.pre_exec(|| {
@@ -406,13 +399,7 @@ fn a_read_only_directory_is_a_clear_error() {
     mode(tmp.path(), 0o755).unwrap();
     mode(&file, 0o644).unwrap();
     mode(&out_dir, 0o555).unwrap();
-    let mut command = tethermc();
-    command
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out_dir)
-        .arg("--quiet");
+    let mut command = run_command(&file, &out_dir, &[]);
     // Root writes anywhere: the run drops to `nobody`, for whom the directory is read-only.
     // SAFETY: only async-signal-safe calls between fork and exec.
     unsafe {
