@@ -201,10 +201,14 @@ impl<const N: usize> Dop853<N> {
             // Stages are built in place; k[0] = f(t, y) is the last stage of the previous step
             // (first same as last).
             self.k[0] = self.f_now;
-            for s in 1..12 {
-                let ys = Self::combine(&self.y, h, &self.k, STAGES[s]);
-                f(self.t + C[s] * h, &ys, &mut self.k[s]);
+            // Unrolled so that every row of the tableau is a constant the compiler folds in.
+            macro_rules! stages {
+                ($($s:literal)*) => {$(
+                    let ys = Self::combine(&self.y, h, &self.k, STAGES[$s]);
+                    f(self.t + C[$s] * h, &ys, &mut self.k[$s]);
+                )*};
             }
+            stages!(1 2 3 4 5 6 7 8 9 10 11);
             let y_new = Self::combine(&self.y, h, &self.k, STAGES[12]);
             f(self.t + h, &y_new, &mut self.k[12]);
             self.stats.rhs_evals += 12;
@@ -362,7 +366,7 @@ const C: [f64; 16] = [
 ];
 
 /// Nonzero entries (column, value) of row s of the Butcher matrix; row 12 is the weights b.
-static STAGES: [&[(usize, f64)]; 16] = [
+const STAGES: [&[(usize, f64)]; 16] = [
     &[],
     &[(0, 5.26001519587677318785587544488e-2)],
     &[
@@ -477,7 +481,7 @@ static STAGES: [&[(usize, f64)]; 16] = [
 ];
 
 /// 3rd-order error estimator: b minus bhh.
-static E3: &[(usize, f64)] = &[
+const E3: &[(usize, f64)] = &[
     (
         0,
         5.42937341165687622380535766363e-2 - 0.244094488188976377952755905512,
@@ -498,7 +502,7 @@ static E3: &[(usize, f64)] = &[
 ];
 
 /// 5th-order error estimator.
-static E5: &[(usize, f64)] = &[
+const E5: &[(usize, f64)] = &[
     (0, 0.1312004499419488073250102996e-1),
     (5, -0.1225156446376204440720569753e1),
     (6, -0.4957589496572501915214079952),
@@ -510,7 +514,7 @@ static E5: &[(usize, f64)] = &[
 ];
 
 /// Coefficients of the 4th-7th dense-output terms.
-static D: [&[(usize, f64)]; 4] = [
+const D: [&[(usize, f64)]; 4] = [
     &[
         (0, -0.84289382761090128651353491142e1),
         (5, 0.56671495351937776962531783590),

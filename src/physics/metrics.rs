@@ -167,13 +167,14 @@ impl MetricsAccumulator {
     }
 
     /// A state the run passed through (step ends, events, samples).
-    pub fn observe(&mut self, t_s: f64, tension_n: [f64; 2], theta_deg: f64) {
+    /// `theta_deg` is asked for only when max |theta| is being counted.
+    pub fn observe(&mut self, t_s: f64, tension_n: [f64; 2], theta_deg: impl FnOnce() -> f64) {
         for (i, t) in tension_n.into_iter().enumerate() {
             self.tension_min_n[i] = self.tension_min_n[i].min(t);
             self.tension_max_n[i] = self.tension_max_n[i].max(t);
         }
         if t_s >= self.theta_limit_from_s {
-            self.max_theta_deg = self.max_theta_deg.max(theta_deg.abs());
+            self.max_theta_deg = self.max_theta_deg.max(theta_deg().abs());
         }
     }
 
@@ -183,13 +184,13 @@ impl MetricsAccumulator {
         self.max_theta_deg = 0.0;
     }
 
-    /// The settling criterion at `t_s`: `excess` > 0 when some tolerance is exceeded.
+    /// The settling criterion at `t_s`: `exceeding` when some tolerance is exceeded.
     /// `crossing_s` is where it fell back below, when it did since the last call.
-    pub fn settle(&mut self, t_s: f64, excess: f64, crossing_s: Option<f64>) {
+    pub fn settle(&mut self, t_s: f64, exceeding: bool, crossing_s: Option<f64>) {
         if let Some(tc) = crossing_s {
             self.last_exceed_s = tc;
         }
-        self.exceeding = excess > 0.0;
+        self.exceeding = exceeding;
         if self.exceeding {
             self.last_exceed_s = t_s;
         }

@@ -172,8 +172,17 @@ impl Settling {
     fn excess(&self, att: Attitude, l1: f64) -> f64 {
         let a = att.theta_rad.abs() / self.theta_rad;
         let b = att.eps_m.abs() / self.eps_m;
-        let c = (l1 - self.l1_eq_m).abs() / (self.l1_eq_m * self.length_frac);
-        a.max(b).max(c) - 1.0
+        a.max(b).max(self.length_ratio(l1)) - 1.0
+    }
+
+    fn length_ratio(&self, l1: f64) -> f64 {
+        (l1 - self.l1_eq_m).abs() / (self.l1_eq_m * self.length_frac)
+    }
+
+    /// `excess > 0`, with the attitude (an arctangent) computed only when the length alone
+    /// does not decide.
+    fn exceeded(&self, att: impl FnOnce() -> Attitude, l1: f64) -> bool {
+        self.length_ratio(l1) > 1.0 || self.excess(att(), l1) > 0.0
     }
 }
 
@@ -338,18 +347,19 @@ impl Run<'_> {
             self.acc.accel_sample((a[0] * a[0] + a[1] * a[1]).sqrt());
             self.accel.k += 1;
         }
-        let att = attitude(y_hit);
+        let mut att_once = None;
+        let mut att = || *att_once.get_or_insert_with(|| attitude(y_hit));
         self.acc
-            .observe(t_hit, ts.tension_n, att.theta_rad.to_degrees());
-        let excess = self.settling.excess(att, ts.l_m[0]);
-        let crossing = if self.acc.is_exceeding() && excess <= 0.0 {
+            .observe(t_hit, ts.tension_n, || att().theta_rad.to_degrees());
+        let exceeding = self.settling.exceeded(att, ts.l_m[0]);
+        let crossing = if self.acc.is_exceeding() && !exceeding {
             let settle = &self.settling;
             let g = |_: f64, y: &State| settle.excess(attitude(y), tether_vector(y, 0).1);
             Some(locate(ig, f, g, ig.t_prev(), t_hit))
         } else {
             None
         };
-        self.acc.settle(t_hit, excess, crossing);
+        self.acc.settle(t_hit, exceeding, crossing);
         if ts.lc_m.iter().any(|&l| l.is_nan() || l <= 0.0) {
             return Err(SimError::Unphysical(format!(
                 "commanded lengths {:?} m are not positive at t = {t_hit:.3} s",
@@ -429,9 +439,9 @@ pub fn simulate_from(
         grid.k = 1;
     }
     run.acc
-        .observe(t0, ts0.tension_n, attitude(&ic.y).theta_rad.to_degrees());
-    let excess0 = run.settling.excess(attitude(&ic.y), ts0.l_m[0]);
-    run.acc.settle(t0, excess0, None);
+        .observe(t0, ts0.tension_n, || attitude(&ic.y).theta_rad.to_degrees());
+    let exceeding0 = run.settling.exceeded(|| attitude(&ic.y), ts0.l_m[0]);
+    run.acc.settle(t0, exceeding0, None);
 
     let mut unwatched_steps = 0;
     while ig.t() < t_end {
