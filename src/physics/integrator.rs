@@ -257,11 +257,16 @@ impl<const N: usize> Dop853<N> {
         let zero = [0.0; N];
         let a5 = Self::combine(&zero, 1.0, &self.k, E5);
         let a3 = Self::combine(&zero, 1.0, &self.k, E3);
+        // The divisions in a loop of their own, which the compiler vectorises; the sums
+        // keep their order.
+        let mut inv = [0.0; N];
+        for (i, v) in inv.iter_mut().enumerate() {
+            *v = 1.0 / self.scale(i, self.y[i], y_new[i]);
+        }
         let (mut e5, mut e3) = (0.0, 0.0);
         for i in 0..N {
-            let inv = 1.0 / self.scale(i, self.y[i], y_new[i]);
-            e5 += (a5[i] * inv) * (a5[i] * inv);
-            e3 += (a3[i] * inv) * (a3[i] * inv);
+            e5 += (a5[i] * inv[i]) * (a5[i] * inv[i]);
+            e3 += (a3[i] * inv[i]) * (a3[i] * inv[i]);
         }
         if e5 == 0.0 && e3 == 0.0 {
             return 0.0;

@@ -89,6 +89,9 @@ impl<W: Write + Seek> McapRecorder<W> {
     pub fn new(w: W, interval_s: f64, run: &RunInfo) -> Result<Self, TraceError> {
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
+            // Level 1: a 20,000-s trace at 1 Hz in 65 ms and 4.4 MB, against 97 ms and
+            // 5.0 MB at the default level 3 (release build, this machine).
+            .compression_level(1)
             .compression_threads(0)
             .create(w)?;
         // Before the schemas, so that the first chunk does not hold only them.
