@@ -22,7 +22,7 @@ use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
 use tethermc::campaign::table::{
-    series_frame, series_schema, write_summary, CaseTableWriter, FrameWriter,
+    series_schema, write_summary, CaseTableWriter, FrameWriter, SeriesColumns,
 };
 use tethermc::campaign::CaseRow;
 use tethermc::physics::recorder::{MemoryRecorder, Sample};
@@ -144,13 +144,13 @@ fn plain_run(c: &Campaign, sampler: &Sampler, pool: &rayon::ThreadPool, out: &Pa
     let mut series =
         FrameWriter::create(&out.join("series.parquet"), &schema, &[]).expect("series");
     let never = AtomicBool::new(false);
-    let (send, receive) = sync_channel::<(Vec<CaseRow>, Vec<(u64, Sample)>)>(1);
+    let (send, receive) = sync_channel::<(Vec<CaseRow>, SeriesColumns)>(1);
     std::thread::scope(|scope| {
         scope.spawn(move || {
-            for (rows, samples) in receive {
+            for (rows, mut columns) in receive {
                 cases.write(&rows).expect("writes cases");
                 series
-                    .write(&series_frame(&samples).expect("frame"))
+                    .write(&columns.take_frame().expect("frame"))
                     .expect("writes series");
             }
             cases.finish().expect("closes cases");
@@ -168,12 +168,12 @@ fn plain_run(c: &Campaign, sampler: &Sampler, pool: &rayon::ThreadPool, out: &Pa
                     })
                     .collect()
             });
-            let samples = runs
-                .iter()
-                .flat_map(|(row, h)| h.iter().map(|s| (row.case_id, *s)))
-                .collect();
+            let mut columns = SeriesColumns::default();
+            for (row, history) in &runs {
+                columns.push(row.case_id, history);
+            }
             let rows = runs.into_iter().map(|(row, _)| row).collect();
-            send.send((rows, samples)).expect("writer takes the chunk");
+            send.send((rows, columns)).expect("writer takes the chunk");
         }
         drop(send);
     });

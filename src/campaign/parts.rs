@@ -11,7 +11,7 @@
 
 use super::shard::Shard;
 use super::spec::Campaign;
-use super::table::{case_frame, series_frame, write_parquet, FrameWriter, TableError};
+use super::table::{case_frame, write_parquet, FrameWriter, SeriesColumns, TableError};
 use super::CaseRow;
 use crate::physics::recorder::Sample;
 use polars::prelude::*;
@@ -214,7 +214,7 @@ pub struct PartWriter {
     max_cases: usize,
     max_age: Duration,
     rows: Vec<CaseRow>,
-    samples: Vec<(u64, Sample)>,
+    series_columns: SeriesColumns,
     opened: Instant,
     /// Rows written in complete parts.
     pub written: u64,
@@ -237,14 +237,14 @@ impl PartWriter {
             max_cases: max_cases.max(1),
             max_age,
             rows: Vec::new(),
-            samples: Vec::new(),
+            series_columns: SeriesColumns::default(),
             opened: Instant::now(),
             written: 0,
         }
     }
 
     /// Adds a finished case; a case that does not follow the last one starts a new part.
-    pub fn push(&mut self, row: CaseRow, history: Vec<Sample>) -> Result<(), TableError> {
+    pub fn push(&mut self, row: CaseRow, history: &[Sample]) -> Result<(), TableError> {
         if self
             .rows
             .last()
@@ -255,8 +255,7 @@ impl PartWriter {
         if self.rows.is_empty() {
             self.opened = Instant::now();
         }
-        let id = row.case_id;
-        self.samples.extend(history.into_iter().map(|s| (id, s)));
+        self.series_columns.push(row.case_id, history);
         self.rows.push(row);
         if self.rows.len() >= self.max_cases || self.opened.elapsed() >= self.max_age {
             self.flush()?;
@@ -277,7 +276,7 @@ impl PartWriter {
         let mut landed = Vec::new();
         if self.series {
             let path = self.dir.join(part_name("series", first, n));
-            let mut df = series_frame(&self.samples).map_err(polars_at(&path))?;
+            let mut df = self.series_columns.take_frame().map_err(polars_at(&path))?;
             landed.push((df_to_temp(&mut df, &path, &self.metadata)?, path));
         }
         let path = self.dir.join(part_name("cases", first, n));
@@ -288,7 +287,6 @@ impl PartWriter {
         }
         self.written += n;
         self.rows.clear();
-        self.samples.clear();
         Ok(())
     }
 }

@@ -291,6 +291,7 @@ fn run_with_history(
     let interval = c.traces.series_interval_s;
     let (row, history) = if interval > 0.0 {
         let mut rec = MemoryRecorder::every(interval);
+        rec.samples.reserve((c.duration_s / interval) as usize + 2);
         let row = run_case(c, sampler, case_id, &mut rec, &watch).row;
         (row, rec.samples)
     } else {
@@ -520,7 +521,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         let writing = scope.spawn(move || -> Result<u64, TableError> {
             for chunk in receive {
                 for (row, history) in chunk {
-                    writer.push(row, history)?;
+                    writer.push(row, &history)?;
                 }
             }
             writer.flush()?;

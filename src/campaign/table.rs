@@ -12,7 +12,7 @@
 use super::{CaseRow, Flags, Status};
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::Sample;
-use crate::trace::history_fields;
+use crate::trace::{history_fields, HISTORY_FIELD_COUNT};
 use polars::io::parquet::write::BatchedWriter;
 use polars::prelude::*;
 use polars::sql::SQLContext;
@@ -283,26 +283,52 @@ impl CaseTableWriter {
     }
 }
 
-/// The coarse history of cases for `series.parquet`: `case_id`, then the columns of
-/// `tethermc sim --csv` (without the phase): `t_s` as Float64, the others as Float32 (seven
-/// digits are plenty for envelopes and plots, and the table is by far the largest output).
-pub fn series_frame(samples: &[(u64, Sample)]) -> PolarsResult<DataFrame> {
-    let mut columns = vec![Column::new(
-        "case_id".into(),
-        samples.iter().map(|s| s.0).collect::<Vec<u64>>(),
-    )];
-    let fields: Vec<_> = samples.iter().map(|(_, s)| history_fields(s)).collect();
-    let zero = Sample::zero();
-    for (j, (name, _)) in history_fields(&zero).iter().enumerate() {
-        if j == 0 {
-            let t_s: Vec<f64> = fields.iter().map(|f| f[j].1).collect();
-            columns.push(Column::new((*name).into(), t_s));
-        } else {
-            let values: Vec<f32> = fields.iter().map(|f| f[j].1 as f32).collect();
-            columns.push(Column::new((*name).into(), values));
+/// The coarse history of cases for `series.parquet`, filled one case at a time: `case_id`,
+/// then the columns of `tethermc sim --csv` (without the phase): `t_s` as Float64, the others
+/// as Float32 (seven digits are plenty for envelopes and plots, and the table is by far the
+/// largest output). Samples go straight into the columns, without an intermediate row copy.
+#[derive(Debug, Default)]
+pub struct SeriesColumns {
+    case_id: Vec<u64>,
+    t_s: Vec<f64>,
+    values: [Vec<f32>; HISTORY_FIELD_COUNT - 1],
+}
+
+impl SeriesColumns {
+    /// Appends the history of one case.
+    pub fn push(&mut self, case_id: u64, history: &[Sample]) {
+        self.case_id
+            .extend(std::iter::repeat_n(case_id, history.len()));
+        for s in history {
+            let [(_, t_s), rest @ ..] = history_fields(s);
+            self.t_s.push(t_s);
+            for (column, (_, v)) in self.values.iter_mut().zip(rest) {
+                column.push(v as f32);
+            }
         }
     }
-    DataFrame::new(samples.len(), columns)
+
+    pub fn len(&self) -> usize {
+        self.case_id.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.case_id.is_empty()
+    }
+
+    /// The table of everything pushed so far; leaves the builder empty.
+    pub fn take_frame(&mut self) -> PolarsResult<DataFrame> {
+        let height = self.len();
+        let names = history_fields(&Sample::zero()).map(|(name, _)| name);
+        let mut columns = vec![
+            Column::new("case_id".into(), std::mem::take(&mut self.case_id)),
+            Column::new(names[0].into(), std::mem::take(&mut self.t_s)),
+        ];
+        for (name, values) in names[1..].iter().zip(&mut self.values) {
+            columns.push(Column::new((*name).into(), std::mem::take(values)));
+        }
+        DataFrame::new(height, columns)
+    }
 }
 
 /// The 95 % Wilson score interval of a proportion, `None` without trials.
@@ -488,7 +514,11 @@ pub fn case_schema(input_names: &[String]) -> PolarsResult<Schema> {
 
 /// The schema of the `series` table.
 pub fn series_schema() -> PolarsResult<Schema> {
-    Ok(series_frame(&[])?.schema().as_ref().clone())
+    Ok(SeriesColumns::default()
+        .take_frame()?
+        .schema()
+        .as_ref()
+        .clone())
 }
 
 /// A lazy scan of `path` (a glob when `glob`), with its schema, which reading the footer
@@ -606,6 +636,50 @@ pub fn query(dir: &Path, sql: &str) -> Result<DataFrame, TableError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn series_columns_hold_each_case_history_in_order() {
+        use crate::physics::params::{Params, Scenario};
+        use crate::physics::recorder::MemoryRecorder;
+        use crate::physics::sim::{simulate, SimOptions};
+        let history = |duration_s: f64| {
+            let p = Params::nominal(Scenario::Deployment);
+            let opts = SimOptions {
+                duration_s,
+                ..SimOptions::for_scenario(Scenario::Deployment)
+            };
+            let mut rec = MemoryRecorder::every(10.0);
+            simulate(&p, Scenario::Deployment, &opts, &mut rec).unwrap();
+            rec.samples
+        };
+        let (a, b) = (history(50.0), history(30.0));
+        let mut columns = SeriesColumns::default();
+        columns.push(7, &a);
+        columns.push(9, &b);
+        let df = columns.take_frame().unwrap();
+        assert!(columns.is_empty(), "taking the frame empties the builder");
+        assert_eq!(df.height(), a.len() + b.len());
+        assert_eq!(df.schema().as_ref(), &series_schema().unwrap());
+        let ids: Vec<u64> = df["case_id"].u64().unwrap().into_no_null_iter().collect();
+        let expected: Vec<u64> = [7]
+            .repeat(a.len())
+            .into_iter()
+            .chain([9].repeat(b.len()))
+            .collect();
+        assert_eq!(ids, expected);
+        let rows = a.iter().chain(&b);
+        for (r, s) in rows.enumerate() {
+            let fields = history_fields(s);
+            assert_eq!(df["t_s"].f64().unwrap().get(r), Some(fields[0].1));
+            for (name, v) in &fields[1..] {
+                assert_eq!(
+                    df[*name].f32().unwrap().get(r),
+                    Some(*v as f32),
+                    "{name} row {r}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn wilson_interval_matches_the_textbook_values() {
