@@ -159,7 +159,7 @@ pub struct RunReport {
     /// the summary afterwards: the writing that is not simulation.
     pub writing_s: f64,
     /// Seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2 worst
-    /// + 1` runs, whatever the number of cases).
+    /// + 1` runs, whatever the number of cases), while the series and summary are written.
     pub traces_s: f64,
     pub traces: Vec<PathBuf>,
     /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
@@ -731,19 +731,37 @@ impl Finish<'_> {
         let cases_path = dir.join(CASES_FILE);
         let schema = case_schema(&c.input_names()).map_err(polars_at(cases_path.clone()))?;
         concat(case_files, &cases_path, &schema, self.metadata)?;
-        if c.traces.series_interval_s > 0.0 {
-            let path = dir.join(SERIES_FILE);
-            let schema = series_schema().map_err(polars_at(path.clone()))?;
-            concat(series_files, &path, &schema, self.metadata)?;
-        }
-        write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
-        let counts = Counts::of(&cases_path)?;
-        let writing_s = self.waited_s + joining.elapsed().as_secs_f64();
-
-        let traces_started = Instant::now();
-        mkdir(&dir.join("traces"))?;
         let chosen = chosen_traces(c, &cases_path)?;
-        let traces = write_traces(c, &chosen, dir, self.pool)?;
+        let cases_s = joining.elapsed().as_secs_f64();
+        // The traced re-runs need only the case table: they run on the pool while this
+        // thread joins the series (the larger table) and computes the summary.
+        let (joined, traced) = std::thread::scope(|scope| {
+            let traced = scope.spawn(|| {
+                let started = Instant::now();
+                mkdir(&dir.join("traces"))?;
+                let traces = write_traces(c, &chosen, dir, self.pool)?;
+                Ok::<_, RunError>((traces, started.elapsed().as_secs_f64()))
+            });
+            let join = || -> Result<(Counts, f64), RunError> {
+                let started = Instant::now();
+                if c.traces.series_interval_s > 0.0 {
+                    let path = dir.join(SERIES_FILE);
+                    let schema = series_schema().map_err(polars_at(path.clone()))?;
+                    concat(series_files, &path, &schema, self.metadata)?;
+                }
+                write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
+                Ok((Counts::of(&cases_path)?, started.elapsed().as_secs_f64()))
+            };
+            let joined = join();
+            (
+                joined,
+                traced.join().expect("the trace thread does not panic"),
+            )
+        });
+        let (counts, series_s) = joined?;
+        let (traces, traces_s) = traced?;
+        let writing_s = self.waited_s + cases_s + series_s;
+
         let report = RunReport {
             out_dir: dir.to_path_buf(),
             cases: counts.rows,
@@ -756,7 +774,7 @@ impl Finish<'_> {
             threads: self.pool.current_num_threads(),
             wall_s: self.started.elapsed().as_secs_f64(),
             writing_s,
-            traces_s: traces_started.elapsed().as_secs_f64(),
+            traces_s,
             traces,
             peak_rss_mib: peak_rss_mib(),
         };

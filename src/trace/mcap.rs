@@ -73,6 +73,8 @@ pub struct McapRecorder<W: Write + Seek = BufWriter<File>> {
     events_channel: u16,
     state_sequence: u32,
     events_sequence: u32,
+    /// The JSON of the message being written, reused from one message to the next.
+    json: Vec<u8>,
     /// The first write error; later writes are skipped.
     error: Option<TraceError>,
 }
@@ -120,6 +122,7 @@ impl<W: Write + Seek> McapRecorder<W> {
             events_channel,
             state_sequence: 0,
             events_sequence: 0,
+            json: Vec::new(),
             error: None,
         })
     }
@@ -159,7 +162,8 @@ impl<W: Write + Seek> McapRecorder<W> {
         t_s: f64,
         message: &impl serde::Serialize,
     ) -> Result<(), TraceError> {
-        let data = serde_json::to_vec(message)?;
+        self.json.clear();
+        serde_json::to_writer(&mut self.json, message)?;
         let (channel_id, sequence) = match topic {
             Topic::State => (self.state_channel, &mut self.state_sequence),
             Topic::Events => (self.events_channel, &mut self.events_sequence),
@@ -172,7 +176,7 @@ impl<W: Write + Seek> McapRecorder<W> {
             publish_time: time_ns,
         };
         *sequence += 1;
-        self.writer.write_to_known_channel(&header, &data)?;
+        self.writer.write_to_known_channel(&header, &self.json)?;
         Ok(())
     }
 }
