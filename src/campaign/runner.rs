@@ -155,11 +155,12 @@ pub struct RunReport {
     pub resumed: u64,
     pub threads: usize,
     pub wall_s: f64,
-    /// Seconds the main pass waited for the writer, plus joining the parts into the tables and
-    /// the summary afterwards: the writing that is not simulation.
+    /// Seconds spent writing that is not simulation: the main pass waiting for the writer,
+    /// then joining the parts into the tables and the summary. The series join and the summary
+    /// run beside the traced re-runs, so part of this overlaps `traces_s`.
     pub writing_s: f64,
     /// Seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2 worst
-    /// + 1` runs, whatever the number of cases), while the series and summary are written.
+    /// + 1` runs, whatever the number of cases), beside the series join and summary.
     pub traces_s: f64,
     pub traces: Vec<PathBuf>,
     /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
