@@ -446,11 +446,20 @@ fn sharded_case_tables_are_read_as_one() {
     }
     let tables = open_tables(dir.path()).unwrap();
     assert_eq!(tables.inputs, input_names());
-    assert!(tables.summary.is_none());
     let ids = tables
         .query("SELECT case_id FROM cases ORDER BY case_id")
         .unwrap();
     assert_eq!(ids.height(), rows.len());
+    // The shards write no summary: the unmerged directory computes the one a single table of
+    // the same rows has.
+    let sharded = tables
+        .summary
+        .expect("a computed summary")
+        .collect()
+        .unwrap();
+    let whole = read(&campaign_dir().path().join(SUMMARY_FILE));
+    assert!(sharded.equals_missing(&whole), "{sharded}\n{whole}");
+    assert!(tables.series.is_none(), "no shard kept a series");
 }
 
 #[test]

@@ -3,11 +3,11 @@
 //! the campaign writes, after checking that every shard is complete and that together they
 //! hold every case exactly once.
 
-use super::parts::parquet_rows;
+use super::parts::{kept_series_parts, parquet_rows};
 use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE};
 use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
-use super::table::{scan, TableError, CASES_FILE, SERIES_FILE};
+use super::table::{scan, TableError, CASES_FILE, SHARD_SERIES_DIR};
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -146,14 +146,12 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         .map(|(s, _)| s.dir(dir).join(CASES_FILE))
         .collect();
     check_case_ids(dir, &c, &case_files)?;
-    let series_files: Vec<PathBuf> = if c.traces.series_interval_s > 0.0 {
-        shards
-            .iter()
-            .map(|(s, _)| s.dir(dir).join(SERIES_FILE))
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let mut series_files: Vec<PathBuf> = Vec::new();
+    if c.traces.series_interval_s > 0.0 {
+        for (s, _) in &shards {
+            series_files.extend(kept_series_parts(&s.dir(dir).join(SHARD_SERIES_DIR))?);
+        }
+    }
     for f in &series_files {
         parquet_rows(f)?;
     }
@@ -172,6 +170,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         waited_s: 0.0,
         resumed: 0,
         merged_shards: Some(shards.len() as u64),
+        shard_run: false,
     }
     .write(&case_files, &series_files)
 }

@@ -175,6 +175,41 @@ pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableErro
     Ok(parts)
 }
 
+/// Links the series part files into `dir` (emptied first) under their own names, and
+/// returns the new paths in the order given. Links, not moves: until the run's manifest is
+/// written the parts stay complete, so a run stopped here resumes as before.
+pub fn keep_series_parts(parts: &[PathBuf], dir: &Path) -> Result<Vec<PathBuf>, TableError> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(io_at(dir))?;
+    }
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    parts
+        .iter()
+        .map(|part| {
+            let kept = dir.join(part.file_name().unwrap_or_default());
+            // A file system without hard links gets a copy.
+            std::fs::hard_link(part, &kept)
+                .or_else(|_| std::fs::copy(part, &kept).map(|_| ()))
+                .map_err(io_at(&kept))?;
+            Ok(kept)
+        })
+        .collect()
+}
+
+/// The series part files that [`keep_series_parts`] left in `dir`, in case order.
+pub fn kept_series_parts(dir: &Path) -> Result<Vec<PathBuf>, TableError> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io_at(dir))? {
+        let path = entry.map_err(io_at(dir))?.path();
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        if let Some((first, _)) = parse_part_name(&name, "series") {
+            found.push((first, path));
+        }
+    }
+    found.sort();
+    Ok(found.into_iter().map(|(_, path)| path).collect())
+}
+
 /// The ids of `range` that no part holds, as contiguous ranges.
 pub fn missing(range: Range<u64>, parts: &[Part]) -> Vec<Range<u64>> {
     let mut gaps = Vec::new();

@@ -9,14 +9,15 @@
 
 use super::flags::evaluate;
 use super::parts::{
-    concat, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR, STATE_FILE,
+    concat, keep_series_parts, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR,
+    STATE_FILE,
 };
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
 use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{
     case_schema, scan, series_schema, write_summary, TableError, CASES_FILE, SERIES_FILE,
-    SUMMARY_FILE,
+    SHARD_SERIES_DIR, SUMMARY_FILE,
 };
 use super::{CaseRow, Flags, Status};
 use crate::physics::dynamics::Model;
@@ -583,6 +584,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         waited_s,
         resumed,
         merged_shards: None,
+        shard_run: settings.shard.is_some(),
     }
     .write(&case_files, &series_files)?;
     std::fs::remove_dir_all(&parts_dir).map_err(|source| RunError::Io {
@@ -679,7 +681,7 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
             std::fs::remove_file(&path).map_err(io(&path))?;
         }
     }
-    for sub in ["traces", PARTS_DIR] {
+    for sub in ["traces", PARTS_DIR, SHARD_SERIES_DIR] {
         let path = dir.join(sub);
         if path.is_dir() {
             std::fs::remove_dir_all(&path).map_err(io(&path))?;
@@ -718,6 +720,9 @@ pub(crate) struct Finish<'a> {
     pub waited_s: f64,
     pub resumed: u64,
     pub merged_shards: Option<u64>,
+    /// A shard run: its series parts are kept for the merge, unjoined, and it writes no
+    /// summary (the tables of an unmerged directory compute theirs from all the shards).
+    pub shard_run: bool,
 }
 
 impl Finish<'_> {
@@ -745,12 +750,16 @@ impl Finish<'_> {
             });
             let join = || -> Result<(Counts, f64), RunError> {
                 let started = Instant::now();
-                if c.traces.series_interval_s > 0.0 {
-                    let path = dir.join(SERIES_FILE);
-                    let schema = series_schema().map_err(polars_at(path.clone()))?;
-                    concat(series_files, &path, &schema, self.metadata)?;
+                if self.shard_run {
+                    keep_series_parts(series_files, &dir.join(SHARD_SERIES_DIR))?;
+                } else {
+                    if c.traces.series_interval_s > 0.0 {
+                        let path = dir.join(SERIES_FILE);
+                        let schema = series_schema().map_err(polars_at(path.clone()))?;
+                        concat(series_files, &path, &schema, self.metadata)?;
+                    }
+                    write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
                 }
-                write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
                 Ok((Counts::of(&cases_path)?, started.elapsed().as_secs_f64()))
             };
             let joined = join();

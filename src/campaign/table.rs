@@ -23,6 +23,10 @@ use std::path::{Path, PathBuf};
 pub const CASES_FILE: &str = "cases.parquet";
 pub const SUMMARY_FILE: &str = "summary.parquet";
 pub const SERIES_FILE: &str = "series.parquet";
+/// Where a finished shard keeps its series: the part files as written, which `tethermc merge`
+/// joins with the other shards' (a shard does not join them itself: that would write the
+/// largest table twice).
+pub const SHARD_SERIES_DIR: &str = "series";
 /// Where the shards of a sharded campaign put their case tables, relative to its directory.
 pub const SHARD_CASES_GLOB: &str = "shards/*/cases.parquet";
 
@@ -534,13 +538,16 @@ pub(crate) fn scan(path: &Path, glob: bool) -> Result<(LazyFrame, SchemaRef), Ta
     Ok((lf, schema))
 }
 
-/// Some shard of `dir` holds the table file `name`.
+/// Some shard of `dir` holds `name`: a table file, or a non-empty directory.
 fn shard_files(dir: &Path, name: &str) -> bool {
     std::fs::read_dir(dir.join("shards"))
         .into_iter()
         .flatten()
         .flatten()
-        .any(|shard| shard.path().join(name).is_file())
+        .any(|shard| {
+            let path = shard.path().join(name);
+            path.is_file() || std::fs::read_dir(&path).is_ok_and(|mut d| d.next().is_some())
+        })
 }
 
 /// The tables of a campaign directory.
@@ -581,23 +588,25 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         let file = dir.join(name);
         Ok(if file.is_file() {
             Some(scan(&file, false)?.0)
-        } else if !single.is_file() && sharded && shard_files(dir, name) {
-            Some(scan(&dir.join("shards").join("*").join(name), true)?.0)
         } else {
             None
         })
     };
     let inputs = input_names(&schema);
-    let summary = match optional(SUMMARY_FILE)? {
-        // Before a merge: the summary of all shards' cases, computed here.
-        Some(_) if !single.is_file() => Some(
-            summarize(cases.clone(), &inputs)
-                .map_err(polars_at(dir))?
-                .lazy(),
-        ),
-        other => other,
+    let (summary, series) = if single.is_file() {
+        (optional(SUMMARY_FILE)?, optional(SERIES_FILE)?)
+    } else {
+        // Before a merge: the summary of all shards' cases, computed here, and the series
+        // parts the shards kept.
+        let summary = summarize(cases.clone(), &inputs).map_err(polars_at(dir))?;
+        let kept = dir.join("shards").join("*").join(SHARD_SERIES_DIR);
+        let series = if shard_files(dir, SHARD_SERIES_DIR) {
+            Some(scan(&kept.join("series-*.parquet"), true)?.0)
+        } else {
+            None
+        };
+        (Some(summary.lazy()), series)
     };
-    let series = optional(SERIES_FILE)?;
     Ok(Tables {
         dir: dir.to_path_buf(),
         cases,
