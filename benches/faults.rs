@@ -35,19 +35,23 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Median wall time of `REPEATS` runs of `once` (each in a fresh directory).
-fn timed(dir: &Path, label: &str, once: impl Fn(&Path)) -> f64 {
-    let walls = (0..REPEATS)
-        .map(|r| {
-            let out = dir.join(format!("{label}-{r}"));
+/// A labelled way of running the campaign into a directory.
+type Run<'a> = (String, Box<dyn Fn(&Path) + 'a>);
+
+/// Median wall time of `REPEATS` runs of each of `runs` (each in a fresh directory), taken in
+/// rounds (every run once, then again) so that a drift in the machine's speed reaches them all.
+fn timed(dir: &Path, runs: &[Run]) -> Vec<f64> {
+    let mut walls = vec![Vec::new(); runs.len()];
+    for round in 0..REPEATS {
+        for (i, (_, once)) in runs.iter().enumerate() {
+            let out = dir.join(format!("run{i}-{round}"));
             let t = Instant::now();
             once(&out);
-            let wall = t.elapsed().as_secs_f64();
+            walls[i].push(t.elapsed().as_secs_f64());
             std::fs::remove_dir_all(&out).expect("cleans up");
-            wall
-        })
-        .collect();
-    median(walls)
+        }
+    }
+    walls.into_iter().map(median).collect()
 }
 
 fn overheads(cases: u64) {
@@ -77,59 +81,63 @@ fn overheads(cases: u64) {
         .num_threads(2)
         .build()
         .expect("pool");
-    let plain = timed(tmp.path(), "plain", |out| {
-        plain_run(&c, &sampler, &pool, out)
-    });
-    let rows = [
+    let sharded = |out: &Path| {
+        for index in 0..SHARDS {
+            let settings = RunSettings {
+                threads: 2,
+                shard: Some(Shard {
+                    index,
+                    count: SHARDS,
+                }),
+                ..RunSettings::new(out)
+            };
+            run_campaign(&c, &settings).expect("shard runs");
+        }
+        merge(out, 2).expect("shards merge");
+    };
+    let runs: Vec<Run> = vec![
+        (
+            "plain: one streaming pass, no parts".to_string(),
+            Box::new(|out: &Path| plain_run(&c, &sampler, &pool, out)),
+        ),
         (
             "one part, written at the end".to_string(),
-            timed(tmp.path(), "one-part", parts(usize::MAX, f64::INFINITY)),
+            Box::new(parts(usize::MAX, f64::INFINITY)),
         ),
         (
             format!("parts of {PART_MAX_CASES} cases / {PART_MAX_S} s (default)"),
-            timed(tmp.path(), "default", parts(PART_MAX_CASES, PART_MAX_S)),
+            Box::new(parts(PART_MAX_CASES, PART_MAX_S)),
         ),
         (
             "parts of 4096 cases".to_string(),
-            timed(tmp.path(), "large", parts(4096, f64::INFINITY)),
+            Box::new(parts(4096, f64::INFINITY)),
         ),
         (
             format!("{SHARDS} shards in turn + merge"),
-            timed(tmp.path(), "sharded", |out| {
-                for index in 0..SHARDS {
-                    let settings = RunSettings {
-                        threads: 2,
-                        shard: Some(Shard {
-                            index,
-                            count: SHARDS,
-                        }),
-                        ..RunSettings::new(out)
-                    };
-                    run_campaign(&c, &settings).expect("shard runs");
-                }
-                merge(out, 2).expect("shards merge");
-            }),
+            Box::new(sharded),
         ),
     ];
-    println!("{cases} deployment cases of 20,000 s, 2 threads, median of {REPEATS} runs");
+    let walls = timed(tmp.path(), &runs);
+    println!(
+        "{cases} deployment cases of 20,000 s, 2 threads, median of {REPEATS} rounds of all runs"
+    );
     println!(
         "{:<40} {:>9} {:>10} {:>11}",
         "run", "wall_s", "cases/s", "overhead_%"
     );
-    println!(
-        "{:<40} {:>9.3} {:>10.0} {:>11}",
-        "plain: one streaming pass, no parts",
-        plain,
-        cases as f64 / plain,
-        "-"
-    );
-    for (label, wall) in rows {
+    let plain = walls[0];
+    for (i, ((label, _), wall)) in runs.iter().zip(walls).enumerate() {
+        let overhead = if i == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.2}", 100.0 * (wall / plain - 1.0))
+        };
         println!(
-            "{:<40} {:>9.3} {:>10.0} {:>11.2}",
+            "{:<40} {:>9.3} {:>10.0} {:>11}",
             label,
             wall,
             cases as f64 / wall,
-            100.0 * (wall / plain - 1.0)
+            overhead
         );
     }
 }
