@@ -750,14 +750,15 @@ impl Finish<'_> {
             });
             let join = || -> Result<(Counts, f64), RunError> {
                 let started = Instant::now();
-                if self.shard_run {
+                let series = c.traces.series_interval_s > 0.0;
+                if series && self.shard_run {
                     keep_series_parts(series_files, &dir.join(SHARD_SERIES_DIR))?;
-                } else {
-                    if c.traces.series_interval_s > 0.0 {
-                        let path = dir.join(SERIES_FILE);
-                        let schema = series_schema().map_err(polars_at(path.clone()))?;
-                        concat(series_files, &path, &schema, self.metadata)?;
-                    }
+                } else if series {
+                    let path = dir.join(SERIES_FILE);
+                    let schema = series_schema().map_err(polars_at(path.clone()))?;
+                    concat(series_files, &path, &schema, self.metadata)?;
+                }
+                if !self.shard_run {
                     write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
                 }
                 Ok((Counts::of(&cases_path)?, started.elapsed().as_secs_f64()))

@@ -560,7 +560,8 @@ pub struct Tables {
     /// `DIR/summary.parquet`, when it exists; before the shards are merged, the summary of
     /// all their cases.
     pub summary: Option<LazyFrame>,
-    /// `DIR/series.parquet` (every case's coarse history), when it exists (or the shards').
+    /// `DIR/series.parquet` (every case's coarse history), when it exists; before the shards
+    /// are merged, the series parts they keep in `shards/*/series/`.
     pub series: Option<LazyFrame>,
 }
 
