@@ -4,17 +4,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-/// CPU time of this thread: unlike wall time, it does not count what other processes take
-/// on a shared machine.
-fn thread_cpu_s() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
+use tethermc::campaign::usage::thread_cpu_s;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::NullRecorder;
 use tethermc::physics::sim::{simulate, SimOptions};

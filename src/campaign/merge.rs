@@ -8,9 +8,9 @@ use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_F
 use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{scan, TableError, CASES_FILE, SHARD_SERIES_DIR};
+use super::usage::Start;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// The finished manifests of the shards of `dir`, in shard order, after checking that they
 /// are the N shards of one split of the campaign `c`, all complete.
@@ -128,7 +128,7 @@ fn check_case_ids(dir: &Path, c: &Campaign, files: &[PathBuf]) -> Result<(), Run
 /// `manifest.json`, exactly what an unsharded run writes (but for `wall_ms` and the
 /// provenance). The shards stay as they are.
 pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
-    let started = Instant::now();
+    let started = Start::now();
     if !dir.is_dir() {
         return Err(RunError::Table(TableError::NotFound {
             path: dir.to_path_buf(),
@@ -167,6 +167,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         metadata: &metadata,
         pool: &pool,
         started,
+        simulation_cpu_s: 0.0,
         waited_s: 0.0,
         resumed: 0,
         merged_shards: Some(shards.len() as u64),

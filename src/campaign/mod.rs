@@ -16,6 +16,7 @@ pub mod sampling;
 pub mod shard;
 pub mod spec;
 pub mod table;
+pub mod usage;
 
 use crate::physics::metrics::Metrics;
 

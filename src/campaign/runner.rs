@@ -19,6 +19,7 @@ use super::table::{
     case_schema, scan, series_schema, write_summary, TableError, CASES_FILE, SERIES_FILE,
     SHARD_SERIES_DIR, SUMMARY_FILE,
 };
+use super::usage::{peak_rss_mib, pool_cpu_s, thread_cpu_s, Start};
 use super::{CaseRow, Flags, Status};
 use crate::physics::dynamics::Model;
 use crate::physics::metrics::Metrics;
@@ -156,24 +157,29 @@ pub struct RunReport {
     pub resumed: u64,
     pub threads: usize,
     pub wall_s: f64,
-    /// Seconds spent writing that is not simulation: the main pass waiting for the writer,
+    /// Wall seconds in which writing held the run up: the main pass waiting for the writer,
     /// then joining the parts into the tables and the summary. The series join and the summary
     /// run beside the traced re-runs, so part of this overlaps `traces_s`.
     pub writing_s: f64,
-    /// Seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2 worst
-    /// + 1` runs, whatever the number of cases), beside the series join and summary.
+    /// Wall seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2
+    /// worst + 1` runs, whatever the number of cases), beside the series join and summary.
     pub traces_s: f64,
+    /// CPU seconds of the whole process during the run, every thread counted.
+    #[serde(default)]
+    pub cpu_s: f64,
+    /// CPU seconds the worker threads spent on the cases (sampling, simulating, building rows).
+    #[serde(default)]
+    pub simulation_cpu_s: f64,
+    /// CPU seconds of the traced re-runs (simulation and MCAP writing).
+    #[serde(default)]
+    pub traces_cpu_s: f64,
+    /// CPU seconds of everything else: writing parts and tables (polars' threads included),
+    /// the summary, setup. `cpu_s - simulation_cpu_s - traces_cpu_s`.
+    #[serde(default)]
+    pub writing_cpu_s: f64,
     pub traces: Vec<PathBuf>,
     /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
     pub peak_rss_mib: Option<f64>,
-}
-
-/// Peak resident memory of this process, in MiB, from `/proc/self/status` (Linux only).
-fn peak_rss_mib() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
 }
 
 impl RunReport {
@@ -443,7 +449,7 @@ pub fn trace_case(
 /// Runs the campaign (or the shard of it that `settings` names) into its directory:
 /// continuing an interrupted run when `settings.resume`, refusing to mix runs otherwise.
 pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, RunError> {
-    let started = Instant::now();
+    let started = Start::now();
     let shard = settings.shard.unwrap_or(Shard::WHOLE);
     let top = &settings.out_dir;
     let dir = settings.run_dir();
@@ -500,6 +506,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         .num_threads(settings.threads)
         .build()?;
     let metadata = provenance(c, pool.current_num_threads());
+    let pool_cpu0_s = pool_cpu_s(&pool);
     let earlier = scan_parts(&parts_dir, series)?;
     let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
     let todo = missing(range.clone(), &earlier);
@@ -556,6 +563,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         Ok(writing.join().expect("writer thread panicked")?)
     })?;
     progress.finish_and_clear();
+    let simulation_cpu_s = pool_cpu_s(&pool) - pool_cpu0_s;
     if cancel.load(Ordering::Relaxed) {
         return Err(RunError::Interrupted {
             dir: dir.clone(),
@@ -581,6 +589,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         metadata: &metadata,
         pool: &pool,
         started,
+        simulation_cpu_s,
         waited_s,
         resumed,
         merged_shards: None,
@@ -716,7 +725,9 @@ pub(crate) struct Finish<'a> {
     pub shard: Shard,
     pub metadata: &'a [(String, String)],
     pub pool: &'a rayon::ThreadPool,
-    pub started: Instant,
+    pub started: Start,
+    /// CPU seconds the pool spent on the cases before the tables are joined.
+    pub simulation_cpu_s: f64,
     pub waited_s: f64,
     pub resumed: u64,
     pub merged_shards: Option<u64>,
@@ -745,8 +756,8 @@ impl Finish<'_> {
             let traced = scope.spawn(|| {
                 let started = Instant::now();
                 mkdir(&dir.join("traces"))?;
-                let traces = write_traces(c, &chosen, dir, self.pool)?;
-                Ok::<_, RunError>((traces, started.elapsed().as_secs_f64()))
+                let (traces, cpu_s) = write_traces(c, &chosen, dir, self.pool)?;
+                Ok::<_, RunError>((traces, started.elapsed().as_secs_f64(), cpu_s))
             });
             let join = || -> Result<(Counts, f64), RunError> {
                 let started = Instant::now();
@@ -770,8 +781,9 @@ impl Finish<'_> {
             )
         });
         let (counts, series_s) = joined?;
-        let (traces, traces_s) = traced?;
+        let (traces, traces_s, traces_cpu_s) = traced?;
         let writing_s = self.waited_s + cases_s + series_s;
+        let cpu_s = self.started.cpu_s();
 
         let report = RunReport {
             out_dir: dir.to_path_buf(),
@@ -783,9 +795,13 @@ impl Finish<'_> {
             failed: counts.failed,
             resumed: self.resumed,
             threads: self.pool.current_num_threads(),
-            wall_s: self.started.elapsed().as_secs_f64(),
+            wall_s: self.started.wall_s(),
             writing_s,
             traces_s,
+            cpu_s,
+            simulation_cpu_s: self.simulation_cpu_s,
+            traces_cpu_s,
+            writing_cpu_s: cpu_s - self.simulation_cpu_s - traces_cpu_s,
             traces,
             peak_rss_mib: peak_rss_mib(),
         };
@@ -897,7 +913,7 @@ fn write_traces(
     chosen: &[u64],
     dir: &Path,
     pool: &rayon::ThreadPool,
-) -> Result<Vec<PathBuf>, RunError> {
+) -> Result<(Vec<PathBuf>, f64), RunError> {
     let sampler = Sampler::new(c);
     let mut jobs: Vec<(PathBuf, Option<u64>)> = chosen
         .iter()
@@ -906,11 +922,18 @@ fn write_traces(
     if c.traces.nominal {
         jobs.push((dir.join("traces").join("nominal.mcap"), None));
     }
-    pool.install(|| {
+    // Each trace's CPU seconds on the worker that wrote it.
+    let written: Vec<(PathBuf, f64)> = pool.install(|| {
         jobs.par_iter()
-            .map(|(path, id)| trace_case(c, &sampler, *id, path).map(|_| path.clone()))
-            .collect()
-    })
+            .map(|(path, id)| {
+                let cpu0_s = thread_cpu_s();
+                trace_case(c, &sampler, *id, path)?;
+                Ok((path.clone(), thread_cpu_s() - cpu0_s))
+            })
+            .collect::<Result<_, RunError>>()
+    })?;
+    let cpu_s = written.iter().map(|(_, s)| s).sum();
+    Ok((written.into_iter().map(|(p, _)| p).collect(), cpu_s))
 }
 
 /// Key-value provenance stored in the Parquet files.
