@@ -152,6 +152,75 @@ fn paper_slack_times_do_not_move_when_the_tolerance_tightens() {
     }
 }
 
+/// Reel-out factors of tethers 1 and 2 and the initial angle (deg) of slack-hunt cases
+/// (`campaigns/slack-hunt.toml`) whose violent starts once hid slack inside a step: 431 (a
+/// step proposal made while tether 2 was slack carried an 11-s step across its oscillation
+/// once it took up tension: it pushed with -6.9 N for 4 s), 86 (the stretch dipped below zero
+/// and back between two step ends) and 399 (the rounding noise of the stretch at a root just
+/// located was taken for a new crossing: an end and an onset nanoseconds apart).
+const VIOLENT_STARTS: [(f64, f64, f64); 3] = [
+    (1.0364683504670151, 0.8957272246838369, 29.784313247696666),
+    (0.8604167960531073, 1.0351653534706977, 29.999657204950005),
+    (0.9450999871965018, 0.8616008546493136, 29.90287798308856),
+];
+
+#[test]
+fn paper_violent_starts_give_the_same_slack_at_a_tenfold_tighter_tolerance() {
+    let run_start = |(f1, f2, theta_deg): (f64, f64, f64), rtol: f64| {
+        let mut p = Params::nominal(Scenario::Deployment);
+        p.reel_speed_factor1 = f1;
+        p.reel_speed_factor2 = f2;
+        p.theta_i_deg = theta_deg;
+        let opts = SimOptions {
+            duration_s: 300.0,
+            rtol,
+            ..SimOptions::for_scenario(Scenario::Deployment)
+        };
+        let mut rec = MemoryRecorder::every(0.25);
+        let r = simulate(&p, Scenario::Deployment, &opts, &mut rec).unwrap();
+        (r, rec)
+    };
+    for start in VIOLENT_STARTS {
+        let (r, loose) = run_start(start, 1e-9);
+        let (_, tight) = run_start(start, 1e-10);
+        let m = &r.metrics;
+        assert!(
+            m.slack_events_1 + m.slack_events_2 > 0,
+            "{start:?} goes slack"
+        );
+        for tether in [1, 2] {
+            let (a, b) = (
+                slack_episodes(&loose, tether),
+                slack_episodes(&tight, tether),
+            );
+            assert_eq!(
+                a.len(),
+                b.len(),
+                "{start:?} tether {tether}: {a:?} vs {b:?}"
+            );
+            for ((on_a, off_a), (on_b, off_b)) in a.iter().zip(&b) {
+                assert!(
+                    (on_a - on_b).abs() < 1e-3 && (off_a - off_b).abs() < 1e-3,
+                    "{start:?} tether {tether}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        // A tether never pushes: taut means a positive stretch (rounding aside).
+        assert!(
+            m.tension_min_1_n >= 0.0 && m.tension_min_2_n >= 0.0,
+            "{m:?}"
+        );
+        for s in &loose.samples {
+            assert!(
+                s.tension_n.iter().all(|&t| t > -1e-9),
+                "{start:?}: tension {:?} N at {} s",
+                s.tension_n,
+                s.t_s
+            );
+        }
+    }
+}
+
 #[test]
 fn paper_slow_initial_reel_out_makes_the_deployment_go_slack() {
     let opts = SimOptions {

@@ -3,8 +3,11 @@
 
 use super::constants::{damper, pos_x, vel_x, G0_M_S2};
 use super::control::{ControlLaw, ControlState};
-use super::geometry::{tether_vector, State};
+use super::geometry::{tether_rate_m_s, tether_vector, State};
 use super::params::Params;
+
+/// The step of the backward difference that gives the rate of the commanded lengths.
+const COMMAND_RATE_DT_S: f64 = 1e-3;
 
 /// The discrete part of the hybrid state: the controller and which tethers are slack.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,14 +129,38 @@ impl Model {
             dy[vx + 1] = w2_3 * y[px + 1] - 2.0 * w * y[vx] + fz * self.inv_mass[i];
         }
         for i in 0..2 {
-            // Eq. 29: the damper carries the tether tension, b l_d' = T - k l_d.
-            dy[damper(i)] = if self.dampers_on {
-                (ts.tension_n[i] - self.damper_k_n_per_m[i] * y[damper(i)]) * self.inv_damper_b[i]
-            } else {
-                0.0
-            };
+            dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
         }
         ts
+    }
+
+    /// Eq. 29: the damper carries the tether tension, b l_d' = T - k l_d.
+    #[inline(always)]
+    fn damper_rate_m_s(&self, i: usize, tension_n: f64, y: &State) -> f64 {
+        if self.dampers_on {
+            (tension_n - self.damper_k_n_per_m[i] * y[damper(i)]) * self.inv_damper_b[i]
+        } else {
+            0.0
+        }
+    }
+
+    /// Rates of the stretches, l_ti' = l_i' - l_di' - l_ci' (Eq. 29), at (t, y) whose tether
+    /// state is `ts`. The law reads positions only, so l_ci' is its backward difference along
+    /// the motion over 1 ms (an estimate, good to ~1e-3 s times l_ci'').
+    pub fn stretch_rates_m_s(&self, mode: &Mode, t: f64, y: &State, ts: &TetherState) -> [f64; 2] {
+        let dt = COMMAND_RATE_DT_S;
+        let mut back = *y;
+        for i in 0..3 {
+            back[pos_x(i)] -= dt * y[vel_x(i)];
+            back[pos_x(i) + 1] -= dt * y[vel_x(i) + 1];
+        }
+        let l_back = [tether_vector(&back, 0).1, tether_vector(&back, 1).1];
+        let lc_back = self.law.commanded(&mode.control, t - dt, &back, l_back);
+        [0, 1].map(|i| {
+            tether_rate_m_s(y, i)
+                - self.damper_rate_m_s(i, ts.tension_n[i], y)
+                - (ts.lc_m[i] - lc_back[i]) / dt
+        })
     }
 
     /// The Jacobi integral of Hill's problem plus the elastic energy of the taut tethers

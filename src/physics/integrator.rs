@@ -329,6 +329,19 @@ impl<const N: usize> Dop853<N> {
         out
     }
 
+    /// [`Self::restart`] into dynamics that may be stiffer than those the step proposal was
+    /// made for (a tether that takes up tension again): the proposal is cut to what `hinit`
+    /// would choose at the new point, if that is smaller. Kept as it was, a proposal made while
+    /// a tether was slack passes for a step across half a period of the tether's oscillation,
+    /// which the error estimate can accept.
+    pub fn restart_stiffer<F>(&mut self, f: &mut F, t: f64, y: [f64; N])
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+    {
+        self.restart(f, t, y);
+        self.h = self.h.min(self.initial_step(f));
+    }
+
     /// Moves the integrator to (t, y), typically an event, and re-evaluates f there. The step
     /// proposal is kept; the last step is forgotten (no dense output across a restart).
     pub fn restart<F>(&mut self, f: &mut F, t: f64, y: [f64; N])

@@ -215,8 +215,21 @@ where
 {
     let (mut a, mut b) = (ta, tb);
     let ya = *ig.y_prev();
-    let yb = *ig.y();
+    // The bracket ends at the step's end, or inside the step (a sign change and back).
+    let yb = ig.dense(f, tb);
     let (mut ga, mut gb) = (g(a, &ya), g(b, &yb));
+    // The located instant is the first one on b's side. When b's value is not zero, a zero
+    // counts on a's side: a step that starts on the root of the event that began it (where
+    // g is exactly zero over a few ulps) then finds the next crossing, not its own start, and
+    // the state it returns lies strictly past the root.
+    let (a_negative, b_negative, b_strict) = (ga < 0.0, gb < 0.0, gb != 0.0);
+    let reached = |g: f64| {
+        if b_strict {
+            g != 0.0 && (g < 0.0) == b_negative
+        } else {
+            g == 0.0 || (g < 0.0) != a_negative
+        }
+    };
     let mut side = 0;
     for _ in 0..200 {
         if b - a <= EVENT_TIME_TOL_S {
@@ -227,23 +240,145 @@ where
             t = 0.5 * (a + b);
         }
         let gt = g(t, &ig.dense(f, t));
-        if (gt < 0.0) == (ga < 0.0) && gt != 0.0 {
-            a = t;
-            ga = gt;
-            if side == -1 {
-                gb *= 0.5;
-            }
-            side = -1;
-        } else {
+        if reached(gt) {
             b = t;
             gb = gt;
             if side == 1 {
                 ga *= 0.5;
             }
             side = 1;
+        } else {
+            a = t;
+            ga = gt;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
         }
     }
     b
+}
+
+/// The stretch of tether i as the slack events see it: a value within rounding of zero (8 ulps
+/// of the tether's length) is zero, so that the noise of the stretch around a root located a
+/// moment ago is not taken for a new crossing (an onset and an end nanoseconds apart).
+fn event_stretch(ts: &TetherState, i: usize) -> f64 {
+    let s = ts.stretch_m[i];
+    if s.abs() <= 8.0 * f64::EPSILON * ts.l_m[i] {
+        0.0
+    } else {
+        s
+    }
+}
+
+/// Whether a step may hide a sign change of a stretch and back: cheap tests on the stretches
+/// at the step's ends, before the rates that [`interior_crossing`] needs are computed.
+#[derive(Debug, Clone, Copy)]
+struct DipWatch {
+    /// |stretch| at the start of the step to come; `None` after a restart.
+    start_m: Option<[f64; 2]>,
+    /// A slowly forgotten maximum of |stretch| at the step ends since the tether last changed
+    /// mode (x0.9 per step).
+    reference_m: [f64; 2],
+    /// The tether changed mode (or the run began) before this step: no reference yet.
+    changed: [bool; 2],
+}
+
+impl DipWatch {
+    fn new() -> Self {
+        DipWatch {
+            start_m: None,
+            reference_m: [0.0; 2],
+            changed: [true; 2],
+        }
+    }
+
+    /// For each tether, whether the step (|stretch| `a` at its start, `b` at its end) must be
+    /// examined: the first step after the tether changed mode, and every step whose ends come
+    /// below half the reference. An oscillation deep enough to reach zero inside a step shows
+    /// ends that low in the steps around it (DOP853 takes several steps per period), so the
+    /// steps whose ends stay near the recent maximum need no more.
+    fn suspect(&mut self, a: [f64; 2], b: [f64; 2]) -> [bool; 2] {
+        self.start_m = Some(b);
+        [0, 1].map(|i| {
+            let low = a[i].min(b[i]);
+            let suspect = self.changed[i] || low < 0.5 * self.reference_m[i];
+            self.reference_m[i] = b[i].max(0.9 * self.reference_m[i]);
+            self.changed[i] = false;
+            suspect
+        })
+    }
+
+    /// Tether i changed mode: its reference starts again.
+    fn restart_tether(&mut self, i: usize) {
+        self.reference_m[i] = 0.0;
+        self.changed[i] = true;
+    }
+}
+
+/// Where tether i's stretch may change sign and back inside the last step (ta, tb], whose
+/// ends have the same sign: the cubic Hermite of the stretch through the values and rates at
+/// the ends places its extremum; when that comes within a quarter of the ends' margin of zero
+/// (or past it), the dense output is read at the extremum and beside it. Returns the first
+/// instant found past zero, which ends the bracket of the crossing.
+fn interior_crossing<F>(
+    ig: &mut Dop853<STATE_LEN>,
+    f: &mut F,
+    (model, mode): (&Model, &Mode),
+    ts_b: &TetherState,
+    i: usize,
+) -> Option<f64>
+where
+    F: FnMut(f64, &State, &mut State),
+{
+    let (ta, tb) = (ig.t_prev(), ig.t());
+    let (ya, yb) = (*ig.y_prev(), *ig.y());
+    let ts_a = model.tethers(mode, ta, &ya);
+    let rate_a = model.stretch_rates_m_s(mode, ta, &ya, &ts_a)[i];
+    let rate_b = model.stretch_rates_m_s(mode, tb, &yb, ts_b)[i];
+    let h = tb - ta;
+    // Work with sign * stretch, positive at both ends (the start may sit on the root of the
+    // event that began the step).
+    let sign = if mode.slack[i] { -1.0 } else { 1.0 };
+    let (s0, s1) = (sign * ts_a.stretch_m[i], sign * ts_b.stretch_m[i]);
+    let (m0, m1) = (sign * h * rate_a, sign * h * rate_b);
+    if !(s0 >= 0.0 && s1 > 0.0 && m0.is_finite() && m1.is_finite()) {
+        return None;
+    }
+    let hermite = |x: f64| {
+        let x2 = x * x;
+        let x3 = x2 * x;
+        (2.0 * x3 - 3.0 * x2 + 1.0) * s0
+            + (x3 - 2.0 * x2 + x) * m0
+            + (3.0 * x2 - 2.0 * x3) * s1
+            + (x3 - x2) * m1
+    };
+    // Its derivative, A x^2 + B x + C, vanishes at the extrema.
+    let qa = 6.0 * (s0 - s1) + 3.0 * (m0 + m1);
+    let qb = 6.0 * (s1 - s0) - 4.0 * m0 - 2.0 * m1;
+    let qc = m0;
+    let roots = if qa.abs() < 1e-300 {
+        [-qc / qb, f64::NAN]
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc < 0.0 {
+            return None;
+        }
+        let r = disc.sqrt();
+        [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)]
+    };
+    let x_min = roots
+        .into_iter()
+        .filter(|x| *x > 0.0 && *x < 1.0)
+        .min_by(|x, y| hermite(*x).total_cmp(&hermite(*y)))?;
+    if hermite(x_min) > 0.25 * s0.min(s1) {
+        return None;
+    }
+    [x_min - 0.2, x_min, x_min + 0.2]
+        .into_iter()
+        .filter(|x| *x > 0.0 && *x < 1.0)
+        .map(|x| ta + x * h)
+        .find(|&t| sign * event_stretch(&model.tethers(mode, t, &ig.dense(f, t)), i) < 0.0)
 }
 
 fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) -> Sample {
@@ -294,15 +429,18 @@ impl Run<'_> {
     }
 
     /// After a discontinuity of the commanded lengths, brings the slack flags in line with the
-    /// sign of the stretch.
-    fn resync_slack(&mut self, t: f64, y: &State) {
+    /// sign of the stretch; true when a tether takes up tension again.
+    fn resync_slack(&mut self, t: f64, y: &State) -> bool {
         let ts = self.model.tethers(&self.mode, t, y);
+        let mut tightened = false;
         for i in 0..2 {
             let slack_now = ts.stretch_m[i] <= 0.0;
             if slack_now != self.mode.slack[i] {
                 self.toggle_slack(i, t);
+                tightened |= !slack_now;
             }
         }
+        tightened
     }
 
     fn toggle_slack(&mut self, i: usize, t: f64) {
@@ -444,6 +582,7 @@ pub fn simulate_from(
     run.acc.settle(t0, exceeding0, None);
 
     let mut unwatched_steps = 0;
+    let mut dips = DipWatch::new();
     while ig.t() < t_end {
         let evals = ig.stats().rhs_evals;
         if evals > opts.max_rhs_evals {
@@ -481,12 +620,28 @@ pub fn simulate_from(
         // State events: the earliest sign change inside the step.
         let mut first: Option<(f64, Crossing)> = None;
         let ts_b = model.tethers(&mode, tb, &yb);
-        let stretch = |i: usize| move |t: f64, y: &State| model.tethers(&mode, t, y).stretch_m[i];
-        for i in 0..2 {
-            let g = ts_b.stretch_m[i];
+        let abs_b = ts_b.stretch_m.map(f64::abs);
+        let abs_a = dips.start_m.unwrap_or_else(|| {
+            model
+                .tethers(&mode, ta, ig.y_prev())
+                .stretch_m
+                .map(f64::abs)
+        });
+        let suspect = dips.suspect(abs_a, abs_b);
+        let stretch =
+            |i: usize| move |t: f64, y: &State| event_stretch(&model.tethers(&mode, t, y), i);
+        for (i, suspect) in suspect.into_iter().enumerate() {
+            let g = event_stretch(&ts_b, i);
             let crossed = if mode.slack[i] { g > 0.0 } else { g < 0.0 };
-            if crossed {
-                let t = locate(&mut ig, &mut f, stretch(i), ta, tb);
+            let bracket_end = if crossed {
+                Some(tb)
+            } else if suspect {
+                interior_crossing(&mut ig, &mut f, (model, &mode), &ts_b, i)
+            } else {
+                None
+            };
+            if let Some(end) = bracket_end {
+                let t = locate(&mut ig, &mut f, stretch(i), ta, end);
                 if first.is_none_or(|(t0, _)| t < t0) {
                     first = Some((t, Crossing::Slack(i)));
                 }
@@ -503,17 +658,26 @@ pub fn simulate_from(
         }
 
         let (t_hit, y_hit, ts_hit) = match first {
-            Some((t, _)) => {
+            Some((t, crossing)) => {
                 let y = ig.dense(&mut f, t);
-                (t, y, model.tethers(&mode, t, &y))
+                let mut ts = model.tethers(&mode, t, &y);
+                if let Crossing::Slack(i) = crossing {
+                    // The root is the instant the tension is zero; its last bits are not a
+                    // push.
+                    ts.tension_n[i] = 0.0;
+                    ts.force_per_m[i] = 0.0;
+                }
+                (t, y, ts)
             }
             None => (tb, yb, ts_b),
         };
         run.observe_step(&mut ig, &mut f, t_hit, &y_hit, &ts_hit)?;
 
+        let mut tightened = false;
         let discontinuity = match first {
             Some((t, Crossing::Slack(i))) => {
                 run.toggle_slack(i, t);
+                tightened = !run.mode.slack[i];
                 true
             }
             Some((t, Crossing::Trigger)) => {
@@ -540,12 +704,22 @@ pub fn simulate_from(
                 if tb == sensor.next_update_s() {
                     run.mode.control.measurement = sensor.update();
                 }
-                run.resync_slack(tb, &yb);
+                tightened = run.resync_slack(tb, &yb);
                 true
             }
             None => false,
         };
+        for i in 0..2 {
+            if run.mode.slack[i] != mode.slack[i] {
+                dips.restart_tether(i);
+            }
+        }
         if discontinuity {
+            dips.start_m = None;
+        }
+        if tightened {
+            ig.restart_stiffer(&mut rhs_for(model, run.mode), t_hit, y_hit);
+        } else if discontinuity {
             ig.restart(&mut rhs_for(model, run.mode), t_hit, y_hit);
         }
     }
