@@ -101,7 +101,8 @@ spec:
                   divisor: "1"
           # JOB_COMPLETION_INDEX (0 .. N-1) is set by Kubernetes in an Indexed Job.
           # sh is PID 1: it passes SIGTERM on to tethermc (which stops cleanly on it) and turns
-          # exit 1 (some cases errored: rows of the table, the shard is complete) into success.
+          # exit 1 (some cases errored: rows of the table, the shard is complete) into success;
+          # exit 3 (could not finish: a full volume) fails the pod, and its retry resumes.
           command:
             - /bin/sh
             - -c

@@ -156,6 +156,7 @@ case $rc in
     0) ;;
     1) echo "some cases errored or timed out (rows of the table); the shard is complete"; rc=0 ;;
     2) echo "bad input (campaign file, or a resume that does not match): see the message above" ;;
+    3) echo "could not finish (disk full, directory not writable): finished cases are kept; rerun to resume" ;;
     130) echo "interrupted: finished cases are kept; rerun scripts/slurm-campaign.sh to resume" ;;
 esac
 exit "$rc"
@@ -179,6 +180,7 @@ case $rc in
     0) ;;
     1) echo "merged; some cases errored or timed out (rows of the table)"; rc=0 ;;
     2) echo "shards missing or inconsistent (see above): rerun scripts/slurm-campaign.sh to resume them" ;;
+    3) echo "could not finish writing the merged tables (disk full, directory not writable)" ;;
 esac
 exit "$rc"
 EOF

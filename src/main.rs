@@ -8,27 +8,35 @@ use cli::{Cli, Command};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(code) => code,
-        Err(err) => {
-            eprintln!("error: {err:#}");
-            ExitCode::from(cli::exit_code(&err))
-        }
-    }
-}
-
-/// Parses the arguments and runs the subcommand: exit code 0 on success, 2 for bad input
-/// (arguments, parameter values), 1 when the work itself fails (simulation, files).
-fn run() -> anyhow::Result<ExitCode> {
     let args = match Cli::try_parse() {
         Ok(args) => args,
         Err(err) => {
             // Help and version go to stdout with code 0, usage errors to stderr with code 2.
-            err.print()?;
-            return Ok(ExitCode::from(err.exit_code() as u8));
+            let _ = err.print();
+            return ExitCode::from(err.exit_code() as u8);
         }
     };
-    match args.command {
+    let campaign_job = matches!(args.command, Command::Run(_) | Command::Merge(_));
+    match run(args.command) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            let code = cli::exit_code(&err);
+            // A run or merge that could not finish (a full disk, an unwritable directory) must
+            // not look like one whose cases partly errored (exit 1, a complete result).
+            ExitCode::from(if campaign_job && code == 1 {
+                cli::run::INCOMPLETE_EXIT
+            } else {
+                code
+            })
+        }
+    }
+}
+
+/// Runs the subcommand: exit code 0 on success, 2 for bad input (arguments, parameter values),
+/// 1 when the work itself fails (simulation, files), 3 when `run` or `merge` cannot finish.
+fn run(command: Command) -> anyhow::Result<ExitCode> {
+    match command {
         Command::Sim(a) => cli::sim::run(&a)?,
         Command::Params(a) => cli::params::run(&a)?,
         Command::Query(a) => cli::query::run(&a)?,

@@ -230,6 +230,17 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     }
     let err = tethermc::campaign::replay::replay(tmp.path(), 99, None).unwrap_err();
     assert!(err.to_string().contains("case 99"), "{err}");
+    assert!(err.is_bad_input(), "{err}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args(["replay", &tmp.path().display().to_string(), "--case", "99"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("cases 0 to {}", c.cases - 1)),
+        "{stderr}"
+    );
 
     // A stored value one part in 1e15 off is caught.
     use polars::prelude::*;

@@ -395,8 +395,15 @@ fn a_full_disk_is_an_error_that_loses_nothing_and_resumes() {
         });
     }
     let out = command.output().unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    assert!(text(&out).contains("File too large"), "{}", text(&out));
+    // Not 1 (a complete run whose cases partly errored): the run did not finish.
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    // The cause is said once, not once per layer of context.
+    assert_eq!(
+        text(&out).matches("File too large").count(),
+        1,
+        "{}",
+        text(&out)
+    );
     assert!(
         text(&out).contains("parts"),
         "names the file: {}",
@@ -440,8 +447,13 @@ fn a_read_only_directory_is_a_clear_error() {
         });
     }
     let out = command.output().unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    assert!(text(&out).contains("Permission denied"), "{}", text(&out));
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    assert_eq!(
+        text(&out).matches("Permission denied").count(),
+        1,
+        "{}",
+        text(&out)
+    );
     assert!(
         text(&out).contains(&out_dir.display().to_string()),
         "{}",

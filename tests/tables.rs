@@ -595,6 +595,10 @@ fn query_errors_exit_2_and_say_what() {
 
     let out = tethermc(&["failures", &missing]);
     assert_eq!(out.status.code(), Some(2));
+
+    // Replay of a directory that holds no campaign.
+    let out = tethermc(&["replay", &missing, "--case", "1"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
 }
 
 #[test]

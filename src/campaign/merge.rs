@@ -138,7 +138,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     let campaign_file = dir.join("campaign.toml");
     let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
         dir: dir.to_path_buf(),
-        message: e.to_string(),
+        message: with_causes(&e),
     })?;
     let shards = complete_shards(dir, &c)?;
     let case_files: Vec<PathBuf> = shards
@@ -197,4 +197,16 @@ pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
         "shards_finished": manifests.len(),
         "shards": first.state.shard.count,
     }))
+}
+
+/// An error's message followed by those of its causes, as `anyhow` prints them with `{:#}`.
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
 }

@@ -16,7 +16,7 @@ pub enum ReplayError {
     Table(#[from] TableError),
     #[error(transparent)]
     Run(#[from] RunError),
-    #[error("case {case_id} is not in {dir} (the campaign has cases 0..{cases})")]
+    #[error("case {case_id} is not in {dir} (the campaign has cases 0 to {})", cases - 1)]
     NoSuchCase {
         case_id: u64,
         cases: u64,
@@ -24,6 +24,19 @@ pub enum ReplayError {
     },
     #[error("building the replayed row: {0}")]
     Frame(#[from] polars::error::PolarsError),
+}
+
+impl ReplayError {
+    /// The directory or the case asked for does not hold what replay needs: the command's
+    /// input is wrong, not the work.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            ReplayError::Campaign(_) | ReplayError::NoSuchCase { .. } => true,
+            ReplayError::Table(t) => t.is_bad_input(),
+            ReplayError::Run(r) => r.is_bad_input(),
+            ReplayError::Frame(_) => false,
+        }
+    }
 }
 
 /// One column whose replayed value differs from the stored one.

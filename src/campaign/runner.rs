@@ -53,16 +53,16 @@ pub const MANIFEST_FILE: &str = "manifest.json";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("cannot create output directory {path}: {source}")]
+    #[error("cannot create output directory {path}")]
     OutputDir {
         path: PathBuf,
         source: std::io::Error,
     },
     #[error(transparent)]
     Table(#[from] TableError),
-    #[error("trace {path}: {source}")]
+    #[error("trace {path}")]
     Trace { path: PathBuf, source: TraceError },
-    #[error("writing {path}: {source}")]
+    #[error("writing {path}")]
     Io {
         path: PathBuf,
         source: std::io::Error,

@@ -204,7 +204,7 @@ pub struct Campaign {
 /// `campaigns/x.toml:12:5: dispersions.m1_kg.sd: sd must be >= 0, got -1`.
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
-    #[error("{origin}: cannot read the campaign file: {source}")]
+    #[error("{origin}: cannot read the campaign file")]
     Read {
         origin: String,
         #[source]

@@ -11,6 +11,7 @@ pub mod run;
 pub mod sim;
 mod table;
 
+use tethermc::campaign::replay::ReplayError;
 use tethermc::campaign::runner::RunError;
 use tethermc::campaign::table::TableError;
 use tethermc::physics::params::ParamError;
@@ -71,6 +72,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
             || cause
                 .downcast_ref::<RunError>()
                 .is_some_and(RunError::is_bad_input)
+            || cause
+                .downcast_ref::<ReplayError>()
+                .is_some_and(ReplayError::is_bad_input)
             || matches!(
                 cause.downcast_ref::<SimError>(),
                 Some(SimError::Params(_) | SimError::Options(_))

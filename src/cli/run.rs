@@ -16,6 +16,9 @@ use tethermc::campaign::spec::Campaign;
 
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_EXIT: u8 = 130;
+/// Exit code of a `run` or `merge` that could not finish (I/O: a full disk, an unwritable or
+/// missing directory); the cases finished are kept in their parts.
+pub const INCOMPLETE_EXIT: u8 = 3;
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {

@@ -48,7 +48,7 @@ pub enum ReportError {
     Manifest { path: PathBuf, message: String },
     #[error(transparent)]
     Plot(#[from] PlotError),
-    #[error("writing {}: {source}", path.display())]
+    #[error("writing {}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,

@@ -29,14 +29,14 @@ pub const TENSION_COMPARE_FROM_S: f64 = 100.0;
 
 #[derive(Debug, thiserror::Error)]
 pub enum PaperError {
-    #[error("the nominal {scenario} run: {source}")]
+    #[error("the nominal {scenario} run")]
     Sim {
         scenario: Scenario,
         source: SimError,
     },
     #[error(transparent)]
     Plot(#[from] PlotError),
-    #[error("writing {}: {source}", path.display())]
+    #[error("writing {}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,

@@ -32,7 +32,7 @@ pub const PALETTE: [RGBColor; 3] = [ORANGE, PURPLE, GREEN];
 pub enum PlotError {
     #[error("drawing '{title}': {message}")]
     Draw { title: String, message: String },
-    #[error("encoding the PNG of '{title}': {source}")]
+    #[error("encoding the PNG of '{title}'")]
     Png {
         title: String,
         source: png::EncodingError,
