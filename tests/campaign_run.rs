@@ -193,6 +193,45 @@ fn slack_hunt_finds_slack_and_the_nominal_deployment_has_none() {
 }
 
 #[test]
+fn the_traced_failures_are_the_worst_ones() {
+    use tethermc::campaign::runner::{failures_worst_first, SLACK_TIME_COLUMN};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/slack-hunt.toml");
+    let mut c = Campaign::load(&path).unwrap();
+    c.cases = 40;
+    c.duration_s = 600.0;
+    c.traces.failed_max = 3;
+    c.traces.nominal = false;
+    let tmp = tempfile::tempdir().unwrap();
+    run_in(tmp.path(), &c, 2);
+    let tables = tethermc::campaign::table::open_tables(tmp.path()).unwrap();
+    let worst = failures_worst_first(tables.cases).collect().unwrap();
+    assert!(worst.height() > 3, "slack-hunt fails more than the cap");
+    // All fail by slack alone here, so the order is the slack time, longest first.
+    let slack: Vec<f64> = worst[SLACK_TIME_COLUMN]
+        .f64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    assert!(slack.windows(2).all(|w| w[0] >= w[1]), "{slack:?}");
+    let ids: Vec<u64> = worst["case_id"]
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    let mut traced: Vec<String> = std::fs::read_dir(tmp.path().join("traces"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    traced.sort();
+    let mut expected: Vec<String> = ids[..3]
+        .iter()
+        .map(|id| format!("case-{id:06}.mcap"))
+        .collect();
+    expected.sort();
+    assert_eq!(traced, expected);
+}
+
+#[test]
 fn a_bad_campaign_file_exits_2_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let bad = tmp.path().join("bad.toml");

@@ -142,6 +142,19 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert_eq!(early.status.code(), Some(2), "{}", text(&early));
     assert!(text(&early).contains("1-of-4"), "{}", text(&early));
     assert!(!sharded.join("cases.parquet").exists());
+    // Meanwhile the tools read what is there, and say that it is not all.
+    let partial = tethermc()
+        .args(["query"])
+        .arg(&sharded)
+        .arg("SELECT count(*) AS n FROM cases")
+        .output()
+        .unwrap();
+    assert!(partial.status.success(), "{}", text(&partial));
+    assert!(
+        text(&partial).contains("3 of 4 shards finished"),
+        "{}",
+        text(&partial)
+    );
     let out = spawn(1).wait_with_output().unwrap();
     assert!(out.status.success(), "{}", text(&out));
     // Another split into the same directory is refused before it writes anything.

@@ -863,15 +863,48 @@ impl Counts {
 }
 
 /// A row failed: a flag raised, or a status other than ok.
-fn failed_expr() -> Expr {
+pub fn failed_expr() -> Expr {
     col("status")
         .neq(lit(Status::Ok.name()))
         .or(col("failed").fill_null(lit(false)))
 }
 
+/// Both tethers' slack time, a column that [`failures_worst_first`] adds.
+pub const SLACK_TIME_COLUMN: &str = "slack_time_s";
+
+/// The failed cases of a `cases` table (status not ok, or a flag raised), worst first: the
+/// rows that did not run, then the most flags raised, then the longest slack (both tethers,
+/// in the column [`SLACK_TIME_COLUMN`]), then the largest `residual_accel_rms_g` (nulls
+/// last), then the lowest case id. `tethermc failures` lists them in this order and the
+/// campaign traces the first `failed_max` of them.
+pub fn failures_worst_first(cases: LazyFrame) -> LazyFrame {
+    let flags_raised = Flags::NAMES
+        .iter()
+        .map(|f| col(*f).fill_null(lit(false)).cast(DataType::UInt32))
+        .reduce(|a, b| a + b)
+        .expect("there are flags");
+    let slack_time =
+        col("slack_time_1_s").fill_null(lit(0.0)) + col("slack_time_2_s").fill_null(lit(0.0));
+    cases
+        .filter(failed_expr())
+        .with_column(slack_time.alias(SLACK_TIME_COLUMN))
+        .sort_by_exprs(
+            [
+                col("status").neq(lit(Status::Ok.name())),
+                flags_raised,
+                col(SLACK_TIME_COLUMN),
+                col("residual_accel_rms_g"),
+                col("case_id"),
+            ],
+            SortMultipleOptions::default()
+                .with_order_descending_multi([true, true, true, true, false])
+                .with_nulls_last(true),
+        )
+}
+
 /// The cases worth a trace, read off the finished `cases` table: the first `failed_max`
-/// failed cases in case order, and the `worst` highest by residual micro-g and by settling
-/// time (never settled counts as infinite; ties: lower case id first).
+/// failed cases worst first ([`failures_worst_first`]), and the `worst` highest by residual
+/// micro-g and by settling time (never settled counts as infinite; ties: lower case id first).
 fn chosen_traces(c: &Campaign, cases: &Path) -> Result<Vec<u64>, TableError> {
     let (lf, _) = scan(cases, false)?;
     let polars_at = |source| TableError::Polars {
@@ -890,10 +923,7 @@ fn chosen_traces(c: &Campaign, cases: &Path) -> Result<Vec<u64>, TableError> {
     };
     let settling = col("settling_time_s").fill_null(lit(f64::INFINITY));
     let queries = [
-        lf.clone()
-            .filter(failed_expr())
-            .sort(["case_id"], SortMultipleOptions::default())
-            .limit(c.traces.failed_max as IdxSize),
+        failures_worst_first(lf.clone()).limit(c.traces.failed_max as IdxSize),
         worst(col("residual_accel_rms_g"), c.traces.worst),
         worst(settling, c.traces.worst),
     ];

@@ -56,7 +56,7 @@
 //! [traces]                   # optional; defaults shown
 //! rate_hz = 1.0
 //! nominal = true             # trace the undispersed, noiseless run
-//! failed_max = 20            # trace at most this many failed cases
+//! failed_max = 20            # trace at most this many failed cases, worst first (`failures`)
 //! worst = 3                  # and the worst N by residual accel and the worst N by settling time
 //! series_interval_s = 100    # coarse history of every case in series.parquet (0: none)
 //! ```

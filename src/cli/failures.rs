@@ -1,16 +1,19 @@
 //! `tethermc failures`: the failed cases of a campaign (an error, or any flag raised), worst
 //! first, with their flags, the inputs that stand out and the trace path when one exists.
 //!
-//! Worst first means: error rows first, then the most flags raised, then the largest
-//! `residual_accel_rms_g` (nulls last), then the lowest case id.
+//! Worst first as `campaign::runner::failures_worst_first` orders them (the order in which the
+//! campaign chose the failures it traced): error rows, then the most flags raised, then the
+//! longest slack, then the largest `residual_accel_rms_g`, then the lowest case id.
 
 use super::table;
 use polars::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use tethermc::campaign::runner::find_trace;
+use tethermc::campaign::runner::{
+    failed_expr, failures_worst_first, find_trace, SLACK_TIME_COLUMN,
+};
 use tethermc::campaign::table::open_tables;
-use tethermc::campaign::{Flags, Status};
+use tethermc::campaign::Flags;
 
 /// How many inputs a case shows as standing out.
 const STANDOUT_INPUTS: usize = 3;
@@ -31,7 +34,8 @@ pub struct FailuresArgs {
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum Format {
     Table,
-    /// One JSON array of {case_id, status, error, flags, residual_accel_rms_g, inputs, trace}
+    /// One JSON array of {case_id, status, error, flags, slack_time_s, residual_accel_rms_g,
+    /// inputs, trace}
     Json,
 }
 
@@ -49,21 +53,18 @@ struct Failure {
     error: Option<String>,
     /// The names of the flags raised.
     flags: Vec<&'static str>,
+    slack_s: Option<f64>,
     rank_metric: Option<f64>,
     standouts: Vec<Standout>,
     trace: Option<PathBuf>,
 }
 
 pub fn run(args: &FailuresArgs) -> anyhow::Result<()> {
+    super::warn_if_partial(&args.dir);
     let tables = open_tables(&args.dir)?;
-    let did_not_run = col("status").neq(lit(Status::Ok.name()));
-    let is_failed = did_not_run.clone().or(col("failed").fill_null(lit(false)));
 
     // One pass for the counts and the mean and spread of each input, one for the worst cases.
-    let mut totals = vec![
-        len().alias("cases"),
-        is_failed.clone().sum().alias("failed"),
-    ];
+    let mut totals = vec![len().alias("cases"), failed_expr().sum().alias("failed")];
     for name in &tables.inputs {
         totals.push(col(name).mean().alias(format!("{name}\u{1f}mean")));
         totals.push(col(name).std(1).alias(format!("{name}\u{1f}std")));
@@ -83,21 +84,7 @@ pub fn run(args: &FailuresArgs) -> anyhow::Result<()> {
         })
         .collect::<PolarsResult<_>>()?;
 
-    let flags_raised = Flags::NAMES
-        .iter()
-        .map(|f| col(*f).fill_null(lit(false)).cast(DataType::UInt32))
-        .reduce(|a, b| a + b)
-        .expect("there are flags");
-    let worst = tables
-        .cases
-        .clone()
-        .filter(is_failed)
-        .sort_by_exprs(
-            [did_not_run, flags_raised, col(RANK_METRIC), col("case_id")],
-            SortMultipleOptions::default()
-                .with_order_descending_multi([true, true, true, false])
-                .with_nulls_last(true),
-        )
+    let worst = failures_worst_first(tables.cases.clone())
         .limit(args.limit)
         .collect()?;
 
@@ -110,7 +97,7 @@ pub fn run(args: &FailuresArgs) -> anyhow::Result<()> {
         Format::Table => {
             println!(
                 "{failed} of {cases} cases failed; the worst {} (errors, then most flags, then \
-                 largest {RANK_METRIC}):",
+                 longest slack, then largest {RANK_METRIC}):",
                 failures.len()
             );
             print!("{}", to_table(&failures));
@@ -142,6 +129,7 @@ fn failures(
     let status = strings("status")?;
     let error = strings("error")?;
     let rank_metric = floats(RANK_METRIC)?;
+    let slack = floats(SLACK_TIME_COLUMN)?;
     let flags: Vec<Vec<Option<bool>>> = Flags::NAMES
         .iter()
         .map(|f| Ok(worst.column(f)?.bool()?.iter().collect()))
@@ -178,6 +166,7 @@ fn failures(
                     .filter(|(_, raised)| raised[i] == Some(true))
                     .map(|(name, _)| *name)
                     .collect(),
+                slack_s: slack[i],
                 rank_metric: rank_metric[i],
                 standouts,
                 trace: find_trace(dir, case_ids[i]),
@@ -204,6 +193,7 @@ fn to_table(failures: &[Failure]) -> String {
         "case",
         "status",
         "flags / error",
+        SLACK_TIME_COLUMN,
         RANK_METRIC,
         "inputs that stand out",
         "trace",
@@ -229,6 +219,7 @@ fn to_table(failures: &[Failure]) -> String {
             f.case_id.to_string(),
             f.status.clone(),
             what,
+            f.slack_s.map_or("-".into(), short),
             f.rank_metric.map_or("-".into(), short),
             standouts.join("  "),
             f.trace
@@ -236,7 +227,7 @@ fn to_table(failures: &[Failure]) -> String {
                 .map_or("-".into(), |p| p.display().to_string()),
         ]);
     }
-    table::aligned(&rows, &[true, false, false, true, false, false])
+    table::aligned(&rows, &[true, false, false, true, true, false, false])
 }
 
 fn to_json(failures: &[Failure]) -> serde_json::Value {
@@ -248,6 +239,7 @@ fn to_json(failures: &[Failure]) -> serde_json::Value {
                 "status": f.status,
                 "error": f.error,
                 "flags": f.flags,
+                SLACK_TIME_COLUMN: f.slack_s,
                 RANK_METRIC: f.rank_metric,
                 "inputs": f.standouts.iter().map(|s| json!({
                     "name": s.name, "value": s.value, "z": s.z,

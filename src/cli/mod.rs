@@ -62,6 +62,23 @@ pub enum UsageError {
     Option(String),
 }
 
+/// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
+/// finished: its tables then hold only the finished shards' cases.
+pub fn warn_if_partial(dir: &std::path::Path) {
+    let Some(m) = tethermc::campaign::merge::manifest_json(dir) else {
+        return;
+    };
+    if let (Some(done), Some(count)) = (m["shards_finished"].as_u64(), m["shards"].as_u64()) {
+        if done < count {
+            eprintln!(
+                "warning: {} is a sharded run with {done} of {count} shards finished: the \
+                 tables hold only their cases",
+                dir.display()
+            );
+        }
+    }
+}
+
 /// 2 when the error is in what the user asked for, 1 when doing it failed.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     let bad_input = err.chain().any(|cause| {

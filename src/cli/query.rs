@@ -31,6 +31,7 @@ enum Format {
 }
 
 pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
+    super::warn_if_partial(&args.dir);
     let mut df = table::query(&args.dir, &args.sql)?;
     if let Some(out) = &args.out {
         let metadata = [

@@ -10,6 +10,7 @@ pub struct ReportArgs {
 }
 
 pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
+    super::warn_if_partial(&args.dir);
     let path = write_report(&args.dir)?;
     println!("{}", path.display());
     Ok(())

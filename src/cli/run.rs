@@ -98,6 +98,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         cancel: stop_on_signals()?,
         ..RunSettings::new(&out_dir)
     };
+    // A resume of a run that has finished has nothing to do: it reports the run as it was.
+    let finished_before = args.resume
+        && settings
+            .run_dir()
+            .join(tethermc::campaign::runner::MANIFEST_FILE)
+            .is_file();
     let what = match args.shard {
         Some(s) => format!("shard {s} of campaign {}", campaign.name),
         None => format!("campaign {}", campaign.name),
@@ -110,6 +116,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e).with_context(|| format!("{what} into {}", out_dir.display())),
     };
+    if finished_before && !args.quiet {
+        println!(
+            "{what}: already complete in {} (nothing to resume); as it finished:",
+            settings.run_dir().display()
+        );
+    }
     if !args.quiet {
         println!(
             "{what}: {} {} cases in {:.2} s on {} threads ({:.0} cases/s){}",
