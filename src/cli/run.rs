@@ -27,7 +27,7 @@ pub struct RunArgs {
     /// Output directory [default: reports/<campaign name>/]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Worker threads [default: one per core]
+    /// Worker threads (0: one per core) [default: one per core]
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
     /// Run only shard I of N (0 <= I < N), into DIR/shards/I-of-N/; `tethermc merge DIR` joins them
