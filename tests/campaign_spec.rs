@@ -144,6 +144,39 @@ fn the_hash_ignores_formatting_and_defaults_but_not_content() {
 }
 
 #[test]
+fn changes_since_names_every_changed_setting_and_nothing_else() {
+    let before = parse(&format!(
+        "{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", mean = 1.0, sd = 0.01, relative = true }}\n"
+    ));
+    assert!(before.changes_since(&before.to_toml()).is_empty());
+    let after = parse(&format!(
+        "name = \"t\"\nscenario = \"deployment\"\ncases = 20\nseed = 1\n[integrator]\nrtol = 1e-10\n\
+         [dispersions]\nm1_kg = {{ dist = \"normal\", mean = 1.0, sd = 0.02, relative = true }}\n\
+         m3_kg = {{ dist = \"uniform\", low = 0.99, high = 1.01, relative = true }}\n"
+    ));
+    let changes = after.changes_since(&before.to_toml());
+    assert_eq!(changes.len(), 4, "{changes:#?}");
+    assert!(
+        changes.contains(&"cases: 10 -> 20".to_string()),
+        "{changes:#?}"
+    );
+    assert!(
+        changes.contains(&"integrator.rtol: 1e-9 -> 1e-10".to_string()),
+        "{changes:#?}"
+    );
+    let m1 = changes
+        .iter()
+        .find(|c| c.starts_with("dispersions.m1_kg: "))
+        .unwrap();
+    assert!(m1.contains("sd = 0.01") && m1.contains("sd = 0.02"), "{m1}");
+    let m3 = changes
+        .iter()
+        .find(|c| c.starts_with("dispersions.m3_kg: "))
+        .unwrap();
+    assert!(m3.contains("(absent) -> {"), "{m3}");
+}
+
+#[test]
 fn defaults_fill_a_minimal_file() {
     let c = parse(BASE);
     assert_eq!(c.name, "t");

@@ -332,7 +332,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     let refused = run(&other, &killed, &["--resume"]);
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
     assert!(
-        text(&refused).contains("another campaign"),
+        text(&refused).contains("another campaign") && text(&refused).contains("seed: 5 -> 6"),
         "{}",
         text(&refused)
     );

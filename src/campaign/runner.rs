@@ -482,7 +482,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         };
         let old: RunState = read_json(&state_path).map_err(cannot)?;
         if let Some(reason) = old.mismatch(&state) {
-            return Err(cannot(reason));
+            return Err(cannot(with_changes(reason, &old, &state, c, &dir)));
         }
         if !settings.resume {
             let parts = scan_parts(&parts_dir, series)?;
@@ -494,7 +494,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         }
     } else {
         if settings.resume {
-            if let Some(report) = finished_run(&dir, &state)? {
+            if let Some(report) = finished_run(c, &dir, &state)? {
                 return Ok(report);
             }
         }
@@ -642,12 +642,16 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
         if there.as_deref().ok() == Some(c.hash().as_str()) {
             return Ok(());
         }
+        let changes = std::fs::read_to_string(&path)
+            .map(|text| c.changes_since(&text))
+            .unwrap_or_default();
         return Err(RunError::Shards {
             dir: top.to_path_buf(),
             message: format!(
                 "{} holds another campaign; the shards of one directory run one campaign \
-                 (choose another --out)",
-                path.display()
+                 (choose another --out){}",
+                path.display(),
+                listed_changes(&changes)
             ),
         });
     }
@@ -662,7 +666,7 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
 }
 
 /// The report of a finished run of the same campaign in `dir`, if there is one.
-fn finished_run(dir: &Path, state: &RunState) -> Result<Option<RunReport>, RunError> {
+fn finished_run(c: &Campaign, dir: &Path, state: &RunState) -> Result<Option<RunReport>, RunError> {
     let path = dir.join(MANIFEST_FILE);
     if !path.is_file() {
         return Ok(None);
@@ -673,9 +677,44 @@ fn finished_run(dir: &Path, state: &RunState) -> Result<Option<RunReport>, RunEr
     };
     let manifest: Manifest = read_json(&path).map_err(cannot)?;
     match manifest.state.mismatch(state) {
-        Some(reason) => Err(cannot(format!("its finished run does not match: {reason}"))),
+        Some(reason) => {
+            let reason = with_changes(reason, &manifest.state, state, c, dir);
+            Err(cannot(format!("its finished run does not match: {reason}")))
+        }
         None => Ok(Some(manifest.report)),
     }
+}
+
+/// `reason` (why the run in `dir` cannot be continued), followed by the settings that changed
+/// when the campaigns differ and the earlier run's resolved `campaign.toml` is there to compare.
+fn with_changes(
+    reason: String,
+    old: &RunState,
+    now: &RunState,
+    c: &Campaign,
+    dir: &Path,
+) -> String {
+    if old.campaign_hash == now.campaign_hash {
+        return reason;
+    }
+    let Ok(text) = std::fs::read_to_string(dir.join("campaign.toml")) else {
+        return reason;
+    };
+    format!("{reason}{}", listed_changes(&c.changes_since(&text)))
+}
+
+/// "; what changed: a; b; ..." for [`Campaign::changes_since`], the first few of them; empty
+/// when there are none.
+fn listed_changes(changes: &[String]) -> String {
+    const SHOWN: usize = 8;
+    if changes.is_empty() {
+        return String::new();
+    }
+    let mut list = changes[..changes.len().min(SHOWN)].join("; ");
+    if changes.len() > SHOWN {
+        list += &format!("; and {} more", changes.len() - SHOWN);
+    }
+    format!("; what changed: {list}")
 }
 
 /// Clears the outputs of an earlier run in `dir` and records which run the new parts belong to.

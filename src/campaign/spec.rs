@@ -373,6 +373,34 @@ impl Campaign {
         }
         format!("{h:016x}")
     }
+
+    /// The settings in which `self` differs from the resolved campaign `old` (the text
+    /// [`Campaign::to_toml`] wrote for an earlier run), one `key: old -> new` each, keys dotted
+    /// by table (`integrator.rtol`, `dispersions.m1_kg`) and values as that text writes them.
+    pub fn changes_since(&self, old: &str) -> Vec<String> {
+        // `to_toml` writes one `key = value` per line under `[table]` headers.
+        fn settings(text: &str) -> BTreeMap<String, String> {
+            let mut table = String::new();
+            let mut out = BTreeMap::new();
+            for line in text.lines().map(str::trim) {
+                if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                    table = format!("{name}.");
+                } else if let Some((key, value)) = line.split_once(" = ") {
+                    if !key.starts_with('#') {
+                        out.insert(format!("{table}{key}"), value.to_string());
+                    }
+                }
+            }
+            out
+        }
+        let (before, now) = (settings(old), settings(&self.to_toml()));
+        let keys: std::collections::BTreeSet<&String> = before.keys().chain(now.keys()).collect();
+        let shown = |v: Option<&String>| v.map_or("(absent)", |v| v.as_str()).to_string();
+        keys.into_iter()
+            .filter(|k| before.get(*k) != now.get(*k))
+            .map(|k| format!("{k}: {} -> {}", shown(before.get(k)), shown(now.get(k))))
+            .collect()
+    }
 }
 
 /// Shortest text that reads back to the same f64, in a form TOML accepts (`1e-9`, `20000.0`,
