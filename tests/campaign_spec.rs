@@ -149,11 +149,11 @@ fn changes_since_names_every_changed_setting_and_nothing_else() {
         "{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", mean = 1.0, sd = 0.01, relative = true }}\n"
     ));
     assert!(before.changes_since(&before.to_toml()).is_empty());
-    let after = parse(&format!(
+    let after = parse(
         "name = \"t\"\nscenario = \"deployment\"\ncases = 20\nseed = 1\n[integrator]\nrtol = 1e-10\n\
-         [dispersions]\nm1_kg = {{ dist = \"normal\", mean = 1.0, sd = 0.02, relative = true }}\n\
-         m3_kg = {{ dist = \"uniform\", low = 0.99, high = 1.01, relative = true }}\n"
-    ));
+         [dispersions]\nm1_kg = { dist = \"normal\", mean = 1.0, sd = 0.02, relative = true }\n\
+         m3_kg = { dist = \"uniform\", low = 0.99, high = 1.01, relative = true }\n",
+    );
     let changes = after.changes_since(&before.to_toml());
     assert_eq!(changes.len(), 4, "{changes:#?}");
     assert!(
