@@ -309,6 +309,20 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     for name in ["manifest.json", "cases.parquet", "summary.parquet"] {
         assert!(!killed.join(name).exists(), "{name} after a kill");
     }
+    // The tables of an unfinished run are not there yet: query says so, and how far it got.
+    let query = tethermc()
+        .arg("query")
+        .arg(&killed)
+        .arg("SELECT count(*) FROM cases")
+        .output()
+        .unwrap();
+    assert_eq!(query.status.code(), Some(2), "{}", text(&query));
+    assert!(
+        text(&query).contains(&format!("unfinished run ({kept} of 1600 cases done"))
+            && text(&query).contains("--resume"),
+        "{}",
+        text(&query)
+    );
     // Without --resume the interrupted run is not overwritten.
     let refused = run(&file, &killed, &[]);
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));

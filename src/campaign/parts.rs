@@ -102,6 +102,22 @@ fn parse_part_name(name: &str, kind: &str) -> Option<(u64, u64)> {
     (part_name(kind, part.0, part.1) == name).then_some(part)
 }
 
+/// How far the unfinished run of `dir` got, read without touching anything (a run may still
+/// be writing): `(cases done, cases in the run)`, or `None` if `dir` holds no unfinished run.
+pub fn unfinished_progress(dir: &Path) -> Option<(u64, u64)> {
+    let parts_dir = dir.join(PARTS_DIR);
+    let text = std::fs::read_to_string(parts_dir.join(STATE_FILE)).ok()?;
+    let state: RunState = serde_json::from_str(&text).ok()?;
+    let done = std::fs::read_dir(&parts_dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| parse_part_name(&e.file_name().to_string_lossy(), "cases"))
+        .map(|(_, rows)| rows)
+        .sum();
+    let range = state.shard.cases(state.campaign_cases);
+    Some((done, range.end - range.start))
+}
+
 fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {
     move |source| TableError::Io {
         path: path.to_path_buf(),

@@ -87,6 +87,14 @@ pub enum TableError {
     #[error("{}: {message}", path.display())]
     Corrupt { path: PathBuf, message: String },
     #[error(
+        "{} holds an unfinished run ({done} of {total} cases done, in its parts/); its tables \
+         are written when it finishes: continue it with `tethermc run CAMPAIGN.toml --out {} \
+         --resume`",
+        dir.display(),
+        dir.display()
+    )]
+    Unfinished { dir: PathBuf, done: u64, total: u64 },
+    #[error(
         "SQL query `{sql}`{}",
         summary_missing.as_ref().map_or(String::new(), |p| format!(
             " ({} does not exist, so there is no table `summary`)",
@@ -104,7 +112,10 @@ impl TableError {
     /// The error is in what the user asked for (a missing directory or table, a bad query),
     /// not in carrying it out.
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, TableError::NotFound { .. } | TableError::Query { .. })
+        matches!(
+            self,
+            TableError::NotFound { .. } | TableError::Unfinished { .. } | TableError::Query { .. }
+        )
     }
 }
 
@@ -579,6 +590,12 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         scan(&single, false)?
     } else if sharded {
         scan(&dir.join(SHARD_CASES_GLOB), true)?
+    } else if let Some((done, total)) = super::parts::unfinished_progress(dir) {
+        return Err(TableError::Unfinished {
+            dir: dir.to_path_buf(),
+            done,
+            total,
+        });
     } else {
         return Err(TableError::NotFound {
             path: single,
