@@ -151,7 +151,7 @@ fn cases_read_back_unchanged_with_types_nulls_and_provenance() {
     assert_eq!(names, expected_columns());
     for c in df.columns() {
         let want = match c.name().as_str() {
-            "case_id" => DataType::UInt64,
+            n if n == "case_id" || Metrics::COUNTS.contains(&n) => DataType::UInt64,
             "status" | "error" => DataType::String,
             n if Flags::NAMES.contains(&n) || n == "failed" => DataType::Boolean,
             _ => DataType::Float64,
@@ -166,8 +166,13 @@ fn cases_read_back_unchanged_with_types_nulls_and_provenance() {
     assert_eq!(f64_at("residual_accel_rms_g", 1), Some(5e-8));
     assert_eq!(f64_at("m1_kg", 3), Some(90500.0));
     for m in Metrics::NAMES {
-        assert_eq!(f64_at(m, 3), None, "{m}");
+        assert_eq!(df.column(m).unwrap().get(3).unwrap(), AnyValue::Null, "{m}");
     }
+    let u64_at = |col: &str, i: usize| df.column(col).unwrap().u64().unwrap().get(i);
+    assert_eq!(
+        (u64_at("slack_events_1", 0), u64_at("rhs_evals", 0)),
+        (Some(1), Some(1000))
+    );
     assert_eq!(
         (bool_at("flag_microg", 3), bool_at("failed", 3)),
         (None, None)
@@ -490,7 +495,7 @@ fn python_reader_agrees_on_both_tables() {
     assert_eq!(names, expected_columns());
     for (name, arrow_type) in &columns {
         let want = match name.as_str() {
-            "case_id" => "uint64",
+            n if n == "case_id" || Metrics::COUNTS.contains(&n) => "uint64",
             "status" | "error" => "string_view",
             n if Flags::NAMES.contains(&n) || n == "failed" => "bool",
             _ => "double",

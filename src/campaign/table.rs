@@ -160,10 +160,14 @@ pub fn case_frame(rows: &[CaseRow], input_names: &[String]) -> PolarsResult<Data
         columns.push(float_column(name, rows.iter().map(|r| Some(r.inputs[i]))));
     }
     for (j, name) in Metrics::NAMES.iter().enumerate() {
-        columns.push(float_column(
-            name,
-            metrics.iter().map(|m| m.and_then(|m| m[j])),
-        ));
+        let values = metrics.iter().map(|m| m.and_then(|m| m[j]));
+        columns.push(if Metrics::COUNTS.contains(name) {
+            // Counts below 2^53, exact in the f64 of `Metrics::values`.
+            let counts: Vec<Option<u64>> = values.map(|v| v.map(|v| v as u64)).collect();
+            Column::new((*name).into(), counts)
+        } else {
+            float_column(name, values)
+        });
     }
     for (j, name) in Flags::NAMES.iter().enumerate() {
         let values: Vec<Option<bool>> = flags.iter().map(|f| f.map(|f| f[j])).collect();

@@ -66,6 +66,15 @@ impl Metrics {
         "rejected_steps",
     ];
 
+    /// The metrics that count (events, evaluations, steps): whole numbers, integer columns.
+    pub const COUNTS: [&'static str; 5] = [
+        "slack_events_1",
+        "slack_events_2",
+        "rhs_evals",
+        "steps",
+        "rejected_steps",
+    ];
+
     /// The values in the order of [`Metrics::NAMES`], nulls as `None`.
     pub fn values(&self) -> [Option<f64>; 22] {
         [
