@@ -349,7 +349,7 @@ fn df_to_temp(
     metadata: &[(String, String)],
 ) -> Result<PathBuf, TableError> {
     let tmp = temp_path(path);
-    write_parquet(df, &tmp, metadata).inspect_err(|_| {
+    write_parquet(df, &tmp, metadata, false).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })?;
     Ok(tmp)

@@ -217,13 +217,22 @@ fn parquet_writer(
 }
 
 /// Writes `df` to a new Parquet file (LZ4: a third of zstd's cost on the float columns, which
-/// hardly compress) with `metadata` as its key-value metadata.
+/// hardly compress) with `metadata` as its key-value metadata, and column statistics (min, max,
+/// null count) when `statistics`. The part files go without: only the join into the final
+/// tables reads them, whole, and their min/max scan was the writer thread's largest cost.
 pub fn write_parquet(
     df: &mut DataFrame,
     path: &Path,
     metadata: &[(String, String)],
+    statistics: bool,
 ) -> Result<(), TableError> {
+    let stats = if statistics {
+        StatisticsOptions::default()
+    } else {
+        StatisticsOptions::empty()
+    };
     parquet_writer(path, metadata)?
+        .with_statistics(stats)
         .finish(df)
         .map_err(polars_at(path))?;
     Ok(())
@@ -316,6 +325,10 @@ pub struct SeriesColumns {
 impl SeriesColumns {
     /// Appends the history of one case.
     pub fn push(&mut self, case_id: u64, history: &[Sample]) {
+        self.t_s.reserve(history.len());
+        for column in &mut self.values {
+            column.reserve(history.len());
+        }
         self.case_id
             .extend(std::iter::repeat_n(case_id, history.len()));
         for s in history {
@@ -522,7 +535,7 @@ pub fn write_summary(
 ) -> Result<DataFrame, TableError> {
     let (lf, schema) = scan(cases, false)?;
     let mut df = summarize(lf, &input_names(&schema)).map_err(polars_at(cases))?;
-    write_parquet(&mut df, summary, metadata)?;
+    write_parquet(&mut df, summary, metadata, true)?;
     Ok(df)
 }
 
