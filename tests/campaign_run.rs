@@ -290,7 +290,13 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
         .with_column(col("tension_max_1_n") * lit(1.0 + 1e-15))
         .collect()
         .unwrap();
-    tethermc::campaign::table::write_parquet(&mut df, &cases, &[], true).unwrap();
+    tethermc::campaign::table::write_parquet(
+        &mut df,
+        &cases,
+        &[],
+        tethermc::campaign::table::FileRole::Table,
+    )
+    .unwrap();
     let r = tethermc::campaign::replay::replay(tmp.path(), 5, None).unwrap();
     let columns: Vec<&str> = r.differences.iter().map(|d| d.column.as_str()).collect();
     assert_eq!(columns, ["tension_max_1_n"]);

@@ -11,7 +11,7 @@
 
 use super::shard::Shard;
 use super::spec::Campaign;
-use super::table::{case_frame, write_parquet, FrameWriter, SeriesColumns, TableError};
+use super::table::{case_frame, write_parquet, FileRole, FrameWriter, SeriesColumns, TableError};
 use super::CaseRow;
 use crate::physics::recorder::Sample;
 use polars::prelude::*;
@@ -349,7 +349,7 @@ fn df_to_temp(
     metadata: &[(String, String)],
 ) -> Result<PathBuf, TableError> {
     let tmp = temp_path(path);
-    write_parquet(df, &tmp, metadata, false).inspect_err(|_| {
+    write_parquet(df, &tmp, metadata, FileRole::Part).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })?;
     Ok(tmp)

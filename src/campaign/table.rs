@@ -216,25 +216,32 @@ fn parquet_writer(
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata.to_vec()))))
 }
 
-/// Writes `df` to a new Parquet file (LZ4: a third of zstd's cost on the float columns, which
-/// hardly compress) with `metadata` as its key-value metadata, and column statistics (min, max,
-/// null count) when `statistics`. The part files go without: only the join into the final
-/// tables reads them, whole, and their min/max scan was the writer thread's largest cost.
+/// What a Parquet file is for, which decides how it is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileRole {
+    /// A table users read: LZ4 (a third of zstd's cost on the float columns, which hardly
+    /// compress) and column statistics (min, max, null count) for readers that skip row groups.
+    Table,
+    /// A part file, which only the join into the final tables reads, whole: neither
+    /// compression nor statistics (their min/max scan was the writer thread's largest cost).
+    Part,
+}
+
+/// Writes `df` to a new Parquet file with `metadata` as its key-value metadata, as `role` asks.
 pub fn write_parquet(
     df: &mut DataFrame,
     path: &Path,
     metadata: &[(String, String)],
-    statistics: bool,
+    role: FileRole,
 ) -> Result<(), TableError> {
-    let stats = if statistics {
-        StatisticsOptions::default()
-    } else {
-        StatisticsOptions::empty()
+    let writer = parquet_writer(path, metadata)?;
+    let writer = match role {
+        FileRole::Table => writer,
+        FileRole::Part => writer
+            .with_compression(ParquetCompression::Uncompressed)
+            .with_statistics(StatisticsOptions::empty()),
     };
-    parquet_writer(path, metadata)?
-        .with_statistics(stats)
-        .finish(df)
-        .map_err(polars_at(path))?;
+    writer.finish(df).map_err(polars_at(path))?;
     Ok(())
 }
 
@@ -535,7 +542,7 @@ pub fn write_summary(
 ) -> Result<DataFrame, TableError> {
     let (lf, schema) = scan(cases, false)?;
     let mut df = summarize(lf, &input_names(&schema)).map_err(polars_at(cases))?;
-    write_parquet(&mut df, summary, metadata, true)?;
+    write_parquet(&mut df, summary, metadata, FileRole::Table)?;
     Ok(df)
 }
 

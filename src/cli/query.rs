@@ -40,7 +40,7 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
             ("query", &args.sql),
         ]
         .map(|(k, v)| (k.to_string(), v.to_string()));
-        table::write_parquet(&mut df, out, &metadata, true)?;
+        table::write_parquet(&mut df, out, &metadata, table::FileRole::Table)?;
         eprintln!("{} rows written to {}", df.height(), out.display());
         return Ok(());
     }
