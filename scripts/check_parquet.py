@@ -2,11 +2,11 @@
 """Independent check of a tethermc campaign's tables with pyarrow.
 
 Reads DIR/cases.parquet and DIR/summary.parquet and checks that case ids are unique and
-increasing, that error rows have no flags, that `failed` is the OR of the flags, and that every
-figure of the summary (counts, mean, std, min, quantiles, max, flag failures, probabilities,
-status counts) agrees with what pyarrow computes from the cases. Prints, for each table, its
-rows, row groups, columns (name and Arrow type) and metadata keys as one JSON object; exits 1
-on any problem, listing them on stderr.
+increasing, that `status` can be compared and sorted, that error rows have no flags, that
+`failed` is the OR of the flags, and that every figure of the summary (counts, mean, std,
+min, quantiles, max, flag failures, probabilities, status counts) agrees with what pyarrow
+computes from the cases. Prints, for each table, its rows, row groups, columns (name and Arrow
+type) and metadata keys as one JSON object; exits 1 on any problem, listing them on stderr.
 
 Usage: check_parquet.py DIR
 """
@@ -64,6 +64,16 @@ def check_cases(cases, flags):
     if any(b <= a for a, b in zip(ids, ids[1:])):
         problems.append("case_id not strictly increasing")
     status = cases.column("status").to_pylist()
+    # What a pyarrow user does first: select and order rows by a string column.
+    try:
+        errors = pc.sum(pc.equal(cases.column("status"), "error")).as_py() or 0
+        ordered = cases.sort_by([("status", "ascending"), ("case_id", "ascending")])
+        if errors != status.count("error"):
+            problems.append(f"pc.equal finds {errors} error rows, not {status.count('error')}")
+        if ordered.column("status").to_pylist() != sorted(status):
+            problems.append("sort_by status does not order the rows")
+    except Exception as e:  # no kernel for the column's Arrow type
+        problems.append(f"status cannot be compared or sorted: {type(e).__name__}: {e}")
     failed = cases.column("failed").to_pylist()
     flag_values = [cases.column(f).to_pylist() for f in flags]
     for i, s in enumerate(status):

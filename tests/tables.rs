@@ -496,7 +496,7 @@ fn python_reader_agrees_on_both_tables() {
     for (name, arrow_type) in &columns {
         let want = match name.as_str() {
             n if n == "case_id" || Metrics::COUNTS.contains(&n) => "uint64",
-            "status" | "error" => "string_view",
+            "status" | "error" => "large_string",
             n if Flags::NAMES.contains(&n) || n == "failed" => "bool",
             _ => "double",
         };

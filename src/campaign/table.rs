@@ -208,12 +208,25 @@ pub fn input_names(cases: &Schema) -> Vec<String> {
 
 fn parquet_writer(
     path: &Path,
+    schema: &Schema,
     metadata: &[(String, String)],
 ) -> Result<ParquetWriter<BufWriter<File>>, TableError> {
     let file = File::create(path).map_err(io_at(path))?;
+    let mut key_values = vec![arrow_schema_hint(schema)];
+    key_values.extend_from_slice(metadata);
     Ok(ParquetWriter::new(BufWriter::new(file))
         .with_compression(ParquetCompression::Lz4Raw)
-        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata.to_vec()))))
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(key_values))))
+}
+
+/// The `ARROW:schema` entry of a file of `schema`, with strings as Arrow's `large_string`.
+/// Left to itself the polars writer declares its own `string_view`, which pyarrow reads but
+/// cannot compare or sort (`pc.equal(t["status"], "ok")` has no kernel for it). The hint only
+/// says which Arrow type readers build from the Parquet strings, which are the same either way.
+fn arrow_schema_hint(schema: &Schema) -> (String, String) {
+    let key =
+        polars_parquet::write::schema_to_metadata_key(&schema.to_arrow(CompatLevel::oldest()));
+    (key.key, key.value.unwrap_or_default())
 }
 
 /// What a Parquet file is for, which decides how it is written.
@@ -234,7 +247,7 @@ pub fn write_parquet(
     metadata: &[(String, String)],
     role: FileRole,
 ) -> Result<(), TableError> {
-    let writer = parquet_writer(path, metadata)?;
+    let writer = parquet_writer(path, df.schema(), metadata)?;
     let writer = match role {
         FileRole::Table => writer,
         FileRole::Part => writer
@@ -259,7 +272,7 @@ impl FrameWriter {
         schema: &Schema,
         metadata: &[(String, String)],
     ) -> Result<Self, TableError> {
-        let writer = parquet_writer(path, metadata)?
+        let writer = parquet_writer(path, schema, metadata)?
             .batched(schema)
             .map_err(polars_at(path))?;
         Ok(FrameWriter {
