@@ -452,6 +452,47 @@ fn a_full_disk_is_an_error_that_loses_nothing_and_resumes() {
 }
 
 #[test]
+fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "small.toml", SMALL);
+    let out_dir = tmp.path().join("cut");
+    std::fs::create_dir(&out_dir).unwrap();
+    // A file where the traces go: the run fails after writing its tables, where a kill or a
+    // full disk while it writes the traces would leave it.
+    std::fs::write(out_dir.join("traces"), "").unwrap();
+    let out = run(&file, &out_dir, &[]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    assert!(out_dir.join("cases.parquet").is_file(), "{}", text(&out));
+    assert!(!out_dir.join("manifest.json").exists());
+    let dir = out_dir.display().to_string();
+    for args in [
+        vec!["query", &dir, "SELECT count(*) AS n FROM cases"],
+        vec!["failures", &dir],
+        vec!["report", &dir],
+    ] {
+        let out = tethermc().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out));
+        assert!(
+            text(&out).contains("unfinished run (40 of 40 cases done")
+                && text(&out).contains("--resume"),
+            "{args:?}: {}",
+            text(&out)
+        );
+    }
+
+    std::fs::remove_file(out_dir.join("traces")).unwrap();
+    run_ok(&file, &out_dir, &["--resume"]);
+    let reference = tmp.path().join("reference");
+    run_ok(&file, &reference, &[]);
+    assert_same_tables(&reference, &out_dir);
+    let out = tethermc()
+        .args(["query", &dir, "SELECT count(*) AS n FROM cases"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+}
+
+#[test]
 fn a_read_only_directory_is_a_clear_error() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write(tmp.path(), "small.toml", SMALL);

@@ -24,6 +24,8 @@ use std::time::{Duration, Instant};
 pub const PARTS_DIR: &str = "parts";
 /// The run state inside the part directory.
 pub const STATE_FILE: &str = "run.json";
+/// The manifest of a finished run directory: written last, so its presence means complete.
+pub const MANIFEST_FILE: &str = "manifest.json";
 /// Rows read at a time when parts are joined: bounds the memory of [`concat`].
 pub const CONCAT_SLICE_ROWS: usize = 16_384;
 
@@ -104,7 +106,12 @@ fn parse_part_name(name: &str, kind: &str) -> Option<(u64, u64)> {
 
 /// How far the unfinished run of `dir` got, read without touching anything (a run may still
 /// be writing): `(cases done, cases in the run)`, or `None` if `dir` holds no unfinished run.
+/// A run is unfinished from its first part until its manifest is written: after its tables
+/// (while it writes the traces) too, so a run killed then is not taken for a finished one.
 pub fn unfinished_progress(dir: &Path) -> Option<(u64, u64)> {
+    if dir.join(MANIFEST_FILE).is_file() {
+        return None;
+    }
     let parts_dir = dir.join(PARTS_DIR);
     let text = std::fs::read_to_string(parts_dir.join(STATE_FILE)).ok()?;
     let state: RunState = serde_json::from_str(&text).ok()?;

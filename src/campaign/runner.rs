@@ -8,6 +8,7 @@
 //! on the machine by nature.)
 
 use super::flags::evaluate;
+pub use super::parts::MANIFEST_FILE;
 use super::parts::{
     concat, keep_series_parts, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR,
     STATE_FILE,
@@ -48,8 +49,6 @@ pub const CHUNK_CASES: u64 = 512;
 pub const PART_MAX_CASES: usize = CHUNK_CASES as usize;
 /// ... or this many seconds, whichever comes first.
 pub const PART_MAX_S: f64 = 10.0;
-/// The manifest of a finished run directory: written last, so its presence means complete.
-pub const MANIFEST_FILE: &str = "manifest.json";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {

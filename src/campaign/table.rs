@@ -621,18 +621,21 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             what: "campaign directory",
         });
     }
+    // Before the shards: a run of the whole campaign that has not finished, even one that got
+    // as far as its tables.
+    if let Some((done, total)) = super::parts::unfinished_progress(dir) {
+        return Err(TableError::Unfinished {
+            dir: dir.to_path_buf(),
+            done,
+            total,
+        });
+    }
     let single = dir.join(CASES_FILE);
     let sharded = shard_files(dir, CASES_FILE);
     let (cases, schema) = if single.is_file() {
         scan(&single, false)?
     } else if sharded {
         scan(&dir.join(SHARD_CASES_GLOB), true)?
-    } else if let Some((done, total)) = super::parts::unfinished_progress(dir) {
-        return Err(TableError::Unfinished {
-            dir: dir.to_path_buf(),
-            done,
-            total,
-        });
     } else {
         return Err(TableError::NotFound {
             path: single,

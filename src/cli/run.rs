@@ -116,6 +116,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e).with_context(|| format!("{what} into {}", out_dir.display())),
     };
+    if settings.cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        // The signal came after the last case: the tables and traces were finished instead.
+        eprintln!(
+            "interrupt received while the results were being written; the run is complete"
+        );
+    }
     if finished_before && !args.quiet {
         println!(
             "{what}: already complete in {} (nothing to resume); as it finished:",
