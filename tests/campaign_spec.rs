@@ -472,6 +472,48 @@ fn truncation_excluding_everything() {
 }
 
 #[test]
+fn distributions_entirely_outside_the_parameter_range() {
+    // theta_i_deg must lie in (-60, 60) deg.
+    let text = format!(
+        "{BASE}[dispersions]\ntheta_i_deg = {{ dist = \"uniform\", low = 70, high = 80 }}\n"
+    );
+    let m = invalid(&text, "{ dist", "dispersions.theta_i_deg");
+    assert_eq!(
+        m,
+        "every value this distribution gives theta_i_deg (70 to 80 deg) is outside its range \
+         (in (-60, 60)): every case would be rejected"
+    );
+    // The open end counts: uniform draws on [60, 61) are all outside.
+    let text = format!(
+        "{BASE}[dispersions]\ntheta_i_deg = {{ dist = \"uniform\", low = 60, high = 61 }}\n"
+    );
+    invalid(&text, "{ dist", "dispersions.theta_i_deg");
+    // Relative: factors -2 to -1 of a positive mass.
+    let text = format!(
+        "{BASE}[dispersions]\nm1_kg = {{ dist = \"uniform\", low = -2, high = -1, relative = true }}\n"
+    );
+    let m = invalid(&text, "{ dist", "dispersions.m1_kg");
+    assert!(
+        m.contains("(-181200 to -90600 kg, the nominal 90600 kg times the draw)")
+            && m.contains("(> 0)"),
+        "{m}"
+    );
+    let text = format!(
+        "{BASE}[dispersions]\nea_n = {{ dist = \"truncated_normal\", mean = -1, sd = 1, low = -3, high = 0 }}\n"
+    );
+    invalid(&text, "{ dist", "dispersions.ea_n");
+    // Partly outside: the cases outside are rejected one by one, the campaign runs.
+    for dist in [
+        "theta_i_deg = { dist = \"uniform\", low = 50, high = 70 }",
+        "theta_i_deg = { dist = \"normal\", mean = 30, sd = 40 }",
+        "m1_kg = { dist = \"normal\", sd = 2, relative = true }",
+        "m1_kg = { dist = \"lognormal\", sigma = 0.1, relative = true }",
+    ] {
+        parse(&format!("{BASE}[dispersions]\n{dist}\n"));
+    }
+}
+
+#[test]
 fn zero_cases() {
     let text = BASE.replace("cases = 10", "cases = 0");
     let m = invalid(&text, "0\n", "cases");

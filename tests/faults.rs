@@ -573,9 +573,10 @@ fn runaway_cases_time_out_and_impossible_ones_are_rejected() {
             "rejected",
             "too long",
         ),
-        // A negative length after sampling.
+        // A negative length after sampling (a range without any positive length would be an
+        // error of the file).
         (
-            "[dispersions]\nl_sk1_m = { dist = \"uniform\", low = -20, high = -10 }\n",
+            "[dispersions]\nl_sk1_m = { dist = \"uniform\", low = -20, high = 0.001 }\n",
             "rejected",
             "l_sk1_m",
         ),

@@ -636,3 +636,44 @@ fn latin_hypercube_size_is_bounded_at_load_time() {
         "{message}"
     );
 }
+
+/// A rejected case keeps a value in every input column, the derived l_sk2_m of trimmed lengths
+/// too, and its reason names the input at fault (not what was derived from it).
+#[test]
+fn rejected_draws_fill_every_column_and_name_the_input() {
+    let trimmed = "[stationkeeping_lengths]\nmode = \"trimmed\"\n";
+    // exp(2000 z) overflows for z > 0.355: about a third of the draws.
+    let c = campaign(&format!(
+        "{}{trimmed}[dispersions]\nk_theta_per_rad = {{ dist = \"lognormal\", sigma = 2000, relative = true }}\n",
+        header(40, "monte_carlo")
+    ));
+    let s = Sampler::new(&c);
+    let names = c.input_names();
+    let (mut ok, mut rejected) = (0, 0);
+    for i in 0..c.cases {
+        assert_eq!(s.values(i).unwrap().len(), names.len(), "case {i}");
+        match s.case(i) {
+            Ok(_) => ok += 1,
+            Err(e) => {
+                assert!(
+                    e.starts_with("sampled k_theta_per_rad = inf is not finite"),
+                    "{e}"
+                );
+                rejected += 1;
+            }
+        }
+    }
+    assert!(ok > 0 && rejected > 0, "{ok} ok, {rejected} rejected");
+
+    // m1 mostly negative: the mass is at fault, not the masses estimated from it.
+    let c = campaign(&format!(
+        "{}{trimmed}[dispersions]\nm1_kg = {{ dist = \"uniform\", low = -1, high = 0.001, relative = true }}\n",
+        header(20, "monte_carlo")
+    ));
+    let s = Sampler::new(&c);
+    let reasons: Vec<String> = (0..c.cases).filter_map(|i| s.case(i).err()).collect();
+    assert!(reasons.len() > 15, "{reasons:?}");
+    for e in &reasons {
+        assert!(e.contains("m1_kg") && !e.contains("estimated"), "{e}");
+    }
+}

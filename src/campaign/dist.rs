@@ -98,6 +98,20 @@ impl Distribution {
         }
     }
 
+    /// The smallest interval [lo, hi] that holds every draw (infinite ends for the normal's
+    /// tails, 0 for the log-normal's lower end).
+    pub fn support(&self) -> (f64, f64) {
+        match *self {
+            Distribution::Fixed { value } => (value, value),
+            Distribution::Uniform { low, high }
+            | Distribution::TruncatedNormal { low, high, .. } => (low, high),
+            Distribution::Normal { mean, sd: 0.0 } => (mean, mean),
+            Distribution::Normal { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+            Distribution::LogNormal { median, sigma: 0.0 } => (median, median),
+            Distribution::LogNormal { .. } => (0.0, f64::INFINITY),
+        }
+    }
+
     /// Checks that the distribution can be drawn from: finite numbers, sd >= 0, sigma >= 0,
     /// low < high, a positive median, a truncation window that holds at least
     /// [`MIN_TRUNCATION_MASS`] of the probability.
@@ -306,6 +320,23 @@ impl Dispersion {
         } else {
             x
         }
+    }
+
+    /// The smallest interval [lo, hi] that holds every value of the input.
+    pub fn values_within(&self, nominal: f64) -> (f64, f64) {
+        let (a, b) = self.dist.support();
+        let (a, b) = (self.value(nominal, a), self.value(nominal, b));
+        // 0 x infinity: a relative dispersion of a zero nominal, which the parser refuses.
+        let (a, b) = (zero_if_nan(a), zero_if_nan(b));
+        (a.min(b), a.max(b))
+    }
+}
+
+fn zero_if_nan(v: f64) -> f64 {
+    if v.is_nan() {
+        0.0
+    } else {
+        v
     }
 }
 

@@ -67,6 +67,8 @@ pub struct Sampler {
     sampling: Sampling,
     base: Params,
     inputs: Vec<Input>,
+    /// The column name of each value of a draw ([`Campaign::input_names`]).
+    names: Vec<String>,
     sensor: Option<SensorSpec>,
     trimmed: bool,
     /// Latin hypercube: one permutation of 0..cases per input.
@@ -141,6 +143,7 @@ impl Sampler {
             sampling: c.sampling,
             base: c.base.clone(),
             inputs,
+            names: c.input_names(),
             sensor: c.sensor.clone(),
             trimmed,
             perms,
@@ -233,26 +236,29 @@ impl Sampler {
                 }
             }
         }
+        // The sampled values themselves first, then what is derived from them.
         let mut rejection = values
             .iter()
             .position(|v| !v.is_finite())
-            .map(|i| format!("sampled input {} = {} is not finite", i + 1, values[i]));
-        if rejection.is_none() && self.trimmed {
+            .map(|i| format!("sampled {} = {} is not finite", self.names[i], values[i]))
+            .or_else(|| params.validate().err().map(|e| e.to_string()));
+        if self.trimmed {
             let m1_est = params.m1_kg * (1.0 + mass_error[0]);
             let m3_est = params.m3_kg * (1.0 + mass_error[1]);
             let l_sk2_m = params.l_sk1_m * m1_est / m3_est;
+            // Every row has the column, a rejected one too.
             values.push(l_sk2_m);
-            if !(m1_est > 0.0 && m3_est > 0.0) {
-                rejection = Some(format!(
-                    "estimated masses m1 = {m1_est} kg, m3 = {m3_est} kg (errors {}, {}) are not positive",
-                    mass_error[0], mass_error[1]
-                ));
-            } else {
-                params.l_sk2_m = l_sk2_m;
+            if rejection.is_none() {
+                rejection = if m1_est > 0.0 && m3_est > 0.0 {
+                    params.l_sk2_m = l_sk2_m;
+                    params.validate().err().map(|e| e.to_string())
+                } else {
+                    Some(format!(
+                        "estimated masses m1 = {m1_est} kg, m3 = {m3_est} kg (errors {}, {}) are not positive",
+                        mass_error[0], mass_error[1]
+                    ))
+                };
             }
-        }
-        if rejection.is_none() {
-            rejection = params.validate().err().map(|e| e.to_string());
         }
         Ok(Draw {
             params,

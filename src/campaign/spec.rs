@@ -1115,11 +1115,32 @@ fn resolve_dispersions(
                 cx.err(span, format!("{path}.value"), e.to_string())
             })?;
         }
-        dispersions.push(Dispersion {
+        let dispersion = Dispersion {
             name: name.to_string(),
             dist,
             relative,
-        });
+        };
+        // Values partly outside the range are rejected case by case; entirely outside, every
+        // case would be.
+        let (lo, hi) = dispersion.values_within(nominal);
+        if !spec.range.meets(lo, hi) {
+            return Err(cx.err(
+                value.span(),
+                &path,
+                format!(
+                    "every value this distribution gives {name} ({lo} to {hi} {}{}) is \
+                     outside its range ({}): every case would be rejected",
+                    spec.unit,
+                    if relative {
+                        format!(", the nominal {nominal} {} times the draw", spec.unit)
+                    } else {
+                        String::new()
+                    },
+                    spec.range.describe()
+                ),
+            ));
+        }
+        dispersions.push(dispersion);
     }
     Ok(dispersions)
 }

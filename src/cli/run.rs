@@ -118,9 +118,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     if settings.cancel.load(std::sync::atomic::Ordering::Relaxed) {
         // The signal came after the last case: the tables and traces were finished instead.
-        eprintln!(
-            "interrupt received while the results were being written; the run is complete"
-        );
+        eprintln!("interrupt received while the results were being written; the run is complete");
     }
     if finished_before && !args.quiet {
         println!(

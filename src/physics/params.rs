@@ -273,6 +273,18 @@ impl Range {
             }
     }
 
+    /// Whether some value of the closed interval [lo, hi] lies in the range.
+    pub fn meets(self, lo: f64, hi: f64) -> bool {
+        lo <= hi
+            && match self {
+                Range::Positive => hi > 0.0,
+                Range::NonNegative => hi >= 0.0,
+                Range::Finite => true,
+                Range::Flag => lo <= 1.0 && hi >= 0.0,
+                Range::Open(a, b) => lo < b && hi > a,
+            }
+    }
+
     pub fn describe(self) -> String {
         match self {
             Range::Positive => "> 0".into(),
