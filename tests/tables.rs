@@ -598,6 +598,32 @@ fn query_errors_exit_2_and_say_what() {
         "{stderr}"
     );
 
+    // Polars' messages in SQL's terms, once each, without its query plan.
+    for (sql, says) in [
+        (
+            "SELECT min(wall_ms), max(wall_ms) FROM cases",
+            "name them with AS (`SELECT min(x) AS lo, max(x) AS hi FROM cases`)",
+        ),
+        (
+            "SELECT case_id FROM cases WHERE status = ok",
+            "unable to find column \"ok\"",
+        ),
+        (
+            "SELECT case_id FROM cases WHERE wall_ms > 1e-8",
+            "an exponent needs a point in the mantissa: `1.0e-8`",
+        ),
+    ] {
+        let out = tethermc(&["query", &dir_arg(&dir), sql]);
+        assert_eq!(out.status.code(), Some(2), "{sql}");
+        let stderr = text(&out.stderr);
+        assert_eq!(stderr.matches(says).count(), 1, "{stderr}");
+        assert!(
+            !stderr.contains("Resolved plan") && !stderr.contains(".alias("),
+            "{stderr}"
+        );
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    }
+
     let out = tethermc(&["failures", &missing]);
     assert_eq!(out.status.code(), Some(2));
 
@@ -652,6 +678,9 @@ fn failures_lists_the_worst_first_with_standout_inputs_and_traces() {
     let list = v.as_array().unwrap();
     assert_eq!(list.len(), 2);
     assert_eq!(list[0]["trace"], trace.display().to_string());
+    // The case that did not run has no slack time (nor any metric), not zero.
+    assert_eq!(list[0]["slack_time_s"], serde_json::Value::Null, "{}", list[0]);
+    assert!(list[1]["slack_time_s"].is_f64(), "{}", list[1]);
     assert_eq!(list[1]["case_id"], 2);
     assert_eq!(
         list[1]["flags"],

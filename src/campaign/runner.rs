@@ -907,7 +907,8 @@ pub fn failed_expr() -> Expr {
         .or(col("failed").fill_null(lit(false)))
 }
 
-/// Both tethers' slack time, a column that [`failures_worst_first`] adds.
+/// Both tethers' slack time (null for a case that did not run), a column that
+/// [`failures_worst_first`] adds.
 pub const SLACK_TIME_COLUMN: &str = "slack_time_s";
 
 /// The failed cases of a `cases` table (status not ok, or a flag raised), worst first: the
@@ -921,8 +922,10 @@ pub fn failures_worst_first(cases: LazyFrame) -> LazyFrame {
         .map(|f| col(*f).fill_null(lit(false)).cast(DataType::UInt32))
         .reduce(|a, b| a + b)
         .expect("there are flags");
-    let slack_time =
-        col("slack_time_1_s").fill_null(lit(0.0)) + col("slack_time_2_s").fill_null(lit(0.0));
+    // Null for the rows that did not run, as their metrics are.
+    let slack_time = when(col("status").eq(lit(Status::Ok.name())))
+        .then(col("slack_time_1_s").fill_null(lit(0.0)) + col("slack_time_2_s").fill_null(lit(0.0)))
+        .otherwise(lit(NULL));
     cases
         .filter(failed_expr())
         .with_column(slack_time.alias(SLACK_TIME_COLUMN))

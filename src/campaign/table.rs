@@ -95,7 +95,7 @@ pub enum TableError {
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
     #[error(
-        "SQL query `{sql}`{}",
+        "SQL query `{sql}`: {message}{}",
         summary_missing.as_ref().map_or(String::new(), |p| format!(
             " ({} does not exist, so there is no table `summary`)",
             p.display()
@@ -103,7 +103,8 @@ pub enum TableError {
     )]
     Query {
         sql: String,
-        source: PolarsError,
+        /// What went wrong, in SQL's terms ([`sql_message`]).
+        message: String,
         summary_missing: Option<PathBuf>,
     },
 }
@@ -687,11 +688,38 @@ impl Tables {
         }
         ctx.execute(sql)
             .and_then(LazyFrame::collect)
-            .map_err(|source| TableError::Query {
+            .map_err(|e| TableError::Query {
                 sql: sql.to_string(),
-                source,
+                message: sql_message(&e),
                 summary_missing: self.summary.is_none().then(|| self.dir.join(SUMMARY_FILE)),
             })
+    }
+}
+
+/// What a failed query tells its user: polars' innermost message, without the query plan it
+/// appends (twice, through its layers of context), and with the SQL remedy where polars gives
+/// its Python one.
+fn sql_message(e: &PolarsError) -> String {
+    let mut inner = e;
+    while let PolarsError::Context { error, .. } | PolarsError::ExprContext { error, .. } = inner {
+        inner = error;
+    }
+    let text = inner.to_string();
+    let text = text
+        .split("\n\nResolved plan until failure")
+        .next()
+        .unwrap_or_default()
+        .trim_end()
+        .replace(
+            "try renaming the columns with `.alias(\"new_name\")`",
+            "name them with AS (`SELECT min(x) AS lo, max(x) AS hi FROM cases`)",
+        );
+    if matches!(inner, PolarsError::ColumnNotFound(_)) {
+        format!("{text} (text values take single quotes: `status = 'ok'`)")
+    } else if text.starts_with("cannot parse literal") && text.contains('e') {
+        format!("{text} (an exponent needs a point in the mantissa: `1.0e-8`)")
+    } else {
+        text
     }
 }
 
