@@ -249,6 +249,31 @@ fn a_bad_campaign_file_exits_2_and_writes_nothing() {
         "{stderr}"
     );
     assert!(!out_dir.exists(), "nothing may be written for bad input");
+
+    // Bad options, likewise.
+    let good = tmp.path().join("good.toml");
+    std::fs::write(&good, SMALL).unwrap();
+    for (option, says) in [
+        ("--part-cases=0", "--part-cases 0"),
+        ("--part-seconds=0", "--part-seconds 0"),
+        ("--shard=4/4", "the index must be below the count"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+            .arg("run")
+            .arg(&good)
+            .arg("--out")
+            .arg(&out_dir)
+            .arg(option)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{option}: {stderr}");
+        assert!(stderr.contains(says), "{option}: {stderr}");
+        assert!(
+            !out_dir.exists(),
+            "{option}: nothing may be written for bad input"
+        );
+    }
 }
 
 #[test]

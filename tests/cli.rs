@@ -101,10 +101,13 @@ fn malformed_set_and_inconsistent_parameters_are_bad_input() {
         &["sim", "stationkeeping", "--set", "m1_kg=heavy"],
         &["sim", "stationkeeping", "--set", "l_e1_m=10"],
         &["sim", "stationkeeping", "--duration-s", "-5"],
+        &["sim", "stationkeeping", "--rtol", "2"],
         &["sim", "orbit"],
     ] {
         let out = tethermc(dir.path(), args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        // The run never started.
+        assert!(!stderr(&out).contains("simulation failed"), "{args:?}: {}", stderr(&out));
     }
 }
 

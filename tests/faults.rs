@@ -155,6 +155,19 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         "{}",
         text(&partial)
     );
+    // Shard 1 of 4 holds cases 22..45.
+    let replay = tethermc()
+        .arg("replay")
+        .arg(&sharded)
+        .args(["--case", "30"])
+        .output()
+        .unwrap();
+    assert_eq!(replay.status.code(), Some(2), "{}", text(&replay));
+    assert!(
+        text(&replay).contains("belongs to shard 1/4, which has not finished"),
+        "{}",
+        text(&replay)
+    );
     let out = spawn(1).wait_with_output().unwrap();
     assert!(out.status.success(), "{}", text(&out));
     // Another split into the same directory is refused before it writes anything.

@@ -3,6 +3,7 @@
 
 use super::runner::{trace_case, trace_path, RunError};
 use super::sampling::Sampler;
+use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
 use super::table::{case_frame, query, TableError};
 use super::CaseRow;
@@ -22,6 +23,17 @@ pub enum ReplayError {
         cases: u64,
         dir: PathBuf,
     },
+    #[error(
+        "case {case_id} is not in the tables of {} yet: it belongs to shard {shard}, which has \
+         not finished there (`tethermc run CAMPAIGN.toml --out {} --shard {shard}`)",
+        dir.display(),
+        dir.display()
+    )]
+    ShardNotRun {
+        case_id: u64,
+        shard: Shard,
+        dir: PathBuf,
+    },
     #[error("building the replayed row: {0}")]
     Frame(#[from] polars::error::PolarsError),
 }
@@ -31,7 +43,9 @@ impl ReplayError {
     /// input is wrong, not the work.
     pub fn is_bad_input(&self) -> bool {
         match self {
-            ReplayError::Campaign(_) | ReplayError::NoSuchCase { .. } => true,
+            ReplayError::Campaign(_)
+            | ReplayError::NoSuchCase { .. }
+            | ReplayError::ShardNotRun { .. } => true,
             ReplayError::Table(t) => t.is_bad_input(),
             ReplayError::Run(r) => r.is_bad_input(),
             ReplayError::Frame(_) => false,
@@ -72,6 +86,19 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
         &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
     )?;
     if stored.height() != 1 {
+        // Before a merge the tables are those of the finished shards.
+        let split = shards_in(dir).first().map(|s| s.count);
+        if let Some(count) = split {
+            let shard = (0..count)
+                .map(|index| Shard { index, count })
+                .find(|s| s.cases(c.cases).contains(&case_id))
+                .expect("the shards of a split tile the campaign");
+            return Err(ReplayError::ShardNotRun {
+                case_id,
+                shard,
+                dir: dir.to_path_buf(),
+            });
+        }
         return Err(ReplayError::NoSuchCase {
             case_id,
             cases: c.cases,

@@ -33,7 +33,7 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// List every parameter that `sim --set` accepts
     Params(params::ParamsArgs),
-    /// SQL over a campaign's tables `cases` and `summary`
+    /// SQL over a campaign's tables `cases`, `summary` and `series` (when kept)
     Query(query::QueryArgs),
     /// The failed cases of a campaign, worst first
     Failures(failures::FailuresArgs),

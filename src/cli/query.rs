@@ -1,5 +1,5 @@
-//! `tethermc query`: polars SQL over a campaign's tables `cases` and `summary`, printed as a
-//! table, CSV or JSON, or written to a Parquet file.
+//! `tethermc query`: polars SQL over a campaign's tables `cases`, `summary` and `series` (when
+//! kept), printed as a table, CSV or JSON, or written to a Parquet file.
 
 use polars::prelude::{AnyValue, DataFrame, PolarsResult};
 use serde_json::Value;
@@ -9,7 +9,7 @@ use tethermc::campaign::table;
 
 #[derive(Debug, clap::Args)]
 pub struct QueryArgs {
-    /// The campaign directory (cases.parquet, summary.parquet)
+    /// The campaign directory (cases.parquet, summary.parquet, series.parquet)
     dir: PathBuf,
     /// The query, e.g. "SELECT count(*) FROM cases WHERE failed"
     sql: String,

@@ -77,6 +77,11 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
+    if args.part_cases == 0 {
+        return Err(
+            UsageError::Option("--part-cases 0: a part holds at least 1 case".into()).into(),
+        );
+    }
     if args.part_seconds.is_nan() || args.part_seconds <= 0.0 {
         return Err(UsageError::Option(format!(
             "--part-seconds {} must be positive",
@@ -157,8 +162,13 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
     );
     let dir = out_dir.display();
     println!(
-        "  results in {}/ (cases.parquet, summary.parquet, traces/)",
-        report.out_dir.display()
+        "  results in {}/ ({})",
+        report.out_dir.display(),
+        if shard {
+            "cases.parquet, traces/; the summary comes with the merge"
+        } else {
+            "cases.parquet, summary.parquet, traces/"
+        }
     );
     if shard {
         println!("  when every shard has run: tethermc merge {dir}");

@@ -9,7 +9,7 @@ use std::time::Instant;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
-use tethermc::physics::sim::{simulate, SimOptions};
+use tethermc::physics::sim::{simulate, SimError, SimOptions};
 use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
 
 #[derive(Debug, clap::Args)]
@@ -141,7 +141,14 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     // The files are closed even when the run failed: a partial history shows where it broke.
     // The simulation error, if any, is the one reported.
     let closed = close(mcap, csv, result.as_ref().ok().map(|r| &r.metrics));
-    let result = result.with_context(|| format!("{scenario} simulation failed"))?;
+    let result = match result {
+        Ok(r) => r,
+        // Options and parameters are the user's to fix; the run did not start.
+        Err(e @ (SimError::Params(_) | SimError::Options(_))) => return Err(e.into()),
+        Err(e) => {
+            return Err(anyhow::Error::new(e).context(format!("{scenario} simulation failed")))
+        }
+    };
     closed?;
 
     if args.json {
