@@ -277,6 +277,42 @@ fn a_bad_campaign_file_exits_2_and_writes_nothing() {
 }
 
 #[test]
+fn a_fresh_run_clears_what_the_old_run_left() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("small.toml");
+    std::fs::write(&file, SMALL).unwrap();
+    let out_dir = tmp.path().join("out");
+    assert!(tethermc_run(&file, &out_dir).status.success());
+    let report = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .arg("report")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    assert!(out_dir.join("report.html").is_file());
+    // Another seed into the same directory: a fresh run, whose results the old report does
+    // not describe.
+    let reseeded = SMALL.replace("seed = ", "seed = 1");
+    assert_ne!(reseeded, SMALL);
+    std::fs::write(&file, reseeded).unwrap();
+    let out = tethermc_run(&file, &out_dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!out_dir.join("report.html").exists());
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("manifest.json")).unwrap()).unwrap();
+    let c = Campaign::load(&file).unwrap();
+    assert_eq!(manifest["seed"], c.seed);
+}
+
+#[test]
 fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     let c = Campaign::parse(SMALL, "small.toml").unwrap();
     let tmp = tempfile::tempdir().unwrap();

@@ -107,7 +107,11 @@ fn malformed_set_and_inconsistent_parameters_are_bad_input() {
         let out = tethermc(dir.path(), args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
         // The run never started.
-        assert!(!stderr(&out).contains("simulation failed"), "{args:?}: {}", stderr(&out));
+        assert!(
+            !stderr(&out).contains("simulation failed"),
+            "{args:?}: {}",
+            stderr(&out)
+        );
     }
 }
 

@@ -363,6 +363,18 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
         "{}",
         text(&refused)
     );
+    // Without --resume, the other campaign is told what is in the way and how to clear it.
+    let refused = run(&other, &killed, &[]);
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(
+        text(&refused).contains("holds an interrupted run of something else")
+            && text(&refused).contains("seed: 5 -> 6")
+            && text(&refused).contains("parts to start over")
+            && !text(&refused).contains("cannot resume"),
+        "{}",
+        text(&refused)
+    );
+    assert_eq!(parts_rows(&killed), kept);
     let resumed = tethermc()
         .arg("run")
         .arg(&file)

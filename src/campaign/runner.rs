@@ -9,6 +9,8 @@
 
 use super::flags::evaluate;
 pub use super::parts::MANIFEST_FILE;
+/// The report `tethermc report` writes into a run directory; a fresh run removes it.
+pub const REPORT_FILE: &str = "report.html";
 use super::parts::{
     concat, keep_series_parts, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR,
     STATE_FILE,
@@ -76,6 +78,11 @@ pub enum RunError {
     #[error("cannot resume the run in {}: {reason}", dir.display())]
     CannotResume { dir: PathBuf, reason: String },
     #[error(
+        "{} holds an interrupted run of something else ({reason}): delete {}/{PARTS_DIR} to \
+         start over, or choose another --out", dir.display(), dir.display()
+    )]
+    Occupied { dir: PathBuf, reason: String },
+    #[error(
         "interrupted: {done} of {total} cases are safe in {}; continue with the same command \
          and --resume", dir.display()
     )]
@@ -89,7 +96,9 @@ impl RunError {
     /// there), not in carrying it out.
     pub fn is_bad_input(&self) -> bool {
         match self {
-            RunError::Unfinished { .. } | RunError::CannotResume { .. } => true,
+            RunError::Unfinished { .. }
+            | RunError::CannotResume { .. }
+            | RunError::Occupied { .. } => true,
             RunError::Shards { .. } => true,
             RunError::Table(t) => t.is_bad_input(),
             _ => false,
@@ -481,7 +490,15 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         };
         let old: RunState = read_json(&state_path).map_err(cannot)?;
         if let Some(reason) = old.mismatch(&state) {
-            return Err(cannot(with_changes(reason, &old, &state, c, &dir)));
+            let reason = with_changes(reason, &old, &state, c, &dir);
+            return Err(if settings.resume {
+                cannot(reason)
+            } else {
+                RunError::Occupied {
+                    dir: dir.clone(),
+                    reason,
+                }
+            });
         }
         if !settings.resume {
             let parts = scan_parts(&parts_dir, series)?;
@@ -716,23 +733,31 @@ fn listed_changes(changes: &[String]) -> String {
     format!("; what changed: {list}")
 }
 
-/// Clears the outputs of an earlier run in `dir` and records which run the new parts belong to.
+/// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
+/// old results) and records which run the new parts belong to. The manifest goes first, so
+/// that the old run no longer passes for complete, and the tables last: a directory that
+/// cannot be cleared (an unwritable `traces/`) keeps them.
 fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| RunError::Io { path, source }
     };
-    for name in [MANIFEST_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE] {
+    let remove_file = |name: &str| {
         let path = dir.join(name);
         if path.exists() {
             std::fs::remove_file(&path).map_err(io(&path))?;
         }
-    }
+        Ok::<_, RunError>(())
+    };
+    remove_file(MANIFEST_FILE)?;
     for sub in ["traces", PARTS_DIR, SHARD_SERIES_DIR] {
         let path = dir.join(sub);
         if path.is_dir() {
             std::fs::remove_dir_all(&path).map_err(io(&path))?;
         }
+    }
+    for name in [REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE] {
+        remove_file(name)?;
     }
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;

@@ -21,7 +21,8 @@ use crate::trace::history_fields;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
-pub const REPORT_FILE: &str = "report.html";
+pub use crate::campaign::runner::REPORT_FILE;
+
 /// Sampling of the nominal rerun's history.
 pub const NOMINAL_INTERVAL_S: f64 = 10.0;
 pub const HISTOGRAM_BINS: usize = 30;
