@@ -626,6 +626,15 @@ fn query_errors_exit_2_and_say_what() {
 
     let out = tethermc(&["failures", &missing]);
     assert_eq!(out.status.code(), Some(2));
+    // A file given for the directory.
+    let file = dir.path().join(CASES_FILE).display().to_string();
+    let out = tethermc(&["query", &file, "SELECT 1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("is a file, not a campaign directory"),
+        "{}",
+        text(&out.stderr)
+    );
 
     // Replay of a directory that holds no campaign.
     let out = tethermc(&["replay", &missing, "--case", "1"]);

@@ -107,7 +107,7 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
     }
     let trace = trace.map_or_else(|| trace_path(dir, case_id), Path::to_path_buf);
     if let Some(parent) = trace.parent() {
-        std::fs::create_dir_all(parent).map_err(|source| RunError::Io {
+        std::fs::create_dir_all(parent).map_err(|source| RunError::OutputDir {
             path: parent.to_path_buf(),
             source,
         })?;

@@ -84,6 +84,8 @@ pub enum TableError {
     Polars { path: PathBuf, source: PolarsError },
     #[error("{}: {what} not found", path.display())]
     NotFound { path: PathBuf, what: &'static str },
+    #[error("{} is a file, not a campaign directory", path.display())]
+    NotADirectory { path: PathBuf },
     #[error("{}: {message}", path.display())]
     Corrupt { path: PathBuf, message: String },
     #[error(
@@ -115,7 +117,10 @@ impl TableError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            TableError::NotFound { .. } | TableError::Unfinished { .. } | TableError::Query { .. }
+            TableError::NotFound { .. }
+                | TableError::NotADirectory { .. }
+                | TableError::Unfinished { .. }
+                | TableError::Query { .. }
         )
     }
 }
@@ -616,6 +621,11 @@ pub struct Tables {
 
 /// Opens the tables of the campaign in `dir` (reading their footers only).
 pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(TableError::NotADirectory {
+            path: dir.to_path_buf(),
+        });
+    }
     if !dir.is_dir() {
         return Err(TableError::NotFound {
             path: dir.to_path_buf(),
