@@ -514,6 +514,19 @@ fn distributions_entirely_outside_the_parameter_range() {
 }
 
 #[test]
+fn duplicate_keys_are_named() {
+    let text = format!("{BASE}seed = 8\n");
+    let m = invalid(&text, "seed = 8", "seed");
+    assert_eq!(
+        m,
+        "duplicate key `seed`: it is set earlier in the same table"
+    );
+    let text =
+        format!("{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", sd = 0.1, sd = 0.2 }}\n");
+    invalid(&text, "sd = 0.2", "sd");
+}
+
+#[test]
 fn zero_cases() {
     let text = BASE.replace("cases = 10", "cases = 0");
     let m = invalid(&text, "0\n", "cases");

@@ -623,8 +623,14 @@ impl Cx<'_> {
     /// A toml/serde error: its span locates the key path in the document.
     fn serde_error(&self, e: &toml::de::Error) -> CampaignError {
         let span = e.span().unwrap_or(0..0);
-        let message = e.message().trim().to_string();
+        let mut message = e.message().trim().to_string();
         let field = match toml::de::DeTable::parse(self.text) {
+            // toml's message does not name the key its span covers.
+            Err(_) if message == "duplicate key" => {
+                let key = self.text.get(span.clone()).unwrap_or_default().trim();
+                message = format!("duplicate key `{key}`: it is set earlier in the same table");
+                key.to_string()
+            }
             Err(_) => "(syntax)".to_string(),
             Ok(root) => {
                 let mut path = Vec::new();
