@@ -480,3 +480,49 @@ fn pyarrow_reads_the_tables_of_a_real_campaign() {
         assert!(columns.contains(&input.as_str()), "{input}");
     }
 }
+
+/// How sensor noise reaches the g-laboratory (Eq. 37): theta enters theta_1 and theta_2 alike,
+/// so both reels move in proportion to their lengths, both tensions change by EA K_theta
+/// dtheta and their difference, which is what m2 feels, does not; eps enters them with
+/// opposite signs, so the tensions move apart by EA K_theta deps (1/l_1 + 1/l_2), quasi-
+/// statically 8.4e-4 g per metre at the nominal values.
+#[test]
+fn eps_noise_reaches_the_laboratory_and_theta_noise_does_not() {
+    let rms_g = |sensor: &str| -> f64 {
+        let c = Campaign::parse(
+            &format!(
+                "name = \"n\"\nscenario = \"stationkeeping\"\ncases = 1\nseed = 3\n\
+                 duration_s = 3000\n[set]\ntheta_i_deg = 0.0\neps_i_m = 0.0\n\
+                 [sensor]\nrate_hz = 1.0\n{sensor}\n"
+            ),
+            "noise.toml",
+        )
+        .unwrap();
+        let run = run_case(&c, &Sampler::new(&c), 0, &mut NullRecorder, &Unwatched);
+        assert_eq!(run.row.status, Status::Ok, "{:?}", run.row.error);
+        run.row.metrics.unwrap().residual_accel_rms_g
+    };
+    // From rest at the equilibrium, with the same 1-s sensor steps and noise too small to
+    // matter: the numerical floor.
+    let floor = rms_g("theta_sd_deg = 1e-9");
+    let theta = rms_g("theta_sd_deg = 0.01");
+    // 0.01 deg is 0.17 mrad: felt like eps noise of l_1 theta (0.16 m), it would cost 1e-4 g.
+    assert!(
+        floor < 1e-12 && theta < 1e-12,
+        "theta noise {theta:e} g, floor {floor:e} g"
+    );
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let sd_m = 1e-4;
+    let l = tethermc::physics::scenario::station_keeping_equilibrium(&p).l_m;
+    let quasi_static_g = p.ea1_n * p.k_theta_per_rad * (1.0 / l[0] + 1.0 / l[1]) * sd_m
+        / (p.m2_kg * tethermc::physics::constants::G0_M_S2);
+    let eps = rms_g(&format!("eps_sd_m = {sd_m}"));
+    assert!(
+        eps > 100.0 * floor,
+        "eps noise {eps:e} g, floor {floor:e} g"
+    );
+    assert!(
+        (eps / quasi_static_g - 1.0).abs() < 0.5,
+        "eps noise {eps:e} g against {quasi_static_g:e} g quasi-static"
+    );
+}

@@ -652,10 +652,8 @@ fn other_semantic_errors() {
     let text =
         format!("{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", mean = inf, sd = 1 }}\n");
     invalid(&text, "inf", "dispersions.m1_kg.mean");
-    // Duplicate keys and broken syntax: a position, no field.
-    let text = format!("{BASE}seed = 2\n");
-    let e = Campaign::parse(&text, ORIGIN).unwrap_err().to_string();
-    assert!(e.starts_with("campaigns/bad.toml:5:1: (syntax): "), "{e}");
+    // Broken syntax: a position, no field (duplicate keys are named: see
+    // duplicate_keys_are_named).
     let text = format!("{BASE}[set\n");
     let e = Campaign::parse(&text, ORIGIN).unwrap_err().to_string();
     assert!(e.starts_with("campaigns/bad.toml:5:5: (syntax): "), "{e}");

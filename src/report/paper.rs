@@ -11,7 +11,7 @@ use crate::physics::constants::{G0_M_S2, STATE_LEN};
 use crate::physics::control::{ControlState, Phase};
 use crate::physics::dynamics::Model;
 use crate::physics::params::{Params, Scenario};
-use crate::physics::recorder::{MemoryRecorder, Sample};
+use crate::physics::recorder::{MemoryRecorder, NullRecorder, Sample};
 use crate::physics::scenario::{orbit_centre_offset_m, place, station_keeping_equilibrium};
 use crate::physics::sim::{simulate, RunResult, SimError, SimOptions};
 use std::f64::consts::PI;
@@ -76,18 +76,38 @@ impl Nominal {
     }
 }
 
+/// The tolerance at which the station-keeping micro-g has converged (to 3 digits: rtol 1e-10
+/// and 1e-11 give the same peak to 15 %, 1-s steps the same to 0.01 %).
+pub const CONVERGED_RTOL: f64 = 1e-12;
+
 /// Both runs of the paper.
 #[derive(Debug, Clone)]
 pub struct PaperRuns {
     pub stationkeeping: Nominal,
     pub deployment: Nominal,
+    /// The station-keeping run's `residual_accel_peak_g` at [`CONVERGED_RTOL`]: how much of
+    /// the figure at rtol 1e-9 is the physics.
+    pub stationkeeping_converged_peak_g: f64,
 }
 
 impl PaperRuns {
     pub fn simulate() -> Result<Self, PaperError> {
+        let scenario = Scenario::Stationkeeping;
+        let opts = SimOptions {
+            rtol: CONVERGED_RTOL,
+            ..SimOptions::for_scenario(scenario)
+        };
+        let converged = simulate(
+            &Params::nominal(scenario),
+            scenario,
+            &opts,
+            &mut NullRecorder,
+        )
+        .map_err(|source| PaperError::Sim { scenario, source })?;
         Ok(PaperRuns {
-            stationkeeping: Nominal::simulate(Scenario::Stationkeeping)?,
+            stationkeeping: Nominal::simulate(scenario)?,
             deployment: Nominal::simulate(Scenario::Deployment)?,
+            stationkeeping_converged_peak_g: converged.metrics.residual_accel_peak_g,
         })
     }
 
@@ -606,7 +626,11 @@ pub fn claims(runs: &PaperRuns) -> Vec<Claim> {
             paper: "well below 1e-8 g".into(),
             computed: with_unit(sm.residual_accel_peak_g, "g"),
             difference: format!("{} × the bound", number(sm.residual_accel_peak_g / 1e-8)),
-            how: "peak |a_lab| over the last 1000 s".into(),
+            how: format!(
+                "peak |a_lab| over the last 1000 s; at rtol {CONVERGED_RTOL:e}: {} g (at rtol \
+                 1e-9 the figure is resolved to about 1e-9 g)",
+                number(runs.stationkeeping_converged_peak_g)
+            ),
         },
         compare(
             "1 orbit (Figs. 4 and 5)",
