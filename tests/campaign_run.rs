@@ -190,6 +190,14 @@ fn slack_hunt_finds_slack_and_the_nominal_deployment_has_none() {
     .unwrap()
     .metrics;
     assert_eq!(m.slack_events_1 + m.slack_events_2, 0);
+    // Nor does the default libration limit flag it, or deployments dispersed around it: it
+    // stays clear of the 4.98 deg the nominal reaches just after the transition.
+    let limit = tethermc::campaign::spec::Criteria::default().libration_deg;
+    assert!(
+        limit > 1.5 * m.max_theta_after_transition_deg,
+        "{limit} deg against {} deg",
+        m.max_theta_after_transition_deg
+    );
 }
 
 #[test]

@@ -196,7 +196,7 @@ fn defaults_fill_a_minimal_file() {
             slack_grace_s: 0.0,
             slack_max_duration_s: 0.0,
             overtension_n: 2000.0,
-            libration_deg: 5.0,
+            libration_deg: 10.0,
             microg_g: 1e-8,
         }
     );
