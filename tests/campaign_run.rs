@@ -534,3 +534,26 @@ fn eps_noise_reaches_the_laboratory_and_theta_noise_does_not() {
         "eps noise {eps:e} g against {quasi_static_g:e} g quasi-static"
     );
 }
+
+#[test]
+fn run_warns_of_likely_mistakes_and_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("w.toml");
+    std::fs::write(
+        &file,
+        "name = \"w\"\nscenario = \"stationkeeping\"\ncases = 2\nseed = 1\nduration_s = 1500\n\
+         [dispersions]\nreel_speed_factor1 = { dist = \"uniform\", low = 0.9, high = 1.1 }\n\
+         [traces]\nnominal = false\n",
+    )
+    .unwrap();
+    let out = tethermc_run(&file, &tmp.path().join("out"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning: ")
+            && stderr.contains(
+                "dispersions.reel_speed_factor1: the stationkeeping scenario does not use"
+            ),
+        "{stderr}"
+    );
+}

@@ -527,6 +527,55 @@ fn duplicate_keys_are_named() {
 }
 
 #[test]
+fn likely_mistakes_are_warnings() {
+    let warnings = |scenario: &str, dispersions: &str| {
+        let text = BASE.replace("\"deployment\"", &format!("\"{scenario}\""));
+        parse(&format!("{text}[dispersions]\n{dispersions}\n")).warnings()
+    };
+    // A deployment parameter in station-keeping.
+    let w = warnings(
+        "stationkeeping",
+        "reel_speed_factor1 = { dist = \"uniform\", low = 0.9, high = 1.1 }",
+    );
+    assert_eq!(w.len(), 1);
+    assert!(
+        w[0].starts_with(
+            "dispersions.reel_speed_factor1: the stationkeeping scenario does not use"
+        ),
+        "{w:?}"
+    );
+    // Factors and fractions without relative = true.
+    let w = warnings(
+        "deployment",
+        "ea1_n = { dist = \"uniform\", low = 0.9, high = 1.1 }",
+    );
+    assert!(
+        w.len() == 1 && w[0].contains("add relative = true") && w[0].contains("61645"),
+        "{w:?}"
+    );
+    let w = warnings("deployment", "m1_kg = { dist = \"normal\", sd = 0.01 }");
+    assert!(
+        w.len() == 1 && w[0].contains("a spread of 0.01 kg"),
+        "{w:?}"
+    );
+    // What is meant as written.
+    for d in [
+        "ea1_n = { dist = \"uniform\", low = 0.9, high = 1.1, relative = true }",
+        "ea1_n = { dist = \"uniform\", low = 55000, high = 65000 }",
+        "theta_i_deg = { dist = \"normal\", sd = 1 }",
+        "eps_i_m = { dist = \"normal\", sd = 0.01 }",
+        "reel_speed_factor = { dist = \"uniform\", low = 0.9, high = 1.1 }",
+        "altitude_m = { dist = \"normal\", sd = 1000 }",
+    ] {
+        assert_eq!(warnings("deployment", d), Vec::<String>::new(), "{d}");
+    }
+    for path in shipped() {
+        let c = Campaign::load(&path).unwrap();
+        assert_eq!(c.warnings(), Vec::<String>::new(), "{}", path.display());
+    }
+}
+
+#[test]
 fn zero_cases() {
     let text = BASE.replace("cases = 10", "cases = 0");
     let m = invalid(&text, "0\n", "cases");

@@ -112,6 +112,19 @@ impl Distribution {
         }
     }
 
+    /// Where the draws centre (the value, mid-range, mean or median) and how far they spread
+    /// (0, half the range, sd, or sigma times the median).
+    pub fn center_and_spread(&self) -> (f64, f64) {
+        match *self {
+            Distribution::Fixed { value } => (value, 0.0),
+            Distribution::Uniform { low, high } => ((low + high) / 2.0, (high - low) / 2.0),
+            Distribution::Normal { mean, sd } | Distribution::TruncatedNormal { mean, sd, .. } => {
+                (mean, sd)
+            }
+            Distribution::LogNormal { median, sigma } => (median, sigma * median),
+        }
+    }
+
     /// Checks that the distribution can be drawn from: finite numbers, sd >= 0, sigma >= 0,
     /// low < high, a positive median, a truncation window that holds at least
     /// [`MIN_TRUNCATION_MASS`] of the probability.

@@ -272,6 +272,47 @@ impl Campaign {
         }
     }
 
+    /// What in the campaign looks like a mistake without being an error, one line per
+    /// dispersion: a parameter the scenario does not read, or an absolute dispersion whose
+    /// values look like factors or fractions of the nominal (`relative = true` forgotten).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for d in &self.dispersions {
+            let at = format!("dispersions.{}", d.name);
+            if !self.scenario.uses(&d.name) {
+                out.push(format!(
+                    "{at}: the {} scenario does not use {}: its column varies, the runs do not",
+                    self.scenario.name(),
+                    d.name
+                ));
+                continue;
+            }
+            let Some(spec) = Params::table().iter().find(|s| s.name == d.name) else {
+                continue;
+            };
+            let nominal = (spec.get)(&self.base);
+            if d.relative || nominal == 0.0 {
+                continue;
+            }
+            let (center, spread) = d.dist.center_and_spread();
+            let unit = spec.unit;
+            let ratio = center / nominal;
+            if (0.1..=10.0).contains(&center.abs()) && !(1e-3..=1e3).contains(&ratio.abs()) {
+                out.push(format!(
+                    "{at}: values around {center} {unit} are {ratio:.1e} times the nominal \
+                     {nominal} {unit}; if they are factors of the nominal, add relative = true"
+                ));
+            } else if spread > 0.0 && spread <= 0.5 && spread < 1e-4 * nominal.abs() {
+                out.push(format!(
+                    "{at}: a spread of {spread} {unit} is {:.1e} of the nominal {nominal} \
+                     {unit}; if it is a fraction of the nominal, add relative = true",
+                    spread / nominal.abs()
+                ));
+            }
+        }
+        out
+    }
+
     /// Names of the sampled input columns: the dispersed parameters (by name), then the sensor
     /// biases when a sensor is configured, then the mass estimate errors and the resulting
     /// `l_sk2_m` when the lengths are trimmed (`l_sk2_m` cannot then be dispersed itself).

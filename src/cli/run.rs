@@ -77,6 +77,9 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
+    for warning in campaign.warnings() {
+        eprintln!("warning: {}: {warning}", args.campaign.display());
+    }
     if args.part_cases == 0 {
         return Err(
             UsageError::Option("--part-cases 0: a part holds at least 1 case".into()).into(),

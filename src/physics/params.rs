@@ -33,7 +33,30 @@ impl Scenario {
             Scenario::Stationkeeping => 14_000.0,
         }
     }
+
+    /// Whether a run of this scenario reads the parameter `name`: the deployment's own
+    /// (phases I-III, Eqs. 40-44, and its start) mean nothing to station-keeping, the
+    /// unmatched start nothing to the deployment.
+    pub fn uses(self, name: &str) -> bool {
+        match self {
+            Scenario::Deployment => name != "unmatched_start",
+            Scenario::Stationkeeping => !DEPLOYMENT_ONLY.contains(&name),
+        }
+    }
 }
+
+/// The parameters only the deployment reads ([`Scenario::uses`]).
+const DEPLOYMENT_ONLY: [&str; 9] = [
+    "theta_c_deg",
+    "l_e1_m",
+    "sigma_m",
+    "transition_s",
+    "l_i1_m",
+    "l_i2_m",
+    "reel_speed_factor",
+    "reel_speed_factor1",
+    "reel_speed_factor2",
+];
 
 impl std::str::FromStr for Scenario {
     type Err = String;
@@ -610,6 +633,46 @@ mod tests {
         p.set("ea_n", 1000.0).unwrap();
         assert_eq!((p.ea1_n, p.ea2_n), (1000.0, 1000.0));
         assert_eq!(p.get("dampers_on").unwrap(), 1.0);
+    }
+
+    /// What `Scenario::uses` calls unused changes nothing in a run of the scenario, to the
+    /// last bit of every metric.
+    #[test]
+    fn parameters_a_scenario_does_not_use_change_nothing_in_it() {
+        use crate::physics::recorder::NullRecorder;
+        use crate::physics::sim::{simulate, SimOptions};
+        for name in DEPLOYMENT_ONLY {
+            assert!(find_spec(name).is_ok(), "{name}");
+        }
+        for scenario in [Scenario::Stationkeeping, Scenario::Deployment] {
+            let run = |p: &Params| {
+                simulate(
+                    p,
+                    scenario,
+                    &SimOptions::for_scenario(scenario),
+                    &mut NullRecorder,
+                )
+                .unwrap()
+                .metrics
+            };
+            let nominal = Params::nominal(scenario);
+            let reference = run(&nominal);
+            let unused: Vec<_> = Params::table()
+                .iter()
+                .filter(|s| !scenario.uses(s.name))
+                .collect();
+            assert!(!unused.is_empty());
+            for spec in unused {
+                let v = (spec.get)(&nominal);
+                let moved = match spec.range {
+                    Range::Flag => 1.0 - v,
+                    _ => v * 1.01,
+                };
+                let mut p = nominal.clone();
+                p.set(spec.name, moved).unwrap();
+                assert_eq!(run(&p), reference, "{} in {}", spec.name, scenario.name());
+            }
+        }
     }
 
     #[test]
