@@ -542,6 +542,15 @@ fn query_prints_a_table_csv_and_json_or_writes_parquet() {
         "{table}"
     );
 
+    // Micro-g in the 1e-6 band keeps its digits in the table (polars alone prints 0.000005).
+    let out = tethermc(&[
+        "query",
+        &d,
+        "SELECT residual_accel_rms_g * 100.0 AS x FROM cases WHERE case_id = 1",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("5.0000e-6"), "{}", text(&out.stdout));
+
     let out = tethermc(&["query", &d, sql, "--format", "csv"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_eq!(

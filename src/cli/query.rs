@@ -1,7 +1,7 @@
 //! `tethermc query`: polars SQL over a campaign's tables `cases`, `summary` and `series` (when
 //! kept), printed as a table, CSV or JSON, or written to a Parquet file.
 
-use polars::prelude::{AnyValue, DataFrame, PolarsResult};
+use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, StringChunked};
 use serde_json::Value;
 use std::io::Write;
 use std::path::PathBuf;
@@ -14,7 +14,9 @@ pub struct QueryArgs {
     /// The query, e.g. "SELECT count(*) FROM cases WHERE failed"
     sql: String,
     /// How to print the result; a table shows up to 50 rows (POLARS_FMT_MAX_ROWS), every
-    /// column (POLARS_FMT_MAX_COLS) and does not wrap (POLARS_TABLE_WIDTH)
+    /// column (POLARS_FMT_MAX_COLS), does not wrap (POLARS_TABLE_WIDTH), and prints a float
+    /// column with values below 1e-2 in scientific notation, to 5 digits (csv and json: every
+    /// digit)
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Writes the result to this Parquet file instead of printing it
@@ -58,12 +60,35 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
                     std::env::set_var(var, value);
                 }
             }
-            writeln!(stdout, "{df}")?;
+            writeln!(stdout, "{}", scientific_small(&df)?)?;
         }
         Format::Csv => write_csv(&df, &mut stdout)?,
         Format::Json => write_json(&df, &mut stdout)?,
     }
     Ok(())
+}
+
+/// `df` for the terminal: a float column with a value below 1e-2 in magnitude (micro-g,
+/// small angles) as text in scientific notation, which polars' table would print with six
+/// decimals (3.2e-6 as 0.000003).
+fn scientific_small(df: &DataFrame) -> PolarsResult<DataFrame> {
+    let mut out = df.clone();
+    for column in df.columns() {
+        if !column.dtype().is_float() {
+            continue;
+        }
+        let values = column.cast(&DataType::Float64)?;
+        let values = values.f64()?;
+        let small = values.iter().flatten().any(|v| v != 0.0 && v.abs() < 1e-2);
+        if small {
+            let text: StringChunked = values
+                .iter()
+                .map(|v| v.map(|v| format!("{v:.4e}")))
+                .collect();
+            out.with_column(text.with_name(column.name().clone()).into_column())?;
+        }
+    }
+    Ok(out)
 }
 
 /// A cell as JSON: numbers, booleans, strings and nulls as such (NaN as null), anything else
