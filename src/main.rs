@@ -39,6 +39,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Sim(a) => cli::sim::run(&a)?,
         Command::Params(a) => cli::params::run(&a)?,
+        Command::Columns(a) => cli::columns::run(&a)?,
         Command::Query(a) => cli::query::run(&a)?,
         Command::Failures(a) => cli::failures::run(&a)?,
         Command::Report(a) => cli::report::run(&a)?,

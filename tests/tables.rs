@@ -549,7 +549,11 @@ fn query_prints_a_table_csv_and_json_or_writes_parquet() {
         "SELECT residual_accel_rms_g * 100.0 AS x FROM cases WHERE case_id = 1",
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(text(&out.stdout).contains("5.0000e-6"), "{}", text(&out.stdout));
+    assert!(
+        text(&out.stdout).contains("5.0000e-6"),
+        "{}",
+        text(&out.stdout)
+    );
 
     let out = tethermc(&["query", &d, sql, "--format", "csv"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -713,4 +717,36 @@ fn failures_lists_the_worst_first_with_standout_inputs_and_traces() {
     let top = &list[1]["inputs"][0];
     assert_eq!(top["name"], "reel_speed_m_s");
     assert!((top["z"].as_f64().unwrap() - z).abs() < 1e-12);
+}
+
+#[test]
+fn columns_documents_every_column_of_the_written_tables() {
+    let dir = campaign_dir();
+    let out = tethermc(&["columns", "--json"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let docs: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    let documented = |table: &str| -> Vec<String> {
+        docs.iter()
+            .filter(|d| d["table"] == table)
+            .map(|d| d["name"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(docs.iter().all(|d| !d["meaning"].as_str().unwrap().is_empty()));
+    let summary = read(&dir.path().join(SUMMARY_FILE));
+    let names: Vec<String> = summary
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    assert_eq!(documented("summary"), names);
+    // The cases table, its inputs standing for the placeholder.
+    let cases = read(&dir.path().join(CASES_FILE));
+    let mut names: Vec<String> = Vec::new();
+    for n in cases.get_column_names() {
+        let n = if INPUTS.contains(&n.as_str()) { "<input>" } else { n.as_str() };
+        if names.last().map(String::as_str) != Some(n) {
+            names.push(n.to_string());
+        }
+    }
+    assert_eq!(documented("cases"), names);
 }

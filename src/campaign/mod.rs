@@ -5,6 +5,7 @@
 //! case's metrics into failure flags; [`replay`] re-runs one case. Depends on
 //! [`crate::physics`], never the reverse.
 
+pub mod columns;
 pub mod dist;
 pub mod flags;
 pub mod merge;

@@ -1,6 +1,7 @@
 //! Argument definitions and the subcommands of the `tethermc` binary. The library does the
 //! work; these modules parse, validate and print.
 
+pub mod columns;
 pub mod failures;
 pub mod paper;
 pub mod params;
@@ -33,6 +34,8 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// List every parameter that `sim --set` accepts
     Params(params::ParamsArgs),
+    /// What every column of a campaign's tables (cases, summary, series) means
+    Columns(columns::ColumnsArgs),
     /// SQL over a campaign's tables `cases`, `summary` and `series` (when kept)
     Query(query::QueryArgs),
     /// The failed cases of a campaign, worst first

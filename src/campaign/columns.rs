@@ -1,0 +1,245 @@
+//! What every column of the campaign tables means (`tethermc columns`): `cases`, `summary` and
+//! `series`, with the conventions of MODEL.md (x along the flight direction, z toward the
+//! Earth, theta and eps of Eqs. 24-25).
+
+/// Stands for the sampled input columns, whose names are the campaign's.
+pub const INPUTS_PLACEHOLDER: &str = "<input>";
+
+/// One column: its table, its name (or `<input>` for the sampled inputs) and its meaning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct ColumnDoc {
+    pub table: &'static str,
+    pub name: &'static str,
+    pub meaning: &'static str,
+}
+
+const CASES: [(&str, &str); 33] = [
+    (
+        "case_id",
+        "case number i; its inputs and noise come from (seed, i) alone",
+    ),
+    (
+        INPUTS_PLACEHOLDER,
+        "each sampled input under its parameter name (`tethermc params`; a relative dispersion \
+         already times the nominal), then sensor_theta_bias_deg, sensor_eps_bias_m, \
+         sensor_length_bias_m with a [sensor], and m1_estimate_error, m3_estimate_error, \
+         l_sk2_m with trimmed lengths",
+    ),
+    (
+        "decel_start_s",
+        "end of phase I, t_E (Eq. 40); deployment only",
+    ),
+    (
+        "transition_start_s",
+        "the Eq. 42 trigger t_T, start of phase III; deployment only",
+    ),
+    (
+        "transition_end_s",
+        "t_T + Delta T, from which the station-keeping law holds; deployment only",
+    ),
+    (
+        "slack_events_1",
+        "slack onsets of tether 1 (stretch l_1 - l_d1 - l_c1 falls to 0)",
+    ),
+    ("slack_events_2", "slack onsets of tether 2"),
+    ("slack_time_1_s", "total time tether 1 is slack"),
+    ("slack_time_2_s", "total time tether 2 is slack"),
+    (
+        "first_slack_s",
+        "first slack onset of either tether; null if none",
+    ),
+    (
+        "max_slack_duration_s",
+        "longest single slack episode of either tether",
+    ),
+    (
+        "tension_min_1_n",
+        "least tension of tether 1 over the run (0 while slack)",
+    ),
+    (
+        "tension_max_1_n",
+        "greatest tension of tether 1 over the run",
+    ),
+    ("tension_min_2_n", "least tension of tether 2 over the run"),
+    (
+        "tension_max_2_n",
+        "greatest tension of tether 2 over the run",
+    ),
+    (
+        "settling_time_s",
+        "last time any of |theta| > settle_theta_deg, |eps| > settle_eps_m, \
+         |l_1 - l_1eq|/l_1eq > settle_length_frac (l_1eq: the station-keeping equilibrium, \
+         918.01 m at nominal values); null if still exceeding at the end",
+    ),
+    (
+        "residual_accel_peak_g",
+        "max of |a_lab| = |T_2 e_2 - T_1 e_1|/m_2, what the laboratory's accelerometer reads, \
+         over the last accel_window_s (1,000 s) of the run, sampled every 2 s, in g0",
+    ),
+    (
+        "residual_accel_rms_g",
+        "RMS of |a_lab| over the same window",
+    ),
+    (
+        "final_theta_deg",
+        "libration angle theta at the end (Eq. 24)",
+    ),
+    (
+        "final_eps_m",
+        "lateral offset eps of m2 from the line m3-m1 at the end (Eq. 25)",
+    ),
+    (
+        "max_theta_after_transition_deg",
+        "max |theta| after the end of the transition (station-keeping: the whole run)",
+    ),
+    (
+        "rhs_evals",
+        "right-hand-side evaluations of the steps (not the dense output's)",
+    ),
+    ("steps", "accepted integrator steps"),
+    ("rejected_steps", "rejected integrator steps"),
+    (
+        "flag_slack",
+        "a slack episode starting after slack_grace_s (and, if slack_max_duration_s > 0, \
+         longer than it)",
+    ),
+    ("flag_overtension", "either tension above overtension_n"),
+    (
+        "flag_libration",
+        "max_theta_after_transition_deg above libration_deg",
+    ),
+    (
+        "flag_unsettled",
+        "settling_time_s is null: not settled by the end",
+    ),
+    ("flag_microg", "residual_accel_rms_g above microg_g"),
+    (
+        "failed",
+        "any flag raised; null, like the metrics and flags, in rows that did not run",
+    ),
+    (
+        "status",
+        "ok, error (diverged, NaN, panic), timeout (budget) or rejected (impossible inputs)",
+    ),
+    ("error", "why the case is not ok; null if it is"),
+    (
+        "wall_ms",
+        "wall time of the case (the one column a re-run does not reproduce)",
+    ),
+];
+
+const SUMMARY: [(&str, &str); 16] = [
+    (
+        "kind",
+        "input, metric, flag (each flag, then failed) or status",
+    ),
+    (
+        "name",
+        "the column of cases (or the status) the row describes",
+    ),
+    (
+        "count",
+        "inputs and metrics: non-null values; flags: cases that ran; status: cases with it",
+    ),
+    ("mean", "inputs and metrics: mean of the non-null values"),
+    ("std", "sample standard deviation (n - 1)"),
+    ("min", "least value"),
+    (
+        "p01",
+        "1st percentile (linear interpolation between order statistics)",
+    ),
+    ("p05", "5th percentile"),
+    ("p50", "median"),
+    ("p95", "95th percentile"),
+    ("p99", "99th percentile"),
+    ("max", "greatest value"),
+    ("failures", "flags: cases with the flag raised"),
+    (
+        "probability",
+        "flags: failures / count; status: count / all cases",
+    ),
+    (
+        "wilson_low",
+        "lower end of the 95 % Wilson score interval of probability",
+    ),
+    ("wilson_high", "upper end of the 95 % Wilson score interval"),
+];
+
+const SERIES: [(&str, &str); 17] = [
+    ("case_id", "the case of cases.parquet"),
+    ("t_s", "time since the start of the run"),
+    (
+        "theta_deg",
+        "libration angle of the line m3 -> m1 from the local vertical (Eq. 24)",
+    ),
+    ("eps_m", "lateral offset of m2 from the line m3-m1 (Eq. 25)"),
+    ("l1_m", "length of tether 1, mass to mass (m1 to m2)"),
+    ("l2_m", "length of tether 2 (m2 to m3)"),
+    (
+        "lc1_m",
+        "commanded (reeled-out, unstretched) length of tether 1",
+    ),
+    ("lc2_m", "commanded length of tether 2"),
+    ("T1_N", "tension in tether 1"),
+    ("T2_N", "tension in tether 2"),
+    (
+        "a_lab_g",
+        "|a_lab|, the acceleration the laboratory feels, in g0",
+    ),
+    ("ld1_m", "length of damper 1 (Eq. 29)"),
+    ("ld2_m", "length of damper 2"),
+    ("l1_rate_m_s", "rate of change of l1_m"),
+    ("l2_rate_m_s", "rate of change of l2_m"),
+    ("accel_lab_x_g", "a_lab along the flight direction x"),
+    ("accel_lab_z_g", "a_lab along z, toward the Earth"),
+];
+
+/// Every column of `cases`, `summary` and `series`, in table order.
+pub fn column_docs() -> Vec<ColumnDoc> {
+    let doc = |table| {
+        move |&(name, meaning): &(&'static str, &'static str)| ColumnDoc {
+            table,
+            name,
+            meaning,
+        }
+    };
+    CASES
+        .iter()
+        .map(doc("cases"))
+        .chain(SUMMARY.iter().map(doc("summary")))
+        .chain(SERIES.iter().map(doc("series")))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::table::{case_schema, series_schema};
+    use crate::campaign::Flags;
+    use crate::physics::metrics::Metrics;
+
+    fn documented(table: &str) -> Vec<&'static str> {
+        column_docs()
+            .into_iter()
+            .filter(|d| d.table == table)
+            .map(|d| d.name)
+            .collect()
+    }
+
+    /// The summary's columns are checked against a written summary in tests/tables.rs.
+    #[test]
+    fn every_column_of_cases_and_series_is_documented_in_order() {
+        let schema = case_schema(&[INPUTS_PLACEHOLDER.to_string()]).unwrap();
+        let names: Vec<&str> = schema.iter_names().map(|n| n.as_str()).collect();
+        assert_eq!(documented("cases"), names);
+        let metrics: Vec<&str> = documented("cases")
+            .into_iter()
+            .filter(|n| Metrics::NAMES.contains(n))
+            .collect();
+        assert_eq!(metrics, Metrics::NAMES);
+        assert!(Flags::NAMES.iter().all(|f| documented("cases").contains(f)));
+        let series = series_schema().unwrap();
+        let names: Vec<&str> = series.iter_names().map(|n| n.as_str()).collect();
+        assert_eq!(documented("series"), names);
+    }
+}
