@@ -87,7 +87,7 @@ spec:
       terminationGracePeriodSeconds: 120   # time to stop cleanly after SIGTERM
       containers:
         - name: tethermc
-          image: IMAGE                 # e.g. registry.example.org/tethermc:0.2.0
+          image: IMAGE                 # e.g. registry.example.org/tethermc:0.3.0
           env:
             - name: SHARDS
               value: "4"               # N: the same as completions

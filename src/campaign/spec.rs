@@ -32,7 +32,8 @@
 //! theta_i_deg = { dist = "truncated_normal", mean = 30, sd = 1, low = 28, high = 32 }
 //!
 //! [sensor]                   # optional: noise and bias on what the control law measures
-//! rate_hz = 1.0              # sample rate, > 0; each sample is held until the next
+//! rate_hz = 1.0              # sample rate, > 0 (default 1.0); each sample is held until the
+//!                            # next, and the integrator restarts at each (steps <= 1/rate_hz)
 //! theta_sd_deg = 0.0         # white noise, sd per sample, >= 0 (default 0)
 //! theta_bias_deg = 0.0       # constant per case: a number or an absolute distribution
 //! eps_sd_m = 0.0
@@ -66,7 +67,7 @@
 //!
 //! `dist` is one of `fixed` (`value`), `uniform` (`low`, `high`), `normal` (`mean`, `sd`),
 //! `truncated_normal` (`mean`, `sd`, `low`, `high`; true truncation, never clipping) and
-//! `lognormal` (`median`, `sigma` = sd of ln). With `relative = true` (default false) the
+//! `lognormal` or `log_normal` (`median`, `sigma` = sd of ln). With `relative = true` (default false) the
 //! numbers are factors on the nominal value: value = nominal x draw. `mean` and `median`
 //! default to 1 when relative and to the nominal value when absolute. Sensor biases and mass
 //! estimate errors are absolute, with a nominal value of 0.
