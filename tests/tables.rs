@@ -731,7 +731,9 @@ fn columns_documents_every_column_of_the_written_tables() {
             .map(|d| d["name"].as_str().unwrap().to_string())
             .collect()
     };
-    assert!(docs.iter().all(|d| !d["meaning"].as_str().unwrap().is_empty()));
+    assert!(docs
+        .iter()
+        .all(|d| !d["meaning"].as_str().unwrap().is_empty()));
     let summary = read(&dir.path().join(SUMMARY_FILE));
     let names: Vec<String> = summary
         .get_column_names()
@@ -743,7 +745,11 @@ fn columns_documents_every_column_of_the_written_tables() {
     let cases = read(&dir.path().join(CASES_FILE));
     let mut names: Vec<String> = Vec::new();
     for n in cases.get_column_names() {
-        let n = if INPUTS.contains(&n.as_str()) { "<input>" } else { n.as_str() };
+        let n = if INPUTS.contains(&n.as_str()) {
+            "<input>"
+        } else {
+            n.as_str()
+        };
         if names.last().map(String::as_str) != Some(n) {
             names.push(n.to_string());
         }

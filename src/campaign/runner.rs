@@ -9,8 +9,6 @@
 
 use super::flags::evaluate;
 pub use super::parts::MANIFEST_FILE;
-/// The report `tethermc report` writes into a run directory; a fresh run removes it.
-pub const REPORT_FILE: &str = "report.html";
 use super::parts::{
     concat, keep_series_parts, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR,
     STATE_FILE,
@@ -51,6 +49,8 @@ pub const CHUNK_CASES: u64 = 512;
 pub const PART_MAX_CASES: usize = CHUNK_CASES as usize;
 /// ... or this many seconds, whichever comes first.
 pub const PART_MAX_S: f64 = 10.0;
+/// The report `tethermc report` writes into a run directory; a fresh run removes it.
+pub const REPORT_FILE: &str = "report.html";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {

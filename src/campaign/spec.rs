@@ -67,10 +67,10 @@
 //!
 //! `dist` is one of `fixed` (`value`), `uniform` (`low`, `high`), `normal` (`mean`, `sd`),
 //! `truncated_normal` (`mean`, `sd`, `low`, `high`; true truncation, never clipping) and
-//! `lognormal` or `log_normal` (`median`, `sigma` = sd of ln). With `relative = true` (default false) the
-//! numbers are factors on the nominal value: value = nominal x draw. `mean` and `median`
-//! default to 1 when relative and to the nominal value when absolute. Sensor biases and mass
-//! estimate errors are absolute, with a nominal value of 0.
+//! `lognormal` or `log_normal` (`median`, `sigma` = sd of ln). With `relative = true` (default
+//! false) the numbers are factors on the nominal value: value = nominal x draw. `mean` and
+//! `median` default to 1 when relative and to the nominal value when absolute. Sensor biases
+//! and mass estimate errors are absolute, with a nominal value of 0.
 //!
 //! Dispersions are drawn in the order of their names, then the sensor biases, then the mass
 //! estimate errors; [`Campaign::input_names`] lists the resulting columns.
@@ -288,7 +288,7 @@ impl Campaign {
                 ));
                 continue;
             }
-            let Some(spec) = Params::table().iter().find(|s| s.name == d.name) else {
+            let Some(spec) = find_spec(&d.name) else {
                 continue;
             };
             let nominal = (spec.get)(&self.base);
