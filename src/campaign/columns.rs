@@ -16,7 +16,8 @@ pub struct ColumnDoc {
 const CASES: [(&str, &str); 33] = [
     (
         "case_id",
-        "case number i; its inputs and noise come from (seed, i) alone",
+        "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
+         the number of cases)",
     ),
     (
         INPUTS_PLACEHOLDER,

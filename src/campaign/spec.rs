@@ -33,7 +33,8 @@
 //!
 //! [sensor]                   # optional: noise and bias on what the control law measures
 //! rate_hz = 1.0              # sample rate, > 0 (default 1.0); each sample is held until the
-//!                            # next, and the integrator restarts at each (steps <= 1/rate_hz)
+//!                            # next; with any white noise the integrator restarts at each
+//!                            # (steps <= 1/rate_hz)
 //! theta_sd_deg = 0.0         # white noise, sd per sample, >= 0 (default 0)
 //! theta_bias_deg = 0.0       # constant per case: a number or an absolute distribution
 //! eps_sd_m = 0.0

@@ -170,7 +170,7 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
         if shard {
             "cases.parquet, traces/; the summary comes with the merge"
         } else {
-            "cases.parquet, summary.parquet, traces/"
+            "cases.parquet, summary.parquet, series.parquet, traces/"
         }
     );
     if shard {

@@ -676,8 +676,9 @@ pub fn readme(runs: &PaperRuns) -> String {
         (
             Scenario::Stationkeeping,
             "## Fig. 4: station-keeping",
-            "14,000 s from theta_I = 1 deg, eps_I = 0.10 m at the natural lengths 909 m and \
-             9,090 m, the reels under the libration/lateral law (Eq. 37) from the start.",
+            "14,000 s from theta_I = 1 deg, eps_I = 0.10 m about the natural lengths l_sk = 909 m and \
+             9,090 m (the equilibrium for the lengths the law commands at t = 0), the reels under \
+             the libration/lateral law (Eq. 37) from the start.",
         ),
         (
             Scenario::Deployment,
