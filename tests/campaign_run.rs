@@ -308,12 +308,18 @@ fn a_fresh_run_clears_what_the_old_run_left() {
     assert_ne!(reseeded, SMALL);
     std::fs::write(&file, reseeded).unwrap();
     let out = tethermc_run(&file, &out_dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        stderr.contains("note: replacing the finished run of another campaign")
+            && stderr.contains("seed: 7 -> 17"),
+        "{stderr}"
     );
     assert!(!out_dir.join("report.html").exists());
+    // The same campaign again: no news.
+    let again = tethermc_run(&file, &out_dir);
+    assert!(again.status.success());
+    assert!(!String::from_utf8_lossy(&again.stderr).contains("note:"));
     let manifest: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("manifest.json")).unwrap()).unwrap();
     let c = Campaign::load(&file).unwrap();

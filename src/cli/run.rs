@@ -106,12 +106,15 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         cancel: stop_on_signals()?,
         ..RunSettings::new(&out_dir)
     };
+    let run_dir = settings.run_dir();
+    let finished = run_dir
+        .join(tethermc::campaign::runner::MANIFEST_FILE)
+        .is_file();
     // A resume of a run that has finished has nothing to do: it reports the run as it was.
-    let finished_before = args.resume
-        && settings
-            .run_dir()
-            .join(tethermc::campaign::runner::MANIFEST_FILE)
-            .is_file();
+    let finished_before = args.resume && finished;
+    if finished && !args.resume && args.shard.is_none() {
+        note_replaced(&campaign, &run_dir);
+    }
     let what = match args.shard {
         Some(s) => format!("shard {s} of campaign {}", campaign.name),
         None => format!("campaign {}", campaign.name),
@@ -131,7 +134,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if finished_before && !args.quiet {
         println!(
             "{what}: already complete in {} (nothing to resume); as it finished:",
-            settings.run_dir().display()
+            run_dir.display()
         );
     }
     if !args.quiet {
@@ -151,6 +154,22 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         print_outcome(&report, &out_dir, args.shard.is_some());
     }
     Ok(exit_code(&report))
+}
+
+/// Says on stderr when a fresh run replaces the finished run of another campaign in `dir`
+/// (the same campaign run again is no news), and what changed.
+fn note_replaced(campaign: &Campaign, dir: &Path) {
+    let Ok(old) = std::fs::read_to_string(dir.join("campaign.toml")) else {
+        return;
+    };
+    let changes = campaign.changes_since(&old);
+    if !changes.is_empty() {
+        eprintln!(
+            "note: replacing the finished run of another campaign in {} (what changed: {})",
+            dir.display(),
+            changes.join("; ")
+        );
+    }
 }
 
 fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
