@@ -34,16 +34,23 @@ failed_max = 2
 worst = 1
 "#;
 
-/// `tethermc run FILE --out DIR --quiet` with the real binary.
-fn tethermc_run(file: &Path, out_dir: &Path) -> std::process::Output {
+/// The real binary with `args`, run to its end.
+fn tethermc<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .arg("run")
-        .arg(file)
-        .arg("--out")
-        .arg(out_dir)
-        .arg("--quiet")
+        .args(args)
         .output()
         .unwrap()
+}
+
+/// `tethermc run FILE --out DIR --quiet` with the real binary.
+fn tethermc_run(file: &Path, out_dir: &Path) -> std::process::Output {
+    tethermc(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+        "--quiet".as_ref(),
+    ])
 }
 
 fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFrame {
@@ -266,14 +273,13 @@ fn a_bad_campaign_file_exits_2_and_writes_nothing() {
         ("--part-seconds=0", "--part-seconds 0"),
         ("--shard=4/4", "the index must be below the count"),
     ] {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
-            .arg("run")
-            .arg(&good)
-            .arg("--out")
-            .arg(&out_dir)
-            .arg(option)
-            .output()
-            .unwrap();
+        let out = tethermc(&[
+            "run".as_ref(),
+            good.as_os_str(),
+            "--out".as_ref(),
+            out_dir.as_os_str(),
+            option.as_ref(),
+        ]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{option}: {stderr}");
         assert!(stderr.contains(says), "{option}: {stderr}");
@@ -291,11 +297,7 @@ fn a_fresh_run_clears_what_the_old_run_left() {
     std::fs::write(&file, SMALL).unwrap();
     let out_dir = tmp.path().join("out");
     assert!(tethermc_run(&file, &out_dir).status.success());
-    let report = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .arg("report")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
+    let report = tethermc(&["report".as_ref(), out_dir.as_os_str()]);
     assert!(
         report.status.success(),
         "{}",
@@ -345,10 +347,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     let err = tethermc::campaign::replay::replay(tmp.path(), 99, None).unwrap_err();
     assert!(err.to_string().contains("case 99"), "{err}");
     assert!(err.is_bad_input(), "{err}");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .args(["replay", &tmp.path().display().to_string(), "--case", "99"])
-        .output()
-        .unwrap();
+    let out = tethermc(&["replay", &tmp.path().display().to_string(), "--case", "99"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
