@@ -17,6 +17,9 @@ fn main() -> ExitCode {
         }
     };
     let campaign_job = matches!(args.command, Command::Run(_) | Command::Merge(_));
+    if !campaign_job {
+        quit_when_the_reader_does();
+    }
     match run(args.command) {
         Ok(code) => code,
         Err(err) => {
@@ -30,6 +33,16 @@ fn main() -> ExitCode {
                 code
             })
         }
+    }
+}
+
+/// Output piped into a reader that stops early (`tethermc failures DIR | head`) ends the
+/// process quietly, as it does a C tool's, rather than a panic of `println!`. Not for `run`
+/// and `merge`, which must not be killed in the middle of their files by a closed pipe.
+fn quit_when_the_reader_does() {
+    // SAFETY: restoring the default disposition of SIGPIPE, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

@@ -560,6 +560,22 @@ fn a_read_only_directory_is_a_clear_error() {
 }
 
 #[test]
+fn an_output_path_that_is_a_file_is_bad_input_and_stays_untouched() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "small.toml", SMALL);
+    let taken = write(tmp.path(), "notes.txt", "mine\n");
+    // Exit 2 (the option is wrong), not 3 (a run that could not finish and may resume).
+    let out = run(&file, &taken, &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("is a file, not a campaign directory"),
+        "{}",
+        text(&out)
+    );
+    assert_eq!(std::fs::read_to_string(&taken).unwrap(), "mine\n");
+}
+
+#[test]
 fn runaway_cases_time_out_and_impossible_ones_are_rejected() {
     let tmp = tempfile::tempdir().unwrap();
     let status = |dir: &Path| -> Vec<(String, String)> {

@@ -549,11 +549,21 @@ fn query_prints_a_table_csv_and_json_or_writes_parquet() {
         "SELECT residual_accel_rms_g * 100.0 AS x FROM cases WHERE case_id = 1",
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(
-        text(&out.stdout).contains("5.0000e-6"),
-        "{}",
-        text(&out.stdout)
-    );
+    let table = text(&out.stdout);
+    assert!(table.contains("5.0000e-6"), "{table}");
+    // ... and says the column's type, not that of the text it is printed as.
+    let types: Vec<&str> = table
+        .lines()
+        .skip_while(|l| !l.contains("---"))
+        .nth(1)
+        .map(|l| {
+            l.split(['│', '┆'])
+                .map(str::trim)
+                .filter(|c| !c.is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert_eq!(types, ["f64"], "{table}");
 
     let out = tethermc(&["query", &d, sql, "--format", "csv"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -636,6 +646,19 @@ fn query_errors_exit_2_and_say_what() {
         );
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
     }
+
+    // --out writes Parquet only; another extension is refused before the query runs.
+    let csv = dir.path().join("picked.csv");
+    let out = tethermc(&[
+        "query",
+        &dir_arg(&dir),
+        "SELECT 1 AS x",
+        "--out",
+        &csv.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("must end in .parquet"));
+    assert!(!csv.exists());
 
     let out = tethermc(&["failures", &missing]);
     assert_eq!(out.status.code(), Some(2));

@@ -1,7 +1,7 @@
 //! Re-runs one case of a finished campaign from its stored `campaign.toml` and checks that the
 //! new row equals the stored one, column by column, bit for bit (all but `wall_ms`).
 
-use super::runner::{trace_case, trace_path, RunError};
+use super::runner::{mkdir, trace_case, trace_path, RunError};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
@@ -107,10 +107,7 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
     }
     let trace = trace.map_or_else(|| trace_path(dir, case_id), Path::to_path_buf);
     if let Some(parent) = trace.parent() {
-        std::fs::create_dir_all(parent).map_err(|source| RunError::OutputDir {
-            path: parent.to_path_buf(),
-            source,
-        })?;
+        mkdir(parent)?;
     }
     let sampler = Sampler::new(&c);
     let row = trace_case(&c, &sampler, Some(case_id), &trace)?.expect("a campaign case has a row");

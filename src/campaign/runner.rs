@@ -626,7 +626,13 @@ fn chunks(gap: Range<u64>) -> impl Iterator<Item = Range<u64>> {
         .map(move |a| a..(a + CHUNK_CASES).min(end))
 }
 
-fn mkdir(path: &Path) -> Result<(), RunError> {
+/// Creates the directory `path` and its parents; a file in its place is bad input.
+pub(crate) fn mkdir(path: &Path) -> Result<(), RunError> {
+    if path.exists() && !path.is_dir() {
+        return Err(RunError::Table(TableError::NotADirectory {
+            path: path.to_path_buf(),
+        }));
+    }
     std::fs::create_dir_all(path).map_err(|source| RunError::OutputDir {
         path: path.to_path_buf(),
         source,

@@ -23,8 +23,9 @@ const RANK_METRIC: &str = "residual_accel_rms_g";
 pub struct FailuresArgs {
     /// The campaign directory (cases.parquet, traces/)
     dir: PathBuf,
-    /// Shows at most N cases
-    #[arg(long, value_name = "N", default_value_t = 20)]
+    /// Shows at most N cases (N >= 1)
+    #[arg(long, value_name = "N", default_value_t = 20,
+          value_parser = clap::value_parser!(u32).range(1..))]
     limit: u32,
     /// How to print them
     #[arg(long, value_enum, default_value_t = Format::Table)]

@@ -1,6 +1,7 @@
 //! `tethermc query`: polars SQL over a campaign's tables `cases`, `summary` and `series` (when
 //! kept), printed as a table, CSV or JSON, or written to a Parquet file.
 
+use super::UsageError;
 use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, StringChunked};
 use serde_json::Value;
 use std::io::Write;
@@ -14,9 +15,9 @@ pub struct QueryArgs {
     /// The query, e.g. "SELECT count(*) FROM cases WHERE failed"
     sql: String,
     /// How to print the result; a table shows up to 50 rows (POLARS_FMT_MAX_ROWS), every
-    /// column (POLARS_FMT_MAX_COLS), does not wrap (POLARS_TABLE_WIDTH), and prints a float
-    /// column with values below 1e-2 in scientific notation, to 5 digits (csv and json: every
-    /// digit)
+    /// column (POLARS_FMT_MAX_COLS), strings up to 200 characters (POLARS_FMT_STR_LEN), does
+    /// not wrap (POLARS_TABLE_WIDTH), and prints a float column with values below 1e-2 in
+    /// scientific notation, to 5 digits (csv and json: every digit)
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Writes the result to this Parquet file instead of printing it
@@ -34,6 +35,19 @@ enum Format {
 
 pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
     super::warn_if_partial(&args.dir);
+    if let Some(out) = &args.out {
+        let parquet = out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+        if !parquet {
+            return Err(UsageError::Option(format!(
+                "--out {}: writes Parquet, so FILE must end in .parquet (for CSV or JSON: \
+                 --format csv|json > FILE)",
+                out.display()
+            ))
+            .into());
+        }
+    }
     let mut df = table::query(&args.dir, &args.sql)?;
     if let Some(out) = &args.out {
         let metadata = [
@@ -43,7 +57,9 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
         ]
         .map(|(k, v)| (k.to_string(), v.to_string()));
         table::write_parquet(&mut df, out, &metadata, table::FileRole::Table)?;
-        eprintln!("{} rows written to {}", df.height(), out.display());
+        let rows = df.height();
+        let noun = if rows == 1 { "row" } else { "rows" };
+        eprintln!("{rows} {noun} written to {}", out.display());
         return Ok(());
     }
     let mut stdout = std::io::stdout().lock();
@@ -54,13 +70,17 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
                 ("POLARS_FMT_MAX_COLS", "-1"),
                 // Columns at their natural width rather than squeezed into the terminal.
                 ("POLARS_TABLE_WIDTH", "65535"),
+                // Whole error messages, and headers that hold their type.
+                ("POLARS_FMT_STR_LEN", "200"),
             ];
             for (var, value) in defaults {
                 if std::env::var_os(var).is_none() {
                     std::env::set_var(var, value);
                 }
             }
-            writeln!(stdout, "{}", scientific_small(&df)?)?;
+            // The types are in the headers (see `for_terminal`).
+            std::env::set_var("POLARS_FMT_TABLE_HIDE_COLUMN_DATA_TYPES", "1");
+            writeln!(stdout, "{}", for_terminal(&df)?)?;
         }
         Format::Csv => write_csv(&df, &mut stdout)?,
         Format::Json => write_json(&df, &mut stdout)?,
@@ -68,27 +88,30 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `df` for the terminal: a float column with a value below 1e-2 in magnitude (micro-g,
+/// `df` for polars' table: a float column with a value below 1e-2 in magnitude (micro-g,
 /// small angles) as text in scientific notation, which polars' table would print with six
-/// decimals (3.2e-6 as 0.000003).
-fn scientific_small(df: &DataFrame) -> PolarsResult<DataFrame> {
-    let mut out = df.clone();
+/// decimals (3.2e-6 as 0.000003). Each header carries the column's own data type (name, ---,
+/// type, as polars lays it out), so that a column shown as text still says f64 or f32; the
+/// caller hides polars' row of types.
+fn for_terminal(df: &DataFrame) -> PolarsResult<DataFrame> {
+    let mut columns = Vec::with_capacity(df.width());
     for column in df.columns() {
-        if !column.dtype().is_float() {
-            continue;
+        let header = format!("{}\n---\n{}", column.name(), column.dtype());
+        let mut shown = column.clone();
+        if column.dtype().is_float() {
+            let values = column.cast(&DataType::Float64)?;
+            let values = values.f64()?;
+            if values.iter().flatten().any(|v| v != 0.0 && v.abs() < 1e-2) {
+                let text: StringChunked = values
+                    .iter()
+                    .map(|v| v.map(|v| format!("{v:.4e}")))
+                    .collect();
+                shown = text.into_column();
+            }
         }
-        let values = column.cast(&DataType::Float64)?;
-        let values = values.f64()?;
-        let small = values.iter().flatten().any(|v| v != 0.0 && v.abs() < 1e-2);
-        if small {
-            let text: StringChunked = values
-                .iter()
-                .map(|v| v.map(|v| format!("{v:.4e}")))
-                .collect();
-            out.with_column(text.with_name(column.name().clone()).into_column())?;
-        }
+        columns.push(shown.with_name(header.into()));
     }
-    Ok(out)
+    DataFrame::new(df.height(), columns)
 }
 
 /// A cell as JSON: numbers, booleans, strings and nulls as such (NaN as null), anything else
