@@ -181,32 +181,8 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert_eq!(table(&sharded, "cases").height(), 90);
     assert!(table(&whole, "cases").equals_missing(&table(&sharded, "cases")));
     assert!(table(&whole, "series").equals_missing(&table(&sharded, "series")));
-    // The same statistics, but for the last bits of sums read in another chunking (a
-    // constant column's std is all rounding: it is compared on the scale of its mean).
-    let (a, b) = (summary(&whole), summary(&sharded));
-    assert_eq!(a.get_column_names(), b.get_column_names());
-    let mean: Vec<f64> = a["mean"]
-        .f64()
-        .unwrap()
-        .iter()
-        .map(|m| m.unwrap_or(0.0).abs())
-        .collect();
-    for (x, y) in a.columns().iter().zip(b.columns()) {
-        let (Ok(xs), Ok(ys)) = (x.f64(), y.f64()) else {
-            assert!(x.equals_missing(y), "{}", x.name());
-            continue;
-        };
-        for (row, (u, v)) in xs.iter().zip(ys.iter()).enumerate() {
-            let close = match (u, v) {
-                (Some(u), Some(v)) => {
-                    let scale = if x.name() == "std" { mean[row] } else { 0.0 };
-                    (u - v).abs() <= 1e-12 * u.abs().max(v.abs()).max(scale)
-                }
-                (u, v) => u == v,
-            };
-            assert!(close, "{} row {row}: {u:?} and {v:?}", x.name());
-        }
-    }
+    // The same statistics, bit for bit, although the rows come in another order and split.
+    assert!(summary(&whole).equals_missing(&summary(&sharded)));
     assert!(!sharded.join("shards/0-of-4/series.parquet").exists());
     let failures = tethermc()
         .args(["failures", "--format", "json"])

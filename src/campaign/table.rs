@@ -504,7 +504,15 @@ fn summarize(cases: LazyFrame, inputs: &[String]) -> PolarsResult<DataFrame> {
         for (stat, s) in STATS {
             exprs.push(s.of(name).alias(key(name, stat)));
         }
-        let stats = cases.clone().select(exprs).collect()?;
+        // The column in case order and in one piece: its sums (mean, std) then do not depend
+        // on how the rows were split into files and row groups (shards before a merge).
+        let mut column = cases
+            .clone()
+            .select([col("case_id"), col(name)])
+            .sort(["case_id"], SortMultipleOptions::default())
+            .collect()?;
+        column.rechunk_mut();
+        let stats = column.lazy().select(exprs).collect()?;
         one.hstack_mut(stats.columns())?;
     }
     let get = |k: &str| -> PolarsResult<Option<f64>> {
