@@ -200,11 +200,10 @@ fn slack_hunt_finds_slack_and_the_nominal_deployment_has_none() {
     // Nor does the default libration limit flag it, or deployments dispersed around it: it
     // stays clear of the 4.98 deg the nominal reaches just after the transition.
     let limit = tethermc::campaign::spec::Criteria::default().libration_deg;
-    assert!(
-        limit > 1.5 * m.max_theta_after_transition_deg,
-        "{limit} deg against {} deg",
-        m.max_theta_after_transition_deg
-    );
+    let theta = m
+        .max_theta_after_transition_deg
+        .expect("the transition ends");
+    assert!(limit > 1.5 * theta, "{limit} deg against {theta} deg");
 }
 
 #[test]

@@ -52,7 +52,7 @@ fn metrics(rms_g: f64) -> Metrics {
         residual_accel_rms_g: rms_g,
         final_theta_deg: 0.1,
         final_eps_m: 0.01,
-        max_theta_after_transition_deg: 1.0,
+        max_theta_after_transition_deg: Some(1.0),
         rhs_evals: 1000,
         steps: 80,
         rejected_steps: 3,

@@ -91,7 +91,8 @@ const CASES: [(&str, &str); 33] = [
     ),
     (
         "max_theta_after_transition_deg",
-        "max |theta| after the end of the transition (station-keeping: the whole run)",
+        "max |theta| after the end of the transition (station-keeping: the whole run); \
+         null if the run ends before the transition does",
     ),
     (
         "rhs_evals",
@@ -107,7 +108,7 @@ const CASES: [(&str, &str); 33] = [
     ("flag_overtension", "either tension above overtension_n"),
     (
         "flag_libration",
-        "max_theta_after_transition_deg above libration_deg",
+        "max_theta_after_transition_deg above libration_deg (not raised when it is null)",
     ),
     (
         "flag_unsettled",

@@ -35,7 +35,11 @@ pub fn evaluate(c: &Criteria, m: &Metrics, events: &[Event], t_end_s: f64) -> Fl
     Flags {
         flag_slack,
         flag_overtension: exceeds(m.tension_max_1_n.max(m.tension_max_2_n), c.overtension_n),
-        flag_libration: exceeds(m.max_theta_after_transition_deg, c.libration_deg),
+        // A run that ends before its transition does has no libration to judge (and is
+        // unsettled).
+        flag_libration: m
+            .max_theta_after_transition_deg
+            .is_some_and(|theta| exceeds(theta, c.libration_deg)),
         flag_unsettled: m.settling_time_s.is_none(),
         flag_microg: exceeds(m.residual_accel_rms_g, c.microg_g),
     }
@@ -60,5 +64,26 @@ mod tests {
         let mut ep = slack_episodes(&events, 10.0);
         ep.sort_by(|a, b| a.0.total_cmp(&b.0));
         assert_eq!(ep, vec![(1.0, 4.0), (2.0, 10.0), (9.0, 10.0)]);
+    }
+
+    #[test]
+    fn libration_is_judged_only_after_a_transition_that_ended() {
+        use crate::physics::metrics::MetricsAccumulator;
+        let c = Criteria::default();
+        let limit = c.libration_deg;
+        // Counting from t = 100 s: a run that ends at 50 s never starts counting.
+        let run = |t_end_s: f64| {
+            let mut acc = MetricsAccumulator::new(0.0, 100.0);
+            for t in [0.0, 50.0, t_end_s] {
+                acc.observe(t, [1.0, 1.0], || 2.0 * limit);
+            }
+            acc.finish(t_end_s, 0.0, 0.0, Default::default())
+        };
+        let short = run(50.0);
+        assert_eq!(short.max_theta_after_transition_deg, None);
+        assert!(!evaluate(&c, &short, &[], 50.0).flag_libration);
+        let long = run(200.0);
+        assert_eq!(long.max_theta_after_transition_deg, Some(2.0 * limit));
+        assert!(evaluate(&c, &long, &[], 200.0).flag_libration);
     }
 }

@@ -114,6 +114,13 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     let scenario = args.scenario;
     let params = resolve_params(scenario, &args.set)?;
     let opts = options(args);
+    if opts.duration_s < params.accel_window_s {
+        eprintln!(
+            "note: the run ({} s) is shorter than accel_window_s ({} s): the residual \
+             acceleration figures cover the whole run",
+            opts.duration_s, params.accel_window_s
+        );
+    }
     let info = RunInfo {
         scenario,
         params: &params,

@@ -30,8 +30,9 @@ pub struct Metrics {
     pub residual_accel_rms_g: f64,
     pub final_theta_deg: f64,
     pub final_eps_m: f64,
-    /// max |theta| after the end of the transition (whole run for station-keeping).
-    pub max_theta_after_transition_deg: f64,
+    /// max |theta| after the end of the transition (whole run for station-keeping); `None`
+    /// when the run ends before the transition does.
+    pub max_theta_after_transition_deg: Option<f64>,
     /// Right-hand-side evaluations of the steps (dense output, which depends on what is
     /// recorded, is not counted), so that a traced re-run reports the same figure.
     pub rhs_evals: u64,
@@ -96,7 +97,7 @@ impl Metrics {
             Some(self.residual_accel_rms_g),
             Some(self.final_theta_deg),
             Some(self.final_eps_m),
-            Some(self.max_theta_after_transition_deg),
+            self.max_theta_after_transition_deg,
             Some(self.rhs_evals as f64),
             Some(self.steps as f64),
             Some(self.rejected_steps as f64),
@@ -143,7 +144,7 @@ pub struct MetricsAccumulator {
     accel_sq_sum: f64,
     accel_samples: u64,
     theta_limit_from_s: f64,
-    max_theta_deg: f64,
+    max_theta_deg: Option<f64>,
     pub decel_start_s: Option<f64>,
     pub transition_start_s: Option<f64>,
     pub transition_end_s: Option<f64>,
@@ -164,7 +165,7 @@ impl MetricsAccumulator {
             accel_sq_sum: 0.0,
             accel_samples: 0,
             theta_limit_from_s,
-            max_theta_deg: 0.0,
+            max_theta_deg: None,
             decel_start_s: None,
             transition_start_s: None,
             transition_end_s: None,
@@ -183,14 +184,15 @@ impl MetricsAccumulator {
             self.tension_max_n[i] = self.tension_max_n[i].max(t);
         }
         if t_s >= self.theta_limit_from_s {
-            self.max_theta_deg = self.max_theta_deg.max(theta_deg().abs());
+            let theta = theta_deg().abs();
+            self.max_theta_deg = Some(self.max_theta_deg.map_or(theta, |m| m.max(theta)));
         }
     }
 
     /// Moves the start of max-|theta| counting (known only once the transition is triggered).
     pub fn count_theta_from(&mut self, t_s: f64) {
         self.theta_limit_from_s = t_s;
-        self.max_theta_deg = 0.0;
+        self.max_theta_deg = None;
     }
 
     /// The settling criterion at `t_s`: `exceeding` when some tolerance is exceeded.
