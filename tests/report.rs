@@ -126,6 +126,7 @@ fn report_holds_every_section_and_only_inline_pngs() {
         "status",
         "flags",
         "spearman",
+        "spearman-two-sided",
         "drivers",
     ] {
         assert!(html.contains(&format!("<table id=\"{table}\">")), "{table}");
@@ -213,6 +214,19 @@ fn report_tables_equal_tethermc_query() {
         .unzip();
     let rho = spearman(&x, &y).unwrap();
     assert_eq!(row(&html, "rho-tension_min_1_n")[k], number(rho));
+    // ... and of the same input's distance from its median.
+    let mut sorted = x.clone();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let median = if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    };
+    let distance: Vec<f64> = x.iter().map(|v| (v - median).abs()).collect();
+    let rho2 = spearman(&distance, &y).unwrap();
+    assert_eq!(row(&html, "rho2-tension_min_1_n")[k], number(rho2));
+    assert_ne!(number(rho2), number(rho));
 }
 
 #[test]

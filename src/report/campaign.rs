@@ -7,7 +7,9 @@
 use super::html::{Page, Row};
 use super::number;
 use super::plot::{Axis, Figure, PlotError, Scale, Shape, BLUE, DARK, PALETTE, RED};
-use super::stats::{histogram, ks_distance, mean, spearman, standardised_difference};
+use super::stats::{
+    distance_from_median, histogram, ks_distance, mean, spearman, standardised_difference,
+};
 use crate::campaign::merge::manifest_json;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
@@ -520,35 +522,34 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
         page.paragraph("The campaign disperses no input.");
         return Ok(());
     }
-    page.heading("Spearman rank correlation of each metric with each input");
-    // rho[input][metric]
-    let rho: Vec<Vec<Option<f64>>> = cases
-        .inputs
-        .iter()
-        .map(|(_, x)| cases.metrics.iter().map(|m| spearman(x, m)).collect())
-        .collect();
-    let rows: Vec<Row> = Metrics::NAMES
-        .iter()
-        .enumerate()
-        .map(|(j, metric)| {
-            let r: Vec<Option<f64>> = rho.iter().map(|by_metric| by_metric[j]).collect();
-            let mut row = Row::new(
-                std::iter::once(metric.to_string())
-                    .chain(r.iter().map(|v| v.map_or("—".into(), number)))
-                    .collect(),
-            )
-            .with_id(format!("rho-{metric}"));
-            row.shade = std::iter::once(0.0)
-                .chain(r.iter().map(|v| v.map_or(0.0, f64::abs)))
-                .collect();
-            row
-        })
-        .collect();
     let header: Vec<&str> = std::iter::once("metric")
         .chain(cases.inputs.iter().map(|(n, _)| n.as_str()))
         .collect();
-    page.table("spearman", &header, &rows);
+    // rho[input][metric], of the input's value and then of its distance from its median.
+    let correlations = |transform: fn(&[f64]) -> Vec<f64>| -> Vec<Vec<Option<f64>>> {
+        cases
+            .inputs
+            .iter()
+            .map(|(_, x)| {
+                let x = transform(x);
+                cases.metrics.iter().map(|m| spearman(&x, m)).collect()
+            })
+            .collect()
+    };
+    let rho = correlations(|x| x.to_vec());
+    let rho_two_sided = correlations(distance_from_median);
+    page.heading("Spearman rank correlation of each metric with each input");
+    rho_table(page, "spearman", "rho", &header, &rho);
     page.paragraph("Over the cases that ran; \"—\" where a metric is constant or missing.");
+    page.heading(
+        "Spearman rank correlation of each metric with each input's distance from its median",
+    );
+    rho_table(page, "spearman-two-sided", "rho2", &header, &rho_two_sided);
+    page.paragraph(
+        "An input that matters in either direction (an error of either sign, such as the mass \
+         estimate errors of trimmed station-keeping) shows a correlation near zero in the \
+         first table and a strong one here.",
+    );
 
     page.heading("Failed against passed cases, ranked");
     let split = |x: &[f64], failed: bool| -> Vec<f64> {
@@ -576,6 +577,7 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
     let strength = |d: &Driver| {
         let max_rho = rho[d.input]
             .iter()
+            .chain(&rho_two_sided[d.input])
             .flatten()
             .fold(0.0, |a: f64, r| a.max(r.abs()));
         (d.ks.unwrap_or(-1.0), max_rho)
@@ -648,6 +650,29 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
         )?;
     }
     Ok(())
+}
+
+/// A table of `rho[input][metric]`, a row per metric (id `{row_id}-{metric}`), cells shaded by
+/// |rho|.
+fn rho_table(page: &mut Page, id: &str, row_id: &str, header: &[&str], rho: &[Vec<Option<f64>>]) {
+    let rows: Vec<Row> = Metrics::NAMES
+        .iter()
+        .enumerate()
+        .map(|(j, metric)| {
+            let r: Vec<Option<f64>> = rho.iter().map(|by_metric| by_metric[j]).collect();
+            let mut row = Row::new(
+                std::iter::once(metric.to_string())
+                    .chain(r.iter().map(|v| v.map_or("—".into(), number)))
+                    .collect(),
+            )
+            .with_id(format!("{row_id}-{metric}"));
+            row.shade = std::iter::once(0.0)
+                .chain(r.iter().map(|v| v.map_or(0.0, f64::abs)))
+                .collect();
+            row
+        })
+        .collect();
+    page.table(id, header, &rows);
 }
 
 /// A quantity of the time histories: its `series` column, label and scale.

@@ -54,6 +54,20 @@ pub fn spearman(x: &[f64], y: &[f64]) -> Option<f64> {
     pearson(&ranks(&xs), &ranks(&ys))
 }
 
+/// |x_i - median(x)| over the finite values (the others stay NaN): what an effect of either
+/// sign correlates with, where the value itself shows a correlation near zero.
+pub fn distance_from_median(x: &[f64]) -> Vec<f64> {
+    let mut finite: Vec<f64> = x.iter().copied().filter(|v| v.is_finite()).collect();
+    finite.sort_by(f64::total_cmp);
+    let n = finite.len();
+    let median = match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => finite[n / 2],
+        _ => 0.5 * (finite[n / 2 - 1] + finite[n / 2]),
+    };
+    x.iter().map(|v| (v - median).abs()).collect()
+}
+
 pub fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len() as f64
 }
@@ -155,6 +169,24 @@ mod tests {
         assert!((rho - 4.5 / (4.5f64 * 5.0).sqrt()).abs() < 1e-12, "{rho}");
         assert_eq!(spearman(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]), None);
         assert_eq!(spearman(&[1.0, 2.0], &[1.0, 2.0]), None);
+    }
+
+    /// y = x^2 over a sample symmetric about 0: no rank correlation with x, full
+    /// correlation with |x - median| = |x|.
+    #[test]
+    fn an_effect_of_either_sign_shows_in_the_distance_from_the_median() {
+        let x = [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, f64::NAN];
+        let y: Vec<f64> = x.iter().map(|v| v * v).collect();
+        assert!(spearman(&x, &y).unwrap().abs() < 1e-12);
+        let d = distance_from_median(&x);
+        assert_eq!(d[..7], [3.0, 2.0, 1.0, 0.0, 1.0, 2.0, 3.0]);
+        assert!(d[7].is_nan());
+        assert!((spearman(&d, &y).unwrap() - 1.0).abs() < 1e-12);
+        // An even count: the median halfway between the middle two.
+        assert_eq!(
+            distance_from_median(&[1.0, 2.0, 4.0, 10.0]),
+            [2.0, 1.0, 1.0, 7.0]
+        );
     }
 
     /// a = (1, 2, 3), b = (2.5, 4): after 2 the ECDFs are 2/3 and 0.
