@@ -632,6 +632,16 @@ fn query_errors_exit_2_and_say_what() {
             "unable to find column \"ok\"",
         ),
         (
+            "SELECT * FROM series",
+            "relation 'series' was not found (the campaign kept no histories: its [traces] \
+             series_interval_s is 0, so there is no table `series`)",
+        ),
+        (
+            "SELECT case_idd FROM cases",
+            "valid columns: [\"case_id\", ",
+        ),
+        ("SELECT case_idd FROM cases", ". Did you mean \"case_id\"?"),
+        (
             "SELECT case_id FROM cases WHERE wall_ms > 1e-8",
             "an exponent needs a point in the mantissa: `1.0e-8`",
         ),
@@ -645,7 +655,28 @@ fn query_errors_exit_2_and_say_what() {
             "{stderr}"
         );
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        // The hint about quotes only where no column is a near miss.
+        assert_eq!(
+            stderr.contains("single quotes"),
+            sql.ends_with("status = ok"),
+            "{stderr}"
+        );
     }
+
+    // Without summary.parquet: said where the table is asked for, and only there.
+    let bare = campaign_dir();
+    std::fs::remove_file(bare.path().join(SUMMARY_FILE)).unwrap();
+    let why = "summary.parquet does not exist, so there is no table `summary`)";
+    let out = tethermc(&["query", &dir_arg(&bare), "SELECT * FROM summary"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains(why), "{}", text(&out.stderr));
+    let out = tethermc(&["query", &dir_arg(&bare), "SELECT nothing FROM cases"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        !text(&out.stderr).contains("summary"),
+        "{}",
+        text(&out.stderr)
+    );
 
     // --out writes Parquet only; another extension is refused before the query runs.
     let csv = dir.path().join("picked.csv");

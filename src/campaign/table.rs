@@ -96,18 +96,12 @@ pub enum TableError {
         dir.display()
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
-    #[error(
-        "SQL query `{sql}`: {message}{}",
-        summary_missing.as_ref().map_or(String::new(), |p| format!(
-            " ({} does not exist, so there is no table `summary`)",
-            p.display()
-        ))
-    )]
+    #[error("SQL query `{sql}`: {message}")]
     Query {
         sql: String,
-        /// What went wrong, in SQL's terms ([`sql_message`]).
+        /// What went wrong, in SQL's terms ([`sql_message`]), and why a table it names is
+        /// missing.
         message: String,
-        summary_missing: Option<PathBuf>,
     },
 }
 
@@ -704,13 +698,31 @@ impl Tables {
         if let Some(series) = &self.series {
             ctx.register("series", series.clone());
         }
-        ctx.execute(sql)
-            .and_then(LazyFrame::collect)
-            .map_err(|e| TableError::Query {
+        ctx.execute(sql).and_then(LazyFrame::collect).map_err(|e| {
+            let mut message = sql_message(&e);
+            let why_missing = [
+                (
+                    "summary",
+                    self.summary.is_none(),
+                    format!("{} does not exist", self.dir.join(SUMMARY_FILE).display()),
+                ),
+                (
+                    "series",
+                    self.series.is_none(),
+                    "the campaign kept no histories: its [traces] series_interval_s is 0"
+                        .to_string(),
+                ),
+            ];
+            for (table, missing, why) in why_missing {
+                if missing && message.contains(&format!("'{table}'")) {
+                    message += &format!(" ({why}, so there is no table `{table}`)");
+                }
+            }
+            TableError::Query {
                 sql: sql.to_string(),
-                message: sql_message(&e),
-                summary_missing: self.summary.is_none().then(|| self.dir.join(SUMMARY_FILE)),
-            })
+                message,
+            }
+        })
     }
 }
 
@@ -731,8 +743,10 @@ fn sql_message(e: &PolarsError) -> String {
         .replace(
             "try renaming the columns with `.alias(\"new_name\")`",
             "name them with AS (`SELECT min(x) AS lo, max(x) AS hi FROM cases`)",
-        );
-    if matches!(inner, PolarsError::ColumnNotFound(_)) {
+        )
+        .replace("\n\nDid you mean", ". Did you mean");
+    // A bare word that is no column's near miss may be a text value without its quotes.
+    if matches!(inner, PolarsError::ColumnNotFound(_)) && !text.contains("Did you mean") {
         format!("{text} (text values take single quotes: `status = 'ok'`)")
     } else if text.starts_with("cannot parse literal") && text.contains('e') {
         format!("{text} (an exponent needs a point in the mantissa: `1.0e-8`)")

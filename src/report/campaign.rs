@@ -428,9 +428,14 @@ fn histogram_bars(values: &[f64], scale: Scale) -> Vec<(f64, f64, f64)> {
     if u.is_empty() {
         return Vec::new();
     }
-    // All equal (no slack anywhere): one bar of unit width.
+    // All equal: one bar of unit width, from 0 when they are all 0 (no slack anywhere), so
+    // that the axis shows no negative durations.
     let bins = if lo == hi {
-        (lo, hi) = (lo - 0.5, hi + 0.5);
+        (lo, hi) = if lo == 0.0 {
+            (0.0, 1.0)
+        } else {
+            (lo - 0.5, hi + 0.5)
+        };
         1
     } else {
         HISTOGRAM_BINS
@@ -833,4 +838,22 @@ fn histories(
         show(page, &fig, &format!("{title} against time."))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_values_make_one_unit_bar_that_starts_at_zero_for_zeros() {
+        assert_eq!(histogram_bars(&[0.0; 3], Scale::Linear), [(0.0, 1.0, 3.0)]);
+        assert_eq!(
+            histogram_bars(&[2.0, 2.0], Scale::Linear),
+            [(1.5, 2.5, 2.0)]
+        );
+        let bars = histogram_bars(&[0.0, 1.0, 2.0, 4.0], Scale::Linear);
+        assert_eq!(bars.len(), HISTOGRAM_BINS);
+        assert_eq!((bars[0].0, bars[HISTOGRAM_BINS - 1].1), (0.0, 4.0));
+        assert_eq!(bars.iter().map(|b| b.2).sum::<f64>(), 4.0);
+    }
 }
