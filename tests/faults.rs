@@ -209,6 +209,10 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
 
     let merged = tethermc().arg("merge").arg(&sharded).output().unwrap();
     assert!(merged.status.success(), "{}", text(&merged));
+    assert!(
+        !sharded.join("report.html").exists(),
+        "the shards' report is not the merged tables'"
+    );
     assert_same_tables(&whole, &sharded);
     // The same traces, byte for byte: chosen from the merged table, not per shard.
     let traces = file_names(&whole.join("traces"));

@@ -4,7 +4,7 @@
 //! hold every case exactly once.
 
 use super::parts::{kept_series_parts, parquet_rows};
-use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE};
+use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE, REPORT_FILE};
 use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{scan, TableError, CASES_FILE, SHARD_SERIES_DIR};
@@ -158,6 +158,14 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
+    // A report of the shards (perhaps of some of them) does not describe the merged tables.
+    let report = dir.join(REPORT_FILE);
+    if report.exists() {
+        std::fs::remove_file(&report).map_err(|source| RunError::Io {
+            path: report.clone(),
+            source,
+        })?;
+    }
     let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
     metadata.push(("merged_shards".into(), shards.len().to_string()));
     Finish {
