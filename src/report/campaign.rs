@@ -507,6 +507,15 @@ fn histograms(
         if nominal_value.is_none() {
             caption += "; the nominal case has no value";
         }
+        if spec.scale == Scale::Log {
+            caption += &format!(
+                "; the campaign ran at rtol {}, and at the default 1e-9 the integrator's own \
+                 error in |a_lab| is about 1e-9 g peak, 2.5e-10 g RMS: compare cases below \
+                 that only at a tighter rtol (README, \"How small a micro-g the figures \
+                 resolve\")",
+                c.rtol
+            );
+        }
         show(page, &fig, &caption)?;
     }
     Ok(())
