@@ -610,6 +610,50 @@ fn duration_too_short_for_the_scenario() {
 }
 
 #[test]
+fn what_a_case_writes_is_bounded() {
+    use tethermc::campaign::spec::{MAX_DURATION_S, MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES};
+    // The run length: any bound must keep the 20,000-s deployment and day-long runs.
+    const { assert!(MAX_DURATION_S >= 86_400.0) };
+    let m = invalid(
+        &format!("{BASE}duration_s = 1e300\n"),
+        "1e300",
+        "duration_s",
+    );
+    assert!(m.contains("1e300 s is longer than a case may run"), "{m}");
+    parse(&format!(
+        "{BASE}duration_s = {MAX_DURATION_S}\n[traces]\nseries_interval_s = 0\nrate_hz = 0.01\n"
+    ));
+    // Series rows per case (default duration 20,000 s).
+    let at = |interval: f64| format!("{BASE}[traces]\nseries_interval_s = {interval:?}\n");
+    let least = 20_000.0 / MAX_SERIES_SAMPLES;
+    parse(&at(least));
+    for interval in [0.5 * least, 1e-300] {
+        let m = invalid(
+            &at(interval),
+            &format!("{interval:?}"),
+            "traces.series_interval_s",
+        );
+        assert!(
+            m.contains(&format!("series_interval_s >= {least} s")),
+            "{m}"
+        );
+    }
+    // Trace samples.
+    let at = |rate: f64| format!("{BASE}[traces]\nrate_hz = {rate:?}\n");
+    let most = MAX_TRACE_SAMPLES / 20_000.0;
+    parse(&at(most));
+    let m = invalid(
+        &at(2.0 * most),
+        &format!("{:?}", 2.0 * most),
+        "traces.rate_hz",
+    );
+    assert!(m.contains(&format!("rate_hz <= {most} Hz")), "{m}");
+    // A duration set long leaves the trace rate to blame, at the duration.
+    let text = format!("{BASE}duration_s = 5e6\n");
+    invalid(&text, "5e6", "traces.rate_hz");
+}
+
+#[test]
 fn unknown_parameter_names() {
     let text = format!("{BASE}[set]\nm4_kg = 1\n");
     let m = invalid(&text, "m4_kg", "set.m4_kg");

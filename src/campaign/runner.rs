@@ -238,7 +238,7 @@ impl Watchdog for CaseWatch<'_> {
         }
         match self.deadline {
             Some(d) if Instant::now() >= d => Some(format!(
-                "wall-clock budget of {} s per case exhausted",
+                "wall-clock budget of {:?} s per case exhausted",
                 self.budget_s
             )),
             _ => None,

@@ -906,6 +906,7 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         None => TraceSpec::default(),
         Some(t) => resolve_traces(cx, t.get_ref())?,
     };
+    check_output_sizes(cx, &raw, duration_s, &traces)?;
     Ok(Campaign {
         name,
         scenario,
@@ -1056,7 +1057,7 @@ fn resolve_duration(
                 return Err(cx.err(
                     d.span(),
                     "duration_s",
-                    format!("duration_s = {v} s is too short: {why}"),
+                    format!("duration_s = {v:?} s is too short: {why}"),
                 ));
             }
             Ok(v)
@@ -1074,6 +1075,65 @@ fn resolve_duration(
             Ok(v)
         }
     }
+}
+
+/// The longest run a case may be (about 116 days): beyond it the per-case budgets, not the
+/// physics, would end every case.
+pub const MAX_DURATION_S: f64 = 1e7;
+/// At most this many `series.parquet` rows per case (duration_s / series_interval_s).
+pub const MAX_SERIES_SAMPLES: f64 = 1e5;
+/// At most this many `/state` messages per MCAP trace (duration_s x traces.rate_hz).
+pub const MAX_TRACE_SAMPLES: f64 = 1e6;
+
+/// What a case writes must fit in memory and on disk: the run length and the sample counts of
+/// the series and the traces are bounded.
+fn check_output_sizes(
+    cx: &Cx,
+    raw: &RawCampaign,
+    duration_s: f64,
+    traces: &TraceSpec,
+) -> Result<(), CampaignError> {
+    let duration_span = raw.duration_s.as_ref().map_or(0..0, |d| d.span());
+    if duration_s > MAX_DURATION_S {
+        return Err(cx.err(
+            duration_span,
+            "duration_s",
+            format!(
+                "duration_s = {duration_s:?} s is longer than a case may run ({MAX_DURATION_S:.0} \
+                 s, about 116 days)"
+            ),
+        ));
+    }
+    let raw_traces = raw.traces.as_ref().map(|t| t.get_ref());
+    let span_of = |v: Option<&Spanned<f64>>| v.map_or(duration_span.clone(), |v| v.span());
+    let interval = traces.series_interval_s;
+    if interval > 0.0 && duration_s / interval > MAX_SERIES_SAMPLES {
+        return Err(cx.err(
+            span_of(raw_traces.and_then(|t| t.series_interval_s.as_ref())),
+            "traces.series_interval_s",
+            format!(
+                "series_interval_s = {interval:?} s over duration_s = {duration_s:?} s is {:.3e} \
+                 series rows per case; at most {MAX_SERIES_SAMPLES:.0} (series_interval_s >= \
+                 {} s, or 0 for no series)",
+                duration_s / interval,
+                duration_s / MAX_SERIES_SAMPLES
+            ),
+        ));
+    }
+    let samples = duration_s * traces.rate_hz;
+    if samples > MAX_TRACE_SAMPLES {
+        return Err(cx.err(
+            span_of(raw_traces.and_then(|t| t.rate_hz.as_ref())),
+            "traces.rate_hz",
+            format!(
+                "rate_hz = {:?} Hz over duration_s = {duration_s:?} s is {samples:.3e} samples \
+                 per trace; at most {MAX_TRACE_SAMPLES:.0} (rate_hz <= {} Hz)",
+                traces.rate_hz,
+                MAX_TRACE_SAMPLES / duration_s
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn resolve_sk_lengths(
