@@ -271,6 +271,7 @@ fn a_bad_campaign_file_exits_2_and_writes_nothing() {
         ("--part-cases=0", "--part-cases 0"),
         ("--part-seconds=0", "--part-seconds 0"),
         ("--shard=4/4", "the index must be below the count"),
+        ("--threads=100000", "at most 1024 threads"),
     ] {
         let out = tethermc(&[
             "run".as_ref(),

@@ -27,8 +27,8 @@ pub struct RunArgs {
     /// Output directory [default: reports/<campaign name>/]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Worker threads (0: one per core) [default: one per core]
-    #[arg(long, value_name = "N")]
+    /// Worker threads, at most 1024 (0: one per core) [default: one per core]
+    #[arg(long, value_name = "N", value_parser = thread_count)]
     threads: Option<usize>,
     /// Run only shard I of N (0 <= I < N), into DIR/shards/I-of-N/; `tethermc merge DIR` joins them
     #[arg(long, value_name = "I/N")]
@@ -51,9 +51,21 @@ pub struct RunArgs {
 pub struct MergeArgs {
     /// A campaign directory whose shards/ all finished
     dir: PathBuf,
-    /// Threads for the traces [default: one per core]
-    #[arg(long, value_name = "N")]
+    /// Threads for the traces, at most 1024 [default: one per core]
+    #[arg(long, value_name = "N", value_parser = thread_count)]
     threads: Option<usize>,
+}
+
+/// Most threads `--threads` starts: beyond, a typo (100000) would spend minutes and gigabytes
+/// starting threads before the first case.
+const MAX_THREADS: usize = 1024;
+
+fn thread_count(arg: &str) -> Result<usize, String> {
+    let n: usize = arg.parse().map_err(|e| format!("{e}"))?;
+    if n > MAX_THREADS {
+        return Err(format!("at most {MAX_THREADS} threads"));
+    }
+    Ok(n)
 }
 
 /// SIGINT and SIGTERM (Ctrl-C, a scheduler's time limit) set the returned flag, which stops the
