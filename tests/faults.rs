@@ -540,6 +540,30 @@ fn a_read_only_directory_is_a_clear_error() {
 }
 
 #[test]
+fn a_trace_stands_under_its_name_only_when_complete() {
+    use tethermc::campaign::runner::traced;
+    use tethermc::campaign::spec::Campaign;
+    let tmp = tempfile::tempdir().unwrap();
+    let c = Campaign::parse(SMALL, "small.toml").unwrap();
+    let path = tmp.path().join("case-000001.mcap");
+    let temp = tmp.path().join("case-000001.mcap.tmp");
+    traced(&c, &c.base, &path, |_| {
+        // Mid-trace, as a kill would find it.
+        assert!(!path.exists() && temp.is_file());
+        ((), None)
+    })
+    .unwrap();
+    assert!(path.is_file() && !temp.exists());
+    // A complete MCAP file: it ends with the magic.
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(
+        bytes.ends_with(b"\x89MCAP0\r\n"),
+        "{:?}",
+        &bytes[bytes.len() - 8..]
+    );
+}
+
+#[test]
 fn an_output_path_that_is_a_file_is_bad_input_and_stays_untouched() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write(tmp.path(), "small.toml", SMALL);

@@ -412,9 +412,19 @@ pub fn traced<T>(
         params,
         options: &options,
     };
-    let mut rec = McapRecorder::create(path, 1.0 / c.traces.rate_hz, &info).map_err(err)?;
+    // Written under a temporary name and renamed when complete: a trace cut short (a kill, a
+    // full disk) never stands under its final name.
+    let tmp = temp_path(path);
+    let mut rec = McapRecorder::create(&tmp, 1.0 / c.traces.rate_hz, &info).map_err(err)?;
     let (out, metrics) = run(&mut rec);
-    rec.finish(metrics.as_ref()).map_err(err)?;
+    if let Err(e) = rec.finish(metrics.as_ref()) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(e));
+    }
+    std::fs::rename(&tmp, path).map_err(|source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(out)
 }
 
