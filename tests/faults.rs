@@ -228,6 +228,30 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert_eq!(manifest["merged_shards"], 4);
     assert_eq!(manifest["cases"], 90);
 
+    // A merge cut short after its tables (no manifest yet) is not taken for finished; a
+    // second merge completes it.
+    std::fs::remove_file(sharded.join("manifest.json")).unwrap();
+    for args in [
+        &["query", "", "SELECT count(*) AS n FROM cases"][..],
+        &["failures", ""],
+    ] {
+        let out = tethermc()
+            .arg(args[0])
+            .arg(&sharded)
+            .args(&args[2..])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out));
+        assert!(
+            text(&out).contains("holds a merge that did not finish"),
+            "{}",
+            text(&out)
+        );
+    }
+    let again = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    assert!(again.status.success(), "{}", text(&again));
+    assert_same_tables(&whole, &sharded);
+
     // A shard of another campaign is refused by name.
     let shard_manifest = sharded.join("shards/2-of-4/manifest.json");
     let original = std::fs::read_to_string(&shard_manifest).unwrap();

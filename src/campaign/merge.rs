@@ -158,13 +158,13 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
-    // A report of the shards (perhaps of some of them) does not describe the merged tables.
-    let report = dir.join(REPORT_FILE);
-    if report.exists() {
-        std::fs::remove_file(&report).map_err(|source| RunError::Io {
-            path: report.clone(),
-            source,
-        })?;
+    // The manifest goes first (a merge is complete once it is back), then a report of the
+    // shards (perhaps of some of them), which does not describe the merged tables.
+    for name in [MANIFEST_FILE, REPORT_FILE] {
+        let path = dir.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(|source| RunError::Io { path, source })?;
+        }
     }
     let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
     metadata.push(("merged_shards".into(), shards.len().to_string()));

@@ -96,6 +96,13 @@ pub enum TableError {
         dir.display()
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
+    #[error(
+        "{} holds a merge that did not finish (tables, but no manifest.json): run `tethermc \
+         merge {}` again",
+        dir.display(),
+        dir.display()
+    )]
+    UnfinishedMerge { dir: PathBuf },
     #[error("SQL query `{sql}`: {message}")]
     Query {
         sql: String,
@@ -114,6 +121,7 @@ impl TableError {
             TableError::NotFound { .. }
                 | TableError::NotADirectory { .. }
                 | TableError::Unfinished { .. }
+                | TableError::UnfinishedMerge { .. }
                 | TableError::Query { .. }
         )
     }
@@ -645,6 +653,12 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
     }
     let single = dir.join(CASES_FILE);
     let sharded = shard_files(dir, CASES_FILE);
+    // A merge writes its manifest last: its tables without one are not all there.
+    if single.is_file() && sharded && !dir.join(super::parts::MANIFEST_FILE).is_file() {
+        return Err(TableError::UnfinishedMerge {
+            dir: dir.to_path_buf(),
+        });
+    }
     let (cases, schema) = if single.is_file() {
         scan(&single, false)?
     } else if sharded {
