@@ -176,6 +176,31 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert!(text(&other).contains("another split"), "{}", text(&other));
     assert!(!sharded.join("shards/0-of-3").exists());
 
+    // A shard cut short after its table (no manifest) and a shard directory holding another
+    // shard's run (copied by hand) are left out, and said to be.
+    let count = |dir: &Path| query(dir, "SELECT * FROM cases").unwrap().height();
+    let rows = |index| {
+        let r = tethermc::campaign::shard::Shard { index, count: 4 }.cases(90);
+        (r.end - r.start) as usize
+    };
+    let manifest_of = |i: u32| sharded.join(format!("shards/{i}-of-4/manifest.json"));
+    let (one, two) = (
+        std::fs::read(manifest_of(1)).unwrap(),
+        std::fs::read(manifest_of(2)).unwrap(),
+    );
+    std::fs::remove_file(manifest_of(1)).unwrap();
+    assert_eq!(count(&sharded), 90 - rows(1));
+    std::fs::write(manifest_of(2), &one).unwrap();
+    assert_eq!(count(&sharded), 90 - rows(1) - rows(2));
+    let partial = tethermc().arg("failures").arg(&sharded).output().unwrap();
+    assert!(
+        text(&partial).contains("2 of 4 shards finished"),
+        "{}",
+        text(&partial)
+    );
+    std::fs::write(manifest_of(1), &one).unwrap();
+    std::fs::write(manifest_of(2), &two).unwrap();
+
     // Before the merge, the tools read the shards: their cases, the series parts they keep
     // and a summary computed from both (the shards write none).
     assert_eq!(table(&sharded, "cases").height(), 90);

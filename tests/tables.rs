@@ -444,10 +444,15 @@ fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
 fn sharded_case_tables_are_read_as_one() {
     let dir = tempfile::tempdir().unwrap();
     let rows = rows();
-    for (shard, part) in rows.chunks(4).enumerate() {
-        let shard_dir = dir.path().join(format!("shards/{shard:03}"));
+    let count = rows.chunks(4).count();
+    for (index, part) in rows.chunks(4).enumerate() {
+        let shard_dir = dir.path().join(format!("shards/{index}-of-{count}"));
         std::fs::create_dir_all(&shard_dir).unwrap();
         write_cases(&shard_dir.join(CASES_FILE), part);
+        // What the tables need of a finished shard's manifest: that it exists and which
+        // shard it ran.
+        let manifest = serde_json::json!({ "shard": { "index": index, "count": count } });
+        std::fs::write(shard_dir.join("manifest.json"), manifest.to_string()).unwrap();
     }
     let tables = open_tables(dir.path()).unwrap();
     assert_eq!(tables.inputs, input_names());

@@ -5,7 +5,7 @@
 
 use super::parts::{kept_series_parts, parquet_rows};
 use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE, REPORT_FILE};
-use super::shard::{shards_in, Shard, SHARDS_DIR};
+use super::shard::{finished_shards, shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{scan, TableError, CASES_FILE, SHARD_SERIES_DIR};
 use super::usage::Start;
@@ -192,7 +192,7 @@ pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
     if own.is_file() {
         return read_json(&own).ok();
     }
-    let manifests: Vec<Manifest> = shards_in(dir)
+    let manifests: Vec<Manifest> = finished_shards(dir)
         .iter()
         .filter_map(|s| read_json(&s.dir(dir).join(MANIFEST_FILE)).ok())
         .collect();

@@ -474,6 +474,12 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     let range = shard.cases(c.cases);
     let total = range.end - range.start;
     let series = c.traces.series_interval_s > 0.0;
+    // A file given for the directory is the user's to fix (not a run that could not finish).
+    if top.exists() && !top.is_dir() {
+        return Err(RunError::Table(TableError::NotADirectory {
+            path: top.to_path_buf(),
+        }));
+    }
     mkdir(top)?;
     if let Some(shard) = settings.shard {
         shared_campaign_file(c, top)?;
@@ -636,13 +642,7 @@ fn chunks(gap: Range<u64>) -> impl Iterator<Item = Range<u64>> {
         .map(move |a| a..(a + CHUNK_CASES).min(end))
 }
 
-/// Creates the directory `path` and its parents; a file in its place is bad input.
 pub(crate) fn mkdir(path: &Path) -> Result<(), RunError> {
-    if path.exists() && !path.is_dir() {
-        return Err(RunError::Table(TableError::NotADirectory {
-            path: path.to_path_buf(),
-        }));
-    }
     std::fs::create_dir_all(path).map_err(|source| RunError::OutputDir {
         path: path.to_path_buf(),
         source,

@@ -101,6 +101,23 @@ pub fn shards_in(dir: &Path) -> Vec<Shard> {
     shards
 }
 
+/// The shards of `dir` that finished, in the order of [`shards_in`]: each has its manifest,
+/// and the manifest names the shard its directory does (a shard directory copied under
+/// another name does not count).
+pub fn finished_shards(dir: &Path) -> Vec<Shard> {
+    shards_in(dir)
+        .into_iter()
+        .filter(|s| {
+            let manifest = std::fs::read(s.dir(dir).join(super::parts::MANIFEST_FILE));
+            manifest
+                .ok()
+                .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok())
+                .and_then(|m| serde_json::from_value::<Shard>(m["shard"].clone()).ok())
+                == Some(*s)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

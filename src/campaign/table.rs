@@ -9,6 +9,7 @@
 //! `status`, `error` (String) and `wall_ms` (Float64). Metrics and flags are null for error
 //! rows; NaN is written as null.
 
+use super::shard::{finished_shards, shards_in};
 use super::{CaseRow, Flags, Status};
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::Sample;
@@ -27,8 +28,6 @@ pub const SERIES_FILE: &str = "series.parquet";
 /// joins with the other shards' (a shard does not join them itself: that would write the
 /// largest table twice).
 pub const SHARD_SERIES_DIR: &str = "series";
-/// Where the shards of a sharded campaign put their case tables, relative to its directory.
-pub const SHARD_CASES_GLOB: &str = "shards/*/cases.parquet";
 
 /// z of the two-sided 95 % normal interval, Phi^-1(0.975).
 pub const WILSON_Z_95: f64 = 1.959963984540054;
@@ -602,16 +601,35 @@ pub(crate) fn scan(path: &Path, glob: bool) -> Result<(LazyFrame, SchemaRef), Ta
     Ok((lf, schema))
 }
 
-/// Some shard of `dir` holds `name`: a table file, or a non-empty directory.
-fn shard_files(dir: &Path, name: &str) -> bool {
-    std::fs::read_dir(dir.join("shards"))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .any(|shard| {
-            let path = shard.path().join(name);
-            path.is_file() || std::fs::read_dir(&path).is_ok_and(|mut d| d.next().is_some())
-        })
+/// [`scan`] of the Parquet files `paths` (at least one) as one table; errors name `dir`.
+fn scan_files(dir: &Path, paths: &[PathBuf]) -> Result<(LazyFrame, SchemaRef), TableError> {
+    let paths: Vec<PlRefPath> = paths
+        .iter()
+        .map(|p| PlRefPath::new(p.to_string_lossy()))
+        .collect();
+    let mut lf = LazyFrame::scan_parquet_files(paths.into(), ScanArgsParquet::default())
+        .map_err(polars_at(dir))?;
+    let schema = lf.collect_schema().map_err(polars_at(dir))?;
+    Ok((lf, schema))
+}
+
+/// The tables of the finished shards of `dir` ([`finished_shards`]): their `cases.parquet`
+/// files and the series parts they keep.
+fn finished_shard_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), TableError> {
+    let mut cases = Vec::new();
+    let mut series = Vec::new();
+    for shard in finished_shards(dir) {
+        let shard_dir = shard.dir(dir);
+        let file = shard_dir.join(CASES_FILE);
+        if file.is_file() {
+            cases.push(file);
+        }
+        let kept = shard_dir.join(SHARD_SERIES_DIR);
+        if kept.is_dir() {
+            series.extend(super::parts::kept_series_parts(&kept)?);
+        }
+    }
+    Ok((cases, series))
 }
 
 /// The tables of a campaign directory.
@@ -652,21 +670,27 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         });
     }
     let single = dir.join(CASES_FILE);
-    let sharded = shard_files(dir, CASES_FILE);
+    let has_shards = !shards_in(dir).is_empty();
     // A merge writes its manifest last: its tables without one are not all there.
-    if single.is_file() && sharded && !dir.join(super::parts::MANIFEST_FILE).is_file() {
+    if single.is_file() && has_shards && !dir.join(super::parts::MANIFEST_FILE).is_file() {
         return Err(TableError::UnfinishedMerge {
             dir: dir.to_path_buf(),
         });
     }
+    // Before a merge, the shards that finished (their tables are complete).
+    let (shard_cases, shard_series) = if single.is_file() {
+        (Vec::new(), Vec::new())
+    } else {
+        finished_shard_files(dir)?
+    };
     let (cases, schema) = if single.is_file() {
         scan(&single, false)?
-    } else if sharded {
-        scan(&dir.join(SHARD_CASES_GLOB), true)?
+    } else if !shard_cases.is_empty() {
+        scan_files(dir, &shard_cases)?
     } else {
         return Err(TableError::NotFound {
             path: single,
-            what: "case table (nor any shards/*/cases.parquet)",
+            what: "case table (nor any finished shard's shards/*/cases.parquet)",
         });
     };
     let optional = |name: &str| -> Result<Option<LazyFrame>, TableError> {
@@ -684,11 +708,10 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         // Before a merge: the summary of all shards' cases, computed here, and the series
         // parts the shards kept.
         let summary = summarize(cases.clone(), &inputs).map_err(polars_at(dir))?;
-        let kept = dir.join("shards").join("*").join(SHARD_SERIES_DIR);
-        let series = if shard_files(dir, SHARD_SERIES_DIR) {
-            Some(scan(&kept.join("series-*.parquet"), true)?.0)
-        } else {
+        let series = if shard_series.is_empty() {
             None
+        } else {
+            Some(scan_files(dir, &shard_series)?.0)
         };
         (Some(summary.lazy()), series)
     };

@@ -69,15 +69,23 @@ fn thread_count(arg: &str) -> Result<usize, String> {
 }
 
 /// SIGINT and SIGTERM (Ctrl-C, a scheduler's time limit) set the returned flag, which stops the
-/// run cleanly; a second one ends the process at once.
+/// run cleanly; a second one ends the process at once, saying so and how to go on.
 fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
+    let message = b"\nstopped at once by a second signal: the finished cases are kept; continue \
+                    with the same command and --resume\n";
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(
-            signal,
-            i32::from(INTERRUPTED_EXIT),
-            Arc::clone(&flag),
-        )
+        let stopping = Arc::clone(&flag);
+        // Runs before the flag is set below, so it finds the flag set from the second signal.
+        // SAFETY: the action loads an atomic, writes and exits: async-signal-safe calls only.
+        unsafe {
+            signal_hook::low_level::register(signal, move || {
+                if stopping.load(std::sync::atomic::Ordering::SeqCst) {
+                    libc::write(2, message.as_ptr().cast(), message.len());
+                    libc::_exit(i32::from(INTERRUPTED_EXIT));
+                }
+            })
+        }
         .context("installing the signal handler")?;
         signal_hook::flag::register(signal, Arc::clone(&flag))
             .context("installing the signal handler")?;
