@@ -46,7 +46,7 @@ fn paper_deployment_transition_and_settling_times() {
     );
     // Fig. 5b: ripples at about 5,500 s (transition starts) and 7,500 s (it ends).
     assert!((5000.0..6000.0).contains(&t_t), "{t_t}");
-    assert!((t_end - t_t - 2000.0).abs() < 1e-9);
+    assert!((7000.0..8000.0).contains(&t_end), "{t_end}");
     // "The deployment is completed in approximately 3 h."
     assert!((2.5 * 3600.0..3.5 * 3600.0).contains(&settle), "{settle} s");
     assert_eq!(
@@ -55,6 +55,43 @@ fn paper_deployment_transition_and_settling_times() {
         "no slack in the nominal case"
     );
     assert!(m.residual_accel_peak_g < 1e-8);
+}
+
+/// Eq. 42: phase III starts when the phase-II reel speed of tether 1, beta (l_f1 - l_c1)
+/// (Eq. 40), has fallen to the speed the station-keeping law commands, -l_sk1 K theta_1'; the
+/// f_0T term of Eq. 43 starts with zero slope, so the commanded reel speed does not jump at t_T.
+#[test]
+fn paper_transition_starts_where_the_reel_speeds_meet() {
+    let p = Params::nominal(Scenario::Deployment);
+    let dt = 0.5;
+    let mut rec = MemoryRecorder::every(dt);
+    let r = run(&p, Scenario::Deployment, 1e-9, &mut rec);
+    let t_t = r.metrics.transition_start_s.unwrap();
+    let lc1 = |t: f64| {
+        rec.samples
+            .iter()
+            .find(|s| (s.t_s - t).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("no sample at {t} s"))
+            .lc_m[0]
+    };
+    // Grid points on either side of t_T, and speeds from differences 2 s wide.
+    let a = (t_t / dt).floor() * dt;
+    let b = a + dt;
+    let before = (lc1(a) - lc1(a - 2.0)) / 2.0;
+    let after = (lc1(b + 2.0) - lc1(b)) / 2.0;
+    let phase_two = p.beta_per_s() * (p.l_f1_m() - lc1(a - 1.0));
+    eprintln!("t_T {t_t} s: l_c1' {before:e} m/s before, {after:e} after, Eq. 40 {phase_two:e}");
+    // A difference 2 s wide is l_c1' at the midpoint to beta^2 (1 s)^2 / 6 ~ 1e-7 of it.
+    assert!(
+        (before - phase_two).abs() < 1e-4 * phase_two.abs(),
+        "{before} vs {phase_two}"
+    );
+    // After t_T the law follows theta_1, whose rate changes on the libration time scale
+    // (~500 s): over the 3.5 s between the two differences, well under 1 %.
+    assert!(
+        (after - before).abs() < 0.01 * before.abs(),
+        "reel speed jumps at t_T: {before} m/s before, {after} m/s after"
+    );
 }
 
 #[test]

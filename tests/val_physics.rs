@@ -120,7 +120,7 @@ fn jacobi_drift(p: &Params, y: State, duration_s: f64) -> (f64, f64, usize) {
     let scale = rec
         .samples
         .iter()
-        .map(|s: &Sample| s.tension_n[0] * s.tension_n[0] * 909.0 / (2.0 * p.ea1_n))
+        .map(|s: &Sample| s.tension_n[0] * s.tension_n[0] * p.l_sk1_m / (2.0 * p.ea1_n))
         .fold(0.0, f64::max);
     let slack = rec.events.len();
     (jf - j0, scale, slack)
@@ -201,13 +201,12 @@ fn val_libration_period_has_the_elastic_correction() {
     assert!((rigid_s - 3277.6).abs() < 0.1 && (elastic_s - 3288.3).abs() < 0.1);
     // The two formulas differ by 10.7 s; each run must land within 1 s of its own.
     let measured = libration_period(1.0);
-    let stiff_probe = libration_period(1000.0);
-    eprintln!("libration period: {measured} s (elastic formula {elastic_s}), EA x 1000: {stiff_probe} s (rigid {rigid_s})");
+    let stiff = libration_period(1000.0);
+    eprintln!("libration period: {measured} s (elastic formula {elastic_s}), EA x 1000: {stiff} s (rigid {rigid_s})");
     assert!(
         (measured - elastic_s).abs() < 1.0,
         "elastic tethers: {measured} s vs {elastic_s} s"
     );
-    let stiff = libration_period(1000.0);
     assert!(
         (stiff - rigid_s).abs() < 1.0,
         "EA x 1000: {stiff} s vs {rigid_s} s"
@@ -235,7 +234,8 @@ fn val_longitudinal_frequency_includes_the_coriolis_term() {
     let w = p.omega_rad_s();
     let expected = (wl * wl + w * w).sqrt();
     assert!((expected - 2.738e-2).abs() < 1e-5);
-    // The Coriolis term moves the frequency by 6e-7 rad/s... (expected - wl); resolve a quarter of it.
+    // The Coriolis term moves the frequency by expected - omega_l = 2.2e-5 rad/s; resolve a
+    // quarter of it.
     let coriolis = expected - wl;
     eprintln!(
         "longitudinal: {omega_measured:.7e} rad/s, expected {expected:.7e}, omega_l {wl:.7e}"
@@ -283,16 +283,20 @@ fn val_libration_decays_at_k_theta_omega_and_grows_with_the_opposite_sign() {
     let p = Params::nominal(Scenario::Stationkeeping);
     let rate = p.k_theta_per_rad * p.omega_rad_s();
     assert!((rate - 6.09e-4).abs() < 1e-5);
+    // K Omega is the small-angle, rigid-tether rate: the libration amplitude (theta^2 <
+    // 5e-3 up to 4 deg) and the elastic tethers (4 Omega^2 / omega_l^2 = 6.5e-3, the
+    // period's correction) move it by about 1 %; 3 % allows for those and the fit of the
+    // peaks, and still tells a gain 5 % off.
     let decay = libration_rate(0.55, 1.0, 10_000.0);
     assert!(
-        (decay + rate).abs() < 0.1 * rate,
+        (decay + rate).abs() < 0.03 * rate,
         "decay {decay:e} 1/s vs -{rate:e}"
     );
     // From 0.1 deg, so that 6,000 s of growth stays in the small-angle regime (~4 deg).
     let growth = libration_rate(-0.55, 0.1, 6_000.0);
     eprintln!("libration rate: decay {decay:e}, growth {growth:e}, K Omega {rate:e} 1/s");
     assert!(
-        (growth - rate).abs() < 0.1 * rate,
+        (growth - rate).abs() < 0.03 * rate,
         "growth {growth:e} 1/s vs {rate:e}"
     );
 }
@@ -389,4 +393,83 @@ fn val_model_1_and_model_2_give_the_same_station_keeping_history() {
     assert!(worst_theta_deg < 1e-6, "{worst_theta_deg}");
     assert!(worst_eps_m < 1e-4, "{worst_eps_m}");
     assert!(worst_l1_m < 1e-4, "{worst_l1_m}");
+}
+
+/// Settling (MODEL.md, "Deployment"): the last time any of |theta| > 0.5 deg, |eps| > 0.01 m,
+/// |l_1 - l_1eq|/l_1eq > 1 % holds, with l_1eq = 918.01 m at nominal values. Read off a 1-s
+/// history of each nominal run, it must fall within one sample of the metric.
+#[test]
+fn val_settling_time_is_the_last_excursion_of_any_criterion() {
+    let l1_eq_m = 918.01;
+    for scenario in [Scenario::Stationkeeping, Scenario::Deployment] {
+        let p = Params::nominal(scenario);
+        let mut rec = MemoryRecorder::every(1.0);
+        let r = simulate(&p, scenario, &SimOptions::for_scenario(scenario), &mut rec).unwrap();
+        let last = |exceeds: &dyn Fn(&Sample) -> bool| {
+            rec.samples
+                .iter()
+                .filter(|s| exceeds(s))
+                .map(|s| s.t_s)
+                .fold(0.0, f64::max)
+        };
+        let by = [
+            last(&|s| s.theta_deg.abs() > 0.5),
+            last(&|s| s.eps_m.abs() > 0.01),
+            last(&|s| (s.l_m[0] - l1_eq_m).abs() / l1_eq_m > 0.01),
+        ];
+        let expected = by.iter().copied().fold(0.0, f64::max);
+        let settled = r.metrics.settling_time_s.expect("settles");
+        eprintln!("{scenario:?}: settled {settled} s; last excursion of theta, eps, l1: {by:?} s");
+        assert!(
+            settled >= expected && settled <= expected + 1.0,
+            "{scenario:?}: settled at {settled} s, last excursion at {expected} s"
+        );
+    }
+}
+
+/// The residual micro-g figures are the peak and RMS of |a_lab| over the last accel_window_s
+/// of the run, on a 2-s grid: those of a 2-s history over the same window, for two windows
+/// of a deployment whose micro-g still decays (so that the two differ).
+#[test]
+fn val_residual_accel_covers_the_last_window() {
+    let duration_s = 9000.0;
+    let mut figures = Vec::new();
+    for window_s in [1000.0, 400.0] {
+        let mut p = Params::nominal(Scenario::Deployment);
+        p.accel_window_s = window_s;
+        let o = SimOptions {
+            duration_s,
+            ..SimOptions::for_scenario(Scenario::Deployment)
+        };
+        let mut rec = MemoryRecorder::every(2.0);
+        let m = simulate(&p, Scenario::Deployment, &o, &mut rec)
+            .unwrap()
+            .metrics;
+        let a: Vec<f64> = rec
+            .samples
+            .iter()
+            .filter(|s| s.t_s >= duration_s - window_s - 1e-9)
+            .map(|s| s.accel_lab_abs_g)
+            .collect();
+        assert_eq!(a.len() as f64, window_s / 2.0 + 1.0);
+        let rms = (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt();
+        let peak = a.iter().copied().fold(0.0, f64::max);
+        eprintln!(
+            "window {window_s} s: rms {rms:e} g (metric {:e}), peak {peak:e} g",
+            m.residual_accel_rms_g
+        );
+        assert!(
+            (m.residual_accel_rms_g - rms).abs() <= 1e-9 * rms,
+            "{window_s} s"
+        );
+        assert!(
+            (m.residual_accel_peak_g - peak).abs() <= 1e-9 * peak,
+            "{window_s} s"
+        );
+        figures.push(rms);
+    }
+    assert!(
+        (figures[0] - figures[1]).abs() > 0.01 * figures[0],
+        "{figures:?}"
+    );
 }
