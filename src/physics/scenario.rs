@@ -286,18 +286,22 @@ mod tests {
         let model = Model::new(&p);
         let ic = initial_condition(&p, Scenario::Stationkeeping, &model);
         let ts = model.tethers(&ic.mode, 0.0, &ic.y);
-        // Tension equals the equilibrium value for the commanded length: no step at t = 0.
-        for i in 0..2 {
-            let expect = ts.tension_n[i] * ts.lc_m[i] / model.ea_n[i];
-            assert!((ts.stretch_m[i] - expect).abs() < 1e-9);
+        // The start is the static configuration of the very lengths the law commands in it
+        // (a fixed point: no step of the reels at t = 0), dampers at their deflection T/k.
+        let w = p.omega_rad_s();
+        let cfg = line_configuration(&p, ts.lc_m, 3.0 * w * w);
+        let expected = place(&p, &cfg, p.theta_i_deg.to_radians(), p.eps_i_m);
+        for (k, (got, want)) in ic.y.iter().zip(&expected).enumerate() {
+            assert!((got - want).abs() < 1e-9, "state {k}: {got} vs {want}");
         }
+        // theta_I = 1 deg commands l_sk (1 - K theta_1): a few metres off the unrotated
+        // equilibrium (918.01 m, 305.65 N).
         assert!(
             (ts.tension_n[0] / 305.65 - 1.0).abs() < 0.02,
             "{:?}",
             ts.tension_n
         );
-        let l1 = tether_vector(&ic.y, 0).1;
-        assert!((l1 - 918.01).abs() < 10.0);
+        assert!((ts.l_m[0] - 918.01).abs() < 10.0);
     }
 
     #[test]
