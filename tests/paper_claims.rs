@@ -58,7 +58,7 @@ fn paper_deployment_transition_and_settling_times() {
 }
 
 /// Eq. 42: phase III starts when the phase-II reel speed of tether 1, beta (l_f1 - l_c1)
-/// (Eq. 40), has fallen to the speed the station-keeping law commands, -l_sk1 K theta_1'; the
+/// (Eq. 41), has fallen to the speed the station-keeping law commands, -l_sk1 K theta_1'; the
 /// f_0T term of Eq. 43 starts with zero slope, so the commanded reel speed does not jump at t_T.
 #[test]
 fn paper_transition_starts_where_the_reel_speeds_meet() {
@@ -80,7 +80,7 @@ fn paper_transition_starts_where_the_reel_speeds_meet() {
     let before = (lc1(a) - lc1(a - 2.0)) / 2.0;
     let after = (lc1(b + 2.0) - lc1(b)) / 2.0;
     let phase_two = p.beta_per_s() * (p.l_f1_m() - lc1(a - 1.0));
-    eprintln!("t_T {t_t} s: l_c1' {before:e} m/s before, {after:e} after, Eq. 40 {phase_two:e}");
+    eprintln!("t_T {t_t} s: l_c1' {before:e} m/s before, {after:e} after, Eq. 41 {phase_two:e}");
     // A difference 2 s wide is l_c1' at the midpoint to beta^2 (1 s)^2 / 6 ~ 1e-7 of it.
     assert!(
         (before - phase_two).abs() < 1e-4 * phase_two.abs(),

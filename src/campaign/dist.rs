@@ -71,15 +71,6 @@ impl Distribution {
         }
     }
 
-    /// Every kind name, for error messages.
-    pub const KINDS: [&'static str; 5] = [
-        "fixed",
-        "uniform",
-        "normal",
-        "truncated_normal",
-        "lognormal",
-    ];
-
     /// The distribution's numbers as (campaign-file key, value), in a fixed order.
     pub fn fields(&self) -> Vec<(&'static str, f64)> {
         match *self {

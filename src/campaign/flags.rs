@@ -73,7 +73,7 @@ mod tests {
         let limit = c.libration_deg;
         // Counting from t = 100 s: a run that ends at 50 s never starts counting.
         let run = |t_end_s: f64| {
-            let mut acc = MetricsAccumulator::new(0.0, 100.0);
+            let mut acc = MetricsAccumulator::new(100.0);
             for t in [0.0, 50.0, t_end_s] {
                 acc.observe(t, [1.0, 1.0], || 2.0 * limit);
             }

@@ -137,13 +137,7 @@ impl ControlLaw {
                 let g = (self.alpha_per_s * t).exp();
                 [self.l_i_m[0] * g, self.l_i_m[1] * g]
             }
-            Phase::Deceleration => {
-                let g = (-self.beta_per_s * (t - self.decel_start_s)).exp();
-                [
-                    (self.l_e_m[0] - self.l_f_m[0]) * g + self.l_f_m[0],
-                    (self.l_e_m[1] - self.l_f_m[1]) * g + self.l_f_m[1],
-                ]
-            }
+            Phase::Deceleration => self.decelerating(t),
             Phase::Transition => {
                 let th = self.measured_angles(st, y, l_m);
                 let c = (std::f64::consts::FRAC_PI_2 * (t - st.transition_start_s)
@@ -159,6 +153,16 @@ impl ControlLaw {
         }
     }
 
+    /// Phase II (Eq. 41): l_ci = (l_Ei - l_fi) e^(-beta (t - t_E)) + l_fi.
+    #[inline(always)]
+    fn decelerating(&self, t: f64) -> [f64; 2] {
+        let g = (-self.beta_per_s * (t - self.decel_start_s)).exp();
+        [
+            (self.l_e_m[0] - self.l_f_m[0]) * g + self.l_f_m[0],
+            (self.l_e_m[1] - self.l_f_m[1]) * g + self.l_f_m[1],
+        ]
+    }
+
     /// Eq. 37: l_ci = l_sk_i (1 - K_theta theta_i).
     #[inline(always)]
     pub fn station_keeping(&self, theta_m: [f64; 2]) -> [f64; 2] {
@@ -172,9 +176,7 @@ impl ControlLaw {
     /// station-keeping law would command, beta (l_f1 - l_c1) + l_sk1 K_theta theta_1'.
     /// The transition starts when it first falls to zero.
     pub fn trigger(&self, t: f64, theta1_rate_rad_s: f64) -> f64 {
-        let l_c1 = (self.l_e_m[0] - self.l_f_m[0])
-            * (-self.beta_per_s * (t - self.decel_start_s)).exp()
-            + self.l_f_m[0];
+        let l_c1 = self.decelerating(t)[0];
         self.beta_per_s * (self.l_f_m[0] - l_c1) + self.l_sk_m[0] * self.k_theta * theta1_rate_rad_s
     }
 

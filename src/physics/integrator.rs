@@ -102,10 +102,6 @@ impl<const N: usize> Dop853<N> {
     pub fn y(&self) -> &[f64; N] {
         &self.y
     }
-    /// f(t, y) at the current point.
-    pub fn dy(&self) -> &[f64; N] {
-        &self.f_now
-    }
     /// Start of the last accepted step.
     pub fn t_prev(&self) -> f64 {
         self.t_old
@@ -115,9 +111,6 @@ impl<const N: usize> Dop853<N> {
     }
     pub fn stats(&self) -> Stats {
         self.stats
-    }
-    pub fn proposed_step(&self) -> f64 {
-        self.h
     }
 
     fn scale(&self, i: usize, a: f64, b: f64) -> f64 {

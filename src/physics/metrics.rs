@@ -139,7 +139,6 @@ pub struct MetricsAccumulator {
     /// Last instant the settling criteria were exceeded, and whether they are now.
     last_exceed_s: f64,
     exceeding: bool,
-    window_start_s: f64,
     accel_peak_g: f64,
     accel_sq_sum: f64,
     accel_samples: u64,
@@ -152,7 +151,7 @@ pub struct MetricsAccumulator {
 
 impl MetricsAccumulator {
     /// `theta_limit_from_s`: when max |theta| starts counting (end of transition, or 0).
-    pub fn new(window_start_s: f64, theta_limit_from_s: f64) -> Self {
+    pub fn new(theta_limit_from_s: f64) -> Self {
         MetricsAccumulator {
             slack: [SlackLog::default(); 2],
             first_slack_s: None,
@@ -160,7 +159,6 @@ impl MetricsAccumulator {
             tension_max_n: [f64::NEG_INFINITY; 2],
             last_exceed_s: 0.0,
             exceeding: false,
-            window_start_s,
             accel_peak_g: 0.0,
             accel_sq_sum: 0.0,
             accel_samples: 0,
@@ -170,10 +168,6 @@ impl MetricsAccumulator {
             transition_start_s: None,
             transition_end_s: None,
         }
-    }
-
-    pub fn window_start_s(&self) -> f64 {
-        self.window_start_s
     }
 
     /// A state the run passed through (step ends, events, samples).
@@ -280,7 +274,7 @@ mod tests {
 
     #[test]
     fn names_are_the_serialised_field_names_in_order() {
-        let m = MetricsAccumulator::new(0.0, 0.0).finish(1.0, 0.0, 0.0, Default::default());
+        let m = MetricsAccumulator::new(0.0).finish(1.0, 0.0, 0.0, Default::default());
         let json = serde_json::to_value(&m).unwrap();
         let keys: Vec<&str> = json
             .as_object()

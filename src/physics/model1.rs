@@ -19,13 +19,14 @@ pub type State1 = [f64; 10];
 
 /// The coefficients of Eq. 8 and the constants of the run.
 pub struct Model1 {
-    omega: f64,
-    mass: [f64; 3],
+    omega_rad_s: f64,
+    mass_kg: [f64; 3],
     /// b_i = A_i (eps, l1, l2): rows x_B, z_B of each mass (Eq. 8).
     a: [[[f64; 3]; 2]; 3],
-    ea: [f64; 2],
-    k: [f64; 2],
-    b: [f64; 2],
+    ea_n: [f64; 2],
+    damper_k_n_per_m: [f64; 2],
+    damper_b_n_s_per_m: [f64; 2],
+    dampers_on: bool,
     law: ControlLaw,
 }
 
@@ -65,12 +66,13 @@ impl Model1 {
             [[-r2, 0.0, 0.0], [0.0, -r1, r3 - 1.0]],
         ];
         Model1 {
-            omega: p.omega_rad_s(),
-            mass: [p.m1_kg, p.m2_kg, p.m3_kg],
+            omega_rad_s: p.omega_rad_s(),
+            mass_kg: [p.m1_kg, p.m2_kg, p.m3_kg],
             a,
-            ea: [p.ea1_n, p.ea2_n],
-            k: [p.damper_k1_n_per_m, p.damper_k2_n_per_m],
-            b: [p.damper_b1_n_s_per_m, p.damper_b2_n_s_per_m],
+            ea_n: [p.ea1_n, p.ea2_n],
+            damper_k_n_per_m: [p.damper_k1_n_per_m, p.damper_k2_n_per_m],
+            damper_b_n_s_per_m: [p.damper_b1_n_s_per_m, p.damper_b2_n_s_per_m],
+            dampers_on: p.dampers_on,
             law: ControlLaw::new(p),
         }
     }
@@ -135,14 +137,18 @@ impl Model1 {
         let (dth, deps, dl1, dl2) = (q[4], q[5], q[6], q[7]);
         let s = [eps, l1, l2];
         let ds = [deps, dl1, dl2];
-        let w = self.omega;
+        let w = self.omega_rad_s;
         // Eq. 37 with the model-1 coordinates as the measurements.
         let lc = self.law.station_keeping([th - eps / l1, th + eps / l2]);
         let l = [l1, l2];
         let mut tension = [0.0; 2];
         for i in 0..2 {
-            tension[i] = self.ea[i] / lc[i] * (l[i] - q[8 + i] - lc[i]);
-            dq[8 + i] = (tension[i] - self.k[i] * q[8 + i]) / self.b[i];
+            tension[i] = self.ea_n[i] / lc[i] * (l[i] - q[8 + i] - lc[i]);
+            dq[8 + i] = if self.dampers_on {
+                (tension[i] - self.damper_k_n_per_m[i] * q[8 + i]) / self.damper_b_n_s_per_m[i]
+            } else {
+                0.0
+            };
         }
         // Eq. 17.
         let mut rhs = [
@@ -176,9 +182,9 @@ impl Model1 {
             let g_body = [g[0] * cs - g[1] * sn, g[0] * sn + g[1] * cs];
             let f = [g_body[0] - c_body[0], g_body[1] - c_body[1]];
             for (row, cr) in cols.iter().enumerate() {
-                rhs[row] += self.mass[i] * (cr[0] * f[0] + cr[1] * f[1]);
+                rhs[row] += self.mass_kg[i] * (cr[0] * f[0] + cr[1] * f[1]);
                 for (col, cc) in cols.iter().enumerate() {
-                    m[row][col] += self.mass[i] * (cr[0] * cc[0] + cr[1] * cc[1]);
+                    m[row][col] += self.mass_kg[i] * (cr[0] * cc[0] + cr[1] * cc[1]);
                 }
             }
         }
@@ -219,7 +225,7 @@ mod tests {
             assert!((back[i] - q[i]).abs() < 1e-9 * q[i].abs().max(1.0), "{i}");
         }
         // The C.M. stays at the origin (Eq. 8).
-        let cm: f64 = (0..3).map(|i| m1.mass[i] * y[2 * i]).sum();
+        let cm: f64 = (0..3).map(|i| m1.mass_kg[i] * y[2 * i]).sum();
         assert!(cm.abs() < 1e-6);
     }
 }

@@ -538,7 +538,7 @@ pub fn simulate_from(
     let mut run = Run {
         model,
         mode: ic.mode,
-        acc: MetricsAccumulator::new(window_start, theta_from),
+        acc: MetricsAccumulator::new(theta_from),
         settling: Settling {
             theta_rad: p.settle_theta_deg.to_radians(),
             eps_m: p.settle_eps_m,
