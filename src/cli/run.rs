@@ -158,13 +158,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         );
     }
     if !args.quiet {
+        let ran = report.cases - report.resumed;
         println!(
-            "{what}: {} {} cases in {:.2} s on {} threads ({:.0} cases/s){}",
+            "{what}: {} {} cases in {:.2} s on {} threads{}{}",
             report.cases,
             campaign.scenario,
             report.wall_s,
             report.threads,
-            (report.cases - report.resumed) as f64 / report.wall_s,
+            // A resume that found every case done ran none: no rate to speak of.
+            if ran > 0 {
+                format!(" ({:.0} cases/s)", ran as f64 / report.wall_s)
+            } else {
+                String::new()
+            },
             if report.resumed > 0 {
                 format!(", {} kept from the interrupted run", report.resumed)
             } else {
