@@ -15,6 +15,16 @@ fn tethermc() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tethermc"))
 }
 
+/// `tethermc COMMAND DIR ARGS...`, run to its end.
+fn on_dir(command: &str, dir: &Path, args: &[&str]) -> Output {
+    tethermc()
+        .arg(command)
+        .arg(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
 fn text(out: &Output) -> String {
     format!(
         "exit {:?}\nstdout:\n{}\nstderr:\n{}",
@@ -138,17 +148,12 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         let out = child.wait_with_output().unwrap();
         assert!(out.status.success(), "{}", text(&out));
     }
-    let early = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    let early = on_dir("merge", &sharded, &[]);
     assert_eq!(early.status.code(), Some(2), "{}", text(&early));
     assert!(text(&early).contains("1-of-4"), "{}", text(&early));
     assert!(!sharded.join("cases.parquet").exists());
     // Meanwhile the tools read what is there, and say that it is not all.
-    let partial = tethermc()
-        .args(["query"])
-        .arg(&sharded)
-        .arg("SELECT count(*) AS n FROM cases")
-        .output()
-        .unwrap();
+    let partial = on_dir("query", &sharded, &["SELECT count(*) AS n FROM cases"]);
     assert!(partial.status.success(), "{}", text(&partial));
     assert!(
         text(&partial).contains("3 of 4 shards finished"),
@@ -156,12 +161,7 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         text(&partial)
     );
     // Shard 1 of 4 holds cases 22..45.
-    let replay = tethermc()
-        .arg("replay")
-        .arg(&sharded)
-        .args(["--case", "30"])
-        .output()
-        .unwrap();
+    let replay = on_dir("replay", &sharded, &["--case", "30"]);
     assert_eq!(replay.status.code(), Some(2), "{}", text(&replay));
     assert!(
         text(&replay).contains("belongs to shard 1/4, which has not finished"),
@@ -192,7 +192,7 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert_eq!(count(&sharded), 90 - rows(1));
     std::fs::write(manifest_of(2), &one).unwrap();
     assert_eq!(count(&sharded), 90 - rows(1) - rows(2));
-    let partial = tethermc().arg("failures").arg(&sharded).output().unwrap();
+    let partial = on_dir("failures", &sharded, &[]);
     assert!(
         text(&partial).contains("2 of 4 shards finished"),
         "{}",
@@ -209,11 +209,7 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     // The same statistics, bit for bit, although the rows come in another order and split.
     assert!(summary(&whole).equals_missing(&summary(&sharded)));
     assert!(!sharded.join("shards/0-of-4/series.parquet").exists());
-    let failures = tethermc()
-        .args(["failures", "--format", "json"])
-        .arg(&sharded)
-        .output()
-        .unwrap();
+    let failures = on_dir("failures", &sharded, &["--format", "json"]);
     assert!(failures.status.success(), "{}", text(&failures));
     let listed: serde_json::Value = serde_json::from_slice(&failures.stdout).unwrap();
     let listed = listed.as_array().unwrap();
@@ -228,11 +224,11 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         .output()
         .unwrap();
     assert!(replay.status.success(), "{}", text(&replay));
-    let report = tethermc().arg("report").arg(&sharded).output().unwrap();
+    let report = on_dir("report", &sharded, &[]);
     assert!(report.status.success(), "{}", text(&report));
     assert!(sharded.join("report.html").is_file());
 
-    let merged = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    let merged = on_dir("merge", &sharded, &[]);
     assert!(merged.status.success(), "{}", text(&merged));
     assert!(
         !sharded.join("report.html").exists(),
@@ -257,15 +253,10 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     // second merge completes it.
     std::fs::remove_file(sharded.join("manifest.json")).unwrap();
     for args in [
-        &["query", "", "SELECT count(*) AS n FROM cases"][..],
-        &["failures", ""],
+        &["query", "SELECT count(*) AS n FROM cases"][..],
+        &["failures"],
     ] {
-        let out = tethermc()
-            .arg(args[0])
-            .arg(&sharded)
-            .args(&args[2..])
-            .output()
-            .unwrap();
+        let out = on_dir(args[0], &sharded, &args[1..]);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out));
         assert!(
             text(&out).contains("holds a merge that did not finish"),
@@ -273,7 +264,7 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
             text(&out)
         );
     }
-    let again = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    let again = on_dir("merge", &sharded, &[]);
     assert!(again.status.success(), "{}", text(&again));
     assert_same_tables(&whole, &sharded);
 
@@ -282,7 +273,7 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     let original = std::fs::read_to_string(&shard_manifest).unwrap();
     let hash = manifest["campaign_hash"].as_str().unwrap();
     std::fs::write(&shard_manifest, original.replace(hash, "0123456789abcdef")).unwrap();
-    let refused = tethermc().arg("merge").arg(&sharded).output().unwrap();
+    let refused = on_dir("merge", &sharded, &[]);
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
     assert!(
         text(&refused).contains("2-of-4") && text(&refused).contains("another campaign"),
@@ -352,12 +343,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
         assert!(!killed.join(name).exists(), "{name} after a kill");
     }
     // The tables of an unfinished run are not there yet: query says so, and how far it got.
-    let query = tethermc()
-        .arg("query")
-        .arg(&killed)
-        .arg("SELECT count(*) FROM cases")
-        .output()
-        .unwrap();
+    let query = on_dir("query", &killed, &["SELECT count(*) FROM cases"]);
     assert_eq!(query.status.code(), Some(2), "{}", text(&query));
     assert!(
         text(&query).contains(&format!("unfinished run ({kept} of 1600 cases done"))
@@ -404,6 +390,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
         text(&refused)
     );
     assert_eq!(parts_rows(&killed), kept);
+    // Not quiet: the summary line says how many cases were kept.
     let resumed = tethermc()
         .arg("run")
         .arg(&file)
