@@ -103,6 +103,15 @@ fn malformed_set_and_inconsistent_parameters_are_bad_input() {
         &["sim", "stationkeeping", "--duration-s", "-5"],
         &["sim", "stationkeeping", "--rtol", "2"],
         &["sim", "orbit"],
+        // More than 1e6 samples: refused before anything is written.
+        &[
+            "sim",
+            "stationkeeping",
+            "--trace-rate-hz",
+            "1e300",
+            "--csv",
+            "h.csv",
+        ],
     ] {
         let out = tethermc(dir.path(), args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
@@ -113,6 +122,7 @@ fn malformed_set_and_inconsistent_parameters_are_bad_input() {
             stderr(&out)
         );
     }
+    assert!(!dir.path().join("h.csv").exists());
 }
 
 #[test]

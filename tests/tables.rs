@@ -695,6 +695,19 @@ fn query_errors_exit_2_and_say_what() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out.stderr).contains("must end in .parquet"));
     assert!(!csv.exists());
+    // Nor may it replace the campaign's own tables.
+    let own = dir.path().join(CASES_FILE);
+    let before = std::fs::read(&own).unwrap();
+    let out = tethermc(&[
+        "query",
+        &dir_arg(&dir),
+        "SELECT 1 AS x",
+        "--out",
+        &own.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("a table of the campaign being queried"));
+    assert_eq!(std::fs::read(&own).unwrap(), before);
 
     let out = tethermc(&["failures", &missing]);
     assert_eq!(out.status.code(), Some(2));

@@ -5,7 +5,7 @@ use super::UsageError;
 use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, StringChunked};
 use serde_json::Value;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use tethermc::campaign::table;
 
 #[derive(Debug, clap::Args)]
@@ -43,6 +43,13 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
             return Err(UsageError::Option(format!(
                 "--out {}: writes Parquet, so FILE must end in .parquet (for CSV or JSON: \
                  --format csv|json > FILE)",
+                out.display()
+            ))
+            .into());
+        }
+        if is_a_campaign_table(&args.dir, out) {
+            return Err(UsageError::Option(format!(
+                "--out {}: that is a table of the campaign being queried; write elsewhere",
                 out.display()
             ))
             .into());
@@ -86,6 +93,28 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
         Format::Json => write_json(&df, &mut stdout)?,
     }
     Ok(())
+}
+
+/// `out` would replace one of the tables of `dir` (or of its shards).
+fn is_a_campaign_table(dir: &Path, out: &Path) -> bool {
+    let tables = [table::CASES_FILE, table::SUMMARY_FILE, table::SERIES_FILE];
+    let named_like_one = out
+        .file_name()
+        .is_some_and(|n| tables.iter().any(|t| n == std::ffi::OsStr::new(t)));
+    let parent = out.parent().map(|p| {
+        if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        }
+    });
+    match (
+        parent.and_then(|p| p.canonicalize().ok()),
+        dir.canonicalize(),
+    ) {
+        (Some(parent), Ok(dir)) => named_like_one && parent.starts_with(dir),
+        _ => false,
+    }
 }
 
 /// `df` for polars' table: a float column with a value below 1e-2 in magnitude (micro-g,

@@ -6,6 +6,7 @@ use anyhow::Context;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use tethermc::campaign::spec::MAX_TRACE_SAMPLES;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
@@ -127,6 +128,17 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         options: &opts,
     };
     let interval_s = 1.0 / args.trace_rate_hz;
+    let samples = opts.duration_s * args.trace_rate_hz;
+    if (args.trace.is_some() || args.csv.is_some()) && samples > MAX_TRACE_SAMPLES {
+        return Err(UsageError::Option(format!(
+            "--trace-rate-hz {:?} over {:?} s is {samples:.3e} samples; at most \
+             {MAX_TRACE_SAMPLES:.0} (--trace-rate-hz <= {} for this run)",
+            args.trace_rate_hz,
+            opts.duration_s,
+            MAX_TRACE_SAMPLES / opts.duration_s
+        ))
+        .into());
+    }
     let mut mcap = opened(args.trace.as_deref(), |p| {
         McapRecorder::create(p, interval_s, &info)
     })?;
