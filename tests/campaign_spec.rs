@@ -648,6 +648,14 @@ fn what_a_case_writes_is_bounded() {
         "traces.rate_hz",
     );
     assert!(m.contains(&format!("rate_hz <= {most} Hz")), "{m}");
+    // A noisy sensor restarts the integrator at every sample: 12 evaluations each at least,
+    // within the per-case budget (5e6 by default: 416,667 samples, 20.8 Hz over 20,000 s).
+    let sensor = |rate: &str, sd: &str| format!("{BASE}[sensor]\nrate_hz = {rate}\n{sd}\n");
+    let m = invalid(&sensor("1e4", "eps_sd_m = 0.01"), "1e4", "sensor.rate_hz");
+    assert!(m.contains("rate_hz <= 2.083e1 Hz"), "{m}");
+    parse(&sensor("20", "eps_sd_m = 0.01"));
+    // A bias alone is applied once: the integrator does not restart.
+    parse(&sensor("1e4", "eps_bias_m = 0.01"));
     // A duration set long leaves the trace rate to blame, at the duration.
     let text = format!("{BASE}duration_s = 5e6\n");
     invalid(&text, "5e6", "traces.rate_hz");

@@ -160,6 +160,13 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         "{}",
         text(&partial)
     );
+    let report = on_dir("report", &sharded, &[]);
+    assert!(report.status.success(), "{}", text(&report));
+    let page = std::fs::read_to_string(sharded.join("report.html")).unwrap();
+    assert!(
+        page.contains("3 of 4 shards finished"),
+        "the page says it is partial"
+    );
     // Shard 1 of 4 holds cases 22..45.
     let replay = on_dir("replay", &sharded, &["--case", "30"]);
     assert_eq!(replay.status.code(), Some(2), "{}", text(&replay));
@@ -226,7 +233,8 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     assert!(replay.status.success(), "{}", text(&replay));
     let report = on_dir("report", &sharded, &[]);
     assert!(report.status.success(), "{}", text(&report));
-    assert!(sharded.join("report.html").is_file());
+    let page = std::fs::read_to_string(sharded.join("report.html")).unwrap();
+    assert!(!page.contains("shards finished"), "all four have");
 
     let merged = on_dir("merge", &sharded, &[]);
     assert!(merged.status.success(), "{}", text(&merged));

@@ -637,6 +637,10 @@ fn query_errors_exit_2_and_say_what() {
             "unable to find column \"ok\"",
         ),
         (
+            "SELECT name FROM summary WHERE status = 'ok'",
+            "unable to find column \"status\"",
+        ),
+        (
             "SELECT * FROM series",
             "relation 'series' was not found (the campaign kept no histories: its [traces] \
              series_interval_s is 0, so there is no table `series`)",

@@ -907,6 +907,9 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         Some(t) => resolve_traces(cx, t.get_ref())?,
     };
     check_output_sizes(cx, &raw, duration_s, &traces)?;
+    if let Some(sensor) = &sensor {
+        check_sensor_rate(cx, &raw, duration_s, sensor, integrator.max_rhs_evals)?;
+    }
     Ok(Campaign {
         name,
         scenario,
@@ -1053,7 +1056,14 @@ fn resolve_duration(
     match &raw.duration_s {
         Some(d) => {
             let v = *d.get_ref();
-            if !(v.is_finite() && long_enough(v)) {
+            if !v.is_finite() {
+                return Err(cx.err(
+                    d.span(),
+                    "duration_s",
+                    format!("duration_s must be a finite number of seconds, got {v}"),
+                ));
+            }
+            if !long_enough(v) {
                 return Err(cx.err(
                     d.span(),
                     "duration_s",
@@ -1130,6 +1140,39 @@ fn check_output_sizes(
                  per trace; at most {MAX_TRACE_SAMPLES:.0} (rate_hz <= {} Hz)",
                 traces.rate_hz,
                 MAX_TRACE_SAMPLES / duration_s
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A noisy sensor restarts the integrator at every sample, and a restart costs at least one
+/// step of 12 RHS evaluations: its samples must fit the per-case budget.
+fn check_sensor_rate(
+    cx: &Cx,
+    raw: &RawCampaign,
+    duration_s: f64,
+    sensor: &SensorSpec,
+    max_rhs_evals: u64,
+) -> Result<(), CampaignError> {
+    let noisy = sensor.theta_sd_deg > 0.0 || sensor.eps_sd_m > 0.0 || sensor.length_sd_m > 0.0;
+    let samples = duration_s * sensor.rate_hz;
+    let most = max_rhs_evals as f64 / 12.0;
+    if noisy && samples > most {
+        let table = raw.sensor.as_ref();
+        let span = table
+            .and_then(|s| s.get_ref().rate_hz.as_ref().map(|r| r.span()))
+            .or_else(|| table.map(|s| s.span()))
+            .unwrap_or(0..0);
+        return Err(cx.err(
+            span,
+            "sensor.rate_hz",
+            format!(
+                "rate_hz = {:?} Hz over duration_s = {duration_s:?} s is {samples:.3e} noisy \
+                 samples, each restarting the integrator (>= 12 RHS evaluations): more than \
+                 integrator.max_rhs_evals = {max_rhs_evals} allows (rate_hz <= {:.3e} Hz)",
+                sensor.rate_hz,
+                most / duration_s
             ),
         ));
     }

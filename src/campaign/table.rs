@@ -736,7 +736,7 @@ impl Tables {
             ctx.register("series", series.clone());
         }
         ctx.execute(sql).and_then(LazyFrame::collect).map_err(|e| {
-            let mut message = sql_message(&e);
+            let mut message = sql_message(&e, sql);
             let why_missing = [
                 (
                     "summary",
@@ -766,7 +766,7 @@ impl Tables {
 /// What a failed query tells its user: polars' innermost message, without the query plan it
 /// appends (twice, through its layers of context), and with the SQL remedy where polars gives
 /// its Python one.
-fn sql_message(e: &PolarsError) -> String {
+fn sql_message(e: &PolarsError, sql: &str) -> String {
     let mut inner = e;
     while let PolarsError::Context { error, .. } | PolarsError::ExprContext { error, .. } = inner {
         inner = error;
@@ -782,14 +782,30 @@ fn sql_message(e: &PolarsError) -> String {
             "name them with AS (`SELECT min(x) AS lo, max(x) AS hi FROM cases`)",
         )
         .replace("\n\nDid you mean", ". Did you mean");
-    // A bare word that is no column's near miss may be a text value without its quotes.
-    if matches!(inner, PolarsError::ColumnNotFound(_)) && !text.contains("Did you mean") {
-        format!("{text} (text values take single quotes: `status = 'ok'`)")
+    // A bare word that is no column's near miss, and is not quoted in the query, may be a
+    // text value without its quotes.
+    let missing = text
+        .strip_prefix("not found: unable to find column \"")
+        .and_then(|rest| rest.split('"').next());
+    let bare_word = missing.filter(|name| compared_bare(sql, name));
+    if let (Some(name), false) = (bare_word, text.contains("Did you mean")) {
+        format!("{text} (a text value takes single quotes: '{name}')")
     } else if text.starts_with("cannot parse literal") && text.contains('e') {
         format!("{text} (an exponent needs a point in the mantissa: `1.0e-8`)")
     } else {
         text
     }
+}
+
+/// `name` stands unquoted right after a comparison in `sql` (`= ok`, `<> ok`), where a text
+/// value was meant.
+fn compared_bare(sql: &str, name: &str) -> bool {
+    sql.match_indices(name).any(|(at, _)| {
+        let before = sql[..at].trim_end();
+        let after = sql[at + name.len()..].chars().next();
+        before.ends_with(['=', '<', '>'])
+            && !after.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '\'')
+    })
 }
 
 /// [`open_tables`] then [`Tables::query`].

@@ -160,11 +160,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if !args.quiet {
         let ran = report.cases - report.resumed;
         println!(
-            "{what}: {} {} cases in {:.2} s on {} threads{}{}",
-            report.cases,
-            campaign.scenario,
+            "{what}: {} in {:.2} s on {}{}{}",
+            counted(report.cases, &format!("{} case", campaign.scenario)),
             report.wall_s,
-            report.threads,
+            counted(report.threads as u64, "thread"),
             // A resume that found every case done ran none: no rate to speak of.
             if ran > 0 {
                 format!(" ({:.0} cases/s)", ran as f64 / report.wall_s)
@@ -198,15 +197,20 @@ fn note_replaced(campaign: &Campaign, dir: &Path) {
     }
 }
 
+/// "1 trace", "2 traces".
+fn counted(n: u64, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
 fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
     println!(
-        "  {} ok, {} errors, {} timeouts, {} rejected; {} failed (any flag or not ok); {} traces",
+        "  {} ok, {}, {}, {} rejected; {} failed (any flag or not ok); {}",
         report.ok,
-        report.errors,
-        report.timeouts,
+        counted(report.errors, "error"),
+        counted(report.timeouts, "timeout"),
         report.rejected,
         report.failed,
-        report.traces.len()
+        counted(report.traces.len() as u64, "trace")
     );
     let dir = out_dir.display();
     println!(

@@ -267,6 +267,18 @@ fn glance(
         .map(|(k, v)| Row::new(vec![k.to_string(), v]))
         .collect();
     page.table("campaign", &["", "value"], &rows);
+    if let (Some(done), Some(count)) = (
+        manifest["shards_finished"].as_u64(),
+        manifest["shards"].as_u64(),
+    ) {
+        if done < count {
+            page.paragraph(&format!(
+                "Partial: a sharded run with {done} of {count} shards finished; every table \
+                 and figure below holds only their cases, not the {} of the campaign.",
+                c.cases
+            ));
+        }
+    }
 
     page.heading("Dispersions");
     let nominal = nominal_inputs(c);
@@ -513,7 +525,7 @@ fn histograms(
                  error in |a_lab| is about 1e-9 g peak, 2.5e-10 g RMS: compare cases below \
                  that only at a tighter rtol (README, \"How small a micro-g the figures \
                  resolve\")",
-                c.rtol
+                number(c.rtol)
             );
         }
         show(page, &fig, &caption)?;
