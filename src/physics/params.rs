@@ -343,11 +343,21 @@ impl ParamSpec {
     }
 }
 
+/// A value as a person writes it: plain, or in exponent form when it is huge or tiny (1e308
+/// rather than 309 digits).
+fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamError {
     #[error("unknown parameter '{name}'; valid parameters: {valid}")]
     Unknown { name: String, valid: String },
-    #[error("parameter {name} = {value} is not physical: it must be {range}")]
+    #[error("parameter {name} = {} is not physical: it must be {range}", shown(*value))]
     OutOfRange {
         name: String,
         value: f64,
@@ -597,6 +607,30 @@ static PARAM_TABLE: &[ParamSpec] = &[
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn out_of_range_values_read_as_written() {
+        let said = |value: f64| {
+            ParamError::OutOfRange {
+                name: "m2_kg".into(),
+                value,
+                range: "> 0".into(),
+            }
+            .to_string()
+        };
+        assert_eq!(
+            said(-1.0),
+            "parameter m2_kg = -1 is not physical: it must be > 0"
+        );
+        assert_eq!(
+            said(-1.6e23),
+            "parameter m2_kg = -1.6e23 is not physical: it must be > 0"
+        );
+        assert_eq!(
+            said(-2.5e-9),
+            "parameter m2_kg = -2.5e-9 is not physical: it must be > 0"
+        );
+    }
 
     #[test]
     fn derived_values_match_the_paper() {

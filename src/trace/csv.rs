@@ -36,8 +36,9 @@ pub fn history_fields(s: &Sample) -> [(&'static str, f64); HISTORY_FIELD_COUNT] 
     ]
 }
 
-/// Writes samples as rows of [`CSV_HEADER`]; events are not recorded. `{}` formatting of f64
-/// round-trips, so the values are exactly those of the run.
+/// Writes samples as rows of [`CSV_HEADER`]; events are not recorded. `{:?}` formatting of
+/// f64 round-trips, so the values are exactly those of the run, and writes a micro-g as
+/// 1.5e-10 rather than with ten zeros (or three hundred).
 pub struct CsvRecorder<W: Write = BufWriter<File>> {
     w: W,
     interval_s: f64,
@@ -84,7 +85,7 @@ impl<W: Write> Recorder for CsvRecorder<W> {
         }
         let mut line = String::with_capacity(320);
         for (_, v) in history_fields(s) {
-            line.push_str(&v.to_string());
+            line.push_str(&format!("{v:?}"));
             line.push(',');
         }
         line.push_str(s.phase.name());
