@@ -231,6 +231,10 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         .output()
         .unwrap();
     assert!(replay.status.success(), "{}", text(&replay));
+    // Into the directory's traces/ (which the merge then writes as the unsharded run would).
+    let replay = on_dir("replay", &sharded, &["--case", "50"]);
+    assert!(replay.status.success(), "{}", text(&replay));
+    assert!(sharded.join("traces/case-000050.mcap").is_file());
     let report = on_dir("report", &sharded, &[]);
     assert!(report.status.success(), "{}", text(&report));
     let page = std::fs::read_to_string(sharded.join("report.html")).unwrap();

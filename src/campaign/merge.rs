@@ -159,12 +159,20 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         .num_threads(threads)
         .build()?;
     // The manifest goes first (a merge is complete once it is back), then a report of the
-    // shards (perhaps of some of them), which does not describe the merged tables.
+    // shards (perhaps of some of them), which does not describe the merged tables, and
+    // traces written before (a replay's): the merge writes those an unsharded run would.
     for name in [MANIFEST_FILE, REPORT_FILE] {
         let path = dir.join(name);
         if path.exists() {
             std::fs::remove_file(&path).map_err(|source| RunError::Io { path, source })?;
         }
+    }
+    let traces = dir.join("traces");
+    if traces.is_dir() {
+        std::fs::remove_dir_all(&traces).map_err(|source| RunError::Io {
+            path: traces.clone(),
+            source,
+        })?;
     }
     let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
     metadata.push(("merged_shards".into(), shards.len().to_string()));

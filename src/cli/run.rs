@@ -126,6 +126,15 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         cancel: stop_on_signals()?,
         ..RunSettings::new(&out_dir)
     };
+    if let Some(shard) = args.shard {
+        if shard.cases(campaign.cases).is_empty() {
+            eprintln!(
+                "note: shard {shard} holds none of the {} cases (more shards than cases); it \
+                 finishes empty",
+                campaign.cases
+            );
+        }
+    }
     let run_dir = settings.run_dir();
     let finished = run_dir
         .join(tethermc::campaign::runner::MANIFEST_FILE)
