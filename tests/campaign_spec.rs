@@ -558,6 +558,12 @@ fn likely_mistakes_are_warnings() {
         w.len() == 1 && w[0].contains("a spread of 0.01 kg"),
         "{w:?}"
     );
+    // Located as errors are, at the key (BASE is 4 lines, then the table header).
+    let text = format!("{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", sd = 0.01 }}\n");
+    assert_eq!(
+        parse(&text).warnings_at("w.toml", &text),
+        [format!("w.toml:6:1: {}", w[0])]
+    );
     // What is meant as written.
     for d in [
         "ea1_n = { dist = \"uniform\", low = 0.9, high = 1.1, relative = true }",

@@ -315,6 +315,21 @@ impl Campaign {
         out
     }
 
+    /// [`Campaign::warnings`] located in the campaign's `text` (read from `origin`), as
+    /// errors are: `origin:line:column: field: message`.
+    pub fn warnings_at(&self, origin: &str, text: &str) -> Vec<String> {
+        self.warnings()
+            .into_iter()
+            .map(|w| {
+                let field = w.split(": ").next().unwrap_or_default();
+                match key_position(text, field) {
+                    Some((line, column)) => format!("{origin}:{line}:{column}: {w}"),
+                    None => format!("{origin}: {w}"),
+                }
+            })
+            .collect()
+    }
+
     /// Names of the sampled input columns: the dispersed parameters (by name), then the sensor
     /// biases when a sensor is configured, then the mass estimate errors and the resulting
     /// `l_sk2_m` when the lengths are trimmed (`l_sk2_m` cannot then be dispersed itself).
@@ -738,6 +753,27 @@ fn find_path(table: &toml::de::DeTable<'_>, pos: usize, path: &mut Vec<String>) 
         }
     }
     false
+}
+
+/// Where the key at the dotted `path` (`dispersions.m1_kg`) is written in `text`: 1-based
+/// line and column, when the text parses and holds it.
+fn key_position(text: &str, path: &str) -> Option<(usize, usize)> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let mut table = root.get_ref();
+    let keys: Vec<&str> = path.split('.').collect();
+    for (k, want) in keys.iter().enumerate() {
+        let (key, value) = table
+            .iter()
+            .find(|(key, _)| key.get_ref().as_ref() == *want)?;
+        if k + 1 == keys.len() {
+            return Some(line_column(text, key.span().start));
+        }
+        match value.get_ref() {
+            toml::de::DeValue::Table(inner) => table = inner,
+            _ => return None,
+        }
+    }
+    None
 }
 
 /// A key as a part of a dotted field path: bare when TOML allows it (`m1_kg`), else quoted

@@ -97,8 +97,9 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
-    for warning in campaign.warnings() {
-        eprintln!("warning: {}: {warning}", args.campaign.display());
+    let text = std::fs::read_to_string(&args.campaign).unwrap_or_default();
+    for warning in campaign.warnings_at(&args.campaign.display().to_string(), &text) {
+        eprintln!("warning: {warning}");
     }
     if args.part_cases == 0 {
         return Err(
