@@ -7,7 +7,9 @@ use rand::rngs::ChaCha8Rng;
 use rand::SeedableRng;
 use tethermc::campaign::dist::{normal_cdf, Distribution};
 use tethermc::campaign::noise::{NoisySensor, SensorBiases};
-use tethermc::campaign::sampling::{case_inputs, nominal_inputs, Sampler, NOMINAL_CASE_ID};
+use tethermc::campaign::sampling::{
+    case_inputs, nominal_inputs, CaseError, Sampler, NOMINAL_CASE_ID,
+};
 use tethermc::campaign::spec::{Campaign, SensorSpec};
 use tethermc::physics::control::MeasurementError;
 use tethermc::physics::sim::Sensor;
@@ -215,7 +217,10 @@ theta_i_deg = {{ dist = \"normal\", mean = 30, sd = 2 }}
         / ((n - 1) as f64 * sa * sb);
     assert!(r.abs() < 4.0 / (n as f64).sqrt(), "correlation {r}");
     // Outside the hypercube there is no case.
-    assert!(Sampler::new(&c).case(n).is_err());
+    assert!(matches!(
+        Sampler::new(&c).case(n),
+        Err(CaseError::OutsideHypercube { .. })
+    ));
 }
 
 #[test]
@@ -318,7 +323,7 @@ fn physically_impossible_draws_reject_the_case_not_the_campaign() {
         let v = s.values(i).unwrap()[0];
         match s.case(i) {
             Ok(ci) => assert!(v > 0.0 && ci.params.m2_kg == v),
-            Err(reason) => {
+            Err(CaseError::Rejected(reason)) => {
                 rejected += 1;
                 assert!(v <= 0.0, "{v}");
                 assert!(
@@ -326,6 +331,7 @@ fn physically_impossible_draws_reject_the_case_not_the_campaign() {
                     "{reason}"
                 );
             }
+            Err(e) => panic!("case {i}: {e}"),
         }
     }
     assert!(rejected > 50 && rejected < 150, "{rejected} of 200");
@@ -335,7 +341,9 @@ fn physically_impossible_draws_reject_the_case_not_the_campaign() {
         header(40, "monte_carlo")
     ));
     let s = Sampler::new(&c);
-    let reasons: Vec<String> = (0..40).filter_map(|i| s.case(i).err()).collect();
+    let reasons: Vec<String> = (0..40)
+        .filter_map(|i| s.case(i).err().map(|e| e.to_string()))
+        .collect();
     assert!(!reasons.is_empty());
     assert!(
         reasons.iter().all(|r| r.contains("estimated masses")),
@@ -610,10 +618,11 @@ theta_bias_deg = { dist = "normal", mean = 1e308, sd = 1e308 }
                 assert!(ci.values.iter().all(|v| v.is_finite()), "{:?}", ci.values);
                 ran += 1;
             }
-            Err(reason) => {
+            Err(CaseError::Rejected(reason)) => {
                 assert!(reason.contains("not finite"), "{reason}");
                 rejected += 1;
             }
+            Err(e) => panic!("case {i}: {e}"),
         }
     }
     assert!(rejected > 0 && ran > 0, "{rejected} rejected, {ran} ran");
@@ -654,13 +663,14 @@ fn rejected_draws_fill_every_column_and_name_the_input() {
         assert_eq!(s.values(i).unwrap().len(), names.len(), "case {i}");
         match s.case(i) {
             Ok(_) => ok += 1,
-            Err(e) => {
+            Err(CaseError::Rejected(e)) => {
                 assert!(
                     e.starts_with("sampled k_theta_per_rad = inf is not finite"),
                     "{e}"
                 );
                 rejected += 1;
             }
+            Err(e) => panic!("case {i}: {e}"),
         }
     }
     assert!(ok > 0 && rejected > 0, "{ok} ok, {rejected} rejected");
@@ -671,7 +681,9 @@ fn rejected_draws_fill_every_column_and_name_the_input() {
         header(20, "monte_carlo")
     ));
     let s = Sampler::new(&c);
-    let reasons: Vec<String> = (0..c.cases).filter_map(|i| s.case(i).err()).collect();
+    let reasons: Vec<String> = (0..c.cases)
+        .filter_map(|i| s.case(i).err().map(|e| e.to_string()))
+        .collect();
     assert!(reasons.len() > 15, "{reasons:?}");
     for e in &reasons {
         assert!(e.contains("m1_kg") && !e.contains("estimated"), "{e}");

@@ -267,7 +267,7 @@ pub fn run_case(
             sampler
                 .values(case_id)
                 .unwrap_or_else(|_| vec![f64::NAN; c.input_names().len()]),
-            Err((Status::Rejected, reason)),
+            Err((Status::Rejected, reason.to_string())),
         ),
     };
     let wall_ms = started.elapsed().as_secs_f64() * 1e3;

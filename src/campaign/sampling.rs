@@ -86,6 +86,17 @@ impl fmt::Debug for Sampler {
     }
 }
 
+/// Why a case has no inputs to run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CaseError {
+    /// A Latin hypercube has exactly `cases` strata.
+    #[error("case {case_id} is outside the Latin hypercube of {cases} cases")]
+    OutsideHypercube { case_id: u64, cases: u64 },
+    /// The sampled inputs are physically impossible: the reason is the row's `error`.
+    #[error("{0}")]
+    Rejected(String),
+}
+
 impl Sampler {
     /// The plan of `c`; for Latin hypercube this shuffles one permutation per input (O(cases)
     /// each).
@@ -152,10 +163,10 @@ impl Sampler {
 
     /// The inputs of case `case_id`, or why they are physically impossible (a sampled value
     /// outside its parameter's range, inconsistent parameters, a non-positive estimated mass).
-    pub fn case(&self, case_id: u64) -> Result<CaseInputs, String> {
+    pub fn case(&self, case_id: u64) -> Result<CaseInputs, CaseError> {
         let draw = self.draw(case_id)?;
         if let Some(reason) = draw.rejection {
-            return Err(reason);
+            return Err(CaseError::Rejected(reason));
         }
         let sensor = self
             .sensor
@@ -171,12 +182,12 @@ impl Sampler {
 
     /// The sampled input values of case `case_id` (order of `Campaign::input_names()`), also
     /// when the case is rejected: for the input columns of its error row.
-    pub fn values(&self, case_id: u64) -> Result<Vec<f64>, String> {
+    pub fn values(&self, case_id: u64) -> Result<Vec<f64>, CaseError> {
         self.draw(case_id).map(|d| d.values)
     }
 
     /// The raw draws of case `case_id`, one per input (factors for relative dispersions).
-    fn unit_draws(&self, case_id: u64) -> Result<Vec<f64>, String> {
+    fn unit_draws(&self, case_id: u64) -> Result<Vec<f64>, CaseError> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         rng.set_stream(case_id);
         match self.sampling {
@@ -187,10 +198,10 @@ impl Sampler {
                 .collect()),
             Sampling::LatinHypercube => {
                 if case_id >= self.cases {
-                    return Err(format!(
-                        "case {case_id} is outside the Latin hypercube of {} cases",
-                        self.cases
-                    ));
+                    return Err(CaseError::OutsideHypercube {
+                        case_id,
+                        cases: self.cases,
+                    });
                 }
                 let n = self.cases as f64;
                 Ok(self
@@ -209,7 +220,7 @@ impl Sampler {
         }
     }
 
-    fn draw(&self, case_id: u64) -> Result<Draw, String> {
+    fn draw(&self, case_id: u64) -> Result<Draw, CaseError> {
         let x = self.unit_draws(case_id)?;
         let mut params = self.base.clone();
         let mut values = Vec::with_capacity(x.len() + 1);
@@ -296,7 +307,7 @@ fn lhs_permutation(seed: u64, cases: u64, dimension: u64) -> Vec<u32> {
 
 /// The inputs of case `case_id` of `c` (builds a [`Sampler`]; build one yourself for many
 /// cases).
-pub fn case_inputs(c: &Campaign, case_id: u64) -> Result<CaseInputs, String> {
+pub fn case_inputs(c: &Campaign, case_id: u64) -> Result<CaseInputs, CaseError> {
     Sampler::new(c).case(case_id)
 }
 
