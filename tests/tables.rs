@@ -642,8 +642,9 @@ fn query_errors_exit_2_and_say_what() {
         ),
         (
             "SELECT * FROM series",
-            "relation 'series' was not found (the campaign kept no histories: its [traces] \
-             series_interval_s is 0, so there is no table `series`)",
+            "relation 'series' was not found (no series.parquet, nor a finished shard's \
+             series parts; a campaign keeps none when its [traces] series_interval_s is 0, so \
+             there is no table `series`)",
         ),
         (
             "SELECT case_idd FROM cases",

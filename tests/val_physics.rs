@@ -402,10 +402,10 @@ fn model_1_against_model_2(p: &Params) {
     assert!(worst_eps_m < 1e-4, "{worst_eps_m}");
     // Without dampers the longitudinal ringing that the 1-deg start excites never dies out,
     // and the two models' l_1 drift apart by 1.8e-4 m over the run (not an integration
-    // error: it stays at rtol 1e-12); the libration, which model 1 is for, still agrees.
-    if p.dampers_on {
-        assert!(worst_l1_m < 1e-4, "{worst_l1_m}");
-    }
+    // error: it stays at rtol 1e-12); the libration, which model 1 is for, still agrees, and
+    // the lengths to the millimetre.
+    let l1_tolerance_m = if p.dampers_on { 1e-4 } else { 1e-3 };
+    assert!(worst_l1_m < l1_tolerance_m, "{worst_l1_m}");
 }
 
 /// Settling (MODEL.md, "Deployment"): the last time any of |theta| > 0.5 deg, |eps| > 0.01 m,

@@ -4,7 +4,9 @@
 //! hold every case exactly once.
 
 use super::parts::{kept_series_parts, parquet_rows};
-use super::runner::{read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE, REPORT_FILE};
+use super::runner::{
+    clear_outputs, read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE, REPORT_FILE,
+};
 use super::shard::{finished_shards, shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{scan, TableError, CASES_FILE, SHARD_SERIES_DIR};
@@ -158,22 +160,11 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
-    // The manifest goes first (a merge is complete once it is back), then a report of the
-    // shards (perhaps of some of them), which does not describe the merged tables, and
-    // traces written before (a replay's): the merge writes those an unsharded run would.
-    for name in [MANIFEST_FILE, REPORT_FILE] {
-        let path = dir.join(name);
-        if path.exists() {
-            std::fs::remove_file(&path).map_err(|source| RunError::Io { path, source })?;
-        }
-    }
-    let traces = dir.join("traces");
-    if traces.is_dir() {
-        std::fs::remove_dir_all(&traces).map_err(|source| RunError::Io {
-            path: traces.clone(),
-            source,
-        })?;
-    }
+    // Of an earlier merge and of what came before it: the manifest first (a merge is
+    // complete once it is back), traces written before (a replay's: the merge writes those
+    // an unsharded run would) and a report of the shards, which does not describe the
+    // merged tables.
+    clear_outputs(dir, &["traces"], &[REPORT_FILE])?;
     let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
     metadata.push(("merged_shards".into(), shards.len().to_string()));
     Finish {
@@ -190,6 +181,14 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         shard_run: false,
     }
     .write(&case_files, &series_files)
+}
+
+/// `(finished, count)` of the shards when `manifest` (of [`manifest_json`]) is that of a
+/// sharded run, not merged, whose shards have not all finished.
+pub fn partial_shards(manifest: &serde_json::Value) -> Option<(u64, u64)> {
+    let done = manifest["shards_finished"].as_u64()?;
+    let count = manifest["shards"].as_u64()?;
+    (done < count).then_some((done, count))
 }
 
 /// The manifest of a campaign directory: its own when it ran whole or was merged, else one

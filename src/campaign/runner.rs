@@ -754,31 +754,38 @@ fn listed_changes(changes: &[String]) -> String {
 /// that the old run no longer passes for complete, and the tables last: a directory that
 /// cannot be cleared (an unwritable `traces/`) keeps them.
 fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| RunError::Io { path, source }
-    };
-    let remove_file = |name: &str| {
-        let path = dir.join(name);
-        if path.exists() {
-            std::fs::remove_file(&path).map_err(io(&path))?;
-        }
-        Ok::<_, RunError>(())
-    };
-    remove_file(MANIFEST_FILE)?;
-    for sub in ["traces", PARTS_DIR, SHARD_SERIES_DIR] {
-        let path = dir.join(sub);
-        if path.is_dir() {
-            std::fs::remove_dir_all(&path).map_err(io(&path))?;
-        }
-    }
-    for name in [REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE] {
-        remove_file(name)?;
-    }
+    clear_outputs(
+        dir,
+        &["traces", PARTS_DIR, SHARD_SERIES_DIR],
+        &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE],
+    )?;
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;
     let json = serde_json::to_string_pretty(state).expect("the run state serialises") + "\n";
     write_atomic(&parts.join(STATE_FILE), &json)
+}
+
+/// Removes from `dir`, those that exist, in this order: the manifest (so that what stays no
+/// longer passes for complete), the directories `subdirs`, the files `files`.
+pub(crate) fn clear_outputs(dir: &Path, subdirs: &[&str], files: &[&str]) -> Result<(), RunError> {
+    let io = |path: PathBuf| move |source| RunError::Io { path, source };
+    let manifest = dir.join(MANIFEST_FILE);
+    if manifest.exists() {
+        std::fs::remove_file(&manifest).map_err(io(manifest.clone()))?;
+    }
+    for sub in subdirs {
+        let path = dir.join(sub);
+        if path.is_dir() {
+            std::fs::remove_dir_all(&path).map_err(io(path.clone()))?;
+        }
+    }
+    for name in files {
+        let path = dir.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(io(path.clone()))?;
+        }
+    }
+    Ok(())
 }
 
 /// `manifest.json`: which run, and what it reported. Written last: a run directory with a

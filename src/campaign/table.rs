@@ -635,7 +635,8 @@ fn finished_shard_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), Tabl
 /// The tables of a campaign directory.
 pub struct Tables {
     dir: PathBuf,
-    /// `DIR/cases.parquet`, or all of `DIR/shards/*/cases.parquet` when that is missing.
+    /// `DIR/cases.parquet`, or those of the finished shards, `DIR/shards/*/cases.parquet`,
+    /// when that is missing.
     pub cases: LazyFrame,
     /// The input columns of `cases`.
     pub inputs: Vec<String>,
@@ -643,7 +644,7 @@ pub struct Tables {
     /// all their cases.
     pub summary: Option<LazyFrame>,
     /// `DIR/series.parquet` (every case's coarse history), when it exists; before the shards
-    /// are merged, the series parts they keep in `shards/*/series/`.
+    /// are merged, the series parts the finished ones keep in `shards/*/series/`.
     pub series: Option<LazyFrame>,
 }
 
@@ -746,7 +747,8 @@ impl Tables {
                 (
                     "series",
                     self.series.is_none(),
-                    "the campaign kept no histories: its [traces] series_interval_s is 0"
+                    "no series.parquet, nor a finished shard's series parts; a campaign \
+                     keeps none when its [traces] series_interval_s is 0"
                         .to_string(),
                 ),
             ];

@@ -68,17 +68,13 @@ pub enum UsageError {
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
 /// finished: its tables then hold only the finished shards' cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
-    let Some(m) = tethermc::campaign::merge::manifest_json(dir) else {
-        return;
-    };
-    if let (Some(done), Some(count)) = (m["shards_finished"].as_u64(), m["shards"].as_u64()) {
-        if done < count {
-            eprintln!(
-                "warning: {} is a sharded run with {done} of {count} shards finished: the \
-                 tables hold only their cases",
-                dir.display()
-            );
-        }
+    use tethermc::campaign::merge::{manifest_json, partial_shards};
+    if let Some((done, count)) = manifest_json(dir).as_ref().and_then(partial_shards) {
+        eprintln!(
+            "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
+             hold only their cases",
+            dir.display()
+        );
     }
 }
 

@@ -267,17 +267,12 @@ fn glance(
         .map(|(k, v)| Row::new(vec![k.to_string(), v]))
         .collect();
     page.table("campaign", &["", "value"], &rows);
-    if let (Some(done), Some(count)) = (
-        manifest["shards_finished"].as_u64(),
-        manifest["shards"].as_u64(),
-    ) {
-        if done < count {
-            page.paragraph(&format!(
-                "Partial: a sharded run with {done} of {count} shards finished; every table \
-                 and figure below holds only their cases, not the {} of the campaign.",
-                c.cases
-            ));
-        }
+    if let Some((done, count)) = crate::campaign::merge::partial_shards(manifest) {
+        page.paragraph(&format!(
+            "Partial: a sharded run with {done} of {count} shards finished; every table and \
+             figure below holds only their cases, not the {} of the campaign.",
+            c.cases
+        ));
     }
 
     page.heading("Dispersions");
