@@ -205,6 +205,14 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         "{}",
         text(&partial)
     );
+    // A shard of another campaign, likewise.
+    let json = String::from_utf8(two.clone()).unwrap();
+    let hash = serde_json::from_str::<serde_json::Value>(&json).unwrap()["campaign_hash"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    std::fs::write(manifest_of(2), json.replace(&hash, "0123456789abcdef")).unwrap();
+    assert_eq!(count(&sharded), 90 - rows(1) - rows(2));
     std::fs::write(manifest_of(1), &one).unwrap();
     std::fs::write(manifest_of(2), &two).unwrap();
 

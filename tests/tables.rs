@@ -445,13 +445,22 @@ fn sharded_case_tables_are_read_as_one() {
     let dir = tempfile::tempdir().unwrap();
     let rows = rows();
     let count = rows.chunks(4).count();
+    // The campaign the shards ran (its hash is in their manifests).
+    let campaign = "name = \"t\"\nscenario = \"deployment\"\ncases = 6\nseed = 1\n";
+    std::fs::write(dir.path().join("campaign.toml"), campaign).unwrap();
+    let hash = tethermc::campaign::spec::Campaign::parse(campaign, "campaign.toml")
+        .unwrap()
+        .hash();
     for (index, part) in rows.chunks(4).enumerate() {
         let shard_dir = dir.path().join(format!("shards/{index}-of-{count}"));
         std::fs::create_dir_all(&shard_dir).unwrap();
         write_cases(&shard_dir.join(CASES_FILE), part);
-        // What the tables need of a finished shard's manifest: that it exists and which
-        // shard it ran.
-        let manifest = serde_json::json!({ "shard": { "index": index, "count": count } });
+        // What the tables need of a finished shard's manifest: that it exists, which shard
+        // it ran, and of which campaign.
+        let manifest = serde_json::json!({
+            "shard": { "index": index, "count": count },
+            "campaign_hash": hash,
+        });
         std::fs::write(shard_dir.join("manifest.json"), manifest.to_string()).unwrap();
     }
     let tables = open_tables(dir.path()).unwrap();

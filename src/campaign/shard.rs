@@ -102,18 +102,23 @@ pub fn shards_in(dir: &Path) -> Vec<Shard> {
 }
 
 /// The shards of `dir` that finished, in the order of [`shards_in`]: each has its manifest,
-/// and the manifest names the shard its directory does (a shard directory copied under
-/// another name does not count).
+/// the manifest names the shard its directory does (a shard directory copied under another
+/// name does not count) and the campaign of `dir/campaign.toml` (a shard of another
+/// campaign does not either).
 pub fn finished_shards(dir: &Path) -> Vec<Shard> {
+    let campaign = super::spec::Campaign::load(&dir.join("campaign.toml")).map(|c| c.hash());
     shards_in(dir)
         .into_iter()
         .filter(|s| {
-            let manifest = std::fs::read(s.dir(dir).join(super::parts::MANIFEST_FILE));
-            manifest
+            let manifest = std::fs::read(s.dir(dir).join(super::parts::MANIFEST_FILE))
                 .ok()
-                .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok())
-                .and_then(|m| serde_json::from_value::<Shard>(m["shard"].clone()).ok())
-                == Some(*s)
+                .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok());
+            manifest.is_some_and(|m| {
+                serde_json::from_value::<Shard>(m["shard"].clone()).ok() == Some(*s)
+                    && campaign
+                        .as_ref()
+                        .is_ok_and(|hash| m["campaign_hash"].as_str() == Some(hash.as_str()))
+            })
         })
         .collect()
 }
