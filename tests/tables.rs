@@ -697,31 +697,27 @@ fn query_errors_exit_2_and_say_what() {
         text(&out.stderr)
     );
 
-    // --out writes Parquet only; another extension is refused before the query runs.
-    let csv = dir.path().join("picked.csv");
-    let out = tethermc(&[
-        "query",
-        &dir_arg(&dir),
-        "SELECT 1 AS x",
-        "--out",
-        &csv.display().to_string(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("must end in .parquet"));
-    assert!(!csv.exists());
-    // Nor may it replace the campaign's own tables.
-    let own = dir.path().join(CASES_FILE);
-    let before = std::fs::read(&own).unwrap();
-    let out = tethermc(&[
-        "query",
-        &dir_arg(&dir),
-        "SELECT 1 AS x",
-        "--out",
-        &own.display().to_string(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("a table of the campaign being queried"));
-    assert_eq!(std::fs::read(&own).unwrap(), before);
+    // --out writes Parquet only, and not over the campaign's own tables: refused before the
+    // query runs, the file as it was.
+    for (file, says) in [
+        (dir.path().join("picked.csv"), "must end in .parquet"),
+        (
+            dir.path().join(CASES_FILE),
+            "a table of the campaign being queried",
+        ),
+    ] {
+        let before = std::fs::read(&file).ok();
+        let out = tethermc(&[
+            "query",
+            &dir_arg(&dir),
+            "SELECT 1 AS x",
+            "--out",
+            &file.display().to_string(),
+        ]);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(text(&out.stderr).contains(says), "{}", text(&out.stderr));
+        assert_eq!(std::fs::read(&file).ok(), before);
+    }
 
     let out = tethermc(&["failures", &missing]);
     assert_eq!(out.status.code(), Some(2));
