@@ -246,6 +246,77 @@ fn val_longitudinal_frequency_includes_the_coriolis_term() {
     );
 }
 
+#[test]
+fn val_fastest_mode_is_the_one_the_step_cap_is_built_on() {
+    // Dampers off, reels locked: exactly the elastic chain of Model::fastest_rate_rad_s. Start
+    // the line (along z) in the chain's fast mode shape, m2 ringing between m1 and m3.
+    let mut p = Params::nominal(Scenario::Stationkeeping);
+    p.dampers_on = false;
+    let model = Model::new(&p);
+    let omega = model.fastest_rate_rad_s([p.l_sk1_m, p.l_sk2_m]);
+    let (k1, k2) = (p.ea1_n / p.l_sk1_m, p.ea2_n / p.l_sk2_m);
+    let shape = [
+        k1 / (k1 - p.m1_kg * omega * omega),
+        1.0,
+        k2 / (k2 - p.m3_kg * omega * omega),
+    ];
+    let mut y = rotated_equilibrium(&p, 0.0, 0.0);
+    for (i, a) in shape.iter().enumerate() {
+        y[pos_x(i) + 1] += 0.01 * a;
+    }
+    let mut rec = MemoryRecorder::every(0.25);
+    run_fixed(&p, y, [false, false], &opts(1000.0, 1e-10), &mut rec);
+    let t: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
+    let l1: Vec<f64> = rec.samples.iter().map(|s| s.l_m[0]).collect();
+    let mean = l1.iter().sum::<f64>() / l1.len() as f64;
+    let dev: Vec<f64> = l1.iter().map(|l| l - mean).collect();
+    let measured = 2.0 * PI / mean_period(&upward_crossings(&t, &dev));
+    eprintln!("fastest mode: {measured:.6e} rad/s measured, {omega:.6e} rad/s from the formula");
+    assert!((omega - 0.1252).abs() < 1e-3, "{omega}");
+    // The gravity gradient and Coriolis terms move it by ~Omega^2/omega^2 = 1e-4 relative.
+    assert!(
+        (measured / omega - 1.0).abs() < 1e-3,
+        "measured {measured:.6e} rad/s, formula {omega:.6e} rad/s"
+    );
+}
+
+#[test]
+fn val_residual_micro_g_at_rtol_1e_9_is_the_converged_figure() {
+    // With the step held inside the stability region of the fastest mode, the default
+    // tolerance resolves the headline figure: peak and rms |a_lab| over the last 1000 s of
+    // the nominal station-keeping agree with rtol 1e-12 to 1 % (uncapped, the peak came out at
+    // 4.9e-9 g against 2.5e-10 g).
+    let p = Params::nominal(Scenario::Stationkeeping);
+    let run = |rtol: f64| {
+        let o = SimOptions {
+            rtol,
+            ..SimOptions::for_scenario(Scenario::Stationkeeping)
+        };
+        simulate(
+            &p,
+            Scenario::Stationkeeping,
+            &o,
+            &mut MemoryRecorder::every(1e9),
+        )
+        .unwrap()
+        .metrics
+    };
+    let (loose, tight) = (run(1e-9), run(1e-12));
+    eprintln!(
+        "micro-g at rtol 1e-9: peak {:e} rms {:e}; at 1e-12: peak {:e} rms {:e}",
+        loose.residual_accel_peak_g,
+        loose.residual_accel_rms_g,
+        tight.residual_accel_peak_g,
+        tight.residual_accel_rms_g
+    );
+    for (a, b) in [
+        (loose.residual_accel_peak_g, tight.residual_accel_peak_g),
+        (loose.residual_accel_rms_g, tight.residual_accel_rms_g),
+    ] {
+        assert!((a / b - 1.0).abs() < 0.01, "{a:e} g against {b:e} g");
+    }
+}
+
 /// Peaks of |theta| per half cycle and a least-squares slope of their logarithm.
 fn libration_rate(k_theta: f64, theta_i_deg: f64, duration_s: f64) -> f64 {
     let mut p = Params::nominal(Scenario::Stationkeeping);

@@ -134,6 +134,20 @@ impl Model {
         ts
     }
 
+    /// The highest natural frequency of the three masses on the two tethers with the dampers'
+    /// dashpots locked, so that each tether is a spring EA_i/l_ci (Eq. 27) and the chain is as
+    /// stiff as it can be: the longitudinal mode in which m2 rings between m1 and m3, about
+    /// 0.125 rad/s at the station-keeping lengths (Hill's terms move it by ~Omega^2/omega).
+    /// The roots of omega^4 - (k1/mu12 + k2/mu23) omega^2 + k1 k2 (m1+m2+m3)/(m1 m2 m3) = 0.
+    pub fn fastest_rate_rad_s(&self, lc_m: [f64; 2]) -> f64 {
+        let [m1, m2, m3] = self.mass_kg;
+        let k1 = self.ea_n[0] / lc_m[0];
+        let k2 = self.ea_n[1] / lc_m[1];
+        let a = k1 * (1.0 / m1 + 1.0 / m2) + k2 * (1.0 / m2 + 1.0 / m3);
+        let c = k1 * k2 * (m1 + m2 + m3) / (m1 * m2 * m3);
+        (0.5 * (a + (a * a - 4.0 * c).max(0.0).sqrt())).sqrt()
+    }
+
     /// Eq. 29: the damper carries the tether tension, b l_d' = T - k l_d.
     #[inline(always)]
     fn damper_rate_m_s(&self, i: usize, tension_n: f64, y: &State) -> f64 {

@@ -4,6 +4,11 @@
 //!
 //! The dense output costs three extra right-hand-side evaluations per step, so it is built
 //! lazily: only for steps in which an event or a sample needs it.
+//!
+//! The stage sums are fused multiply-adds (`mul_add`, exactly rounded on every machine). Where
+//! the CPU has AVX2 and FMA, the step and the right-hand side inlined into it are compiled for
+//! them (chosen at run time, so the binary still runs anywhere); elsewhere the same arithmetic
+//! runs on the portable path, bit for bit the same numbers, only slower.
 
 // The tableau keeps every digit Hairer publishes, beyond what an f64 holds.
 #![allow(clippy::excessive_precision)]
@@ -65,14 +70,16 @@ pub struct Dop853<const N: usize> {
     dense_ready: bool,
     dense: [[f64; N]; 7],
     last_rejected: bool,
+    /// Step on the AVX2+FMA copy of the code (the CPU has both).
+    fused: bool,
     stats: Stats,
 }
 
 impl<const N: usize> Dop853<N> {
     /// Starts at (t0, y0) with an initial step chosen as in Hairer's `hinit`.
-    pub fn new<F>(f: &mut F, t0: f64, y0: [f64; N], tol: Tolerances<N>, h_max: f64) -> Self
+    pub fn new<F, R>(f: &mut F, t0: f64, y0: [f64; N], tol: Tolerances<N>, h_max: f64) -> Self
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         let mut me = Dop853 {
             t: t0,
@@ -88,6 +95,7 @@ impl<const N: usize> Dop853<N> {
             dense_ready: false,
             dense: [[0.0; N]; 7],
             last_rejected: false,
+            fused: fused_available(),
             stats: Stats::default(),
         };
         f(t0, &me.y, &mut me.f_now);
@@ -113,6 +121,18 @@ impl<const N: usize> Dop853<N> {
         self.stats
     }
 
+    /// Changes the largest step allowed from the next step on.
+    pub fn set_max_step(&mut self, h_max: f64) {
+        self.h_max = h_max;
+    }
+
+    /// Steps on the portable copy of the code even where AVX2 and FMA are present (for checking
+    /// that both give the same numbers).
+    pub fn portable(mut self) -> Self {
+        self.fused = false;
+        self
+    }
+
     fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
         self.tol.atol[i] + self.tol.rtol * a.abs().max(b.abs())
     }
@@ -124,9 +144,9 @@ impl<const N: usize> Dop853<N> {
         (s / N as f64).sqrt()
     }
 
-    fn initial_step<F>(&mut self, f: &mut F) -> f64
+    fn initial_step<F, R>(&mut self, f: &mut F) -> f64
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         let f0 = self.f_now;
         let d0 = self.rms(&self.y, &self.y);
@@ -164,17 +184,43 @@ impl<const N: usize> Dop853<N> {
         for &(j, a) in terms {
             let ha = h * a;
             for i in 0..N {
-                out[i] += ha * k[j][i];
+                out[i] = ha.mul_add(k[j][i], out[i]);
             }
         }
         out
     }
 
     /// Takes one accepted step, never beyond `t_limit` (it lands on `t_limit` exactly when the
-    /// proposal would pass it). Rejected attempts are retried with a smaller step.
-    pub fn step<F>(&mut self, f: &mut F, t_limit: f64) -> Result<(), IntegratorError>
+    /// proposal would pass it). Rejected attempts are retried with a smaller step. Returns what
+    /// `f` returned at the step's end, f(t, y) of the new point (first same as last), so that the
+    /// caller need not evaluate it again.
+    pub fn step<F, R>(&mut self, f: &mut F, t_limit: f64) -> Result<R, IntegratorError>
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
+    {
+        #[cfg(target_arch = "x86_64")]
+        if self.fused {
+            // SAFETY: `fused` is set only when the CPU reports AVX2 and FMA.
+            return unsafe { self.step_fused(f, t_limit) };
+        }
+        self.step_any(f, t_limit)
+    }
+
+    /// [`Self::step_any`] compiled for AVX2 and FMA, with `f` inlined into it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn step_fused<F, R>(&mut self, f: &mut F, t_limit: f64) -> Result<R, IntegratorError>
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
+    {
+        self.step_any(f, t_limit)
+    }
+
+    /// The step itself, inlined into each copy.
+    #[inline(always)]
+    fn step_any<F, R>(&mut self, f: &mut F, t_limit: f64) -> Result<R, IntegratorError>
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         let mut rejections = 0;
         loop {
@@ -203,7 +249,9 @@ impl<const N: usize> Dop853<N> {
             }
             stages!(1 2 3 4 5 6 7 8 9 10 11);
             let y_new = Self::combine(&self.y, h, &self.k, STAGES[12]);
-            f(self.t + h, &y_new, &mut self.k[12]);
+            // The last stage is f at the step's end as it is stored (first same as last).
+            let t_new = if lands { t_limit } else { self.t + h };
+            let last = f(t_new, &y_new, &mut self.k[12]);
             self.stats.rhs_evals += 12;
 
             let err = self.error_norm(h, &y_new);
@@ -217,14 +265,14 @@ impl<const N: usize> Dop853<N> {
                 self.t_old = self.t;
                 self.y_old = self.y;
                 self.h_last = h;
-                self.t = if lands { t_limit } else { self.t + h };
+                self.t = t_new;
                 self.y = y_new;
                 self.f_now = self.k[12];
                 self.h = h_new;
                 self.dense_ready = false;
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
-                return Ok(());
+                return Ok(last);
             }
             // A non-finite error (NaN state) shrinks the step as much as allowed.
             let shrink = if err.is_finite() {
@@ -246,6 +294,7 @@ impl<const N: usize> Dop853<N> {
     }
 
     /// SciPy's DOP853 norm: combines the 5th- and 3rd-order estimates (Hairer's `err`).
+    #[inline(always)]
     fn error_norm(&self, h: f64, y_new: &[f64; N]) -> f64 {
         let zero = [0.0; N];
         let a5 = Self::combine(&zero, 1.0, &self.k, E5);
@@ -269,9 +318,33 @@ impl<const N: usize> Dop853<N> {
     }
 
     /// Builds the interpolant of the last accepted step (three extra RHS evaluations).
-    fn prepare_dense<F>(&mut self, f: &mut F)
+    fn prepare_dense<F, R>(&mut self, f: &mut F)
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
+    {
+        #[cfg(target_arch = "x86_64")]
+        if self.fused {
+            // SAFETY: `fused` is set only when the CPU reports AVX2 and FMA.
+            return unsafe { self.prepare_dense_fused(f) };
+        }
+        self.prepare_dense_any(f)
+    }
+
+    /// [`Self::prepare_dense_any`] compiled for AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn prepare_dense_fused<F, R>(&mut self, f: &mut F)
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
+    {
+        self.prepare_dense_any(f)
+    }
+
+    /// The interpolant itself, inlined into each copy.
+    #[inline(always)]
+    fn prepare_dense_any<F, R>(&mut self, f: &mut F)
+    where
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         if self.dense_ready {
             return;
@@ -298,9 +371,9 @@ impl<const N: usize> Dop853<N> {
     }
 
     /// The state at `t` inside the last accepted step, from the 7th-order interpolant.
-    pub fn dense<F>(&mut self, f: &mut F, t: f64) -> [f64; N]
+    pub fn dense<F, R>(&mut self, f: &mut F, t: f64) -> [f64; N]
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         if t == self.t {
             return self.y;
@@ -327,9 +400,9 @@ impl<const N: usize> Dop853<N> {
     /// would choose at the new point, if that is smaller. Kept as it was, a proposal made while
     /// a tether was slack passes for a step across half a period of the tether's oscillation,
     /// which the error estimate can accept.
-    pub fn restart_stiffer<F>(&mut self, f: &mut F, t: f64, y: [f64; N])
+    pub fn restart_stiffer<F, R>(&mut self, f: &mut F, t: f64, y: [f64; N])
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         self.restart(f, t, y);
         self.h = self.h.min(self.initial_step(f));
@@ -337,9 +410,9 @@ impl<const N: usize> Dop853<N> {
 
     /// Moves the integrator to (t, y), typically an event, and re-evaluates f there. The step
     /// proposal is kept; the last step is forgotten (no dense output across a restart).
-    pub fn restart<F>(&mut self, f: &mut F, t: f64, y: [f64; N])
+    pub fn restart<F, R>(&mut self, f: &mut F, t: f64, y: [f64; N])
     where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]),
+        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         self.t = t;
         self.y = y;
@@ -350,6 +423,16 @@ impl<const N: usize> Dop853<N> {
         self.stats.rhs_evals += 1;
         self.dense_ready = false;
     }
+}
+
+/// Whether this CPU runs the AVX2+FMA copy of the step.
+fn fused_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// x^(1/8) by three square roots (cheaper than `powf`).
@@ -671,6 +754,84 @@ mod tests {
             );
             // The maximum step is honoured.
             assert!(ig.stats().accepted_steps >= 20);
+        }
+    }
+
+    /// R(z) = y1/y0 of one step on y' = lambda y, z = h lambda, from the tableau (complex
+    /// numbers as pairs).
+    fn stability_function(z: (f64, f64)) -> (f64, f64) {
+        let mul = |a: (f64, f64), b: (f64, f64)| (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+        // Y_s = 1 + z sum_j a_sj Y_j; the row of weights (12) gives y1.
+        let mut stage = [(0.0, 0.0); 13];
+        for s in 0..13 {
+            let mut sum = (0.0, 0.0);
+            for &(j, a) in STAGES[s] {
+                sum = (sum.0 + a * stage[j].0, sum.1 + a * stage[j].1);
+            }
+            let zs = mul(z, sum);
+            stage[s] = (1.0 + zs.0, zs.1);
+        }
+        stage[12]
+    }
+
+    #[test]
+    fn val_stability_boundary_of_the_tableau() {
+        let at = |r: f64, deg: f64| {
+            let phi = deg.to_radians();
+            let (re, im) = stability_function((r * phi.cos(), r * phi.sin()));
+            re.hypot(im)
+        };
+        // An 8th-order method: R(z) = e^z + O(z^9).
+        assert!((at(0.1, 180.0) - (-0.1_f64).exp()).abs() < 1e-15);
+        // Lightly damped modes (eigenvalues 92 to 180 deg from the positive real axis) stay
+        // inside the region up to |h lambda| = 6.15; the step cap of the simulator, 5, keeps
+        // them there with a margin, and 6.5 is outside.
+        let cap = crate::physics::sim::STABLE_H_RATE;
+        for deg in [92.0, 93.0, 95.0, 100.0, 120.0, 150.0, 180.0] {
+            assert!(
+                at(cap, deg) < 1.0,
+                "{deg} deg: |R({cap})| = {}",
+                at(cap, deg)
+            );
+            assert!(at(6.1, deg) < 1.0, "{deg} deg: |R(6.1)| = {}", at(6.1, deg));
+        }
+        assert!(at(6.5, 93.0) > 1.0);
+    }
+
+    #[test]
+    fn the_fused_and_the_portable_step_give_the_same_numbers() {
+        // A nonlinear problem (a pendulum with a time-dependent forcing) so that every stage
+        // differs; both copies must agree to the last bit, dense output included.
+        let pendulum = |t: f64, y: &[f64; 2], dy: &mut [f64; 2]| {
+            dy[0] = y[1];
+            dy[1] = -y[0].sin() + 0.1 * (0.3 * t).cos();
+        };
+        let tol = Tolerances {
+            rtol: 1e-9,
+            atol: [1e-9; 2],
+        };
+        let run = |portable: bool| {
+            let mut f = pendulum;
+            let ig = Dop853::new(&mut f, 0.0, [1.0, 0.0], tol, f64::INFINITY);
+            let mut ig = if portable { ig.portable() } else { ig };
+            let mut trail = Vec::new();
+            while ig.t() < 50.0 {
+                ig.step(&mut f, 50.0).unwrap();
+                let mid = 0.5 * (ig.t_prev() + ig.t());
+                trail.push((ig.t(), *ig.y(), ig.dense(&mut f, mid)));
+            }
+            (trail, ig.stats())
+        };
+        let (fused, fused_stats) = run(false);
+        let (portable, portable_stats) = run(true);
+        assert_eq!(fused_stats, portable_stats);
+        assert_eq!(fused.len(), portable.len());
+        for (a, b) in fused.iter().zip(&portable) {
+            assert_eq!(a.0.to_bits(), b.0.to_bits());
+            for i in 0..2 {
+                assert_eq!(a.1[i].to_bits(), b.1[i].to_bits(), "state at t = {}", a.0);
+                assert_eq!(a.2[i].to_bits(), b.2[i].to_bits(), "dense at t = {}", a.0);
+            }
         }
     }
 

@@ -154,10 +154,30 @@ pub fn simulate(
     simulate_from(p, &model, ic, opts, &mut PerfectSensor, rec, &Unwatched)
 }
 
-fn rhs_for(model: &Model, mode: Mode) -> impl FnMut(f64, &State, &mut State) + '_ {
-    move |t, y, dy| {
-        model.rhs(&mode, t, y, dy);
+/// h |lambda| allowed for the fastest mode: inside DOP853's stability region, whose boundary
+/// lies at |h lambda| = 6.15 for these lightly damped modes (integrator tests). Left to itself,
+/// the step-size controller probes past the boundary: a third of the station-keeping steps were
+/// rejected, and the accepted ones near it carried dense-output errors of up to 5e-9 g in
+/// a_lab at rtol 1e-9 (2.5e-10 g at rtol 1e-12). Capped, rtol 1e-9 gives the converged figure
+/// with 15 % fewer evaluations.
+pub const STABLE_H_RATE: f64 = 5.0;
+
+/// The largest step: the user's, or less where the fastest mode of the tethers (for the
+/// commanded lengths `lc_m`) needs it.
+fn stable_max_step_s(model: &Model, opts: &SimOptions, lc_m: [f64; 2]) -> f64 {
+    let rate = model.fastest_rate_rad_s(lc_m);
+    if rate.is_finite() && rate > 0.0 {
+        opts.max_step_s.min(STABLE_H_RATE / rate)
+    } else {
+        opts.max_step_s
     }
+}
+
+/// Model 2's right-hand side in one mode, returning the tether state it used. Inlined into the
+/// integrator's step, where its values stay in registers between the stages.
+fn rhs_for(model: &Model, mode: Mode) -> impl FnMut(f64, &State, &mut State) -> TetherState + '_ {
+    #[inline(always)]
+    move |t, y, dy| model.rhs(&mode, t, y, dy)
 }
 
 /// Settling criterion: > 0 when any of |theta|, |eps|, |l1 - l1_eq|/l1_eq exceeds its tolerance.
@@ -210,7 +230,7 @@ enum Crossing {
 /// `g` changes sign, returned on the far side of the root.
 fn locate<F, G>(ig: &mut Dop853<STATE_LEN>, f: &mut F, g: G, ta: f64, tb: f64) -> f64
 where
-    F: FnMut(f64, &State, &mut State),
+    F: FnMut(f64, &State, &mut State) -> TetherState,
     G: Fn(f64, &State) -> f64,
 {
     let (mut a, mut b) = (ta, tb);
@@ -329,7 +349,7 @@ fn interior_crossing<F>(
     i: usize,
 ) -> Option<f64>
 where
-    F: FnMut(f64, &State, &mut State),
+    F: FnMut(f64, &State, &mut State) -> TetherState,
 {
     let (ta, tb) = (ig.t_prev(), ig.t());
     let (ya, yb) = (*ig.y_prev(), *ig.y());
@@ -464,7 +484,7 @@ impl Run<'_> {
         ts: &TetherState,
     ) -> Result<(), SimError>
     where
-        F: FnMut(f64, &State, &mut State),
+        F: FnMut(f64, &State, &mut State) -> TetherState,
     {
         if let Some(mut grid) = self.trace.take() {
             while grid.next() <= t_hit {
@@ -562,15 +582,15 @@ pub fn simulate_from(
     run.mode.slack = [false; 2];
     run.resync_slack(t0, &ic.y);
 
+    // The start is a point of its own: sample and observe t0.
+    let ts0 = model.tethers(&run.mode, t0, &ic.y);
     let mut ig = Dop853::new(
         &mut rhs_for(model, run.mode),
         t0,
         ic.y,
         tol,
-        opts.max_step_s,
+        stable_max_step_s(model, opts, ts0.lc_m),
     );
-    // The start is a point of its own: sample and observe t0.
-    let ts0 = model.tethers(&run.mode, t0, &ic.y);
     if let Some(grid) = run.trace.as_mut() {
         run.rec
             .sample(&sample_of(model, &run.mode, t0, &ic.y, &ts0));
@@ -610,7 +630,8 @@ pub fn simulate_from(
         let t_stop = t_end.min(phase_time).min(sensor.next_update_s());
         let mode = run.mode;
         let mut f = rhs_for(model, mode);
-        ig.step(&mut f, t_stop)?;
+        // The tether state at the step's end comes with it (the last stage, first same as last).
+        let ts_b = ig.step(&mut f, t_stop)?;
         let (ta, tb) = (ig.t_prev(), ig.t());
         let yb = *ig.y();
         if yb.iter().any(|v| !v.is_finite()) {
@@ -619,7 +640,6 @@ pub fn simulate_from(
 
         // State events: the earliest sign change inside the step.
         let mut first: Option<(f64, Crossing)> = None;
-        let ts_b = model.tethers(&mode, tb, &yb);
         let abs_b = ts_b.stretch_m.map(f64::abs);
         let abs_a = dips.start_m.unwrap_or_else(|| {
             model
@@ -722,6 +742,7 @@ pub fn simulate_from(
         } else if discontinuity {
             ig.restart(&mut rhs_for(model, run.mode), t_hit, y_hit);
         }
+        ig.set_max_step(stable_max_step_s(model, opts, ts_hit.lc_m));
     }
 
     let y = *ig.y();

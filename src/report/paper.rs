@@ -627,9 +627,12 @@ pub fn claims(runs: &PaperRuns) -> Vec<Claim> {
             computed: with_unit(sm.residual_accel_peak_g, "g"),
             difference: format!("{} × the bound", number(sm.residual_accel_peak_g / 1e-8)),
             how: format!(
-                "peak |a_lab| over the last 1000 s; at rtol {CONVERGED_RTOL:e}: {} g (at rtol \
-                 1e-9 the figure is resolved to about 1e-9 g)",
-                number(runs.stationkeeping_converged_peak_g)
+                "peak |a_lab| over the last 1000 s; at rtol {CONVERGED_RTOL:e}: {} g ({} % \
+                 apart)",
+                number(runs.stationkeeping_converged_peak_g),
+                number(
+                    100.0 * (sm.residual_accel_peak_g / runs.stationkeeping_converged_peak_g - 1.0)
+                )
             ),
         },
         compare(
