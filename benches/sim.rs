@@ -5,11 +5,18 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use tethermc::campaign::usage::thread_cpu_s;
+use tethermc::physics::integrator::fused_available;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::NullRecorder;
 use tethermc::physics::sim::{simulate, SimOptions};
 
 fn main() {
+    let path = if fused_available() {
+        "AVX2+FMA copy of the step"
+    } else {
+        "portable step (no AVX2+FMA on this CPU)"
+    };
+    println!("integrator arithmetic: {path}");
     println!(
         "{:<16} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}",
         "scenario", "rhs_evals", "accepted", "rejected", "ns/rhs_eval", "ms/run_cpu", "ms/run_wall"

@@ -426,7 +426,7 @@ impl<const N: usize> Dop853<N> {
 }
 
 /// Whether this CPU runs the AVX2+FMA copy of the step.
-fn fused_available() -> bool {
+pub fn fused_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")

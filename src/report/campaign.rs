@@ -516,9 +516,8 @@ fn histograms(
         }
         if spec.scale == Scale::Log {
             caption += &format!(
-                "; the campaign ran at rtol {}, and at the default 1e-9 the integrator's own \
-                 error in |a_lab| is about 1e-9 g peak, 2.5e-10 g RMS: compare cases below \
-                 that only at a tighter rtol (README, \"How small a micro-g the figures \
+                "; the campaign ran at rtol {}; at the default 1e-9 the figures agree with \
+                 rtol 1e-12 to about 0.1 % (README, \"How small a micro-g the figures \
                  resolve\")",
                 number(c.rtol)
             );
