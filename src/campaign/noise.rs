@@ -49,6 +49,8 @@ pub struct NoisySensor {
     rng: ChaCha8Rng,
     taken: u64,
     held: MeasurementError,
+    /// [`SensorSpec::is_noisy`].
+    noisy: bool,
 }
 
 impl NoisySensor {
@@ -73,6 +75,7 @@ impl NoisySensor {
             rng: noise_stream(seed, case_id),
             taken: 0,
             held: MeasurementError::default(),
+            noisy: spec.is_noisy(),
         }
     }
 
@@ -134,7 +137,7 @@ impl NoisySensor {
 
     /// No noise: the first sample is held for ever.
     fn is_constant(&self) -> bool {
-        self.sd.iter().all(|&s| s == 0.0)
+        !self.noisy
     }
 
     fn draw(&self, rng: &mut ChaCha8Rng) -> MeasurementError {
@@ -169,6 +172,7 @@ impl Clone for NoisySensor {
             rng: ChaCha8Rng::deserialize_state(&self.rng.serialize_state()),
             taken: self.taken,
             held: self.held,
+            noisy: self.noisy,
         }
     }
 }

@@ -125,6 +125,14 @@ pub struct SensorSpec {
     pub length_bias_m: Distribution,
 }
 
+impl SensorSpec {
+    /// Any white noise: every sample draws a new error (and restarts the integrator); without
+    /// it the first sample, the biases alone, is held for ever.
+    pub fn is_noisy(&self) -> bool {
+        self.theta_sd_deg > 0.0 || self.eps_sd_m > 0.0 || self.length_sd_m > 0.0
+    }
+}
+
 /// How the station-keeping lengths are chosen (MODEL.md, "When the masses differ").
 #[derive(Debug, Clone, PartialEq)]
 pub enum SkLengths {
@@ -1191,10 +1199,9 @@ fn check_sensor_rate(
     sensor: &SensorSpec,
     max_rhs_evals: u64,
 ) -> Result<(), CampaignError> {
-    let noisy = sensor.theta_sd_deg > 0.0 || sensor.eps_sd_m > 0.0 || sensor.length_sd_m > 0.0;
     let samples = duration_s * sensor.rate_hz;
     let most = max_rhs_evals as f64 / 12.0;
-    if noisy && samples > most {
+    if sensor.is_noisy() && samples > most {
         let table = raw.sensor.as_ref();
         let span = table
             .and_then(|s| s.get_ref().rate_hz.as_ref().map(|r| r.span()))
