@@ -633,6 +633,29 @@ fn an_output_path_that_is_a_file_is_bad_input_and_stays_untouched() {
         text(&out)
     );
     assert_eq!(std::fs::read_to_string(&taken).unwrap(), "mine\n");
+
+    // The same for a file where a shard's directories go: named, and nothing written.
+    let top = tmp.path().join("sharded");
+    std::fs::create_dir(&top).unwrap();
+    let shards = write(&top, "shards", "mine\n");
+    let out = run(&file, &top, &["--shard", "0/2"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains(&format!("{} is a file", shards.display())),
+        "{}",
+        text(&out)
+    );
+    assert_eq!(std::fs::read_to_string(&shards).unwrap(), "mine\n");
+    let left: Vec<_> = std::fs::read_dir(&top)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        left,
+        ["shards"],
+        "nothing else written into {}",
+        top.display()
+    );
 }
 
 #[test]

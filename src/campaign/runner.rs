@@ -474,10 +474,16 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     let range = shard.cases(c.cases);
     let total = range.end - range.start;
     let series = c.traces.series_interval_s > 0.0;
-    // A file given for the directory is the user's to fix (not a run that could not finish).
-    if top.exists() && !top.is_dir() {
+    // A file where one of the run's directories must be (the one given, or its shards/ and
+    // shard directory) is the user's to fix, not a run that could not finish: said before
+    // anything is written.
+    let in_the_way = dir
+        .ancestors()
+        .take_while(|p| p.starts_with(top))
+        .find(|p| p.exists() && !p.is_dir());
+    if let Some(path) = in_the_way {
         return Err(RunError::Table(TableError::NotADirectory {
-            path: top.to_path_buf(),
+            path: path.to_path_buf(),
         }));
     }
     mkdir(top)?;
