@@ -246,37 +246,43 @@ fn val_longitudinal_frequency_includes_the_coriolis_term() {
     );
 }
 
+/// Angular frequency of the ringing of the g-laboratory's accelerometer (its z reading, along
+/// the line) after m2 alone is moved 1 cm along the line, reels locked, over `duration_s`.
+fn ringing_of_m2_rad_s(p: &Params, duration_s: f64) -> f64 {
+    let mut y = rotated_equilibrium(p, 0.0, 0.0);
+    y[pos_x(1) + 1] += 0.01;
+    let mut rec = MemoryRecorder::every(0.25);
+    run_fixed(p, y, [false, false], &opts(duration_s, 1e-10), &mut rec);
+    let t: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
+    let a: Vec<f64> = rec.samples.iter().map(|s| s.accel_lab_g[1]).collect();
+    let mean = a.iter().sum::<f64>() / a.len() as f64;
+    let dev: Vec<f64> = a.iter().map(|v| v - mean).collect();
+    2.0 * PI / mean_period(&upward_crossings(&t, &dev))
+}
+
 #[test]
-fn val_fastest_mode_is_the_one_the_step_cap_is_built_on() {
-    // Dampers off, reels locked: exactly the elastic chain of Model::fastest_rate_rad_s. Start
-    // the line (along z) in the chain's fast mode shape, m2 ringing between m1 and m3.
+fn val_fastest_rate_bounds_the_ringing_of_m2() {
+    // Moving m2 alone excites both longitudinal modes of the line; its accelerometer sees the
+    // fast one ((0.125/0.027)^2 = 21 times the slow one's weight), whose frequency the step cap
+    // is built on. Dampers off, the chain is exactly the formula's (the dashpots locked);
+    // dampers on, the mode is damped and a little slower, and the formula bounds it.
     let mut p = Params::nominal(Scenario::Stationkeeping);
     p.dampers_on = false;
-    let model = Model::new(&p);
-    let omega = model.fastest_rate_rad_s([p.l_sk1_m, p.l_sk2_m]);
-    let (k1, k2) = (p.ea1_n / p.l_sk1_m, p.ea2_n / p.l_sk2_m);
-    let shape = [
-        k1 / (k1 - p.m1_kg * omega * omega),
-        1.0,
-        k2 / (k2 - p.m3_kg * omega * omega),
-    ];
-    let mut y = rotated_equilibrium(&p, 0.0, 0.0);
-    for (i, a) in shape.iter().enumerate() {
-        y[pos_x(i) + 1] += 0.01 * a;
-    }
-    let mut rec = MemoryRecorder::every(0.25);
-    run_fixed(&p, y, [false, false], &opts(1000.0, 1e-10), &mut rec);
-    let t: Vec<f64> = rec.samples.iter().map(|s| s.t_s).collect();
-    let l1: Vec<f64> = rec.samples.iter().map(|s| s.l_m[0]).collect();
-    let mean = l1.iter().sum::<f64>() / l1.len() as f64;
-    let dev: Vec<f64> = l1.iter().map(|l| l - mean).collect();
-    let measured = 2.0 * PI / mean_period(&upward_crossings(&t, &dev));
-    eprintln!("fastest mode: {measured:.6e} rad/s measured, {omega:.6e} rad/s from the formula");
-    assert!((omega - 0.1252).abs() < 1e-3, "{omega}");
+    let bound = Model::new(&p).fastest_rate_rad_s([p.l_sk1_m, p.l_sk2_m]);
+    let measured = ringing_of_m2_rad_s(&p, 1000.0);
+    eprintln!("m2 rings at {measured:.6e} rad/s, dampers off; the formula gives {bound:.6e}");
     // The gravity gradient and Coriolis terms move it by ~Omega^2/omega^2 = 1e-4 relative.
     assert!(
-        (measured / omega - 1.0).abs() < 1e-3,
-        "measured {measured:.6e} rad/s, formula {omega:.6e} rad/s"
+        (measured / bound - 1.0).abs() < 1e-3,
+        "dampers off: {measured:.6e} rad/s against {bound:.6e}"
+    );
+    p.dampers_on = true;
+    let bound_on = Model::new(&p).fastest_rate_rad_s([p.l_sk1_m, p.l_sk2_m]);
+    let measured_on = ringing_of_m2_rad_s(&p, 400.0);
+    eprintln!("dampers on: {measured_on:.6e} rad/s; the formula gives {bound_on:.6e}");
+    assert!(
+        measured_on <= bound_on && measured_on > 0.97 * bound_on,
+        "dampers on: {measured_on:.6e} rad/s against {bound_on:.6e}"
     );
 }
 

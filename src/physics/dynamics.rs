@@ -134,18 +134,28 @@ impl Model {
         ts
     }
 
-    /// The highest natural frequency of the three masses on the two tethers with the dampers'
-    /// dashpots locked, so that each tether is a spring EA_i/l_ci (Eq. 27) and the chain is as
-    /// stiff as it can be: the longitudinal mode in which m2 rings between m1 and m3, about
-    /// 0.125 rad/s at the station-keeping lengths (Hill's terms move it by ~Omega^2/omega).
-    /// The roots of omega^4 - (k1/mu12 + k2/mu23) omega^2 + k1 k2 (m1+m2+m3)/(m1 m2 m3) = 0.
+    /// An upper bound on the fastest rate |lambda| of the linearised dynamics, for commanded
+    /// lengths `lc_m`: the larger of the highest longitudinal frequency of the three masses on
+    /// the two tethers with the dampers' dashpots locked (each tether a spring EA_i/l_ci,
+    /// Eq. 27: the chain as stiff as it can be; the mode in which m2 rings between m1 and m3,
+    /// 0.125 rad/s at the station-keeping lengths) and, with dampers fitted, the decay rate of
+    /// each damper against its tether, (EA_i/l_ci + k_i)/b_i (Eq. 29; 0.03 1/s nominally).
+    /// Hill's terms move these by ~Omega^2/omega. The chain's frequencies are the roots of
+    /// omega^4 - (a + b) omega^2 + a b - k1 k2/m2^2 = 0 with a = k1 (1/m1 + 1/m2),
+    /// b = k2 (1/m2 + 1/m3), written so that the discriminant is a sum of squares.
     pub fn fastest_rate_rad_s(&self, lc_m: [f64; 2]) -> f64 {
         let [m1, m2, m3] = self.mass_kg;
-        let k1 = self.ea_n[0] / lc_m[0];
-        let k2 = self.ea_n[1] / lc_m[1];
-        let a = k1 * (1.0 / m1 + 1.0 / m2) + k2 * (1.0 / m2 + 1.0 / m3);
-        let c = k1 * k2 * (m1 + m2 + m3) / (m1 * m2 * m3);
-        (0.5 * (a + (a * a - 4.0 * c).max(0.0).sqrt())).sqrt()
+        let k = [0, 1].map(|i| self.ea_n[i] / lc_m[i]);
+        let a = k[0] * (1.0 / m1 + 1.0 / m2);
+        let b = k[1] * (1.0 / m2 + 1.0 / m3);
+        let disc = (a - b) * (a - b) + 4.0 * k[0] * k[1] / (m2 * m2);
+        let chain = (0.5 * (a + b + disc.sqrt())).sqrt();
+        if self.dampers_on {
+            let decay = [0, 1].map(|i| (k[i] + self.damper_k_n_per_m[i]) * self.inv_damper_b[i]);
+            chain.max(decay[0]).max(decay[1])
+        } else {
+            chain
+        }
     }
 
     /// Eq. 29: the damper carries the tether tension, b l_d' = T - k l_d.

@@ -5,10 +5,12 @@
 //! The dense output costs three extra right-hand-side evaluations per step, so it is built
 //! lazily: only for steps in which an event or a sample needs it.
 //!
-//! The stage sums are fused multiply-adds (`mul_add`, exactly rounded on every machine). Where
-//! the CPU has AVX2 and FMA, the step and the right-hand side inlined into it are compiled for
-//! them (chosen at run time, so the binary still runs anywhere); elsewhere the same arithmetic
-//! runs on the portable path, bit for bit the same numbers, only slower.
+//! The stage sums are fused multiply-adds (`mul_add`, exactly rounded). Where the CPU has AVX2
+//! and FMA, the step and the right-hand side inlined into it are compiled for them (chosen at
+//! run time, so the binary still runs anywhere); elsewhere the same arithmetic runs on the
+//! portable path, slower (a software `fma` on x86-64 without FMA). On one machine both paths
+//! give the same numbers bit for bit; across machines the C library may pick other builds of
+//! `exp`, `atan` and `cos`, as it always could.
 
 // The tableau keeps every digit Hairer publishes, beyond what an f64 holds.
 #![allow(clippy::excessive_precision)]
@@ -42,6 +44,12 @@ pub struct Tolerances<const N: usize> {
     pub rtol: f64,
     pub atol: [f64; N],
 }
+
+/// The largest |h lambda| to which a step is held for the fastest mode of the system, inside
+/// the stability region of this tableau with a margin for every mode from undamped (lambda on
+/// the imaginary axis, where the region ends at |h lambda| = 5.96) to overdamped (6.39 on the
+/// negative real axis): |R(h lambda)| is at most 0.83 there (tested below).
+pub const STABLE_H_LAMBDA: f64 = 5.0;
 
 // Step control of Hairer's `dop853.f` (its defaults: no Lund stabilisation, which measured
 // 25 % more steps on the nominal deployment): the step may shrink to 1/3 or grow sixfold.
@@ -783,19 +791,17 @@ mod tests {
         };
         // An 8th-order method: R(z) = e^z + O(z^9).
         assert!((at(0.1, 180.0) - (-0.1_f64).exp()).abs() < 1e-15);
-        // Lightly damped modes (eigenvalues 92 to 180 deg from the positive real axis) stay
-        // inside the region up to |h lambda| = 6.15; the step cap of the simulator, 5, keeps
-        // them there with a margin, and 6.5 is outside.
-        let cap = crate::physics::sim::STABLE_H_RATE;
-        for deg in [92.0, 93.0, 95.0, 100.0, 120.0, 150.0, 180.0] {
-            assert!(
-                at(cap, deg) < 1.0,
-                "{deg} deg: |R({cap})| = {}",
-                at(cap, deg)
-            );
-            assert!(at(6.1, deg) < 1.0, "{deg} deg: |R(6.1)| = {}", at(6.1, deg));
+        // Every mode from undamped (90 deg from the positive real axis) to overdamped (180
+        // deg) is inside the region at |h lambda| = STABLE_H_LAMBDA, with |R| at most 0.84; the
+        // region ends at 5.96 on the imaginary axis, 6.15 at 92 deg, 6.39 on the real axis.
+        for deg in [90.0, 91.0, 92.0, 95.0, 100.0, 120.0, 150.0, 180.0] {
+            let r = at(STABLE_H_LAMBDA, deg);
+            assert!(r < 0.84, "{deg} deg: |R({STABLE_H_LAMBDA})| = {r}");
         }
-        assert!(at(6.5, 93.0) > 1.0);
+        for (deg, inside, outside) in [(90.0, 5.95, 5.97), (92.0, 6.14, 6.16), (180.0, 6.38, 6.40)]
+        {
+            assert!(at(inside, deg) < 1.0 && at(outside, deg) > 1.0, "{deg} deg");
+        }
     }
 
     #[test]
@@ -822,6 +828,10 @@ mod tests {
             }
             (trail, ig.stats())
         };
+        if !fused_available() {
+            eprintln!("no AVX2+FMA on this CPU: only the portable path runs, nothing to compare");
+            return;
+        }
         let (fused, fused_stats) = run(false);
         let (portable, portable_stats) = run(true);
         assert_eq!(fused_stats, portable_stats);

@@ -8,7 +8,7 @@ use super::dynamics::{Mode, Model, TetherState};
 use super::geometry::{
     attitude, tether_rate_m_s, tether_vector, theta1_rate_rad_s, Attitude, State,
 };
-use super::integrator::{Dop853, IntegratorError, Tolerances};
+use super::integrator::{Dop853, IntegratorError, Tolerances, STABLE_H_LAMBDA};
 use super::metrics::{Metrics, MetricsAccumulator};
 use super::params::{ParamError, Params, Scenario};
 use super::recorder::{Event, EventKind, Recorder, Sample};
@@ -154,20 +154,16 @@ pub fn simulate(
     simulate_from(p, &model, ic, opts, &mut PerfectSensor, rec, &Unwatched)
 }
 
-/// h |lambda| allowed for the fastest mode: inside DOP853's stability region, whose boundary
-/// lies at |h lambda| = 6.15 for these lightly damped modes (integrator tests). Left to itself,
-/// the step-size controller probes past the boundary: a third of the station-keeping steps were
-/// rejected, and the accepted ones near it carried dense-output errors of up to 5e-9 g in
-/// a_lab at rtol 1e-9 (2.5e-10 g at rtol 1e-12). Capped, rtol 1e-9 gives the converged figure
-/// with 15 % fewer evaluations.
-pub const STABLE_H_RATE: f64 = 5.0;
-
 /// The largest step: the user's, or less where the fastest mode of the tethers (for the
-/// commanded lengths `lc_m`) needs it.
+/// commanded lengths `lc_m`) needs it to stay inside the integrator's stability region
+/// ([`STABLE_H_LAMBDA`]). Left to itself, the step-size controller probed past the region's
+/// boundary in station-keeping: a third of the steps were rejected, and the accepted ones near
+/// it carried dense-output errors of up to 5e-9 g in a_lab at rtol 1e-9 (2.5e-10 g at rtol
+/// 1e-12). Capped, rtol 1e-9 gives the converged figure with 15 % fewer evaluations.
 fn stable_max_step_s(model: &Model, opts: &SimOptions, lc_m: [f64; 2]) -> f64 {
     let rate = model.fastest_rate_rad_s(lc_m);
     if rate.is_finite() && rate > 0.0 {
-        opts.max_step_s.min(STABLE_H_RATE / rate)
+        opts.max_step_s.min(STABLE_H_LAMBDA / rate)
     } else {
         opts.max_step_s
     }
@@ -737,12 +733,18 @@ pub fn simulate_from(
         if discontinuity {
             dips.start_m = None;
         }
+        // The cap for the steps to come, from the commanded lengths as the (new) mode has them.
+        let lc_m = if discontinuity {
+            model.tethers(&run.mode, t_hit, &y_hit).lc_m
+        } else {
+            ts_hit.lc_m
+        };
+        ig.set_max_step(stable_max_step_s(model, opts, lc_m));
         if tightened {
             ig.restart_stiffer(&mut rhs_for(model, run.mode), t_hit, y_hit);
         } else if discontinuity {
             ig.restart(&mut rhs_for(model, run.mode), t_hit, y_hit);
         }
-        ig.set_max_step(stable_max_step_s(model, opts, ts_hit.lc_m));
     }
 
     let y = *ig.y();
