@@ -580,12 +580,13 @@ pub fn simulate_from(
 
     // The start is a point of its own: sample and observe t0.
     let ts0 = model.tethers(&run.mode, t0, &ic.y);
+    let mut cap_lc_m = ts0.lc_m;
     let mut ig = Dop853::new(
         &mut rhs_for(model, run.mode),
         t0,
         ic.y,
         tol,
-        stable_max_step_s(model, opts, ts0.lc_m),
+        stable_max_step_s(model, opts, cap_lc_m),
     );
     if let Some(grid) = run.trace.as_mut() {
         run.rec
@@ -733,13 +734,18 @@ pub fn simulate_from(
         if discontinuity {
             dips.start_m = None;
         }
-        // The cap for the steps to come, from the commanded lengths as the (new) mode has them.
-        let lc_m = if discontinuity {
-            model.tethers(&run.mode, t_hit, &y_hit).lc_m
-        } else {
-            ts_hit.lc_m
-        };
-        ig.set_max_step(stable_max_step_s(model, opts, lc_m));
+        // The cap for the steps to come, from the commanded lengths as the (new) mode has
+        // them: after a discontinuity, or once a length has moved by 1 % since the cap was set
+        // (the bound goes as lc^-1/2, so a cap is at most 0.5 % stale).
+        let moved = (0..2).any(|i| (ts_hit.lc_m[i] - cap_lc_m[i]).abs() > 0.01 * cap_lc_m[i]);
+        if discontinuity || moved {
+            cap_lc_m = if discontinuity {
+                model.tethers(&run.mode, t_hit, &y_hit).lc_m
+            } else {
+                ts_hit.lc_m
+            };
+            ig.set_max_step(stable_max_step_s(model, opts, cap_lc_m));
+        }
         if tightened {
             ig.restart_stiffer(&mut rhs_for(model, run.mode), t_hit, y_hit);
         } else if discontinuity {
