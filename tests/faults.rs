@@ -171,7 +171,12 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     let replay = on_dir("replay", &sharded, &["--case", "30"]);
     assert_eq!(replay.status.code(), Some(2), "{}", text(&replay));
     assert!(
-        text(&replay).contains("belongs to shard 1/4, which has not finished"),
+        text(&replay).contains("belongs to shard 1/4, which has not finished")
+            && text(&replay).contains(&format!(
+                "tethermc run {} --out {} --shard 1/4",
+                sharded.join("campaign.toml").display(),
+                sharded.display()
+            )),
         "{}",
         text(&replay)
     );
@@ -366,11 +371,18 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     let query = on_dir("query", &killed, &["SELECT count(*) FROM cases"]);
     assert_eq!(query.status.code(), Some(2), "{}", text(&query));
     assert!(
-        text(&query).contains(&format!("unfinished run ({kept} of 1600 cases done"))
-            && text(&query).contains("--resume"),
+        text(&query).contains(&format!("unfinished run ({kept} of 1600 cases done")),
         "{}",
         text(&query)
     );
+    // ... and names a command that continues it: the resolved campaign it keeps (used below).
+    let resolved = killed.join("campaign.toml");
+    let hint = format!(
+        "tethermc run {} --out {} --resume",
+        resolved.display(),
+        killed.display()
+    );
+    assert!(text(&query).contains(&hint), "{}", text(&query));
     // Without --resume the interrupted run is not overwritten.
     let refused = run(&file, &killed, &[]);
     assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
@@ -413,7 +425,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     // Not quiet: the summary line says how many cases were kept.
     let resumed = tethermc()
         .arg("run")
-        .arg(&file)
+        .arg(&resolved)
         .arg("--out")
         .arg(&killed)
         .arg("--resume")

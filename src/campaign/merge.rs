@@ -9,7 +9,7 @@ use super::runner::{
 };
 use super::shard::{finished_shards, shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
-use super::table::{scan, TableError, CASES_FILE, SHARD_SERIES_DIR};
+use super::table::{scan, TableError, CAMPAIGN_FILE, CASES_FILE, SHARD_SERIES_DIR};
 use super::usage::Start;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
@@ -137,7 +137,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
             what: "campaign directory",
         }));
     }
-    let campaign_file = dir.join("campaign.toml");
+    let campaign_file = dir.join(CAMPAIGN_FILE);
     let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
         dir: dir.to_path_buf(),
         message: with_causes(&e),

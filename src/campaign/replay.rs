@@ -5,7 +5,7 @@ use super::runner::{mkdir, trace_case, trace_path, RunError};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
-use super::table::{case_frame, query, TableError};
+use super::table::{case_frame, query, TableError, CAMPAIGN_FILE};
 use super::CaseRow;
 use std::path::{Path, PathBuf};
 
@@ -25,8 +25,9 @@ pub enum ReplayError {
     },
     #[error(
         "case {case_id} is not in the tables of {} yet: it belongs to shard {shard}, which has \
-         not finished there (`tethermc run CAMPAIGN.toml --out {} --shard {shard}`)",
+         not finished there (`tethermc run {} --out {} --shard {shard}`)",
         dir.display(),
+        dir.join(CAMPAIGN_FILE).display(),
         dir.display()
     )]
     ShardNotRun {
@@ -73,7 +74,7 @@ pub struct Replay {
 /// Replays case `case_id` of the campaign in `dir`, writing its trace to `trace` (default
 /// `dir/traces/case-NNNNNN.mcap`).
 pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, ReplayError> {
-    let c = Campaign::load(&dir.join("campaign.toml"))?;
+    let c = Campaign::load(&dir.join(CAMPAIGN_FILE))?;
     if case_id >= c.cases {
         return Err(ReplayError::NoSuchCase {
             case_id,

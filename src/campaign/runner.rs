@@ -17,8 +17,8 @@ use super::sampling::{nominal_inputs, CaseInputs, Sampler};
 use super::shard::{shards_in, Shard, SHARDS_DIR};
 use super::spec::Campaign;
 use super::table::{
-    case_schema, scan, series_schema, write_summary, TableError, CASES_FILE, SERIES_FILE,
-    SHARD_SERIES_DIR, SUMMARY_FILE,
+    case_schema, scan, series_schema, write_summary, TableError, CAMPAIGN_FILE, CASES_FILE,
+    SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE,
 };
 use super::usage::{peak_rss_mib, pool_cpu_s, thread_cpu_s, Start};
 use super::{CaseRow, Flags, Status};
@@ -538,7 +538,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         }
         start_fresh(&dir, &state)?;
     }
-    write_atomic(&dir.join("campaign.toml"), &c.to_toml())?;
+    write_atomic(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(settings.threads)
@@ -674,7 +674,7 @@ pub(crate) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T
 /// The campaign file that the shards of a campaign directory share; the shards of one
 /// directory must all run the same campaign.
 fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
-    let path = top.join("campaign.toml");
+    let path = top.join(CAMPAIGN_FILE);
     if path.is_file() {
         let there = Campaign::load(&path).map(|o| o.hash());
         if there.as_deref().ok() == Some(c.hash().as_str()) {
@@ -694,7 +694,7 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
         });
     }
     // Shards may start at once: each writes its own temporary, and all write the same text.
-    let tmp = top.join(format!("campaign.toml.{}.tmp", std::process::id()));
+    let tmp = top.join(format!("{CAMPAIGN_FILE}.{}.tmp", std::process::id()));
     let io = |source| RunError::Io {
         path: path.clone(),
         source,
@@ -735,7 +735,7 @@ fn with_changes(
     if old.campaign_hash == now.campaign_hash {
         return reason;
     }
-    let Ok(text) = std::fs::read_to_string(dir.join("campaign.toml")) else {
+    let Ok(text) = std::fs::read_to_string(dir.join(CAMPAIGN_FILE)) else {
         return reason;
     };
     format!("{reason}{}", listed_changes(&c.changes_since(&text)))

@@ -106,7 +106,8 @@ pub fn shards_in(dir: &Path) -> Vec<Shard> {
 /// name does not count) and the campaign of `dir/campaign.toml` (a shard of another
 /// campaign does not either).
 pub fn finished_shards(dir: &Path) -> Vec<Shard> {
-    let campaign = super::spec::Campaign::load(&dir.join("campaign.toml")).map(|c| c.hash());
+    let campaign =
+        super::spec::Campaign::load(&dir.join(super::table::CAMPAIGN_FILE)).map(|c| c.hash());
     shards_in(dir)
         .into_iter()
         .filter(|s| {

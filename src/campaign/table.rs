@@ -21,6 +21,9 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+/// The campaign as resolved, written into a run directory before its first case: what
+/// `replay`, `report`, `merge` and `--resume` read back.
+pub const CAMPAIGN_FILE: &str = "campaign.toml";
 pub const CASES_FILE: &str = "cases.parquet";
 pub const SUMMARY_FILE: &str = "summary.parquet";
 pub const SERIES_FILE: &str = "series.parquet";
@@ -89,9 +92,10 @@ pub enum TableError {
     Corrupt { path: PathBuf, message: String },
     #[error(
         "{} holds an unfinished run ({done} of {total} cases done, in its parts/); its tables \
-         are written when it finishes: continue it with `tethermc run CAMPAIGN.toml --out {} \
-         --resume`",
+         are written when it finishes: continue it with `tethermc run {} --out {} --resume` \
+         (its campaign as resolved, or the file it was started from)",
         dir.display(),
+        dir.join(CAMPAIGN_FILE).display(),
         dir.display()
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },

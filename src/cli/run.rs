@@ -13,6 +13,7 @@ use tethermc::campaign::runner::{
 };
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
+use tethermc::campaign::table::CAMPAIGN_FILE;
 
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_EXIT: u8 = 130;
@@ -194,7 +195,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
 /// Says on stderr when a fresh run replaces the finished run of another campaign in `dir`
 /// (the same campaign run again is no news), and what changed.
 fn note_replaced(campaign: &Campaign, dir: &Path) {
-    let Ok(old) = std::fs::read_to_string(dir.join("campaign.toml")) else {
+    let Ok(old) = std::fs::read_to_string(dir.join(CAMPAIGN_FILE)) else {
         return;
     };
     let changes = campaign.changes_since(&old);

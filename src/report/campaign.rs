@@ -14,7 +14,7 @@ use crate::campaign::merge::manifest_json;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths};
-use crate::campaign::table::{open_tables, TableError, Tables};
+use crate::campaign::table::{open_tables, TableError, Tables, CAMPAIGN_FILE};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, Sample};
@@ -73,7 +73,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
 pub fn render(dir: &Path) -> Result<String, ReportError> {
     // The tables first: a directory that is not there is the user's mistake (exit code 2).
     let tables = open_tables(dir)?;
-    let campaign = Campaign::load(&dir.join("campaign.toml"))?;
+    let campaign = Campaign::load(&dir.join(CAMPAIGN_FILE))?;
     let manifest = read_manifest(dir)?;
     let cases = Cases::read(&tables)?;
     let nominal = NominalRun::simulate(&campaign);
