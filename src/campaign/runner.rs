@@ -774,24 +774,23 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
 /// Removes from `dir`, those that exist, in this order: the manifest (so that what stays no
 /// longer passes for complete), the directories `subdirs`, the files `files`.
 pub(crate) fn clear_outputs(dir: &Path, subdirs: &[&str], files: &[&str]) -> Result<(), RunError> {
-    let io = |path: PathBuf| move |source| RunError::Io { path, source };
-    let manifest = dir.join(MANIFEST_FILE);
-    if manifest.exists() {
-        std::fs::remove_file(&manifest).map_err(io(manifest.clone()))?;
-    }
+    let remove_file = |name: &str| {
+        let path = dir.join(name);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(RunError::Io { path, source: e })
+            }
+            _ => Ok(()),
+        }
+    };
+    remove_file(MANIFEST_FILE)?;
     for sub in subdirs {
         let path = dir.join(sub);
         if path.is_dir() {
-            std::fs::remove_dir_all(&path).map_err(io(path.clone()))?;
+            std::fs::remove_dir_all(&path).map_err(|source| RunError::Io { path, source })?;
         }
     }
-    for name in files {
-        let path = dir.join(name);
-        if path.exists() {
-            std::fs::remove_file(&path).map_err(io(path.clone()))?;
-        }
-    }
-    Ok(())
+    files.iter().try_for_each(|name| remove_file(name))
 }
 
 /// `manifest.json`: which run, and what it reported. Written last: a run directory with a
