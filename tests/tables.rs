@@ -408,6 +408,14 @@ fn sql_counts_failures_and_joins_the_summary() {
         .collect();
     // mean of 1, 5, 2, 3, 9 (e-8) is 4e-8
     assert_eq!(ids, [Some(1), Some(5)]);
+    // A threshold written as physicists write it (polars' SQL alone refuses `4e-8`).
+    for threshold in ["4e-8", "4E-8", "4.0e-8", "0.00000004"] {
+        let sql = format!(
+            "SELECT case_id FROM cases WHERE residual_accel_rms_g > {threshold} ORDER BY case_id"
+        );
+        let above = table::query(dir.path(), &sql).unwrap();
+        assert!(above.equals(&above_mean), "{threshold}: {above}");
+    }
     let flags = table::query(
         dir.path(),
         "SELECT name, failures FROM summary WHERE kind = 'flag' AND failures > 0 ORDER BY name",
@@ -660,10 +668,6 @@ fn query_errors_exit_2_and_say_what() {
             "valid columns: [\"case_id\", ",
         ),
         ("SELECT case_idd FROM cases", ". Did you mean \"case_id\"?"),
-        (
-            "SELECT case_id FROM cases WHERE wall_ms > 1e-8",
-            "an exponent needs a point in the mantissa: `1.0e-8`",
-        ),
     ] {
         let out = tethermc(&["query", &dir_arg(&dir), sql]);
         assert_eq!(out.status.code(), Some(2), "{sql}");

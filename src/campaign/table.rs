@@ -740,32 +740,35 @@ impl Tables {
         if let Some(series) = &self.series {
             ctx.register("series", series.clone());
         }
-        ctx.execute(sql).and_then(LazyFrame::collect).map_err(|e| {
-            let mut message = sql_message(&e, sql);
-            let why_missing = [
-                (
-                    "summary",
-                    self.summary.is_none(),
-                    format!("{} does not exist", self.dir.join(SUMMARY_FILE).display()),
-                ),
-                (
-                    "series",
-                    self.series.is_none(),
-                    "no series.parquet, nor a finished shard's series parts; a campaign \
+        let normalised = exponents_with_point(sql);
+        ctx.execute(&normalised)
+            .and_then(LazyFrame::collect)
+            .map_err(|e| {
+                let mut message = sql_message(&e, sql);
+                let why_missing = [
+                    (
+                        "summary",
+                        self.summary.is_none(),
+                        format!("{} does not exist", self.dir.join(SUMMARY_FILE).display()),
+                    ),
+                    (
+                        "series",
+                        self.series.is_none(),
+                        "no series.parquet, nor a finished shard's series parts; a campaign \
                      keeps none when its [traces] series_interval_s is 0"
-                        .to_string(),
-                ),
-            ];
-            for (table, missing, why) in why_missing {
-                if missing && message.contains(&format!("'{table}'")) {
-                    message += &format!(" ({why}, so there is no table `{table}`)");
+                            .to_string(),
+                    ),
+                ];
+                for (table, missing, why) in why_missing {
+                    if missing && message.contains(&format!("'{table}'")) {
+                        message += &format!(" ({why}, so there is no table `{table}`)");
+                    }
                 }
-            }
-            TableError::Query {
-                sql: sql.to_string(),
-                message,
-            }
-        })
+                TableError::Query {
+                    sql: sql.to_string(),
+                    message,
+                }
+            })
     }
 }
 
@@ -796,11 +799,65 @@ fn sql_message(e: &PolarsError, sql: &str) -> String {
     let bare_word = missing.filter(|name| compared_bare(sql, name));
     if let (Some(name), false) = (bare_word, text.contains("Did you mean")) {
         format!("{text} (a text value takes single quotes: '{name}')")
-    } else if text.starts_with("cannot parse literal") && text.contains('e') {
-        format!("{text} (an exponent needs a point in the mantissa: `1.0e-8`)")
     } else {
         text
     }
+}
+
+/// `sql` with a point in the mantissa of every number written with an exponent but without
+/// one (`1e-8` becomes `1.0e-8`), which polars' SQL otherwise refuses to parse. Text in single
+/// quotes, names in double quotes, `--` comments and the digits inside names (`x1e5`) are
+/// left as they are.
+fn exponents_with_point(sql: &str) -> String {
+    let b = sql.as_bytes();
+    let mut out = String::with_capacity(sql.len() + 8);
+    let (mut copied, mut i) = (0, 0);
+    let word = |c: u8| c.is_ascii_alphanumeric() || c == b'_' || c == b'.' || c >= 0x80;
+    while i < b.len() {
+        match b[i] {
+            quote @ (b'\'' | b'"') => {
+                // To the closing quote (a doubled quote inside is an escaped one, and is
+                // skipped as a closing and an opening quote).
+                i += 1;
+                while i < b.len() && b[i] != quote {
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'-' if b.get(i + 1) == Some(&b'-') => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            c if c.is_ascii_digit() && (i == 0 || !word(b[i - 1])) => {
+                let digits_end = |mut j: usize| {
+                    while j < b.len() && b[j].is_ascii_digit() {
+                        j += 1;
+                    }
+                    j
+                };
+                let mantissa_end = digits_end(i);
+                let mut j = mantissa_end;
+                if matches!(b.get(j), Some(b'e' | b'E')) {
+                    j += 1;
+                    if matches!(b.get(j), Some(b'+' | b'-')) {
+                        j += 1;
+                    }
+                    let exponent_end = digits_end(j);
+                    if exponent_end > j && !b.get(exponent_end).is_some_and(|&c| word(c)) {
+                        out.push_str(&sql[copied..mantissa_end]);
+                        out.push_str(".0");
+                        copied = mantissa_end;
+                    }
+                    j = exponent_end.max(j);
+                }
+                i = j;
+            }
+            _ => i += 1,
+        }
+    }
+    out.push_str(&sql[copied..]);
+    out
 }
 
 /// `name` stands unquoted right after a comparison in `sql` (`= ok`, `<> ok`), where a text
@@ -822,6 +879,29 @@ pub fn query(dir: &Path, sql: &str) -> Result<DataFrame, TableError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exponents_get_a_point_outside_quotes_and_names() {
+        for (sql, expected) in [
+            ("x > 1e-8", "x > 1.0e-8"),
+            ("x > 1E+8 AND y < 25e3", "x > 1.0E+8 AND y < 25.0e3"),
+            ("x BETWEEN 1.5e-8 AND 2.e-8", "x BETWEEN 1.5e-8 AND 2.e-8"),
+            ("(1e-8)", "(1.0e-8)"),
+            ("-1e-8", "-1.0e-8"),
+            ("x1e5 > 2", "x1e5 > 2"),
+            (
+                "s = '1e-8' AND t = 'it''s 1e5'",
+                "s = '1e-8' AND t = 'it''s 1e5'",
+            ),
+            ("\"1e5\" > 1e5", "\"1e5\" > 1.0e5"),
+            ("x > 1e-8 -- not 1e5\nAND y", "x > 1.0e-8 -- not 1e5\nAND y"),
+            ("1e", "1e"),
+            ("1e8x", "1e8x"),
+            ("'unclosed 1e5", "'unclosed 1e5"),
+        ] {
+            assert_eq!(exponents_with_point(sql), expected, "{sql}");
+        }
+    }
 
     #[test]
     fn series_columns_hold_each_case_history_in_order() {
