@@ -22,7 +22,7 @@ use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
 use tethermc::campaign::table::{
-    series_schema, write_summary, CaseTableWriter, FrameWriter, SeriesColumns,
+    series_schema, write_summary, CaseTableWriter, FileRole, FrameWriter, SeriesColumns,
 };
 use tethermc::campaign::CaseRow;
 use tethermc::physics::recorder::{MemoryRecorder, Sample};
@@ -150,7 +150,8 @@ fn plain_run(c: &Campaign, sampler: &Sampler, pool: &rayon::ThreadPool, out: &Pa
     let mut cases = CaseTableWriter::create(&cases_path, &c.input_names(), &[]).expect("cases");
     let schema = series_schema().expect("series schema");
     let mut series =
-        FrameWriter::create(&out.join("series.parquet"), &schema, &[]).expect("series");
+        FrameWriter::create(&out.join("series.parquet"), &schema, &[], FileRole::Table)
+            .expect("series");
     let never = AtomicBool::new(false);
     let (send, receive) = sync_channel::<(Vec<CaseRow>, SeriesColumns)>(1);
     std::thread::scope(|scope| {

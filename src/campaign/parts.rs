@@ -382,7 +382,7 @@ pub fn concat(
 ) -> Result<u64, TableError> {
     let tmp = temp_path(output);
     let write = || -> Result<u64, TableError> {
-        let mut writer = FrameWriter::create(&tmp, schema, metadata)?;
+        let mut writer = FrameWriter::create(&tmp, schema, metadata, FileRole::Table)?;
         let polars_at = |path: &Path| {
             let path = path.to_path_buf();
             move |source| TableError::Polars { path, source }

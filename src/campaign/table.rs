@@ -14,9 +14,13 @@ use super::{CaseRow, Flags, Status};
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::Sample;
 use crate::trace::{history_fields, HISTORY_FIELD_COUNT};
-use polars::io::parquet::write::BatchedWriter;
 use polars::prelude::*;
 use polars::sql::SQLContext;
+use polars_parquet::write::{
+    get_dtype_encoding, row_group_iter, schema_to_metadata_key, to_parquet_schema,
+    CompressionOptions, Encoding, FileWriter, KeyValue, ParquetType,
+    StatisticsOptions as ParquetStatistics, Version, WriteOptions,
+};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -217,27 +221,12 @@ pub fn input_names(cases: &Schema) -> Vec<String> {
         .collect()
 }
 
-fn parquet_writer(
-    path: &Path,
-    schema: &Schema,
-    metadata: &[(String, String)],
-) -> Result<ParquetWriter<BufWriter<File>>, TableError> {
-    let file = File::create(path).map_err(io_at(path))?;
-    let mut key_values = vec![arrow_schema_hint(schema)];
-    key_values.extend_from_slice(metadata);
-    Ok(ParquetWriter::new(BufWriter::new(file))
-        .with_compression(ParquetCompression::Lz4Raw)
-        .with_key_value_metadata(Some(KeyValueMetadata::from_static(key_values))))
-}
-
 /// The `ARROW:schema` entry of a file of `schema`, with strings as Arrow's `large_string`.
 /// Left to itself the polars writer declares its own `string_view`, which pyarrow reads but
 /// cannot compare or sort (`pc.equal(t["status"], "ok")` has no kernel for it). The hint only
 /// says which Arrow type readers build from the Parquet strings, which are the same either way.
-fn arrow_schema_hint(schema: &Schema) -> (String, String) {
-    let key =
-        polars_parquet::write::schema_to_metadata_key(&schema.to_arrow(CompatLevel::oldest()));
-    (key.key, key.value.unwrap_or_default())
+fn arrow_schema_hint(schema: &Schema) -> KeyValue {
+    schema_to_metadata_key(&schema.to_arrow(CompatLevel::oldest()))
 }
 
 /// What a Parquet file is for, which decides how it is written.
@@ -251,28 +240,41 @@ pub enum FileRole {
     Part,
 }
 
-/// Writes `df` to a new Parquet file with `metadata` as its key-value metadata, as `role` asks.
+/// Rows per row group of [`write_parquet`] (polars' default).
+const ROW_GROUP_ROWS: usize = 512 * 512;
+
+/// Writes `df` to a new Parquet file with `metadata` as its key-value metadata, as `role` asks,
+/// in row groups of [`ROW_GROUP_ROWS`].
 pub fn write_parquet(
     df: &mut DataFrame,
     path: &Path,
     metadata: &[(String, String)],
     role: FileRole,
 ) -> Result<(), TableError> {
-    let writer = parquet_writer(path, df.schema(), metadata)?;
-    let writer = match role {
-        FileRole::Table => writer,
-        FileRole::Part => writer
-            .with_compression(ParquetCompression::Uncompressed)
-            .with_statistics(StatisticsOptions::empty()),
-    };
-    writer.finish(df).map_err(polars_at(path))?;
+    let mut writer = FrameWriter::create(path, df.schema(), metadata, role)?;
+    let mut offset = 0;
+    while offset < df.height() {
+        let mut group = df.slice(offset as i64, ROW_GROUP_ROWS);
+        group.rechunk_mut();
+        writer.write(&group)?;
+        offset += ROW_GROUP_ROWS;
+    }
+    writer.finish()?;
     Ok(())
 }
 
-/// Streams frames of one schema to a Parquet file, one row group per [`write`](Self::write).
+/// Streams frames of one schema to a Parquet file, one row group per [`write`](Self::write),
+/// through polars-parquet's file writer with every column plain-encoded: polars' own writer
+/// tries a dictionary on every column and first estimates each one's distinct values over all
+/// its rows (a HyperLogLog pass), which for the float columns of the tables is a quarter of
+/// a campaign's writing and ends in the plain encoding anyway.
 pub struct FrameWriter {
     path: PathBuf,
-    writer: BatchedWriter<BufWriter<File>>,
+    writer: FileWriter<BufWriter<File>>,
+    fields: Vec<ParquetType>,
+    encodings: Vec<Vec<Encoding>>,
+    options: WriteOptions,
+    key_values: Vec<KeyValue>,
     rows: u64,
 }
 
@@ -282,30 +284,74 @@ impl FrameWriter {
         path: &Path,
         schema: &Schema,
         metadata: &[(String, String)],
+        role: FileRole,
     ) -> Result<Self, TableError> {
-        let writer = parquet_writer(path, schema, metadata)?
-            .batched(schema)
-            .map_err(polars_at(path))?;
+        let file = File::create(path).map_err(io_at(path))?;
+        let (statistics, compression) = match role {
+            FileRole::Table => (ParquetStatistics::default(), CompressionOptions::Lz4Raw),
+            FileRole::Part => (ParquetStatistics::empty(), CompressionOptions::Uncompressed),
+        };
+        let options = WriteOptions {
+            statistics,
+            compression,
+            version: Version::V1,
+            data_page_size: None,
+        };
+        let arrow = schema.to_arrow(CompatLevel::newest());
+        let fields = to_parquet_schema(&arrow)
+            .map_err(polars_at(path))?
+            .fields()
+            .to_vec();
+        let encodings = arrow
+            .iter_values()
+            .map(|f| vec![Encoding::Plain; get_dtype_encoding(&f.dtype).len()])
+            .collect();
+        let writer =
+            FileWriter::try_new(BufWriter::new(file), arrow, options).map_err(polars_at(path))?;
+        let mut key_values = vec![arrow_schema_hint(schema)];
+        key_values.extend(metadata.iter().map(|(key, value)| KeyValue {
+            key: key.clone(),
+            value: Some(value.clone()),
+        }));
         Ok(FrameWriter {
             path: path.to_path_buf(),
             writer,
+            fields,
+            encodings,
+            options,
+            key_values,
             rows: 0,
         })
     }
 
-    /// Appends `df` as one row group (nothing for an empty frame).
+    /// Appends `df` as one row group per chunk (nothing for an empty frame); its columns'
+    /// chunks must be aligned (one chunk each after `rechunk_mut`).
     pub fn write(&mut self, df: &DataFrame) -> Result<(), TableError> {
-        if df.height() == 0 {
-            return Ok(());
+        for batch in df.iter_chunks(CompatLevel::newest(), false) {
+            let rows = batch.len() as u64;
+            if rows == 0 {
+                continue;
+            }
+            let encodings = self.encodings.iter().cloned().collect();
+            let group = row_group_iter(batch, encodings, self.fields.clone(), self.options);
+            self.writer
+                .write(rows, group)
+                .map_err(polars_at(&self.path))?;
+            self.rows += rows;
         }
-        self.writer.write_batch(df).map_err(polars_at(&self.path))?;
-        self.rows += df.height() as u64;
         Ok(())
     }
 
-    /// Writes the footer; returns the number of rows written.
-    pub fn finish(self) -> Result<u64, TableError> {
-        self.writer.finish().map_err(polars_at(&self.path))?;
+    /// Writes the footer and flushes the file; returns the number of rows written.
+    pub fn finish(mut self) -> Result<u64, TableError> {
+        self.writer
+            .end(Some(self.key_values))
+            .map_err(polars_at(&self.path))?;
+        // The buffer's last bytes reach the file here, where a full disk is an error.
+        self.writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| io_at(&self.path)(e.into_error()))?;
         Ok(self.rows)
     }
 }
@@ -325,7 +371,7 @@ impl CaseTableWriter {
     ) -> Result<Self, TableError> {
         let schema = case_schema(input_names).map_err(polars_at(path))?;
         Ok(CaseTableWriter {
-            frames: FrameWriter::create(path, &schema, metadata)?,
+            frames: FrameWriter::create(path, &schema, metadata, FileRole::Table)?,
             input_names: input_names.to_vec(),
         })
     }
