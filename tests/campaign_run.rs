@@ -365,7 +365,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
         .collect()
         .unwrap();
     tethermc::campaign::table::write_parquet(
-        &mut df,
+        &df,
         &cases,
         &[],
         tethermc::campaign::table::FileRole::Table,

@@ -334,12 +334,12 @@ impl PartWriter {
         let mut landed = Vec::new();
         if self.series {
             let path = self.dir.join(part_name("series", first, n));
-            let mut df = self.series_columns.take_frame().map_err(polars_at(&path))?;
-            landed.push((df_to_temp(&mut df, &path, &self.metadata)?, path));
+            let df = self.series_columns.take_frame().map_err(polars_at(&path))?;
+            landed.push((df_to_temp(&df, &path, &self.metadata)?, path));
         }
         let path = self.dir.join(part_name("cases", first, n));
-        let mut df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
-        landed.push((df_to_temp(&mut df, &path, &self.metadata)?, path));
+        let df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
+        landed.push((df_to_temp(&df, &path, &self.metadata)?, path));
         for (tmp, path) in landed {
             std::fs::rename(&tmp, &path).map_err(io_at(&path))?;
         }
@@ -351,7 +351,7 @@ impl PartWriter {
 
 /// Writes `df` to `path.tmp`, removing it again when the write fails; returns the temporary.
 fn df_to_temp(
-    df: &mut DataFrame,
+    df: &DataFrame,
     path: &Path,
     metadata: &[(String, String)],
 ) -> Result<PathBuf, TableError> {

@@ -246,7 +246,7 @@ const ROW_GROUP_ROWS: usize = 512 * 512;
 /// Writes `df` to a new Parquet file with `metadata` as its key-value metadata, as `role` asks,
 /// in row groups of [`ROW_GROUP_ROWS`].
 pub fn write_parquet(
-    df: &mut DataFrame,
+    df: &DataFrame,
     path: &Path,
     metadata: &[(String, String)],
     role: FileRole,
@@ -619,8 +619,8 @@ pub fn write_summary(
     metadata: &[(String, String)],
 ) -> Result<DataFrame, TableError> {
     let (lf, schema) = scan(cases, false)?;
-    let mut df = summarize(lf, &input_names(&schema)).map_err(polars_at(cases))?;
-    write_parquet(&mut df, summary, metadata, FileRole::Table)?;
+    let df = summarize(lf, &input_names(&schema)).map_err(polars_at(cases))?;
+    write_parquet(&df, summary, metadata, FileRole::Table)?;
     Ok(df)
 }
 

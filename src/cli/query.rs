@@ -55,7 +55,7 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
             .into());
         }
     }
-    let mut df = table::query(&args.dir, &args.sql)?;
+    let df = table::query(&args.dir, &args.sql)?;
     if let Some(out) = &args.out {
         let metadata = [
             ("tethermc_version", env!("CARGO_PKG_VERSION")),
@@ -63,7 +63,7 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
             ("query", &args.sql),
         ]
         .map(|(k, v)| (k.to_string(), v.to_string()));
-        table::write_parquet(&mut df, out, &metadata, table::FileRole::Table)?;
+        table::write_parquet(&df, out, &metadata, table::FileRole::Table)?;
         let rows = df.height();
         let noun = if rows == 1 { "row" } else { "rows" };
         eprintln!("{rows} {noun} written to {}", out.display());
