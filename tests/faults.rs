@@ -554,7 +554,17 @@ fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
     }
 
     std::fs::remove_file(out_dir.join("traces")).unwrap();
-    run_ok(&file, &out_dir, &["--resume"]);
+    // Resumed with the stop flag already set, as a signal after the last case leaves it: every
+    // case is in, so there is nothing to stop and the run writes its tables and finishes.
+    use tethermc::campaign::runner::{run_campaign, RunSettings};
+    let settings = RunSettings {
+        resume: true,
+        cancel: std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true)),
+        ..RunSettings::new(&out_dir)
+    };
+    let c = tethermc::campaign::spec::Campaign::load(&file).unwrap();
+    let report = run_campaign(&c, &settings).expect("a run with every case in finishes");
+    assert_eq!((report.cases, report.resumed), (40, 40));
     let reference = tmp.path().join("reference");
     run_ok(&file, &reference, &[]);
     assert_same_tables(&reference, &out_dir);
@@ -563,6 +573,77 @@ fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", text(&out));
+}
+
+/// `command`, run as `nobody` when the tests run as root (who writes anywhere), so that
+/// permissions bind it.
+fn as_nobody(mut command: Command) -> Command {
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            if libc::geteuid() == 0 && (libc::setgid(65534) != 0 || libc::setuid(65534) != 0) {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    command
+}
+
+#[test]
+fn tables_left_by_a_run_that_could_not_replace_them_are_not_taken_for_finished() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let mode = |path: &Path, m| std::fs::set_permissions(path, std::fs::Permissions::from_mode(m));
+    mode(tmp.path(), 0o755).unwrap();
+    let first = write(tmp.path(), "small.toml", SMALL);
+    let out_dir = tmp.path().join("shared");
+    run_ok(&first, &out_dir, &[]);
+    // A trace the next run cannot remove: a read-only traces/ stops it while it clears the
+    // old run, after the manifest and before the tables.
+    let traces = out_dir.join("traces");
+    std::fs::create_dir_all(&traces).unwrap();
+    std::fs::write(traces.join("case-000001.mcap"), "").unwrap();
+    mode(&out_dir, 0o777).unwrap();
+    mode(&traces, 0o555).unwrap();
+    let second = write(
+        tmp.path(),
+        "other.toml",
+        &SMALL.replace("seed = 3", "seed = 4"),
+    );
+    mode(&second, 0o644).unwrap();
+    let out = as_nobody(run_command(&second, &out_dir, &[]))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    assert!(text(&out).contains("Permission denied"), "{}", text(&out));
+    assert!(!out_dir.join("manifest.json").exists());
+    assert!(
+        out_dir.join("cases.parquet").is_file(),
+        "nothing deleted yet"
+    );
+
+    // The first run's tables stay, but nothing reads them as a finished run of either campaign.
+    let dir = out_dir.display().to_string();
+    for args in [
+        vec!["query", &dir, "SELECT count(*) AS n FROM cases"],
+        vec!["failures", &dir],
+        vec!["replay", &dir, "--case", "1"],
+        vec!["report", &dir],
+    ] {
+        let out = tethermc().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out));
+        assert!(
+            text(&out).contains("no manifest.json") && text(&out).contains("--out"),
+            "{args:?}: {}",
+            text(&out)
+        );
+    }
+    mode(&traces, 0o755).unwrap();
+    run_ok(&second, &out_dir, &[]);
+    let reference = tmp.path().join("reference");
+    run_ok(&second, &reference, &[]);
+    assert_same_tables(&reference, &out_dir);
 }
 
 #[test]
@@ -576,18 +657,9 @@ fn a_read_only_directory_is_a_clear_error() {
     mode(tmp.path(), 0o755).unwrap();
     mode(&file, 0o644).unwrap();
     mode(&out_dir, 0o555).unwrap();
-    let mut command = run_command(&file, &out_dir, &[]);
-    // Root writes anywhere: the run drops to `nobody`, for whom the directory is read-only.
-    // SAFETY: only async-signal-safe calls between fork and exec.
-    unsafe {
-        command.pre_exec(|| {
-            if libc::geteuid() == 0 && (libc::setgid(65534) != 0 || libc::setuid(65534) != 0) {
-                return Err(std::io::Error::last_os_error());
-            }
-            Ok(())
-        });
-    }
-    let out = command.output().unwrap();
+    let out = as_nobody(run_command(&file, &out_dir, &[]))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(3), "{}", text(&out));
     assert_eq!(
         text(&out).matches("Permission denied").count(),

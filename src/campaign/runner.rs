@@ -602,7 +602,8 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     })?;
     progress.finish_and_clear();
     let simulation_cpu_s = pool_cpu_s(&pool) - pool_cpu0_s;
-    if cancel.load(Ordering::Relaxed) {
+    // A signal that came once every case was in finds nothing to stop: the run finishes.
+    if cancel.load(Ordering::Relaxed) && resumed + written < total {
         return Err(RunError::Interrupted {
             dir: dir.clone(),
             done: resumed + written,

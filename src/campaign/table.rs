@@ -110,6 +110,14 @@ pub enum TableError {
         dir.display()
     )]
     UnfinishedMerge { dir: PathBuf },
+    #[error(
+        "{} holds tables but no manifest.json, which a run writes last: the run that wrote \
+         them did not finish, or a later run in this directory stopped before it had cleared \
+         them; run the campaign again into it (`tethermc run CAMPAIGN.toml --out {}`)",
+        dir.display(),
+        dir.display()
+    )]
+    NoManifest { dir: PathBuf },
     #[error("SQL query `{sql}`: {message}")]
     Query {
         sql: String,
@@ -129,6 +137,7 @@ impl TableError {
                 | TableError::NotADirectory { .. }
                 | TableError::Unfinished { .. }
                 | TableError::UnfinishedMerge { .. }
+                | TableError::NoManifest { .. }
                 | TableError::Query { .. }
         )
     }
@@ -722,10 +731,14 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
     }
     let single = dir.join(CASES_FILE);
     let has_shards = !shards_in(dir).is_empty();
-    // A merge writes its manifest last: its tables without one are not all there.
-    if single.is_file() && has_shards && !dir.join(super::parts::MANIFEST_FILE).is_file() {
-        return Err(TableError::UnfinishedMerge {
-            dir: dir.to_path_buf(),
+    // A run or a merge writes its manifest last: its tables without one are not all there,
+    // or are those of an earlier run that a new one began to replace.
+    if single.is_file() && !dir.join(super::parts::MANIFEST_FILE).is_file() {
+        let dir = dir.to_path_buf();
+        return Err(if has_shards {
+            TableError::UnfinishedMerge { dir }
+        } else {
+            TableError::NoManifest { dir }
         });
     }
     // Before a merge, the shards that finished (their tables are complete).
