@@ -247,16 +247,41 @@ fn trace_and_csv_together_get_the_same_samples() {
 #[test]
 fn unwritable_trace_is_an_error_with_the_path() {
     let dir = tempfile::tempdir().unwrap();
+    // A file where the trace's directory would go.
+    std::fs::write(dir.path().join("blocker"), "").unwrap();
     let out = tethermc(
         dir.path(),
-        &["sim", "stationkeeping", "--trace", "no/such/dir/t.mcap"],
+        &["sim", "stationkeeping", "--trace", "blocker/dir/t.mcap"],
     );
     assert_eq!(out.status.code(), Some(1));
     assert!(
-        stderr(&out).contains("no/such/dir/t.mcap"),
+        stderr(&out).contains("blocker/dir/t.mcap"),
         "{}",
         stderr(&out)
     );
+}
+
+#[test]
+fn a_missing_directory_for_the_trace_and_csv_is_made() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(
+        dir.path(),
+        &[
+            "sim",
+            "stationkeeping",
+            "--duration-s",
+            "1000",
+            "--trace",
+            "new/a/t.mcap",
+            "--csv",
+            "new/b/h.csv",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mcap = std::fs::read(dir.path().join("new/a/t.mcap")).unwrap();
+    assert!(mcap.starts_with(b"\x89MCAP0\r\n"));
+    let csv = std::fs::read_to_string(dir.path().join("new/b/h.csv")).unwrap();
+    assert!(csv.starts_with(CSV_HEADER), "{}", &csv[..80.min(csv.len())]);
 }
 
 #[test]

@@ -65,10 +65,14 @@ fn parse_assignment(arg: &str) -> Result<Assignment, String> {
     if name.is_empty() {
         return Err(format!("missing parameter name in '{arg}'"));
     }
-    let value = value
-        .trim()
-        .parse()
-        .map_err(|_| format!("value '{value}' of {name} is not a number"))?;
+    // Flags take true/false as in a campaign's `[set]`, or 1/0.
+    let value = match value.trim() {
+        "true" => 1.0,
+        "false" => 0.0,
+        v => v.parse().map_err(|_| {
+            format!("value '{value}' of {name} is not a number (or true/false for a flag)")
+        })?,
+    };
     Ok(Assignment {
         name: name.to_string(),
         value,
@@ -186,6 +190,11 @@ fn opened<R>(
     open: impl FnOnce(&Path) -> Result<R, TraceError>,
 ) -> anyhow::Result<Option<(&Path, R)>> {
     path.map(|p| {
+        // A missing directory is made, as `replay --trace` and `run --out` make theirs.
+        if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("cannot create {}", p.display()))?;
+        }
         let r = open(p).with_context(|| format!("cannot create {}", p.display()))?;
         Ok((p, r))
     })
@@ -276,6 +285,13 @@ mod tests {
         assert!(parse_assignment("m1_kg=heavy")
             .unwrap_err()
             .contains("not a number"));
+        for (text, value) in [("true", 1.0), ("false", 0.0), ("1", 1.0)] {
+            let a = parse_assignment(&format!("unmatched_start={text}")).unwrap();
+            assert_eq!(a.value, value, "{text}");
+        }
+        assert!(parse_assignment("unmatched_start=yes")
+            .unwrap_err()
+            .contains("true/false"));
     }
 
     #[test]
