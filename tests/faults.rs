@@ -575,6 +575,53 @@ fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
     assert!(out.status.success(), "{}", text(&out));
 }
 
+#[test]
+fn unfinished_splits_and_unsharded_runs_say_what_to_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "small.toml", SMALL);
+
+    // merge on a whole run: nothing to merge, finished or not.
+    let whole = tmp.path().join("whole");
+    run_ok(&file, &whole, &[]);
+    let out = on_dir("merge", &whole, &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("nothing to merge"), "{}", text(&out));
+    let cut = tmp.path().join("cut");
+    std::fs::create_dir(&cut).unwrap();
+    std::fs::write(cut.join("traces"), "").unwrap();
+    assert_eq!(run(&file, &cut, &[]).status.code(), Some(3));
+    let out = on_dir("merge", &cut, &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("40 of 40 cases done") && text(&out).contains("--resume"),
+        "{}",
+        text(&out)
+    );
+
+    // One shard of two finished: the tables hold its cases, and the warning names the other.
+    let split = tmp.path().join("split");
+    run_ok(&file, &split, &["--shard", "1/2"]);
+    let out = on_dir("query", &split, &["SELECT count(*) AS n FROM cases"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let hint = format!(
+        "shard 0 of 2 with `tethermc run {} --out {} --shard 0/2 --resume`",
+        split.join("campaign.toml").display(),
+        split.display()
+    );
+    assert!(text(&out).contains(&hint), "{}", text(&out));
+    // None finished (the one shard cut short before its manifest): no tables, and what to run.
+    std::fs::remove_file(split.join("shards/1-of-2/manifest.json")).unwrap();
+    let out = on_dir("query", &split, &["SELECT count(*) AS n FROM cases"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("none of whose shards has finished")
+            && text(&out).contains("shards 0, 1 of 2")
+            && text(&out).contains("--shard I/2 --resume"),
+        "{}",
+        text(&out)
+    );
+}
+
 /// `command`, run as `nobody` when the tests run as root (who writes anywhere), so that
 /// permissions bind it.
 fn as_nobody(mut command: Command) -> Command {

@@ -23,11 +23,25 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
     };
     let shards = shards_in(dir);
     let Some(count) = shards.first().map(|s| s.count) else {
-        return Err(fail(format!(
-            "no shards in {}/ (run `tethermc run CAMPAIGN --out {} --shard I/N` for each I)",
-            SHARDS_DIR,
-            dir.display()
-        )));
+        // Not sharded: a whole run, finished or not, has nothing to merge.
+        return Err(fail(if dir.join(MANIFEST_FILE).is_file() {
+            "a finished run of the whole campaign, not shards: nothing to merge (its tables \
+             are complete)"
+                .to_string()
+        } else if let Some((done, total)) = super::parts::unfinished_progress(dir) {
+            format!(
+                "an unfinished run of the whole campaign ({done} of {total} cases done), not \
+                 shards: nothing to merge; continue it with `tethermc run {} --out {} --resume`",
+                dir.join(CAMPAIGN_FILE).display(),
+                dir.display()
+            )
+        } else {
+            format!(
+                "no shards in {}/ (run `tethermc run CAMPAIGN --out {} --shard I/N` for each I)",
+                SHARDS_DIR,
+                dir.display()
+            )
+        }));
     };
     if let Some(other) = shards.iter().find(|s| s.count != count) {
         return Err(fail(format!(

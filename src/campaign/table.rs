@@ -118,6 +118,11 @@ pub enum TableError {
         dir.display()
     )]
     NoManifest { dir: PathBuf },
+    #[error(
+        "{} is a sharded run none of whose shards has finished, so it has no tables yet: {hint}",
+        dir.display()
+    )]
+    NoShardFinished { dir: PathBuf, hint: String },
     #[error("SQL query `{sql}`: {message}")]
     Query {
         sql: String,
@@ -138,6 +143,7 @@ impl TableError {
                 | TableError::Unfinished { .. }
                 | TableError::UnfinishedMerge { .. }
                 | TableError::NoManifest { .. }
+                | TableError::NoShardFinished { .. }
                 | TableError::Query { .. }
         )
     }
@@ -751,10 +757,15 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         scan(&single, false)?
     } else if !shard_cases.is_empty() {
         scan_files(dir, &shard_cases)?
+    } else if let Some(count) = shards_in(dir).first().map(|s| s.count) {
+        return Err(TableError::NoShardFinished {
+            dir: dir.to_path_buf(),
+            hint: super::shard::unfinished_shards_hint(dir, count),
+        });
     } else {
         return Err(TableError::NotFound {
             path: single,
-            what: "case table (nor any finished shard's shards/*/cases.parquet)",
+            what: "case table",
         });
     };
     let optional = |name: &str| -> Result<Option<LazyFrame>, TableError> {

@@ -72,8 +72,9 @@ pub fn warn_if_partial(dir: &std::path::Path) {
     if let Some((done, count)) = manifest_json(dir).as_ref().and_then(partial_shards) {
         eprintln!(
             "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
-             hold only their cases",
-            dir.display()
+             hold only their cases ({})",
+            dir.display(),
+            tethermc::campaign::shard::unfinished_shards_hint(dir, count)
         );
     }
 }
