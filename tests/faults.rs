@@ -787,6 +787,26 @@ fn an_output_path_that_is_a_file_is_bad_input_and_stays_untouched() {
         "nothing else written into {}",
         top.display()
     );
+
+    // A directory of other things (a source tree, say): refused, nothing written or cleared.
+    let project = tmp.path().join("project");
+    std::fs::create_dir_all(project.join("traces")).unwrap();
+    write(&project, "Cargo.toml", "mine\n");
+    write(&project.join("traces"), "keep.txt", "mine\n");
+    let out = run(&file, &project, &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("holds no tethermc run (it has Cargo.toml)"),
+        "{}",
+        text(&out)
+    );
+    assert_eq!(file_names(&project), ["Cargo.toml", "traces"]);
+    assert_eq!(file_names(&project.join("traces")), ["keep.txt"]);
+    // Hidden files alone do not make a directory someone else's.
+    let kept = tmp.path().join("kept");
+    std::fs::create_dir(&kept).unwrap();
+    write(&kept, ".gitkeep", "");
+    run_ok(&file, &kept, &[]);
 }
 
 #[test]

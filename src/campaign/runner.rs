@@ -89,6 +89,12 @@ pub enum RunError {
     Interrupted { dir: PathBuf, done: u64, total: u64 },
     #[error("{}: {message}", dir.display())]
     Shards { dir: PathBuf, message: String },
+    #[error(
+        "{} is not empty and holds no tethermc run (it has {example}): a run writes there, and \
+         clears what an earlier run left (traces/, cases.parquet, ...); choose a new or empty \
+         directory for --out", dir.display()
+    )]
+    Foreign { dir: PathBuf, example: String },
 }
 
 impl RunError {
@@ -99,7 +105,7 @@ impl RunError {
             RunError::Unfinished { .. }
             | RunError::CannotResume { .. }
             | RunError::Occupied { .. } => true,
-            RunError::Shards { .. } => true,
+            RunError::Shards { .. } | RunError::Foreign { .. } => true,
             RunError::Table(t) => t.is_bad_input(),
             _ => false,
         }
@@ -486,6 +492,12 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
             path: path.to_path_buf(),
         }));
     }
+    if let Some(example) = foreign_entry(top) {
+        return Err(RunError::Foreign {
+            dir: top.to_path_buf(),
+            example,
+        });
+    }
     mkdir(top)?;
     if let Some(shard) = settings.shard {
         shared_campaign_file(c, top)?;
@@ -754,6 +766,29 @@ fn listed_changes(changes: &[String]) -> String {
         list += &format!("; and {} more", changes.len() - SHOWN);
     }
     format!("; what changed: {list}")
+}
+
+/// The name of an entry of `dir` when it is a directory of something other than tethermc
+/// runs: none of the files and directories a run or a shard writes first is there, and an
+/// entry (hidden files aside) is one no run writes. `None` for a run directory, an empty or a
+/// missing one.
+fn foreign_entry(dir: &Path) -> Option<String> {
+    const MARKS: [&str; 5] = [
+        CAMPAIGN_FILE,
+        MANIFEST_FILE,
+        PARTS_DIR,
+        SHARDS_DIR,
+        CASES_FILE,
+    ];
+    const OTHERS: [&str; 4] = ["traces", SUMMARY_FILE, SERIES_FILE, REPORT_FILE];
+    if MARKS.iter().any(|name| dir.join(name).exists()) {
+        return None;
+    }
+    std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .find(|name| !name.starts_with('.') && !OTHERS.contains(&name.as_str()))
 }
 
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
