@@ -564,6 +564,17 @@ fn likely_mistakes_are_warnings() {
         parse(&text).warnings_at("w.toml", &text),
         [format!("w.toml:6:1: {}", w[0])]
     );
+    // Several, in the order of the file (not of the parameter names).
+    let text = format!(
+        "{BASE}[dispersions]\nm3_kg = {{ dist = \"normal\", sd = 0.01 }}\n\
+         m1_kg = {{ dist = \"normal\", sd = 0.01 }}\n"
+    );
+    let lines: Vec<String> = parse(&text)
+        .warnings_at("w.toml", &text)
+        .iter()
+        .map(|w| w.split(": ").next().unwrap().to_string())
+        .collect();
+    assert_eq!(lines, ["w.toml:6:1", "w.toml:7:1"]);
     // What is meant as written.
     for d in [
         "ea1_n = { dist = \"uniform\", low = 0.9, high = 1.1, relative = true }",

@@ -1124,9 +1124,16 @@ fn progress_bar(cases: u64, visible: bool) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(cases);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} cases  {per_sec}  ETA {eta}  {msg}",
+            "{bar:30} {pos}/{len} cases  {rate}  ETA {eta}  {msg}",
         )
-        .expect("valid template"),
+        .expect("valid template")
+        // Whole cases per second ({per_sec} prints four decimals).
+        .with_key(
+            "rate",
+            |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.0}/s", state.per_sec());
+            },
+        ),
     );
     bar
 }

@@ -324,18 +324,24 @@ impl Campaign {
     }
 
     /// [`Campaign::warnings`] located in the campaign's `text` (read from `origin`), as
-    /// errors are: `origin:line:column: field: message`.
+    /// errors are: `origin:line:column: field: message`, in the order of the file.
     pub fn warnings_at(&self, origin: &str, text: &str) -> Vec<String> {
-        self.warnings()
+        let mut located: Vec<(Option<(usize, usize)>, String)> = self
+            .warnings()
             .into_iter()
             .map(|w| {
                 let field = w.split(": ").next().unwrap_or_default();
-                match key_position(text, field) {
+                let at = key_position(text, field);
+                let line = match at {
                     Some((line, column)) => format!("{origin}:{line}:{column}: {w}"),
                     None => format!("{origin}: {w}"),
-                }
+                };
+                (at, line)
             })
-            .collect()
+            .collect();
+        // Unlocated ones (none expected) last.
+        located.sort_by_key(|(at, _)| at.unwrap_or((usize::MAX, 0)));
+        located.into_iter().map(|(_, line)| line).collect()
     }
 
     /// Names of the sampled input columns: the dispersed parameters (by name), then the sensor

@@ -261,11 +261,9 @@ fn format_metric(value: Option<f64>) -> String {
 fn metrics_table(m: &Metrics) -> String {
     let mut rows = vec![vec!["metric".to_string(), "value".into(), "unit".into()]];
     rows.extend(m.columns().map(|(name, value)| {
-        vec![
-            name.to_string(),
-            format_metric(value),
-            unit_of(name).to_string(),
-        ]
+        // "never" has no unit.
+        let unit = if value.is_some() { unit_of(name) } else { "" };
+        vec![name.to_string(), format_metric(value), unit.to_string()]
     }));
     table::aligned(&rows, &[false, true, false])
 }
