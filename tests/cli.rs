@@ -307,3 +307,46 @@ fn failed_simulation_exits_1_and_still_closes_the_trace() {
     let stats = mcap::Summary::read(&bytes).unwrap().unwrap().stats.unwrap();
     assert!(stats.message_count > 0);
 }
+
+#[test]
+fn a_run_names_the_next_commands_as_this_binary_is_called() {
+    let tmp = tempfile::tempdir().unwrap();
+    let campaign = tmp.path().join("c.toml");
+    std::fs::write(
+        &campaign,
+        "name = \"c\"\nscenario = \"stationkeeping\"\ncases = 2\nseed = 1\nduration_s = 1500\n",
+    )
+    .unwrap();
+    let exe = Path::new(env!("CARGO_BIN_EXE_tethermc"));
+    let next = |cwd: &Path, out: &str| {
+        let run = Command::new(exe)
+            .arg("run")
+            .arg(&campaign)
+            .args(["--out", out])
+            .current_dir(cwd)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", stderr(&run));
+        let text = stdout(&run);
+        text.lines()
+            .find(|l| l.trim_start().starts_with("next:"))
+            .unwrap_or_else(|| panic!("no next line: {text}"))
+            .to_string()
+    };
+    // From elsewhere: the binary's full path, which works from anywhere.
+    let out = tmp.path().join("a").display().to_string();
+    let line = next(tmp.path(), &out);
+    assert!(
+        line.contains(&format!("{} failures {out}", exe.display())),
+        "{line}"
+    );
+    // From a directory above it (the project, after `cargo run`): the path from there.
+    let above = exe.parent().unwrap().parent().unwrap();
+    let relative = exe.strip_prefix(above).unwrap().display().to_string();
+    let out = tmp.path().join("b").display().to_string();
+    let line = next(above, &out);
+    assert!(
+        line.contains(&format!(" {relative} failures {out}")),
+        "{line}"
+    );
+}

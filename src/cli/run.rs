@@ -233,12 +233,32 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
             "cases.parquet, summary.parquet, series.parquet, traces/"
         }
     );
+    let me = program();
     if shard {
-        println!("  when every shard has run: tethermc merge {dir}");
+        println!("  when every shard has run: {me} merge {dir}");
     } else {
         println!(
-            "  next: tethermc failures {dir}    tethermc query {dir} \"SELECT * FROM summary\""
+            "  next: {me} failures {dir}    {me} report {dir}    {me} query {dir} \
+             \"SELECT * FROM summary\""
         );
+    }
+}
+
+/// How to call this binary again from here: `tethermc` when it came from the PATH, else its
+/// path (relative to the working directory when under it, as `target/debug/tethermc` after
+/// `cargo run`).
+fn program() -> String {
+    let from_path = std::env::args_os()
+        .next()
+        .is_some_and(|arg0| !arg0.to_string_lossy().contains('/'));
+    let exe = std::env::current_exe().ok();
+    match (from_path, exe, std::env::current_dir().ok()) {
+        (true, _, _) | (_, None, _) => "tethermc".to_string(),
+        (false, Some(exe), cwd) => cwd
+            .and_then(|cwd| exe.strip_prefix(cwd).ok().map(Path::to_path_buf))
+            .unwrap_or(exe)
+            .display()
+            .to_string(),
     }
 }
 
