@@ -167,10 +167,15 @@ impl Distribution {
                 }
                 let mass = Truncation::new(mean, sd, low, high).mass;
                 if mass.is_nan() || mass < MIN_TRUNCATION_MASS {
+                    let mass = if mass == 0.0 {
+                        "0".to_string()
+                    } else {
+                        format!("{mass:.1e}")
+                    };
                     return err(
                         None,
                         format!(
-                            "the window ({low}, {high}) holds P = {mass:e} of normal(mean = {mean}, sd = {sd}): it excludes practically everything (P must be >= {MIN_TRUNCATION_MASS:e})"
+                            "the window ({low}, {high}) holds P = {mass} of normal(mean = {mean}, sd = {sd}): it excludes practically everything (P must be >= {MIN_TRUNCATION_MASS:e})"
                         ),
                     );
                 }
