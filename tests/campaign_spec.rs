@@ -411,10 +411,13 @@ fn wrong_types() {
     let text = BASE.replace("cases = 10", "cases = \"many\"");
     let m = invalid(&text, "\"many\"", "cases");
     assert!(m.contains("invalid type: string \"many\""), "{m}");
+    // Said in the file's terms, not Rust's (u64).
     let text = BASE.replace("cases = 10", "cases = -3");
-    invalid(&text, "-3", "cases");
+    let m = invalid(&text, "-3", "cases");
+    assert!(m.ends_with("expected a whole number, 0 or more"), "{m}");
     let text = BASE.replace("cases = 10", "cases = 2.5");
-    invalid(&text, "2.5", "cases");
+    let m = invalid(&text, "2.5", "cases");
+    assert!(m.ends_with("expected a whole number, 0 or more"), "{m}");
     let text = format!("{BASE}duration_s = \"long\"\n");
     invalid(&text, "\"long\"", "duration_s");
     let text = format!("{BASE}[dispersions]\nm1_kg = 5\n");

@@ -700,6 +700,12 @@ impl Cx<'_> {
     fn serde_error(&self, e: &toml::de::Error) -> CampaignError {
         let span = e.span().unwrap_or(0..0);
         let mut message = e.message().trim().to_string();
+        // serde names Rust's integer types; the file's reader wants the values they hold.
+        for rust in ["u64", "usize", "u32"] {
+            if let Some(head) = message.strip_suffix(&format!(", expected {rust}")) {
+                message = format!("{head}, expected a whole number, 0 or more");
+            }
+        }
         let field = match toml::de::DeTable::parse(self.text) {
             // toml's message does not name the key its span covers.
             Err(_) if message == "duplicate key" => {
