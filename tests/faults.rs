@@ -802,11 +802,13 @@ fn an_output_path_that_is_a_file_is_bad_input_and_stays_untouched() {
     );
     assert_eq!(file_names(&project), ["Cargo.toml", "traces"]);
     assert_eq!(file_names(&project.join("traces")), ["keep.txt"]);
-    // Hidden files alone do not make a directory someone else's.
+    // Hidden files alone do not make a directory someone else's, nor the Slurm script's job
+    // files, written before its first shard runs.
     let kept = tmp.path().join("kept");
-    std::fs::create_dir(&kept).unwrap();
+    std::fs::create_dir_all(kept.join("slurm")).unwrap();
     write(&kept, ".gitkeep", "");
-    run_ok(&file, &kept, &[]);
+    write(&kept.join("slurm"), "shards.sbatch", "#!/bin/sh\n");
+    run_ok(&file, &kept, &["--shard", "0/2"]);
 }
 
 #[test]

@@ -780,7 +780,8 @@ fn foreign_entry(dir: &Path) -> Option<String> {
         SHARDS_DIR,
         CASES_FILE,
     ];
-    const OTHERS: [&str; 4] = ["traces", SUMMARY_FILE, SERIES_FILE, REPORT_FILE];
+    // `slurm/`: the job scripts and logs of scripts/slurm-campaign.sh, there before any shard.
+    const OTHERS: [&str; 5] = ["traces", SUMMARY_FILE, SERIES_FILE, REPORT_FILE, "slurm"];
     if MARKS.iter().any(|name| dir.join(name).exists()) {
         return None;
     }
