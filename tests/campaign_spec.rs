@@ -429,6 +429,10 @@ fn wrong_types() {
     invalid(&text, "1\n", "traces.nominal");
     let text = format!("{BASE}[set]\nm1_kg = \"heavy\"\n");
     invalid(&text, "\"heavy\"", "set.m1_kg");
+    // true/false is a flag's value, not 1 kg.
+    let text = format!("{BASE}[set]\nm1_kg = true\n");
+    let m = invalid(&text, "true", "set.m1_kg");
+    assert!(m.contains("m1_kg takes a number (kg)"), "{m}");
     let text = BASE.replace("\"deployment\"", "\"orbit\"");
     let m = invalid(&text, "\"orbit\"", "scenario");
     assert!(m.contains("stationkeeping"), "{m}");
@@ -472,6 +476,15 @@ fn truncation_excluding_everything() {
     );
     let m = invalid(&text, "{ dist", "dispersions.theta_i_deg");
     assert!(m.contains("excludes practically everything"), "{m}");
+    // The window's probability as a number a reader takes in: 0 here (100 sd away), two
+    // figures when it is tiny but not zero (sd 1: 10 to 20 sd away, P ~ 7.6e-24).
+    assert!(m.contains("holds P = 0 of normal"), "{m}");
+    let m = invalid(
+        &text.replace("sd = 0.1", "sd = 1"),
+        "{ dist",
+        "dispersions.theta_i_deg",
+    );
+    assert!(m.contains("holds P = 7.6e-24 of normal"), "{m}");
 }
 
 #[test]

@@ -318,8 +318,14 @@ fn a_run_names_the_next_commands_as_this_binary_is_called() {
     )
     .unwrap();
     let exe = Path::new(env!("CARGO_BIN_EXE_tethermc"));
-    let next = |cwd: &Path, out: &str| {
-        let run = Command::new(exe)
+    let next = |program: &Path, cwd: &Path, out: &str| {
+        let path = format!(
+            "{}:{}",
+            exe.parent().unwrap().display(),
+            std::env::var("PATH").unwrap_or_default()
+        );
+        let run = Command::new(program)
+            .env("PATH", path)
             .arg("run")
             .arg(&campaign)
             .args(["--out", out])
@@ -335,16 +341,23 @@ fn a_run_names_the_next_commands_as_this_binary_is_called() {
     };
     // From elsewhere: the binary's full path, which works from anywhere.
     let out = tmp.path().join("a").display().to_string();
-    let line = next(tmp.path(), &out);
+    let line = next(exe, tmp.path(), &out);
     assert!(
         line.contains(&format!("{} failures {out}", exe.display())),
+        "{line}"
+    );
+    // Found on the PATH: by its name.
+    let out = tmp.path().join("c").display().to_string();
+    let line = next(Path::new("tethermc"), tmp.path(), &out);
+    assert!(
+        line.contains(&format!("next: tethermc failures {out}")),
         "{line}"
     );
     // From a directory above it (the project, after `cargo run`): the path from there.
     let above = exe.parent().unwrap().parent().unwrap();
     let relative = exe.strip_prefix(above).unwrap().display().to_string();
     let out = tmp.path().join("b").display().to_string();
-    let line = next(above, &out);
+    let line = next(exe, above, &out);
     assert!(
         line.contains(&format!(" {relative} failures {out}")),
         "{line}"

@@ -524,17 +524,27 @@ fn a_full_disk_is_an_error_that_loses_nothing_and_resumes() {
     assert_same_tables(&reference, &out_dir);
 }
 
+/// A run of `file` into `dir` that fails after writing its tables, where a kill or a full
+/// disk while it writes the traces would leave it: a finished run whose `traces/` is then
+/// replaced by a file, run again. Returns the failed run's output (exit 3).
+fn cut_after_its_tables(file: &Path, dir: &Path) -> Output {
+    run_ok(file, dir, &[]);
+    let traces = dir.join("traces");
+    if traces.is_dir() {
+        std::fs::remove_dir_all(&traces).unwrap();
+    }
+    std::fs::write(&traces, "").unwrap();
+    let out = run(file, dir, &[]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    out
+}
+
 #[test]
 fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write(tmp.path(), "small.toml", SMALL);
     let out_dir = tmp.path().join("cut");
-    std::fs::create_dir(&out_dir).unwrap();
-    // A file where the traces go: the run fails after writing its tables, where a kill or a
-    // full disk while it writes the traces would leave it.
-    std::fs::write(out_dir.join("traces"), "").unwrap();
-    let out = run(&file, &out_dir, &[]);
-    assert_eq!(out.status.code(), Some(3), "{}", text(&out));
+    let out = cut_after_its_tables(&file, &out_dir);
     assert!(out_dir.join("cases.parquet").is_file(), "{}", text(&out));
     assert!(!out_dir.join("manifest.json").exists());
     let dir = out_dir.display().to_string();
@@ -587,9 +597,7 @@ fn unfinished_splits_and_unsharded_runs_say_what_to_run() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert!(text(&out).contains("nothing to merge"), "{}", text(&out));
     let cut = tmp.path().join("cut");
-    std::fs::create_dir(&cut).unwrap();
-    std::fs::write(cut.join("traces"), "").unwrap();
-    assert_eq!(run(&file, &cut, &[]).status.code(), Some(3));
+    cut_after_its_tables(&file, &cut);
     let out = on_dir("merge", &cut, &[]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert!(
@@ -615,7 +623,7 @@ fn unfinished_splits_and_unsharded_runs_say_what_to_run() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert!(
         text(&out).contains("none of whose shards has finished")
-            && text(&out).contains("shards 0, 1 of 2")
+            && text(&out).contains("shards 0-1 of 2")
             && text(&out).contains("--shard I/2 --resume"),
         "{}",
         text(&out)
@@ -801,6 +809,11 @@ fn an_output_path_that_is_a_file_is_bad_input_and_stays_untouched() {
         text(&out)
     );
     assert_eq!(file_names(&project), ["Cargo.toml", "traces"]);
+    assert_eq!(file_names(&project.join("traces")), ["keep.txt"]);
+    // A lone traces/ (from `tethermc sim --trace DIR/traces/x.mcap`, say) is not a run's.
+    std::fs::remove_file(project.join("Cargo.toml")).unwrap();
+    let out = run(&file, &project, &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert_eq!(file_names(&project.join("traces")), ["keep.txt"]);
     // Hidden files alone do not make a directory someone else's, nor the Slurm script's job
     // files, written before its first shard runs.

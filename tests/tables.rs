@@ -111,14 +111,7 @@ fn campaign_dir() -> tempfile::TempDir {
         &metadata(),
     )
     .unwrap();
-    finished(dir.path());
     dir
-}
-
-/// Marks the tables of `dir` finished: what the tables need of the manifest a run writes last
-/// is that it exists (tables without one are an unfinished or abandoned run).
-fn finished(dir: &Path) {
-    std::fs::write(dir.join("manifest.json"), "{}").unwrap();
 }
 
 fn write_cases(path: &Path, rows: &[CaseRow]) {
@@ -354,7 +347,6 @@ fn a_campaign_of_errors_has_a_summary_without_statistics() {
     let errors: Vec<CaseRow> = rows().into_iter().filter(|r| r.metrics.is_none()).collect();
     write_cases(&cases, &errors);
     let s = table::write_summary(&cases, &summary, &metadata()).unwrap();
-    finished(dir.path());
     let metric_rows = s
         .clone()
         .lazy()

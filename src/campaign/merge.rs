@@ -31,9 +31,8 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         } else if let Some((done, total)) = super::parts::unfinished_progress(dir) {
             format!(
                 "an unfinished run of the whole campaign ({done} of {total} cases done), not \
-                 shards: nothing to merge; continue it with `tethermc run {} --out {} --resume`",
-                dir.join(CAMPAIGN_FILE).display(),
-                dir.display()
+                 shards: nothing to merge; continue it with `{}`",
+                super::outdir::resume_command(dir, None)
             )
         } else {
             format!(
@@ -68,10 +67,10 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
     }
     if !unfinished.is_empty() {
         return Err(fail(format!(
-            "{} of {count} shards missing or unfinished (no manifest.json): {}; run them \
-             (with --resume if they were interrupted), then merge",
+            "{} of {count} shards missing or unfinished (no manifest.json): {}; {}, then merge",
             unfinished.len(),
-            unfinished.join(", ")
+            unfinished.join(", "),
+            super::outdir::unfinished_shards_hint(dir, count)
         )));
     }
     Ok(manifests)

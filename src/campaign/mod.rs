@@ -10,6 +10,7 @@ pub mod dist;
 pub mod flags;
 pub mod merge;
 pub mod noise;
+pub mod outdir;
 pub mod parts;
 pub mod replay;
 pub mod runner;

@@ -25,10 +25,9 @@ pub enum ReplayError {
     },
     #[error(
         "case {case_id} is not in the tables of {} yet: it belongs to shard {shard}, which has \
-         not finished there (`tethermc run {} --out {} --shard {shard}`)",
+         not finished there (`{}`)",
         dir.display(),
-        dir.join(CAMPAIGN_FILE).display(),
-        dir.display()
+        super::outdir::resume_command(dir, Some(&shard.to_string()))
     )]
     ShardNotRun {
         case_id: u64,

@@ -492,7 +492,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
             path: path.to_path_buf(),
         }));
     }
-    if let Some(example) = foreign_entry(top) {
+    if let Some(example) = super::outdir::foreign_entry(top) {
         return Err(RunError::Foreign {
             dir: top.to_path_buf(),
             example,
@@ -766,30 +766,6 @@ fn listed_changes(changes: &[String]) -> String {
         list += &format!("; and {} more", changes.len() - SHOWN);
     }
     format!("; what changed: {list}")
-}
-
-/// The name of an entry of `dir` when it is a directory of something other than tethermc
-/// runs: none of the files and directories a run or a shard writes first is there, and an
-/// entry (hidden files aside) is one no run writes. `None` for a run directory, an empty or a
-/// missing one.
-fn foreign_entry(dir: &Path) -> Option<String> {
-    const MARKS: [&str; 5] = [
-        CAMPAIGN_FILE,
-        MANIFEST_FILE,
-        PARTS_DIR,
-        SHARDS_DIR,
-        CASES_FILE,
-    ];
-    // `slurm/`: the job scripts and logs of scripts/slurm-campaign.sh, there before any shard.
-    const OTHERS: [&str; 5] = ["traces", SUMMARY_FILE, SERIES_FILE, REPORT_FILE, "slurm"];
-    if MARKS.iter().any(|name| dir.join(name).exists()) {
-        return None;
-    }
-    std::fs::read_dir(dir)
-        .ok()?
-        .filter_map(Result::ok)
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .find(|name| !name.starts_with('.') && !OTHERS.contains(&name.as_str()))
 }
 
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
@@ -1128,11 +1104,16 @@ fn progress_bar(cases: u64, visible: bool) -> indicatif::ProgressBar {
             "{bar:30} {pos}/{len} cases  {rate}  ETA {eta}  {msg}",
         )
         .expect("valid template")
-        // Whole cases per second ({per_sec} prints four decimals).
+        // Cases per second to two or three figures ({per_sec} prints four decimals).
         .with_key(
             "rate",
             |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.0}/s", state.per_sec());
+                let rate = state.per_sec();
+                let _ = if rate < 10.0 {
+                    write!(w, "{rate:.1}/s")
+                } else {
+                    write!(w, "{rate:.0}/s")
+                };
             },
         ),
     );

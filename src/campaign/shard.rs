@@ -89,27 +89,6 @@ impl Shard {
     }
 }
 
-/// How to complete an N-way split of `dir`: the shards not finished and the command that runs
-/// or continues each (`--resume` does both).
-pub fn unfinished_shards_hint(dir: &Path, count: u64) -> String {
-    let finished = finished_shards(dir);
-    let left: Vec<String> = (0..count)
-        .filter(|&index| !finished.contains(&Shard { index, count }))
-        .map(|index| index.to_string())
-        .collect();
-    let (plural, index) = match left.as_slice() {
-        [one] => ("", one.as_str()),
-        _ => ("s", "I"),
-    };
-    format!(
-        "run or continue shard{plural} {} of {count} with `tethermc run {} --out {} --shard \
-         {index}/{count} --resume`",
-        left.join(", "),
-        dir.join(super::table::CAMPAIGN_FILE).display(),
-        dir.display()
-    )
-}
-
 /// The shards found in `dir/shards/`, sorted by count then index.
 pub fn shards_in(dir: &Path) -> Vec<Shard> {
     let mut shards: Vec<Shard> = std::fs::read_dir(dir.join(SHARDS_DIR))

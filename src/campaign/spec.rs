@@ -190,6 +190,11 @@ impl Default for TraceSpec {
     }
 }
 
+/// The first line of the resolved campaign a run writes into its directory (by which a
+/// directory is known for a run's, see [`super::outdir`]).
+pub const RESOLVED_HEADER: &str =
+    "# Resolved campaign: every default filled in, [set] holds every parameter.";
+
 /// A validated campaign: everything resolved, every default filled in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Campaign {
@@ -363,10 +368,7 @@ impl Campaign {
     pub fn to_toml(&self) -> String {
         let mut s = String::new();
         let f = fmt_f64;
-        let _ = writeln!(
-            s,
-            "# Resolved campaign: every default filled in, [set] holds every parameter."
-        );
+        let _ = writeln!(s, "{RESOLVED_HEADER}");
         let _ = writeln!(s, "name = \"{}\"", self.name);
         let _ = writeln!(s, "scenario = \"{}\"", self.scenario.name());
         let _ = writeln!(s, "cases = {}", self.cases);
@@ -597,7 +599,11 @@ impl<'de> Deserialize<'de> for RawDistOrNumber {
 }
 
 /// A parameter value in `[set]`: a number, or a boolean for flags.
-struct Number(f64);
+struct Number(f64, IsBool);
+
+/// Whether a `[set]` value was written true/false (a flag's) rather than as a number.
+#[derive(Clone, Copy)]
+struct IsBool(bool);
 
 impl<'de> Deserialize<'de> for Number {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -608,16 +614,16 @@ impl<'de> Deserialize<'de> for Number {
                 f.write_str("a number (or true/false for a flag)")
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<Number, E> {
-                Ok(Number(v as f64))
+                Ok(Number(v as f64, IsBool(false)))
             }
             fn visit_u64<E: de::Error>(self, v: u64) -> Result<Number, E> {
-                Ok(Number(v as f64))
+                Ok(Number(v as f64, IsBool(false)))
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Number, E> {
-                Ok(Number(v))
+                Ok(Number(v, IsBool(false)))
             }
             fn visit_bool<E: de::Error>(self, v: bool) -> Result<Number, E> {
-                Ok(Number(if v { 1.0 } else { 0.0 }))
+                Ok(Number(if v { 1.0 } else { 0.0 }, IsBool(true)))
             }
         }
         d.deserialize_any(V)
@@ -1049,8 +1055,13 @@ fn resolve_set(
         let path = format!("set.{}", dotted_key(key.get_ref()));
         let spec = known_param(cx, key, &path, &seen, "set")?;
         seen.push(spec);
-        base.set(spec.name, value.get_ref().0)
-            .map_err(|e| cx.err(value.span(), &path, e.to_string()))?;
+        let Number(v, IsBool(boolean)) = *value.get_ref();
+        if boolean {
+            base.set_flag(spec.name, v == 1.0)
+        } else {
+            base.set(spec.name, v)
+        }
+        .map_err(|e| cx.err(value.span(), &path, e.to_string()))?;
     }
     base.validate()
         .map_err(|e| cx.err(set.span(), "set", e.to_string()))?;

@@ -96,11 +96,10 @@ pub enum TableError {
     Corrupt { path: PathBuf, message: String },
     #[error(
         "{} holds an unfinished run ({done} of {total} cases done, in its parts/); its tables \
-         are written when it finishes: continue it with `tethermc run {} --out {} --resume` \
-         (its campaign as resolved, or the file it was started from)",
+         are written when it finishes: continue it with `{}` (its campaign as resolved, or \
+         the file it was started from)",
         dir.display(),
-        dir.join(CAMPAIGN_FILE).display(),
-        dir.display()
+        super::outdir::rerun_command(dir, true)
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
     #[error(
@@ -111,11 +110,11 @@ pub enum TableError {
     )]
     UnfinishedMerge { dir: PathBuf },
     #[error(
-        "{} holds tables but no manifest.json, which a run writes last: the run that wrote \
-         them did not finish, or a later run in this directory stopped before it had cleared \
-         them; run the campaign again into it (`tethermc run CAMPAIGN.toml --out {}`)",
+        "{} holds tables but no manifest.json, which a run writes last: a later run began to \
+         replace them and stopped (or is replacing them now); run the campaign into it again \
+         (`{}`)",
         dir.display(),
-        dir.display()
+        super::outdir::rerun_command(dir, false)
     )]
     NoManifest { dir: PathBuf },
     #[error(
@@ -737,9 +736,13 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
     }
     let single = dir.join(CASES_FILE);
     let has_shards = !shards_in(dir).is_empty();
-    // A run or a merge writes its manifest last: its tables without one are not all there,
-    // or are those of an earlier run that a new one began to replace.
-    if single.is_file() && !dir.join(super::parts::MANIFEST_FILE).is_file() {
+    // A run or a merge writes its manifest last: its tables without one, beside the campaign
+    // a run writes first, are not all there, or are an earlier run's that a new one began to
+    // replace. (Tables copied without the rest of their directory are read as they are.)
+    if single.is_file()
+        && !dir.join(super::parts::MANIFEST_FILE).is_file()
+        && dir.join(CAMPAIGN_FILE).is_file()
+    {
         let dir = dir.to_path_buf();
         return Err(if has_shards {
             TableError::UnfinishedMerge { dir }
@@ -760,7 +763,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
     } else if let Some(count) = shards_in(dir).first().map(|s| s.count) {
         return Err(TableError::NoShardFinished {
             dir: dir.to_path_buf(),
-            hint: super::shard::unfinished_shards_hint(dir, count),
+            hint: super::outdir::unfinished_shards_hint(dir, count),
         });
     } else {
         return Err(TableError::NotFound {

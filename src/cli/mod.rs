@@ -74,7 +74,7 @@ pub fn warn_if_partial(dir: &std::path::Path) {
             "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
              hold only their cases ({})",
             dir.display(),
-            tethermc::campaign::shard::unfinished_shards_hint(dir, count)
+            tethermc::campaign::outdir::unfinished_shards_hint(dir, count)
         );
     }
 }

@@ -244,21 +244,25 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
     }
 }
 
-/// How to call this binary again from here: `tethermc` when it came from the PATH, else its
-/// path (relative to the working directory when under it, as `target/debug/tethermc` after
-/// `cargo run`).
+/// How to call this binary again from here: as it was called (argv[0]: a name found on the
+/// PATH, or a path, shown relative to the working directory when under it, as
+/// `target/debug/tethermc` after `cargo run`), quoted when it holds a space.
 fn program() -> String {
-    let from_path = std::env::args_os()
+    let called = std::env::args_os()
         .next()
-        .is_some_and(|arg0| !arg0.to_string_lossy().contains('/'));
-    let exe = std::env::current_exe().ok();
-    match (from_path, exe, std::env::current_dir().ok()) {
-        (true, _, _) | (_, None, _) => "tethermc".to_string(),
-        (false, Some(exe), cwd) => cwd
-            .and_then(|cwd| exe.strip_prefix(cwd).ok().map(Path::to_path_buf))
-            .unwrap_or(exe)
-            .display()
-            .to_string(),
+        .map(PathBuf::from)
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| PathBuf::from("tethermc"));
+    let shown = std::env::current_dir()
+        .ok()
+        .and_then(|cwd| called.strip_prefix(cwd).ok().map(Path::to_path_buf))
+        .unwrap_or(called)
+        .display()
+        .to_string();
+    if shown.contains(char::is_whitespace) {
+        format!("'{shown}'")
+    } else {
+        shown
     }
 }
 

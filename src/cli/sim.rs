@@ -48,12 +48,22 @@ pub struct SimArgs {
 #[derive(Debug, Clone)]
 struct Assignment {
     name: String,
-    value: f64,
+    value: Value,
+}
+
+/// What `--set` gives a parameter: a number, or true/false for a flag.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Value {
+    Number(f64),
+    Flag(bool),
 }
 
 impl fmt::Display for Assignment {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}={}", self.name, self.value)
+        match self.value {
+            Value::Number(v) => write!(f, "{}={v}", self.name),
+            Value::Flag(on) => write!(f, "{}={on}", self.name),
+        }
     }
 }
 
@@ -67,11 +77,11 @@ fn parse_assignment(arg: &str) -> Result<Assignment, String> {
     }
     // Flags take true/false as in a campaign's `[set]`, or 1/0.
     let value = match value.trim() {
-        "true" => 1.0,
-        "false" => 0.0,
-        v => v.parse().map_err(|_| {
+        "true" => Value::Flag(true),
+        "false" => Value::Flag(false),
+        v => Value::Number(v.parse().map_err(|_| {
             format!("value '{value}' of {name} is not a number (or true/false for a flag)")
-        })?,
+        })?),
     };
     Ok(Assignment {
         name: name.to_string(),
@@ -98,7 +108,11 @@ fn positive_finite(arg: &str) -> Result<f64, String> {
 fn resolve_params(scenario: Scenario, sets: &[Assignment]) -> Result<Params, UsageError> {
     let mut p = Params::nominal(scenario);
     for a in sets {
-        p.set(&a.name, a.value).map_err(|source| UsageError::Set {
+        match a.value {
+            Value::Number(v) => p.set(&a.name, v),
+            Value::Flag(on) => p.set_flag(&a.name, on),
+        }
+        .map_err(|source| UsageError::Set {
             arg: a.to_string(),
             source,
         })?;
@@ -275,7 +289,7 @@ mod tests {
     #[test]
     fn assignments_parse_or_say_why_not() {
         let a = parse_assignment(" m1_kg = 9e4").unwrap();
-        assert_eq!((a.name.as_str(), a.value), ("m1_kg", 9e4));
+        assert_eq!((a.name.as_str(), a.value), ("m1_kg", Value::Number(9e4)));
         assert!(parse_assignment("m1_kg")
             .unwrap_err()
             .contains("NAME=VALUE"));
@@ -283,10 +297,30 @@ mod tests {
         assert!(parse_assignment("m1_kg=heavy")
             .unwrap_err()
             .contains("not a number"));
-        for (text, value) in [("true", 1.0), ("false", 0.0), ("1", 1.0)] {
+        for (text, value) in [
+            ("true", Value::Flag(true)),
+            ("false", Value::Flag(false)),
+            ("1", Value::Number(1.0)),
+        ] {
             let a = parse_assignment(&format!("unmatched_start={text}")).unwrap();
             assert_eq!(a.value, value, "{text}");
         }
+        // A flag's true/false, not a number's.
+        let p = resolve_params(
+            Scenario::Stationkeeping,
+            &[parse_assignment("unmatched_start=true").unwrap()],
+        );
+        assert!(p.unwrap().unmatched_start);
+        let err = resolve_params(
+            Scenario::Stationkeeping,
+            &[parse_assignment("m1_kg=true").unwrap()],
+        );
+        let err = err.unwrap_err();
+        let cause = std::error::Error::source(&err).map(|s| s.to_string());
+        assert!(
+            cause.is_some_and(|c| c.contains("m1_kg takes a number")),
+            "{err}"
+        );
         assert!(parse_assignment("unmatched_start=yes")
             .unwrap_err()
             .contains("true/false"));
@@ -299,6 +333,24 @@ mod tests {
         assert_eq!(unit_of("residual_accel_rms_g"), "g0");
         assert_eq!(unit_of("rhs_evals"), "");
         assert_eq!(format_metric(None), "never");
+        // "never" has no unit beside it.
+        let scenario = Scenario::Stationkeeping;
+        let mut opts = SimOptions::for_scenario(scenario);
+        opts.duration_s = 1500.0;
+        let p = Params::nominal(scenario);
+        let run = tethermc::physics::sim::simulate(
+            &p,
+            scenario,
+            &opts,
+            &mut tethermc::physics::recorder::NullRecorder,
+        )
+        .unwrap();
+        let table = metrics_table(&run.metrics);
+        let never = table
+            .lines()
+            .find(|l| l.starts_with("first_slack_s"))
+            .unwrap();
+        assert!(never.trim_end().ends_with("never"), "{never}");
         assert_eq!(format_metric(Some(12.0)), "12");
         assert_eq!(format_metric(Some(2.5e-7)), "2.5000e-7");
         assert_eq!(format_metric(Some(94.123456)), "94.1235");

@@ -238,6 +238,19 @@ impl Params {
         Ok(())
     }
 
+    /// Sets the flag `name` (a parameter whose range is 0 or 1) on or off.
+    pub fn set_flag(&mut self, name: &str, on: bool) -> Result<(), ParamError> {
+        let spec = find_spec(name)?;
+        if spec.range != Range::Flag {
+            return Err(ParamError::NotAFlag {
+                name: name.to_string(),
+                unit: spec.unit,
+            });
+        }
+        (spec.set)(self, if on { 1.0 } else { 0.0 });
+        Ok(())
+    }
+
     /// Checks relations between parameters that no single range can express.
     pub fn validate(&self) -> Result<(), ParamError> {
         for spec in PARAM_TABLE {
@@ -365,6 +378,8 @@ pub enum ParamError {
     },
     #[error("inconsistent parameters: {0}")]
     Inconsistent(String),
+    #[error("true/false is for flags; {name} takes a number ({unit})")]
+    NotAFlag { name: String, unit: &'static str },
 }
 
 fn find_spec(name: &str) -> Result<&'static ParamSpec, ParamError> {

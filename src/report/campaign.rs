@@ -151,11 +151,16 @@ impl Cases {
         let df = tables.query(CASES_SQL)?;
         let ids = df.column("case_id")?.cast(&DataType::UInt64)?;
         let ids = ids.u64()?.iter().map(|v| v.unwrap_or(0)).collect();
-        let inputs = tables
+        let mut inputs: Vec<(String, Vec<f64>)> = tables
             .inputs
             .iter()
             .map(|n| Ok((n.clone(), floats(&df, n)?)))
             .collect::<PolarsResult<_>>()?;
+        for (a, b, name) in tether_ratios(&tables.inputs) {
+            let ratio = inputs[a].1.iter().zip(&inputs[b].1).map(|(x, y)| x / y);
+            let ratio = ratio.collect();
+            inputs.push((name, ratio));
+        }
         let metrics = Metrics::NAMES
             .iter()
             .map(|n| floats(&df, n))
@@ -192,7 +197,10 @@ struct NominalRun {
 impl NominalRun {
     fn simulate(c: &Campaign) -> Self {
         let ci = nominal_inputs(c);
-        let inputs = ci.values.clone();
+        let mut inputs = ci.values.clone();
+        for (a, b, _) in tether_ratios(&c.input_names()) {
+            inputs.push(inputs[a] / inputs[b]);
+        }
         let mut rec = MemoryRecorder::every(NOMINAL_INTERVAL_S);
         let run = simulate_case(c, ci, &mut rec, &Unwatched)
             .map(|(r, _)| (r.metrics, rec.samples))
@@ -221,7 +229,33 @@ impl NominalRun {
     }
 }
 
-/// An input's axis label: its name with the unit of the parameter it disperses.
+/// Below this many failed (or passed) cases the failed-against-passed ranking carries a
+/// caution: it then places a handful of cases, it does not compare two distributions.
+const FEW_CASES: usize = 10;
+
+/// The same property of both tethers, as parameter names: where both are dispersed, their
+/// ratio is an input of the driver analysis too. What one tether has that the other has not
+/// moves m2 along the line (EA1 5 % above EA2 alone sets it oscillating and, in
+/// station-keeping, holds it off the C.M.), which neither value shows alone.
+const TETHER_PAIRS: [(&str, &str); 4] = [
+    ("ea1_n", "ea2_n"),
+    ("reel_speed_factor1", "reel_speed_factor2"),
+    ("damper_k1_n_per_m", "damper_k2_n_per_m"),
+    ("damper_b1_n_s_per_m", "damper_b2_n_s_per_m"),
+];
+
+/// The ratios of [`TETHER_PAIRS`] among the inputs `names`: (index of tether 1's, index of
+/// tether 2's, the ratio's name `a/b`).
+fn tether_ratios(names: &[String]) -> Vec<(usize, usize, String)> {
+    let at = |name: &str| names.iter().position(|n| n == name);
+    TETHER_PAIRS
+        .iter()
+        .filter_map(|(a, b)| Some((at(a)?, at(b)?, format!("{a}/{b}"))))
+        .collect()
+}
+
+/// An input's axis label: its name with the unit of the parameter it disperses (a ratio of
+/// two has none).
 fn input_label(name: &str) -> String {
     match Params::table().iter().find(|s| s.name == name) {
         Some(spec) if spec.unit != "-" => format!("{name} ({})", spec.unit),
@@ -609,10 +643,32 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
     page.paragraph(&format!(
         "{} of {} cases failed. KS distance: the largest gap between the input's distribution \
          functions over the failed and the passed cases (0: same distribution, 1: disjoint). \
-         Standardised difference: (mean failed - mean passed) / pooled standard deviation.",
+         Standardised difference: (mean failed - mean passed) / pooled standard deviation. \
+         Where a property of both tethers is dispersed (EA, reel speed, damper), the ratio of \
+         tether 1's to tether 2's is ranked too: a mismatch moves m2 along the line, which \
+         neither value shows alone.",
         cases.failures(),
         cases.len()
     ));
+    let fewer = cases.failures().min(cases.len() - cases.failures());
+    if fewer < FEW_CASES {
+        page.paragraph(&format!(
+            "Caution: only {fewer} case{} {}. The ranking then says where {} among the others, \
+             not what drives the failures; loosen or tighten the criteria (or run more cases) \
+             for a comparison.",
+            if fewer == 1 { "" } else { "s" },
+            if fewer == cases.failures() {
+                "failed"
+            } else {
+                "passed"
+            },
+            if fewer == 1 {
+                "that case sits"
+            } else {
+                "those cases sit"
+            },
+        ));
+    }
     let opt = |v: Option<f64>| v.map_or("—".to_string(), number);
     let rows: Vec<Row> = ranked
         .iter()

@@ -1,0 +1,200 @@
+//! Campaign directories as users meet them: whether a directory holds a tethermc run (so that
+//! a fresh run may clear what an earlier one left there) or someone else's files, and the
+//! commands tethermc's messages suggest for one, built in one place so that they agree.
+
+use super::parts::{MANIFEST_FILE, PARTS_DIR, STATE_FILE};
+use super::shard::{shards_in, Shard};
+use super::spec::RESOLVED_HEADER;
+use super::table::CAMPAIGN_FILE;
+use std::path::Path;
+
+/// The name of an entry of `dir` when `dir` holds someone else's files: it shows no sign of a
+/// tethermc run (below) and has an entry a run would not have put there before it starts.
+/// `None` for a run directory, an empty or a missing one.
+///
+/// A run is recognised by what only tethermc writes: the resolved `campaign.toml` (its first
+/// line), `parts/run.json`, a `manifest.json` naming the tethermc version, or `shards/I-of-N/`.
+/// Before any of them exists a directory may hold hidden files, the Slurm script's `slurm/`,
+/// logs (`*.log`, `*.out`: a redirected run, `nohup.out`, Slurm's `slurm-%j.out`), a volume's
+/// `lost+found`, and the temporaries of shards starting at the same moment
+/// (`campaign.toml.*.tmp`). The directory is listed once, so a shard that starts while
+/// another writes its first files sees either their temporaries or the finished ones.
+pub fn foreign_entry(dir: &Path) -> Option<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    let is_run = names.iter().any(|name| match name.as_str() {
+        CAMPAIGN_FILE => read(CAMPAIGN_FILE).starts_with(RESOLVED_HEADER),
+        PARTS_DIR => dir.join(PARTS_DIR).join(STATE_FILE).is_file(),
+        MANIFEST_FILE => read(MANIFEST_FILE).contains("\"tethermc_version\""),
+        super::shard::SHARDS_DIR => !shards_in(dir).is_empty(),
+        _ => false,
+    });
+    if is_run {
+        return None;
+    }
+    let before_a_run = |name: &str| {
+        name.starts_with('.')
+            || ["slurm", "lost+found"].contains(&name)
+            || name.ends_with(".log")
+            || name.ends_with(".out")
+            || (name.starts_with(&format!("{CAMPAIGN_FILE}.")) && name.ends_with(".tmp"))
+    };
+    names.into_iter().find(|name| !before_a_run(name))
+}
+
+/// The command that runs the campaign of the directory `top` into it, or its `shard` ("3/8",
+/// or "I/8" as a placeholder), continuing what an interrupted run left (`--resume` starts
+/// afresh when there is nothing to continue).
+pub fn resume_command(top: &Path, shard: Option<&str>) -> String {
+    let campaign = top.join(CAMPAIGN_FILE).display().to_string();
+    run_command(&campaign, top, shard, true)
+}
+
+/// `tethermc run CAMPAIGN --out TOP [--shard S] [--resume]`.
+fn run_command(campaign: &str, top: &Path, shard: Option<&str>, resume: bool) -> String {
+    format!(
+        "tethermc run {campaign} --out {}{}{}",
+        top.display(),
+        shard.map_or(String::new(), |s| format!(" --shard {s}")),
+        if resume { " --resume" } else { "" }
+    )
+}
+
+/// The command that runs into `dir` again, a campaign directory or a shard's
+/// (`TOP/shards/I-of-N/`, run as `--out TOP --shard I/N`): with `resume`, the campaign the
+/// directory holds, continued; without, a fresh run of the campaign the user means (the
+/// placeholder `CAMPAIGN.toml`).
+pub fn rerun_command(dir: &Path, resume: bool) -> String {
+    let (top, shard) = match as_shard_dir(dir) {
+        Some((top, shard)) => (top, Some(shard.to_string())),
+        None => (dir, None),
+    };
+    let campaign = if resume {
+        top.join(CAMPAIGN_FILE).display().to_string()
+    } else {
+        "CAMPAIGN.toml".to_string()
+    };
+    run_command(&campaign, top, shard.as_deref(), resume)
+}
+
+/// How to complete an N-way split of `top`: the shards `left` to run or continue, and the
+/// command for each.
+pub fn shards_hint(top: &Path, count: u64, left: &[u64]) -> String {
+    match left {
+        [] => format!(
+            "every shard of {count} has its manifest, but their tables cannot be read as this \
+             campaign's (does {} still hold the campaign they ran?)",
+            top.join(CAMPAIGN_FILE).display()
+        ),
+        [one] => format!(
+            "run or continue shard {one} of {count} with `{}`",
+            resume_command(top, Some(&format!("{one}/{count}")))
+        ),
+        _ => format!(
+            "run or continue shards {} of {count} with `{}`",
+            index_ranges(left),
+            resume_command(top, Some(&format!("I/{count}")))
+        ),
+    }
+}
+
+/// [`shards_hint`] for the shards of `top`'s N-way split that have not finished.
+pub fn unfinished_shards_hint(top: &Path, count: u64) -> String {
+    let finished = super::shard::finished_shards(top);
+    let left: Vec<u64> = (0..count)
+        .filter(|&index| !finished.contains(&Shard { index, count }))
+        .collect();
+    shards_hint(top, count, &left)
+}
+
+/// The shard of `dir` when it is a shard directory `TOP/shards/I-of-N/`, with TOP.
+pub fn as_shard_dir(dir: &Path) -> Option<(&Path, Shard)> {
+    let shard = Shard::from_dir_name(&dir.file_name()?.to_string_lossy())?;
+    let shards = dir.parent()?;
+    (shards.file_name()? == super::shard::SHARDS_DIR).then_some((shards.parent()?, shard))
+}
+
+/// Sorted indices as ranges: "0-3, 5, 7-9".
+fn index_ranges(indices: &[u64]) -> String {
+    let mut ranges: Vec<(u64, u64)> = Vec::new();
+    for &i in indices {
+        match ranges.last_mut() {
+            Some((_, end)) if *end + 1 == i => *end = i,
+            _ => ranges.push((i, i)),
+        }
+    }
+    let shown: Vec<String> = ranges
+        .iter()
+        .map(|&(a, b)| {
+            if a == b {
+                a.to_string()
+            } else {
+                format!("{a}-{b}")
+            }
+        })
+        .collect();
+    shown.join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn indices_read_as_ranges() {
+        assert_eq!(index_ranges(&[0, 1, 2, 3, 5, 7, 8, 9]), "0-3, 5, 7-9");
+        assert_eq!(index_ranges(&[4]), "4");
+        let many: Vec<u64> = (0..998).chain([999]).collect();
+        assert_eq!(index_ranges(&many), "0-997, 999");
+    }
+
+    #[test]
+    fn a_shard_directory_names_its_campaign_directory() {
+        let (top, shard) = as_shard_dir(Path::new("/r/c/shards/2-of-4")).unwrap();
+        assert_eq!(
+            (top, shard),
+            (Path::new("/r/c"), Shard { index: 2, count: 4 })
+        );
+        assert!(as_shard_dir(Path::new("/r/c/other/2-of-4")).is_none());
+        assert!(as_shard_dir(Path::new("/r/c")).is_none());
+    }
+
+    #[test]
+    fn what_counts_as_a_run_directory() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let write = |name: &str, text: &str| std::fs::write(dir.join(name), text).unwrap();
+        assert_eq!(foreign_entry(&dir.join("missing")), None);
+        assert_eq!(foreign_entry(dir), None, "empty");
+        // What may be there before a run's first file.
+        for name in [".gitkeep", "run.log", "nohup.out", "campaign.toml.4242.tmp"] {
+            write(name, "");
+        }
+        std::fs::create_dir_all(dir.join("slurm")).unwrap();
+        std::fs::create_dir_all(dir.join("lost+found")).unwrap();
+        assert_eq!(foreign_entry(dir), None);
+        // Names a run clears, without a sign that a run wrote them: someone else's.
+        std::fs::create_dir_all(dir.join("traces")).unwrap();
+        assert_eq!(foreign_entry(dir).as_deref(), Some("traces"));
+        // A campaign file of the user's is not the resolved one a run writes.
+        write(CAMPAIGN_FILE, "name = \"mine\"\n");
+        assert!(foreign_entry(dir).is_some());
+        write(CAMPAIGN_FILE, &format!("{RESOLVED_HEADER}\nname = \"c\"\n"));
+        assert_eq!(foreign_entry(dir), None);
+        std::fs::remove_file(dir.join(CAMPAIGN_FILE)).unwrap();
+        // Generic names count only with tethermc's content.
+        std::fs::create_dir_all(dir.join(PARTS_DIR)).unwrap();
+        write(MANIFEST_FILE, "{}");
+        assert!(foreign_entry(dir).is_some());
+        write(MANIFEST_FILE, "{\"tethermc_version\": \"0.5.0\"}");
+        assert_eq!(foreign_entry(dir), None);
+        std::fs::remove_file(dir.join(MANIFEST_FILE)).unwrap();
+        write(&format!("{PARTS_DIR}/{STATE_FILE}"), "{}");
+        assert_eq!(foreign_entry(dir), None);
+    }
+}
