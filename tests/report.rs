@@ -17,6 +17,7 @@ cases = 16
 seed = 11
 [dispersions]
 reel_speed_factor1 = { dist = "uniform", low = 0.85, high = 1.1 }
+reel_speed_factor2 = { dist = "uniform", low = 0.95, high = 1.05 }
 m3_kg = { dist = "normal", sd = 0.01, relative = true }
 theta_i_deg = { dist = "normal", mean = 30, sd = 1 }
 [traces]
@@ -131,10 +132,19 @@ fn report_holds_every_section_and_only_inline_pngs() {
     ] {
         assert!(html.contains(&format!("<table id=\"{table}\">")), "{table}");
     }
-    for dispersed in ["m3_kg", "reel_speed_factor1", "theta_i_deg"] {
+    for dispersed in [
+        "m3_kg",
+        "reel_speed_factor1",
+        "reel_speed_factor2",
+        "theta_i_deg",
+    ] {
         row(&html, &format!("dispersion-{dispersed}"));
         row(&html, &format!("driver-{dispersed}"));
     }
+    // Both tethers' reel speeds dispersed: their ratio is ranked too.
+    row(&html, "driver-reel_speed_factor1/reel_speed_factor2");
+    // 16 cases: the smaller of the failed and passed groups has fewer than 10.
+    assert!(html.contains("Caution: only"), "no small-group caution");
     // Self-contained: every src is a data URI, nothing links out.
     assert_eq!(
         html.matches("src=\"").count(),
@@ -214,6 +224,26 @@ fn report_tables_equal_tethermc_query() {
         .unzip();
     let rho = spearman(&x, &y).unwrap();
     assert_eq!(row(&html, "rho-tension_min_1_n")[k], number(rho));
+    // The ratio of the two tethers' reel speeds, as a query computes it.
+    let k_ratio = columns
+        .iter()
+        .position(|c| c == "reel_speed_factor1/reel_speed_factor2")
+        .unwrap();
+    let pairs = query_csv(
+        &dir,
+        "SELECT reel_speed_factor1 / reel_speed_factor2 AS r, tension_min_1_n FROM cases \
+         WHERE status = 'ok' ORDER BY case_id",
+    );
+    let (r, y2): (Vec<f64>, Vec<f64>) = pairs
+        .iter()
+        .map(|p| (p[0].parse::<f64>().unwrap(), p[1].parse::<f64>().unwrap()))
+        .unzip();
+    assert_eq!(y2, y);
+    let rho_ratio = spearman(&r, &y).unwrap();
+    assert_eq!(
+        row(&html, "rho-tension_min_1_n")[k_ratio],
+        number(rho_ratio)
+    );
     // ... and of the same input's distance from its median.
     let mut sorted = x.clone();
     sorted.sort_by(f64::total_cmp);

@@ -565,6 +565,9 @@ fn histograms(
 struct Driver {
     input: usize,
     ks: Option<f64>,
+    /// The KS distance of the input's distance from its median: large for an input whose
+    /// failures lie at both ends (a mismatch of either sign), where `ks` is not.
+    ks_two_sided: Option<f64>,
     d: Option<f64>,
     mean_passed: f64,
     mean_failed: f64,
@@ -619,9 +622,12 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
         .enumerate()
         .map(|(input, (_, x))| {
             let (f, p) = (split(x, true), split(x, false));
+            let distance = distance_from_median(x);
+            let (df, dp) = (split(&distance, true), split(&distance, false));
             Driver {
                 input,
                 ks: ks_distance(&f, &p),
+                ks_two_sided: ks_distance(&df, &dp),
                 d: standardised_difference(&f, &p),
                 mean_passed: mean(&p),
                 mean_failed: mean(&f),
@@ -634,7 +640,11 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
             .chain(&rho_two_sided[d.input])
             .flatten()
             .fold(0.0, |a: f64, r| a.max(r.abs()));
-        (d.ks.unwrap_or(-1.0), max_rho)
+        let ks = [d.ks, d.ks_two_sided]
+            .into_iter()
+            .flatten()
+            .fold(-1.0, f64::max);
+        (ks, max_rho)
     };
     ranked.sort_by(|a, b| {
         let (sa, sb) = (strength(a), strength(b));
@@ -642,8 +652,9 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
     });
     page.paragraph(&format!(
         "{} of {} cases failed. KS distance: the largest gap between the input's distribution \
-         functions over the failed and the passed cases (0: same distribution, 1: disjoint). \
-         Standardised difference: (mean failed - mean passed) / pooled standard deviation. \
+         functions over the failed and the passed cases (0: same distribution, 1: disjoint), \
+         of the input's value and of its distance from its median (large where failures lie \
+         at both ends); ranked by the larger. Standardised difference: (mean failed - mean passed) / pooled standard deviation. \
          Where a property of both tethers is dispersed (EA, reel speed, damper), the ratio of \
          tether 1's to tether 2's is ranked too: a mismatch moves m2 along the line, which \
          neither value shows alone.",
@@ -679,6 +690,7 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
                 (rank + 1).to_string(),
                 name.clone(),
                 opt(d.ks),
+                opt(d.ks_two_sided),
                 opt(d.d),
                 opt(Some(d.mean_passed).filter(|v| v.is_finite())),
                 opt(Some(d.mean_failed).filter(|v| v.is_finite())),
@@ -692,6 +704,7 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
             "rank",
             "input",
             "KS distance",
+            "KS distance, from the median",
             "standardised difference",
             "mean, passed",
             "mean, failed",
