@@ -498,14 +498,16 @@ fn pyarrow_reads_the_tables_of_a_real_campaign() {
 /// so both reels move in proportion to their lengths, both tensions change by EA K_theta
 /// dtheta and their difference, which is what m2 feels, does not; eps enters them with
 /// opposite signs, so the tensions move apart by EA K_theta deps (1/l_1 + 1/l_2), quasi-
-/// statically 8.4e-4 g per metre at the nominal values.
+/// statically 8.4e-4 g per metre at the nominal values. With unequal EAs theta noise reaches
+/// it too.
 #[test]
-fn eps_noise_reaches_the_laboratory_and_theta_noise_does_not() {
-    let rms_g = |sensor: &str| -> f64 {
+fn eps_noise_reaches_the_laboratory_and_theta_noise_only_with_unequal_tethers() {
+    // `set`: more [set] lines.
+    let rms_set_g = |set: &str, sensor: &str| -> f64 {
         let c = Campaign::parse(
             &format!(
                 "name = \"n\"\nscenario = \"stationkeeping\"\ncases = 1\nseed = 3\n\
-                 duration_s = 3000\n[set]\ntheta_i_deg = 0.0\neps_i_m = 0.0\n\
+                 duration_s = 3000\n[set]\ntheta_i_deg = 0.0\neps_i_m = 0.0\n{set}\n\
                  [sensor]\nrate_hz = 1.0\n{sensor}\n"
             ),
             "noise.toml",
@@ -515,6 +517,7 @@ fn eps_noise_reaches_the_laboratory_and_theta_noise_does_not() {
         assert_eq!(run.row.status, Status::Ok, "{:?}", run.row.error);
         run.row.metrics.unwrap().residual_accel_rms_g
     };
+    let rms_g = |sensor: &str| rms_set_g("", sensor);
     // From rest at the equilibrium, with the same 1-s sensor steps and noise too small to
     // matter: the numerical floor.
     let floor = rms_g("theta_sd_deg = 1e-9");
@@ -537,6 +540,19 @@ fn eps_noise_reaches_the_laboratory_and_theta_noise_does_not() {
     assert!(
         (eps / quasi_static_g - 1.0).abs() < 0.5,
         "eps noise {eps:e} g against {quasi_static_g:e} g quasi-static"
+    );
+    // With the tethers' EAs apart the two tensions no longer change alike: theta noise moves
+    // their difference by (EA2 - EA1) K_theta dtheta, quasi-statically.
+    let ea1_n = 0.97 * p.ea2_n;
+    let mismatched = |sensor: &str| rms_set_g(&format!("ea1_n = {ea1_n}"), sensor);
+    let sd_deg: f64 = 1e-3;
+    let quasi_static_g = (p.ea2_n - ea1_n) * p.k_theta_per_rad * sd_deg.to_radians()
+        / (p.m2_kg * tethermc::physics::constants::G0_M_S2);
+    let theta = mismatched(&format!("theta_sd_deg = {sd_deg}"));
+    let quiet = mismatched("theta_sd_deg = 1e-9");
+    assert!(
+        theta > 0.5 * quasi_static_g && theta < 2.0 * quasi_static_g && quiet < 0.2 * theta,
+        "theta noise {theta:e} g against {quasi_static_g:e} g quasi-static, {quiet:e} g without"
     );
 }
 
