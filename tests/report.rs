@@ -20,6 +20,12 @@ reel_speed_factor1 = { dist = "uniform", low = 0.85, high = 1.1 }
 reel_speed_factor2 = { dist = "uniform", low = 0.95, high = 1.05 }
 m3_kg = { dist = "normal", sd = 0.01, relative = true }
 theta_i_deg = { dist = "normal", mean = 30, sd = 1 }
+[sensor]
+rate_hz = 1.0
+eps_bias_m = { dist = "normal", mean = 0, sd = 0.001 }
+[stationkeeping_lengths]
+mode = "trimmed"
+mass_estimate_error = { dist = "normal", sd = 0.001 }
 [traces]
 nominal = false
 failed_max = 0
@@ -141,6 +147,20 @@ fn report_holds_every_section_and_only_inline_pngs() {
         row(&html, &format!("dispersion-{dispersed}"));
         row(&html, &format!("driver-{dispersed}"));
     }
+    // The other sampled inputs are listed with the dispersions, as they were drawn.
+    for drawn in [
+        "sensor_theta_bias_deg",
+        "sensor_eps_bias_m",
+        "sensor_length_bias_m",
+        "m1_estimate_error",
+        "m3_estimate_error",
+    ] {
+        row(&html, &format!("dispersion-{drawn}"));
+    }
+    assert_eq!(
+        row(&html, "dispersion-sensor_eps_bias_m")[1..3],
+        ["normal".to_string(), "mean = 0, sd = 0.001".to_string()]
+    );
     // Both tethers' reel speeds dispersed: their ratio is ranked too.
     row(&html, "driver-reel_speed_factor1/reel_speed_factor2");
     // 16 cases: the smaller of the failed and passed groups has fewer than 10.

@@ -10,10 +10,11 @@ use super::plot::{Axis, Figure, PlotError, Scale, Shape, BLUE, DARK, PALETTE, RE
 use super::stats::{
     distance_from_median, histogram, ks_distance, mean, spearman, standardised_difference,
 };
+use crate::campaign::dist::Distribution;
 use crate::campaign::merge::manifest_json;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
-use crate::campaign::spec::{Campaign, CampaignError, SkLengths};
+use crate::campaign::spec::{Campaign, CampaignError, SkLengths, SENSOR_BIAS_NAMES, TRIMMED_NAMES};
 use crate::campaign::table::{open_tables, TableError, Tables, CAMPAIGN_FILE};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
@@ -276,11 +277,21 @@ fn glance(
         v => v.as_str().map_or(v.to_string(), str::to_string),
     };
     let sensor = c.sensor.as_ref().map_or("perfect".to_string(), |s| {
-        format!("noise and bias, sampled at {} Hz", number(s.rate_hz))
+        format!(
+            "sampled at {} Hz and held; white noise (1 sd per sample): theta {} deg, eps {} m, \
+             each tether length {} m; biases drawn once per case (see Dispersions)",
+            number(s.rate_hz),
+            number(s.theta_sd_deg),
+            number(s.eps_sd_m),
+            number(s.length_sd_m)
+        )
     });
     let lengths = match c.sk_lengths {
         SkLengths::Design => "design (l_sk as given)",
-        SkLengths::Trimmed { .. } => "trimmed to the estimated masses",
+        SkLengths::Trimmed { .. } => {
+            "trimmed to the estimated masses, l_sk2 = l_sk1 m1_est / m3_est (the estimate errors \
+             under Dispersions)"
+        }
     };
     let rows = [
         ("campaign", c.name.clone()),
@@ -311,32 +322,46 @@ fn glance(
 
     page.heading("Dispersions");
     let nominal = nominal_inputs(c);
-    let rows: Vec<Row> = c
+    let row = |name: &str, dist: &Distribution, applied: &str, nominal: f64| {
+        let fields: Vec<String> = dist
+            .fields()
+            .iter()
+            .map(|(k, v)| format!("{k} = {}", number(*v)))
+            .collect();
+        Row::new(vec![
+            input_label(name),
+            dist.kind().to_string(),
+            fields.join(", "),
+            applied.to_string(),
+            number(nominal),
+        ])
+        .with_id(format!("dispersion-{name}"))
+    };
+    let mut rows: Vec<Row> = c
         .dispersions
         .iter()
         .zip(&nominal.values)
         .map(|(d, nominal)| {
-            let fields: Vec<String> = d
-                .dist
-                .fields()
-                .iter()
-                .map(|(k, v)| format!("{k} = {}", number(*v)))
-                .collect();
-            let relative = if d.relative {
+            let applied = if d.relative {
                 "factor on nominal"
             } else {
                 "absolute"
             };
-            Row::new(vec![
-                input_label(&d.name),
-                d.dist.kind().to_string(),
-                fields.join(", "),
-                relative.to_string(),
-                number(*nominal),
-            ])
-            .with_id(format!("dispersion-{}", d.name))
+            row(&d.name, &d.dist, applied, *nominal)
         })
         .collect();
+    // The other sampled inputs: the sensors' biases and the mass estimate errors.
+    if let Some(s) = &c.sensor {
+        let biases = [&s.theta_bias_deg, &s.eps_bias_m, &s.length_bias_m];
+        for (name, dist) in SENSOR_BIAS_NAMES.iter().zip(biases) {
+            rows.push(row(name, dist, "added to the measurement", 0.0));
+        }
+    }
+    if let SkLengths::Trimmed { mass_error } = &c.sk_lengths {
+        for name in &TRIMMED_NAMES[..2] {
+            rows.push(row(name, mass_error, "fraction of the true mass", 0.0));
+        }
+    }
     page.table(
         "dispersions",
         &[
@@ -800,7 +825,7 @@ const HISTORIES: [(&str, &str, &str, Scale); 5] = [
 
 /// The worst cases, each with why: highest residual micro-g, longest (or no) settling, lowest
 /// minimum tension in tether 1.
-fn worst_cases(cases: &Cases) -> Vec<(u64, &'static str)> {
+fn worst_cases(cases: &Cases) -> Vec<(u64, String)> {
     let pick = |metric: &str, key: fn(f64) -> f64| {
         let v = cases.metric(metric);
         (0..cases.len())
@@ -827,14 +852,19 @@ fn worst_cases(cases: &Cases) -> Vec<(u64, &'static str)> {
             "lowest tension in tether 1",
         ),
     ];
-    let mut out: Vec<(u64, &'static str)> = Vec::new();
+    // A case worst by several criteria is drawn once, with every reason.
+    let mut out: Vec<(u64, Vec<&'static str>)> = Vec::new();
     for (id, why) in candidates {
-        if let Some(id) = id.filter(|id| out.iter().all(|(o, _)| o != id)) {
-            out.push((id, why));
+        let Some(id) = id else { continue };
+        match out.iter_mut().find(|(o, _)| *o == id) {
+            Some((_, reasons)) => reasons.push(why),
+            None => out.push((id, vec![why])),
         }
     }
     out.truncate(WORST_CASES);
-    out
+    out.into_iter()
+        .map(|(id, reasons)| (id, reasons.join(" and ")))
+        .collect()
 }
 
 fn histories(
@@ -882,7 +912,10 @@ fn histories(
     page.paragraph(&format!(
         "The nominal case (rerun, sampled every {} s) and the worst cases: {}; over the band \
          between the 5th and 95th percentiles of all cases at each instant (series.parquet, \
-         every {} s).",
+         every {} s). The worst cases and the band come from those samples: motion faster \
+         than them (m2 ringing along the line, a period near 50 s at the station-keeping \
+         lengths) shows aliased, as jagged lines; a case's trace in traces/ holds it at the \
+         trace rate.",
         number(NOMINAL_INTERVAL_S),
         if who.is_empty() {
             "none".to_string()
@@ -927,6 +960,34 @@ fn histories(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_case_worst_by_two_criteria_is_drawn_once_with_both_reasons() {
+        let mut metrics = vec![vec![0.0; 3]; Metrics::NAMES.len()];
+        let mut put = |name: &str, v: [f64; 3]| {
+            let j = Metrics::NAMES.iter().position(|n| *n == name).unwrap();
+            metrics[j] = v.to_vec();
+        };
+        put("residual_accel_rms_g", [3e-8, 1e-8, 2e-8]);
+        put("settling_time_s", [100.0, f64::NAN, 200.0]);
+        put("tension_min_1_n", [5.0, 1.0, 4.0]);
+        let cases = Cases {
+            ids: vec![10, 11, 12],
+            inputs: Vec::new(),
+            metrics,
+            failed: vec![false; 3],
+        };
+        assert_eq!(
+            worst_cases(&cases),
+            [
+                (10, "highest residual micro-g".to_string()),
+                (
+                    11,
+                    "longest settling and lowest tension in tether 1".to_string()
+                )
+            ]
+        );
+    }
 
     #[test]
     fn equal_values_make_one_unit_bar_that_starts_at_zero_for_zeros() {
