@@ -81,6 +81,21 @@ impl Flags {
         ]
     }
 
+    /// The names of the flags raised, without their `flag_` ("slack, microg"), or "none".
+    pub fn raised(&self) -> String {
+        let names: Vec<&str> = Flags::NAMES
+            .iter()
+            .zip(self.values())
+            .filter(|(_, on)| *on)
+            .map(|(n, _)| n.trim_start_matches("flag_"))
+            .collect();
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
+    }
+
     /// Any flag raised.
     pub fn failed(&self) -> bool {
         self.values().iter().any(|&f| f)
@@ -106,5 +121,28 @@ impl CaseRow {
     /// Failed: any flag raised, or the case did not run to the end.
     pub fn failed(&self) -> bool {
         self.status != Status::Ok || self.flags.failed()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn raised_flags_read_by_name() {
+        let none = Flags {
+            flag_slack: false,
+            flag_overtension: false,
+            flag_libration: false,
+            flag_unsettled: false,
+            flag_microg: false,
+        };
+        assert_eq!(none.raised(), "none");
+        let two = Flags {
+            flag_slack: true,
+            flag_microg: true,
+            ..none
+        };
+        assert_eq!(two.raised(), "slack, microg");
     }
 }

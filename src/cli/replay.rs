@@ -23,9 +23,11 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     let r = replay(&args.dir, args.case, args.trace.as_deref())
         .with_context(|| format!("replaying case {} of {}", args.case, args.dir.display()))?;
     println!(
-        "case {}: status {}, trace {}",
+        "case {}: status {}, flags raised: {}{}, trace {}",
         args.case,
         r.row.status.name(),
+        r.row.flags.raised(),
+        if r.row.failed() { " (failed)" } else { "" },
         r.trace.display()
     );
     if let Some(e) = &r.row.error {
