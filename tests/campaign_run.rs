@@ -243,6 +243,31 @@ fn the_traced_failures_are_the_worst_ones() {
         .collect();
     expected.sort();
     assert_eq!(traced, expected);
+
+    // Each trace says which case of which campaign it is, with what inputs, and how it ended.
+    let inputs = c.input_names();
+    for (row, id) in ids[..3].iter().enumerate() {
+        let bytes = std::fs::read(tmp.path().join(format!("traces/case-{id:06}.mcap"))).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let case = summary
+            .metadata_indexes
+            .iter()
+            .map(|ix| mcap::read::metadata(&bytes, ix).unwrap())
+            .find(|m| m.name == tethermc::trace::CASE_METADATA)
+            .expect("a case record")
+            .metadata;
+        assert_eq!(case["campaign"], c.name);
+        assert_eq!(case["case"], id.to_string());
+        assert_eq!(case["seed"], c.seed.to_string());
+        assert_eq!(case["status"], "ok");
+        assert_eq!(case["failed"], "true");
+        assert!(case["flags_raised"].contains("slack"), "{case:?}");
+        for name in &inputs {
+            let stored = worst[name.as_str()].f64().unwrap().get(row).unwrap();
+            let traced: f64 = case[&format!("input.{name}")].parse().unwrap();
+            assert_eq!(traced, stored, "{name} of case {id}");
+        }
+    }
 }
 
 #[test]

@@ -742,12 +742,13 @@ fn a_trace_stands_under_its_name_only_when_complete() {
     let c = Campaign::parse(SMALL, "small.toml").unwrap();
     let path = tmp.path().join("case-000001.mcap");
     let temp = tmp.path().join("case-000001.mcap.tmp");
-    traced(&c, &c.base, &path, |_| {
+    let case = |_: &()| std::collections::BTreeMap::new();
+    let run = |_: &mut dyn tethermc::physics::recorder::Recorder| {
         // Mid-trace, as a kill would find it.
         assert!(!path.exists() && temp.is_file());
         ((), None)
-    })
-    .unwrap();
+    };
+    traced(&c, &c.base, &path, run, case).unwrap();
     assert!(path.is_file() && !temp.exists());
     // A complete MCAP file: it ends with the magic.
     let bytes = std::fs::read(&path).unwrap();

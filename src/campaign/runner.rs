@@ -28,7 +28,7 @@ use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
 use crate::physics::scenario::{equilibrium_problem, initial_condition};
 use crate::physics::sim::{simulate_from, PerfectSensor, RunResult, Sensor, SimError, Watchdog};
-use crate::trace::{McapRecorder, RunInfo, Tee, TraceError};
+use crate::trace::{McapRecorder, RunInfo, Tee, TraceError, CASE_METADATA};
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::cell::Cell;
@@ -401,12 +401,14 @@ pub fn find_trace(dir: &Path, case_id: u64) -> Option<PathBuf> {
 }
 
 /// Runs `run` with an MCAP recorder at `path` for a case with parameters `params`; `run`
-/// returns its result and the metrics to store in the trace (when the case ran).
+/// returns its result and the metrics to store in the trace (when the case ran), and `case`
+/// makes of the result the trace's [`CASE_METADATA`] record.
 pub fn traced<T>(
     c: &Campaign,
     params: &Params,
     path: &Path,
     run: impl FnOnce(&mut dyn Recorder) -> (T, Option<Metrics>),
+    case: impl FnOnce(&T) -> BTreeMap<String, String>,
 ) -> Result<T, RunError> {
     let err = |source| RunError::Trace {
         path: path.to_path_buf(),
@@ -423,6 +425,7 @@ pub fn traced<T>(
     let tmp = temp_path(path);
     let mut rec = McapRecorder::create(&tmp, 1.0 / c.traces.rate_hz, &info).map_err(err)?;
     let (out, metrics) = run(&mut rec);
+    rec.add_metadata(CASE_METADATA, case(&out));
     if let Err(e) = rec.finish(metrics.as_ref()) {
         let _ = std::fs::remove_file(&tmp);
         return Err(err(e));
@@ -447,27 +450,79 @@ pub fn trace_case(
             let params = sampler
                 .case(id)
                 .map_or_else(|_| c.base.clone(), |ci| ci.params);
-            traced(c, &params, path, |rec| {
+            let run = |rec: &mut dyn Recorder| {
                 let never = AtomicBool::new(false);
                 let watch = CaseWatch::start(c.max_case_wall_s, &never);
                 let run = run_case(c, sampler, id, rec, &watch);
                 let metrics = run.result.map(|r| r.metrics);
                 (Some(run.row), metrics)
+            };
+            traced(c, &params, path, run, |row| {
+                let row = row.as_ref().expect("a campaign case has a row");
+                let mut m = case_metadata(c, &id.to_string(), &row.inputs);
+                m.extend(
+                    [
+                        ("status", row.status.name().to_string()),
+                        ("error", row.error.clone().unwrap_or_default()),
+                        ("flags_raised", row.flags.raised()),
+                        ("failed", row.failed().to_string()),
+                    ]
+                    .map(|(k, v)| (k.to_string(), v)),
+                );
+                m
             })
         }
         None => {
             let inputs = nominal_inputs(c);
             let params = inputs.params.clone();
-            traced(c, &params, path, |rec| {
+            let values = inputs.values.clone();
+            let run = |rec: &mut dyn Recorder| {
                 let never = AtomicBool::new(false);
                 let watch = CaseWatch::start(c.max_case_wall_s, &never);
                 let metrics = simulate_case(c, inputs, rec, &watch)
                     .ok()
                     .map(|(r, _)| r.metrics);
                 (None, metrics)
+            };
+            traced(c, &params, path, run, |_| {
+                case_metadata(c, "nominal", &values)
             })
         }
     }
+}
+
+/// The identity of a traced case for its [`CASE_METADATA`] record: the campaign, the case
+/// (`case`: its id, or "nominal"), its sampled `inputs` by name (the sensors' biases and the
+/// mass estimate errors among them) and the sensors' white noise, all as strings.
+fn case_metadata(c: &Campaign, case: &str, inputs: &[f64]) -> BTreeMap<String, String> {
+    let mut m: BTreeMap<String, String> = c
+        .input_names()
+        .into_iter()
+        .zip(inputs)
+        .map(|(name, v)| (format!("input.{name}"), v.to_string()))
+        .collect();
+    m.extend(
+        [
+            ("campaign", c.name.clone()),
+            ("campaign_hash", c.hash()),
+            ("seed", c.seed.to_string()),
+            ("case", case.to_string()),
+            ("stationkeeping_lengths", c.sk_lengths.name().to_string()),
+        ]
+        .map(|(k, v)| (k.to_string(), v)),
+    );
+    if let Some(s) = &c.sensor {
+        m.extend(
+            [
+                ("sensor.rate_hz", s.rate_hz),
+                ("sensor.theta_sd_deg", s.theta_sd_deg),
+                ("sensor.eps_sd_m", s.eps_sd_m),
+                ("sensor.length_sd_m", s.length_sd_m),
+            ]
+            .map(|(k, v)| (k.to_string(), v.to_string())),
+        );
+    }
+    m
 }
 
 /// Runs the campaign (or the shard of it that `settings` names) into its directory:

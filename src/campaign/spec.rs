@@ -102,6 +102,16 @@ pub enum Sampling {
     LatinHypercube,
 }
 
+impl SkLengths {
+    /// The `mode` of `[stationkeeping_lengths]`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SkLengths::Design => "design",
+            SkLengths::Trimmed { .. } => "trimmed",
+        }
+    }
+}
+
 impl Sampling {
     pub fn name(self) -> &'static str {
         match self {
@@ -415,14 +425,9 @@ impl Campaign {
             );
         }
         let _ = writeln!(s, "\n[stationkeeping_lengths]");
-        match &self.sk_lengths {
-            SkLengths::Design => {
-                let _ = writeln!(s, "mode = \"design\"");
-            }
-            SkLengths::Trimmed { mass_error } => {
-                let _ = writeln!(s, "mode = \"trimmed\"");
-                let _ = writeln!(s, "mass_estimate_error = {}", number_or_dist(mass_error));
-            }
+        let _ = writeln!(s, "mode = \"{}\"", self.sk_lengths.name());
+        if let SkLengths::Trimmed { mass_error } = &self.sk_lengths {
+            let _ = writeln!(s, "mass_estimate_error = {}", number_or_dist(mass_error));
         }
         let c = &self.criteria;
         let _ = writeln!(s, "\n[criteria]");

@@ -24,6 +24,9 @@ pub const EVENTS_TOPIC: &str = "/events";
 pub const RUN_METADATA: &str = "run";
 /// Name of the metadata record with the final metrics, written by [`McapRecorder::finish`].
 pub const METRICS_METADATA: &str = "metrics";
+/// Name of the metadata record of a campaign's trace: which campaign and case, its sampled
+/// inputs, the sensor errors it ran with, and how it ended (written by the campaign runner).
+pub const CASE_METADATA: &str = "case";
 
 /// What a trace records about the run it comes from.
 #[derive(Debug, Clone, Copy)]
@@ -125,6 +128,17 @@ impl<W: Write + Seek> McapRecorder<W> {
             json: Vec::new(),
             error: None,
         })
+    }
+
+    /// Writes a metadata record `name` unless an earlier write failed; keeps the first error.
+    pub fn add_metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) {
+        if self.error.is_none() {
+            let record = Metadata {
+                name: name.to_string(),
+                metadata,
+            };
+            self.error = self.writer.write_metadata(&record).err().map(Into::into);
+        }
     }
 
     /// Writes the metrics (when the run produced them) and the summary section, and returns

@@ -5,7 +5,9 @@ mod csv;
 mod mcap;
 
 pub use self::csv::{history_fields, CsvRecorder, CSV_HEADER, HISTORY_FIELD_COUNT};
-pub use self::mcap::{McapRecorder, RunInfo, EVENTS_TOPIC, RUN_METADATA, STATE_TOPIC};
+pub use self::mcap::{
+    McapRecorder, RunInfo, CASE_METADATA, EVENTS_TOPIC, RUN_METADATA, STATE_TOPIC,
+};
 
 use crate::physics::recorder::{Event, Recorder, Sample};
 
