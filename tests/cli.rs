@@ -14,6 +14,13 @@ fn tethermc(dir: &Path, args: &[&str]) -> Output {
         .expect("cannot start tethermc")
 }
 
+/// `tethermc sim stationkeeping --duration-s 1000 EXTRA...` in `dir`.
+fn sim_1000_s(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["sim", "stationkeeping", "--duration-s", "1000"];
+    args.extend_from_slice(extra);
+    tethermc(dir, &args)
+}
+
 fn stdout(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).unwrap()
 }
@@ -264,18 +271,9 @@ fn unwritable_trace_is_an_error_with_the_path() {
 #[test]
 fn a_missing_directory_for_the_trace_and_csv_is_made() {
     let dir = tempfile::tempdir().unwrap();
-    let out = tethermc(
+    let out = sim_1000_s(
         dir.path(),
-        &[
-            "sim",
-            "stationkeeping",
-            "--duration-s",
-            "1000",
-            "--trace",
-            "new/a/t.mcap",
-            "--csv",
-            "new/b/h.csv",
-        ],
+        &["--trace", "new/a/t.mcap", "--csv", "new/b/h.csv"],
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let mcap = std::fs::read(dir.path().join("new/a/t.mcap")).unwrap();
@@ -288,19 +286,7 @@ fn a_missing_directory_for_the_trace_and_csv_is_made() {
 fn failed_simulation_exits_1_and_still_closes_the_trace() {
     let dir = tempfile::tempdir().unwrap();
     // A step limit this small exhausts the budget of right-hand-side evaluations.
-    let out = tethermc(
-        dir.path(),
-        &[
-            "sim",
-            "stationkeeping",
-            "--duration-s",
-            "1000",
-            "--max-step-s",
-            "1e-5",
-            "--trace",
-            "f.mcap",
-        ],
-    );
+    let out = sim_1000_s(dir.path(), &["--max-step-s", "1e-5", "--trace", "f.mcap"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("budget"), "{}", stderr(&out));
     let bytes = std::fs::read(dir.path().join("f.mcap")).unwrap();

@@ -228,41 +228,28 @@ fn report_tables_equal_tethermc_query() {
         let expect: Vec<String> = fields.iter().map(|f| formatted(f)).collect();
         assert_eq!(row(&html, &format!("status-{}", fields[0])), expect);
     }
-    // A Spearman cell against the same pairs read back with a query.
+    // A Spearman cell against the same pairs read back with a query: (the input, as `expr`
+    // computes it from the columns; tension_min_1_n) over the cases that ran.
     let columns = header(&html, "spearman");
-    let k = columns
-        .iter()
-        .position(|c| c == "reel_speed_factor1")
-        .unwrap();
-    let pairs = query_csv(
-        &dir,
-        "SELECT reel_speed_factor1, tension_min_1_n FROM cases WHERE status = 'ok' ORDER BY case_id",
-    );
-    let (x, y): (Vec<f64>, Vec<f64>) = pairs
-        .iter()
-        .map(|p| (p[0].parse::<f64>().unwrap(), p[1].parse::<f64>().unwrap()))
-        .unzip();
+    let pairs = |expr: &str| -> (Vec<f64>, Vec<f64>) {
+        let sql = format!(
+            "SELECT {expr} AS x, tension_min_1_n FROM cases WHERE status = 'ok' ORDER BY case_id"
+        );
+        query_csv(&dir, &sql)
+            .iter()
+            .map(|p| (p[0].parse::<f64>().unwrap(), p[1].parse::<f64>().unwrap()))
+            .unzip()
+    };
+    let position = |column: &str| columns.iter().position(|c| c == column).unwrap();
+    let k = position("reel_speed_factor1");
+    let (x, y) = pairs("reel_speed_factor1");
     let rho = spearman(&x, &y).unwrap();
     assert_eq!(row(&html, "rho-tension_min_1_n")[k], number(rho));
     // The ratio of the two tethers' reel speeds, as a query computes it.
-    let k_ratio = columns
-        .iter()
-        .position(|c| c == "reel_speed_factor1/reel_speed_factor2")
-        .unwrap();
-    let pairs = query_csv(
-        &dir,
-        "SELECT reel_speed_factor1 / reel_speed_factor2 AS r, tension_min_1_n FROM cases \
-         WHERE status = 'ok' ORDER BY case_id",
-    );
-    let (r, y2): (Vec<f64>, Vec<f64>) = pairs
-        .iter()
-        .map(|p| (p[0].parse::<f64>().unwrap(), p[1].parse::<f64>().unwrap()))
-        .unzip();
-    assert_eq!(y2, y);
-    let rho_ratio = spearman(&r, &y).unwrap();
+    let (r, _) = pairs("reel_speed_factor1 / reel_speed_factor2");
     assert_eq!(
-        row(&html, "rho-tension_min_1_n")[k_ratio],
-        number(rho_ratio)
+        row(&html, "rho-tension_min_1_n")[position("reel_speed_factor1/reel_speed_factor2")],
+        number(spearman(&r, &y).unwrap())
     );
     // ... and of the same input's distance from its median.
     let mut sorted = x.clone();
