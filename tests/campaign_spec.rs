@@ -539,7 +539,19 @@ fn duplicate_keys_are_named() {
     );
     let text =
         format!("{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", sd = 0.1, sd = 0.2 }}\n");
-    invalid(&text, "sd = 0.2", "sd");
+    invalid(&text, "sd = 0.2", "dispersions.m1_kg.sd");
+    let one = "m3_kg = { dist = \"normal\", sd = 0.1 }";
+    let text = format!("{BASE}[dispersions]\n{one}\n{one}\n");
+    invalid(&text, one, "dispersions.m3_kg");
+}
+
+#[test]
+fn a_table_where_a_number_goes_says_so() {
+    let text = format!(
+        "{BASE}[sensor]\nrate_hz = 1.0\ntheta_sd_deg = {{ dist = \"normal\", sd = 1e-3 }}\n"
+    );
+    let m = invalid(&text, "{ dist", "sensor.theta_sd_deg");
+    assert!(m.starts_with("expected a number here, not a table"), "{m}");
 }
 
 #[test]

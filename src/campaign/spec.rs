@@ -711,18 +711,42 @@ impl Cx<'_> {
     fn serde_error(&self, e: &toml::de::Error) -> CampaignError {
         let span = e.span().unwrap_or(0..0);
         let mut message = e.message().trim().to_string();
-        // serde names Rust's integer types; the file's reader wants the values they hold.
+        // serde names Rust's types; the file's reader wants the values they hold.
         for rust in ["u64", "usize", "u32"] {
             if let Some(head) = message.strip_suffix(&format!(", expected {rust}")) {
                 message = format!("{head}, expected a whole number, 0 or more");
             }
+        }
+        if message.starts_with("invalid type: map") && message.ends_with("expected f64") {
+            message = "expected a number here, not a table: only [dispersions], the sensor \
+                       biases and mass_estimate_error take distributions"
+                .to_string();
         }
         let field = match toml::de::DeTable::parse(self.text) {
             // toml's message does not name the key its span covers.
             Err(_) if message == "duplicate key" => {
                 let key = self.text.get(span.clone()).unwrap_or_default().trim();
                 message = format!("duplicate key `{key}`: it is set earlier in the same table");
-                key.to_string()
+                // The table it is in (the document does not parse, so there is no tree to
+                // find it in): the last header above it, and the key of the inline table it
+                // sits in on its line (`m1_kg = { sd = 1, sd = 2 }`).
+                let before = &self.text[..span.start.min(self.text.len())];
+                let header = before
+                    .lines()
+                    .rev()
+                    .map(str::trim)
+                    .find(|l| l.starts_with('[') && l.ends_with(']'))
+                    .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
+                let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+                let inline = line
+                    .find('{')
+                    .map(|brace| line[..brace].trim_end().trim_end_matches('=').trim());
+                header
+                    .into_iter()
+                    .chain(inline)
+                    .chain([key])
+                    .collect::<Vec<_>>()
+                    .join(".")
             }
             Err(_) => "(syntax)".to_string(),
             Ok(root) => {
