@@ -543,6 +543,19 @@ fn duplicate_keys_are_named() {
     let one = "m3_kg = { dist = \"normal\", sd = 0.1 }";
     let text = format!("{BASE}[dispersions]\n{one}\n{one}\n");
     invalid(&text, one, "dispersions.m3_kg");
+    // A header with a comment after it, as the format's own example writes them.
+    let text = format!("{BASE}[dispersions]   # what varies\n{one}\n{one}\n");
+    invalid(&text, one, "dispersions.m3_kg");
+    // A table given twice.
+    let text = format!("{BASE}[dispersions]\n{one}\n[dispersions]\n");
+    let m = invalid(&text, "dispersions]\n", "dispersions");
+    assert_eq!(m, "table `[dispersions]` is defined twice");
+    // A multi-line inline table, and a dotted key.
+    let text =
+        format!("{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\",\n  sd = 0.1,\n  sd = 0.2 }}\n");
+    invalid(&text, "sd = 0.2", "dispersions.m1_kg.sd");
+    let text = format!("{BASE}[set]\nm1_kg = 9e4\n[dispersions]\nm1_kg.dist = \"normal\"\nm1_kg.sd = 0.1\nm1_kg.sd = 0.2\n");
+    invalid(&text, "sd = 0.2", "dispersions.m1_kg.sd");
 }
 
 #[test]
@@ -552,6 +565,13 @@ fn a_table_where_a_number_goes_says_so() {
     );
     let m = invalid(&text, "{ dist", "sensor.theta_sd_deg");
     assert!(m.starts_with("expected a number here, not a table"), "{m}");
+    let text = format!("{BASE}[set]\nm1_kg = {{ dist = \"normal\", sd = 0.01 }}\n");
+    let m = invalid(&text, "{ dist", "set.m1_kg");
+    assert!(m.contains("distribution goes under [dispersions]"), "{m}");
+    // Inside [dispersions] tables belong; a table inside a distribution is said as serde says.
+    let text = format!("{BASE}[dispersions]\nm1_kg = {{ dist = \"normal\", sd = {{ a = 1 }} }}\n");
+    let m = Campaign::parse(&text, ORIGIN).unwrap_err().to_string();
+    assert!(!m.contains("only [dispersions]"), "{m}");
 }
 
 #[test]

@@ -717,36 +717,31 @@ impl Cx<'_> {
                 message = format!("{head}, expected a whole number, 0 or more");
             }
         }
-        if message.starts_with("invalid type: map") && message.ends_with("expected f64") {
-            message = "expected a number here, not a table: only [dispersions], the sensor \
-                       biases and mass_estimate_error take distributions"
-                .to_string();
-        }
         let field = match toml::de::DeTable::parse(self.text) {
             // toml's message does not name the key its span covers.
             Err(_) if message == "duplicate key" => {
                 let key = self.text.get(span.clone()).unwrap_or_default().trim();
-                message = format!("duplicate key `{key}`: it is set earlier in the same table");
-                // The table it is in (the document does not parse, so there is no tree to
-                // find it in): the last header above it, and the key of the inline table it
-                // sits in on its line (`m1_kg = { sd = 1, sd = 2 }`).
-                let before = &self.text[..span.start.min(self.text.len())];
-                let header = before
-                    .lines()
-                    .rev()
-                    .map(str::trim)
-                    .find(|l| l.starts_with('[') && l.ends_with(']'))
-                    .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
-                let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
-                let inline = line
-                    .find('{')
-                    .map(|brace| line[..brace].trim_end().trim_end_matches('=').trim());
-                header
-                    .into_iter()
-                    .chain(inline)
-                    .chain([key])
-                    .collect::<Vec<_>>()
-                    .join(".")
+                let header = self.text[..span.start].trim_end().ends_with('[');
+                message = if header {
+                    format!("table `[{key}]` is defined twice")
+                } else {
+                    format!("duplicate key `{key}`: it is set earlier in the same table")
+                };
+                // toml's message does not say where: the document with this one key renamed
+                // (to a bare key of the same length, so that no offset moves) parses, and
+                // the renamed key's path there is the duplicate's.
+                let placeholder = "Z".repeat(span.len());
+                let mut renamed = self.text.to_string();
+                renamed.replace_range(span.clone(), &placeholder);
+                let mut path = Vec::new();
+                if let Ok(root) = toml::de::DeTable::parse(&renamed) {
+                    find_path(root.get_ref(), span.start, &mut path);
+                }
+                if path.last() == Some(&placeholder) {
+                    path.pop();
+                }
+                path.push(key.trim_matches(|c| c == '"' || c == '\'').to_string());
+                path.join(".")
             }
             Err(_) => "(syntax)".to_string(),
             Ok(root) => {
@@ -765,6 +760,18 @@ impl Cx<'_> {
                 }
             }
         };
+        // A table where a number goes, most often a distribution where a value is fixed.
+        if message.starts_with("invalid type: map") {
+            if field.starts_with("set.") {
+                message = "[set] fixes a value: a number (or true/false for a flag); a \
+                           distribution goes under [dispersions]"
+                    .to_string();
+            } else if !field.starts_with("dispersions.") && message.ends_with("expected f64") {
+                message = "expected a number here, not a table: only [dispersions], the \
+                           sensor biases and mass_estimate_error take distributions"
+                    .to_string();
+            }
+        }
         self.err(span, field, message)
     }
 }
