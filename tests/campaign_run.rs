@@ -83,7 +83,26 @@ fn campaign_rows_are_identical_at_one_and_two_threads() {
     ] {
         assert!(tmp.path().join("one").join(f).exists(), "{f}");
     }
-    assert!(tmp.path().join("one/traces/nominal.mcap").exists());
+    // The nominal trace says so, and that its sensors were perfect (the campaign's are not).
+    let nominal = case_record(&tmp.path().join("one/traces/nominal.mcap"));
+    assert_eq!(nominal["case"], "nominal");
+    assert_eq!(nominal["sensor"], "perfect");
+    assert!(!nominal.contains_key("sensor.theta_sd_deg"), "{nominal:?}");
+    assert_eq!(nominal["status"], "ok");
+    assert_eq!(nominal["input.m1_kg"], c.base.m1_kg.to_string());
+}
+
+/// The `case` metadata record of the MCAP trace at `path`.
+fn case_record(path: &Path) -> std::collections::BTreeMap<String, String> {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    summary
+        .metadata_indexes
+        .iter()
+        .map(|ix| mcap::read::metadata(&bytes, ix).unwrap())
+        .find(|m| m.name == tethermc::trace::CASE_METADATA)
+        .expect("a case record")
+        .metadata
 }
 
 #[test]
@@ -247,15 +266,7 @@ fn the_traced_failures_are_the_worst_ones() {
     // Each trace says which case of which campaign it is, with what inputs, and how it ended.
     let inputs = c.input_names();
     for (row, id) in ids[..3].iter().enumerate() {
-        let bytes = std::fs::read(tmp.path().join(format!("traces/case-{id:06}.mcap"))).unwrap();
-        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-        let case = summary
-            .metadata_indexes
-            .iter()
-            .map(|ix| mcap::read::metadata(&bytes, ix).unwrap())
-            .find(|m| m.name == tethermc::trace::CASE_METADATA)
-            .expect("a case record")
-            .metadata;
+        let case = case_record(&tmp.path().join(format!("traces/case-{id:06}.mcap")));
         assert_eq!(case["campaign"], c.name);
         assert_eq!(case["case"], id.to_string());
         assert_eq!(case["seed"], c.seed.to_string());

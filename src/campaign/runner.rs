@@ -15,7 +15,7 @@ use super::parts::{
 };
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
 use super::shard::{shards_in, Shard, SHARDS_DIR};
-use super::spec::Campaign;
+use super::spec::{Campaign, SensorSpec};
 use super::table::{
     case_schema, scan, series_schema, write_summary, TableError, CAMPAIGN_FILE, CASES_FILE,
     SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE,
@@ -459,16 +459,8 @@ pub fn trace_case(
             };
             traced(c, &params, path, run, |row| {
                 let row = row.as_ref().expect("a campaign case has a row");
-                let mut m = case_metadata(c, &id.to_string(), &row.inputs);
-                m.extend(
-                    [
-                        ("status", row.status.name().to_string()),
-                        ("error", row.error.clone().unwrap_or_default()),
-                        ("flags_raised", row.flags.raised()),
-                        ("failed", row.failed().to_string()),
-                    ]
-                    .map(|(k, v)| (k.to_string(), v)),
-                );
+                let mut m = case_metadata(c, &id.to_string(), &row.inputs, c.sensor.as_ref());
+                m.extend(ending(row.status, row.error.as_deref(), &row.flags));
                 m
             })
         }
@@ -479,22 +471,48 @@ pub fn trace_case(
             let run = |rec: &mut dyn Recorder| {
                 let never = AtomicBool::new(false);
                 let watch = CaseWatch::start(c.max_case_wall_s, &never);
-                let metrics = simulate_case(c, inputs, rec, &watch)
-                    .ok()
-                    .map(|(r, _)| r.metrics);
-                (None, metrics)
+                match simulate_case(c, inputs, rec, &watch) {
+                    Ok((r, flags)) => (Ok(flags), Some(r.metrics)),
+                    Err(failure) => (Err(failure), None),
+                }
             };
-            traced(c, &params, path, run, |_| {
-                case_metadata(c, "nominal", &values)
-            })
+            // The nominal case runs with perfect sensors and, trimmed or not, the design
+            // lengths (the masses are known exactly).
+            let case = |outcome: &Result<Flags, CaseFailure>| {
+                let mut m = case_metadata(c, "nominal", &values, None);
+                m.insert("stationkeeping_lengths".into(), "design".into());
+                m.extend(match outcome {
+                    Ok(flags) => ending(Status::Ok, None, flags),
+                    Err((status, error)) => ending(*status, Some(error), &Flags::default()),
+                });
+                m
+            };
+            traced(c, &params, path, run, case).map(|_| None)
         }
     }
 }
 
+/// How a traced case ended, for its [`CASE_METADATA`] record.
+fn ending(status: Status, error: Option<&str>, flags: &Flags) -> [(String, String); 4] {
+    let failed = status != Status::Ok || flags.failed();
+    [
+        ("status", status.name().to_string()),
+        ("error", error.unwrap_or_default().to_string()),
+        ("flags_raised", flags.raised()),
+        ("failed", failed.to_string()),
+    ]
+    .map(|(k, v)| (k.to_string(), v))
+}
+
 /// The identity of a traced case for its [`CASE_METADATA`] record: the campaign, the case
 /// (`case`: its id, or "nominal"), its sampled `inputs` by name (the sensors' biases and the
-/// mass estimate errors among them) and the sensors' white noise, all as strings.
-fn case_metadata(c: &Campaign, case: &str, inputs: &[f64]) -> BTreeMap<String, String> {
+/// mass estimate errors among them) and the `sensor` it ran with, all as strings.
+fn case_metadata(
+    c: &Campaign,
+    case: &str,
+    inputs: &[f64],
+    sensor: Option<&SensorSpec>,
+) -> BTreeMap<String, String> {
     let mut m: BTreeMap<String, String> = c
         .input_names()
         .into_iter()
@@ -508,19 +526,23 @@ fn case_metadata(c: &Campaign, case: &str, inputs: &[f64]) -> BTreeMap<String, S
             ("seed", c.seed.to_string()),
             ("case", case.to_string()),
             ("stationkeeping_lengths", c.sk_lengths.name().to_string()),
+            (
+                "sensor",
+                if sensor.is_some() {
+                    "sampled"
+                } else {
+                    "perfect"
+                }
+                .to_string(),
+            ),
         ]
         .map(|(k, v)| (k.to_string(), v)),
     );
-    if let Some(s) = &c.sensor {
-        m.extend(
-            [
-                ("sensor.rate_hz", s.rate_hz),
-                ("sensor.theta_sd_deg", s.theta_sd_deg),
-                ("sensor.eps_sd_m", s.eps_sd_m),
-                ("sensor.length_sd_m", s.length_sd_m),
-            ]
-            .map(|(k, v)| (k.to_string(), v.to_string())),
-        );
+    if let Some(s) = sensor {
+        m.insert("sensor.rate_hz".into(), s.rate_hz.to_string());
+        for (name, sd) in s.noise_sds() {
+            m.insert(format!("sensor.{name}"), sd.to_string());
+        }
     }
     m
 }

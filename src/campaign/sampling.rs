@@ -120,12 +120,9 @@ impl Sampler {
             })
             .collect();
         if let Some(s) = &c.sensor {
-            for (i, dist) in [s.theta_bias_deg, s.eps_bias_m, s.length_bias_m]
-                .into_iter()
-                .enumerate()
-            {
+            for (i, (_, dist)) in s.biases().into_iter().enumerate() {
                 inputs.push(Input {
-                    dist,
+                    dist: *dist,
                     target: Target::SensorBias(i),
                 });
             }

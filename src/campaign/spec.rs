@@ -136,6 +136,25 @@ pub struct SensorSpec {
 }
 
 impl SensorSpec {
+    /// The biases under their input column names, in draw order.
+    pub fn biases(&self) -> [(&'static str, &Distribution); 3] {
+        let [theta, eps, length] = SENSOR_BIAS_NAMES;
+        [
+            (theta, &self.theta_bias_deg),
+            (eps, &self.eps_bias_m),
+            (length, &self.length_bias_m),
+        ]
+    }
+
+    /// The white noise, 1 sd per sample, under the names of `[sensor]`.
+    pub fn noise_sds(&self) -> [(&'static str, f64); 3] {
+        [
+            ("theta_sd_deg", self.theta_sd_deg),
+            ("eps_sd_m", self.eps_sd_m),
+            ("length_sd_m", self.length_sd_m),
+        ]
+    }
+
     /// Any white noise: every sample draws a new error (and restarts the integrator); without
     /// it the first sample, the biases alone, is held for ever.
     pub fn is_noisy(&self) -> bool {
@@ -265,9 +284,12 @@ pub const SENSOR_BIAS_NAMES: [&str; 3] = [
     "sensor_length_bias_m",
 ];
 
-/// Input column names of trimmed station-keeping lengths: the two mass estimate errors (drawn),
-/// then the resulting l_sk2 (derived).
-pub const TRIMMED_NAMES: [&str; 3] = ["m1_estimate_error", "m3_estimate_error", "l_sk2_m"];
+/// Input column names of the mass estimate errors of trimmed station-keeping lengths (drawn).
+pub const MASS_ERROR_NAMES: [&str; 2] = ["m1_estimate_error", "m3_estimate_error"];
+
+/// Input column names of trimmed station-keeping lengths: the two mass estimate errors, then
+/// the resulting l_sk2 (derived).
+pub const TRIMMED_NAMES: [&str; 3] = [MASS_ERROR_NAMES[0], MASS_ERROR_NAMES[1], "l_sk2_m"];
 
 impl Campaign {
     /// Reads and validates a campaign file; errors name `path`.

@@ -14,7 +14,7 @@ use crate::campaign::dist::Distribution;
 use crate::campaign::merge::manifest_json;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
-use crate::campaign::spec::{Campaign, CampaignError, SkLengths, SENSOR_BIAS_NAMES, TRIMMED_NAMES};
+use crate::campaign::spec::{Campaign, CampaignError, SkLengths, MASS_ERROR_NAMES};
 use crate::campaign::table::{open_tables, TableError, Tables, CAMPAIGN_FILE};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
@@ -277,13 +277,16 @@ fn glance(
         v => v.as_str().map_or(v.to_string(), str::to_string),
     };
     let sensor = c.sensor.as_ref().map_or("perfect".to_string(), |s| {
+        let noise: Vec<String> = s
+            .noise_sds()
+            .iter()
+            .map(|(name, sd)| format!("{name} = {}", number(*sd)))
+            .collect();
         format!(
-            "sampled at {} Hz and held; white noise (1 sd per sample): theta {} deg, eps {} m, \
-             each tether length {} m; biases drawn once per case (see Dispersions)",
+            "sampled at {} Hz and held; white noise, 1 sd per sample (each tether's length \
+             apart): {}; biases drawn once per case (see Dispersions)",
             number(s.rate_hz),
-            number(s.theta_sd_deg),
-            number(s.eps_sd_m),
-            number(s.length_sd_m)
+            noise.join(", ")
         )
     });
     let lengths = match c.sk_lengths {
@@ -352,14 +355,18 @@ fn glance(
         .collect();
     // The other sampled inputs: the sensors' biases and the mass estimate errors.
     if let Some(s) = &c.sensor {
-        let biases = [&s.theta_bias_deg, &s.eps_bias_m, &s.length_bias_m];
-        for (name, dist) in SENSOR_BIAS_NAMES.iter().zip(biases) {
+        for (name, dist) in s.biases() {
             rows.push(row(name, dist, "added to the measurement", 0.0));
         }
     }
     if let SkLengths::Trimmed { mass_error } = &c.sk_lengths {
-        for name in &TRIMMED_NAMES[..2] {
-            rows.push(row(name, mass_error, "fraction of the true mass", 0.0));
+        for name in MASS_ERROR_NAMES {
+            rows.push(row(
+                name,
+                mass_error,
+                "relative error: m_est = m (1 + e)",
+                0.0,
+            ));
         }
     }
     page.table(
