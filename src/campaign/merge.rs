@@ -36,9 +36,8 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
             )
         } else {
             format!(
-                "no shards in {}/ (run `tethermc run CAMPAIGN --out {} --shard I/N` for each I)",
-                SHARDS_DIR,
-                dir.display()
+                "no shards in {SHARDS_DIR}/ (run `{}` for each I)",
+                super::outdir::run_command("CAMPAIGN.toml", dir, Some("I/N"), false)
             )
         }));
     };

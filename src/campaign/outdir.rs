@@ -37,9 +37,18 @@ pub fn foreign_entry(dir: &Path) -> Option<String> {
     if is_run {
         return None;
     }
+    // A first run stopped between making parts/ and renaming its run.json into it.
+    let parts_begun = || {
+        std::fs::read_dir(dir.join(PARTS_DIR)).is_ok_and(|entries| {
+            entries
+                .filter_map(Result::ok)
+                .all(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        })
+    };
     let before_a_run = |name: &str| {
         name.starts_with('.')
             || ["slurm", "lost+found"].contains(&name)
+            || (name == PARTS_DIR && parts_begun())
             || name.ends_with(".log")
             || name.ends_with(".out")
             || (name.starts_with(&format!("{CAMPAIGN_FILE}.")) && name.ends_with(".tmp"))
@@ -56,7 +65,7 @@ pub fn resume_command(top: &Path, shard: Option<&str>) -> String {
 }
 
 /// `tethermc run CAMPAIGN --out TOP [--shard S] [--resume]`.
-fn run_command(campaign: &str, top: &Path, shard: Option<&str>, resume: bool) -> String {
+pub fn run_command(campaign: &str, top: &Path, shard: Option<&str>, resume: bool) -> String {
     format!(
         "tethermc run {campaign} --out {}{}{}",
         top.display(),
@@ -187,10 +196,18 @@ mod tests {
         write(CAMPAIGN_FILE, &format!("{RESOLVED_HEADER}\nname = \"c\"\n"));
         assert_eq!(foreign_entry(dir), None);
         std::fs::remove_file(dir.join(CAMPAIGN_FILE)).unwrap();
-        // Generic names count only with tethermc's content.
+        std::fs::remove_dir(dir.join("traces")).unwrap();
+        // Generic names count only with tethermc's content; a parts/ that a first run began
+        // (empty, or its run.json not yet renamed into place) is its own.
         std::fs::create_dir_all(dir.join(PARTS_DIR)).unwrap();
+        assert_eq!(foreign_entry(dir), None);
+        write(&format!("{PARTS_DIR}/{STATE_FILE}.tmp"), "{");
+        assert_eq!(foreign_entry(dir), None);
+        write(&format!("{PARTS_DIR}/mine.txt"), "");
+        assert_eq!(foreign_entry(dir).as_deref(), Some(PARTS_DIR));
+        std::fs::remove_file(dir.join(PARTS_DIR).join("mine.txt")).unwrap();
         write(MANIFEST_FILE, "{}");
-        assert!(foreign_entry(dir).is_some());
+        assert_eq!(foreign_entry(dir).as_deref(), Some(MANIFEST_FILE));
         write(MANIFEST_FILE, "{\"tethermc_version\": \"0.5.0\"}");
         assert_eq!(foreign_entry(dir), None);
         std::fs::remove_file(dir.join(MANIFEST_FILE)).unwrap();

@@ -191,22 +191,32 @@ impl Cases {
 
 /// The nominal case rerun: its inputs, metrics and history (`None` when it errors).
 struct NominalRun {
-    inputs: Vec<f64>,
+    /// The nominal value of every input (by name), the tether ratios among them.
+    inputs: Vec<(String, f64)>,
     run: Result<(Metrics, Vec<Sample>), String>,
 }
 
 impl NominalRun {
     fn simulate(c: &Campaign) -> Self {
         let ci = nominal_inputs(c);
-        let mut inputs = ci.values.clone();
-        for (a, b, _) in tether_ratios(&c.input_names()) {
-            inputs.push(inputs[a] / inputs[b]);
+        let names = c.input_names();
+        let mut inputs: Vec<(String, f64)> = names.iter().cloned().zip(ci.values.clone()).collect();
+        for (a, b, name) in tether_ratios(&names) {
+            inputs.push((name, inputs[a].1 / inputs[b].1));
         }
         let mut rec = MemoryRecorder::every(NOMINAL_INTERVAL_S);
         let run = simulate_case(c, ci, &mut rec, &Unwatched)
             .map(|(r, _)| (r.metrics, rec.samples))
             .map_err(|(_, message)| message);
         NominalRun { inputs, run }
+    }
+
+    /// The nominal value of the input `name` (NaN for one the campaign does not have).
+    fn input(&self, name: &str) -> f64 {
+        self.inputs
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(f64::NAN, |(_, v)| *v)
     }
 
     fn metric(&self, name: &str) -> Option<f64> {
@@ -227,6 +237,92 @@ impl NominalRun {
                 Some((s.t_s, v))
             })
             .collect()
+    }
+}
+
+/// The inputs in the order of how strongly they separate the failed from the passed cases:
+/// the larger of the two KS distances, then the largest |rho| of `rho` and `rho_two_sided`
+/// (indexed [input][metric]), which alone orders them when no case failed or every case did.
+fn rank_drivers(
+    cases: &Cases,
+    rho: &[Vec<Option<f64>>],
+    rho_two_sided: &[Vec<Option<f64>>],
+) -> Vec<Driver> {
+    let split = |x: &[f64], failed: bool| -> Vec<f64> {
+        x.iter()
+            .zip(&cases.failed)
+            .filter(|(v, &f)| f == failed && v.is_finite())
+            .map(|(v, _)| *v)
+            .collect()
+    };
+    let mut ranked: Vec<Driver> = cases
+        .inputs
+        .iter()
+        .enumerate()
+        .map(|(input, (_, x))| {
+            let (f, p) = (split(x, true), split(x, false));
+            let distance = distance_from_median(x);
+            let (df, dp) = (split(&distance, true), split(&distance, false));
+            Driver {
+                input,
+                ks: ks_distance(&f, &p),
+                ks_two_sided: ks_distance(&df, &dp),
+                d: standardised_difference(&f, &p),
+                mean_passed: mean(&p),
+                mean_failed: mean(&f),
+            }
+        })
+        .collect();
+    let strength = |d: &Driver| {
+        let max_rho = rho[d.input]
+            .iter()
+            .chain(&rho_two_sided[d.input])
+            .flatten()
+            .fold(0.0, |a: f64, r| a.max(r.abs()));
+        let ks = [d.ks, d.ks_two_sided]
+            .into_iter()
+            .flatten()
+            .fold(-1.0, f64::max);
+        (ks, max_rho)
+    };
+    ranked.sort_by(|a, b| {
+        let (sa, sb) = (strength(a), strength(b));
+        sb.0.total_cmp(&sa.0).then(sb.1.total_cmp(&sa.1))
+    });
+    ranked
+}
+
+/// What the failed-against-passed ranking cannot say with `failures` of `cases` failed: a
+/// caution when one group has fewer than [`FEW_CASES`], `None` when both are large enough.
+fn caution(failures: usize, cases: usize) -> Option<String> {
+    let passed = cases - failures;
+    let fewer = failures.min(passed);
+    let group = if fewer == failures {
+        "failed"
+    } else {
+        "passed"
+    };
+    match fewer {
+        _ if fewer >= FEW_CASES => None,
+        0 => Some(format!(
+            "{}: there is nothing to compare, and the inputs are ordered by their largest \
+             |rho| alone.",
+            if failures == 0 {
+                "No case failed"
+            } else {
+                "Every case failed"
+            }
+        )),
+        1 => Some(format!(
+            "Caution: only 1 case {group}. The ranking then says where that case sits among \
+             the others, not what drives the failures; loosen or tighten the criteria (or run \
+             more cases) for a comparison."
+        )),
+        n => Some(format!(
+            "Caution: only {n} cases {group}. The ranking then says where those cases sit \
+             among the others, not what drives the failures; loosen or tighten the criteria \
+             (or run more cases) for a comparison."
+        )),
     }
 }
 
@@ -641,76 +737,32 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
     );
 
     page.heading("Failed against passed cases, ranked");
-    let split = |x: &[f64], failed: bool| -> Vec<f64> {
-        x.iter()
-            .zip(&cases.failed)
-            .filter(|(v, &f)| f == failed && v.is_finite())
-            .map(|(v, _)| *v)
-            .collect()
-    };
-    let mut ranked: Vec<Driver> = cases
-        .inputs
-        .iter()
-        .enumerate()
-        .map(|(input, (_, x))| {
-            let (f, p) = (split(x, true), split(x, false));
-            let distance = distance_from_median(x);
-            let (df, dp) = (split(&distance, true), split(&distance, false));
-            Driver {
-                input,
-                ks: ks_distance(&f, &p),
-                ks_two_sided: ks_distance(&df, &dp),
-                d: standardised_difference(&f, &p),
-                mean_passed: mean(&p),
-                mean_failed: mean(&f),
-            }
-        })
-        .collect();
-    let strength = |d: &Driver| {
-        let max_rho = rho[d.input]
-            .iter()
-            .chain(&rho_two_sided[d.input])
-            .flatten()
-            .fold(0.0, |a: f64, r| a.max(r.abs()));
-        let ks = [d.ks, d.ks_two_sided]
-            .into_iter()
-            .flatten()
-            .fold(-1.0, f64::max);
-        (ks, max_rho)
-    };
-    ranked.sort_by(|a, b| {
-        let (sa, sb) = (strength(a), strength(b));
-        sb.0.total_cmp(&sa.0).then(sb.1.total_cmp(&sa.1))
-    });
+    let ranked = rank_drivers(cases, &rho, &rho_two_sided);
     page.paragraph(&format!(
         "{} of {} cases failed. KS distance: the largest gap between the input's distribution \
          functions over the failed and the passed cases (0: same distribution, 1: disjoint), \
          of the input's value and of its distance from its median (large where failures lie \
-         at both ends); ranked by the larger. Standardised difference: (mean failed - mean passed) / pooled standard deviation. \
+         at both ends); ranked by the larger, then by the input's largest |rho| above. \
+         Standardised difference: (mean failed - mean passed) / pooled standard deviation. \
          Where a property of both tethers is dispersed (EA, reel speed, damper), the ratio of \
          tether 1's to tether 2's is ranked too: a mismatch moves m2 along the line, which \
          neither value shows alone.",
         cases.failures(),
         cases.len()
     ));
-    let fewer = cases.failures().min(cases.len() - cases.failures());
-    if fewer < FEW_CASES {
-        page.paragraph(&format!(
-            "Caution: only {fewer} case{} {}. The ranking then says where {} among the others, \
-             not what drives the failures; loosen or tighten the criteria (or run more cases) \
-             for a comparison.",
-            if fewer == 1 { "" } else { "s" },
-            if fewer == cases.failures() {
-                "failed"
-            } else {
-                "passed"
-            },
-            if fewer == 1 {
-                "that case sits"
-            } else {
-                "those cases sit"
-            },
-        ));
+    if let Some(caution) = caution(cases.failures(), cases.len()) {
+        page.paragraph(&caution);
+    }
+    // A ratio of two inputs is not finite where tether 2's value is 0 (a reel speed factor
+    // may be): those cases are left out of its statistics, and said so.
+    for (name, x) in &cases.inputs {
+        let left_out = x.iter().filter(|v| !v.is_finite()).count();
+        if left_out > 0 {
+            page.paragraph(&format!(
+                "{name} is not finite in {left_out} of the cases (a zero in the denominator): \
+                 they are left out of its correlations and distances."
+            ));
+        }
     }
     let opt = |v: Option<f64>| v.map_or("—".to_string(), number);
     let rows: Vec<Row> = ranked
@@ -752,7 +804,7 @@ fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), R
                 .map(|i| (xa.1[i], xb.1[i]))
                 .collect()
         };
-        let nominal_point = vec![(nominal.inputs[a.input], nominal.inputs[b.input])];
+        let nominal_point = vec![(nominal.input(&xa.0), nominal.input(&xb.0))];
         let fig = Figure::new(
             &format!("The two strongest inputs: {} against {}", xb.0, xa.0),
             Axis::linear(&input_label(&xa.0)),
@@ -921,8 +973,9 @@ fn histories(
          between the 5th and 95th percentiles of all cases at each instant (series.parquet, \
          every {} s). The worst cases and the band come from those samples: motion faster \
          than them (m2 ringing along the line, a period near 50 s at the station-keeping \
-         lengths) shows aliased, as jagged lines; a case's trace in traces/ holds it at the \
-         trace rate.",
+         lengths) shows aliased, as jagged lines; a case's MCAP trace holds it at the trace \
+         rate (traces/, when the campaign traced the case; `tethermc replay DIR --case N` \
+         writes one for any case).",
         number(NOMINAL_INTERVAL_S),
         if who.is_empty() {
             "none".to_string()
@@ -967,6 +1020,52 @@ fn histories(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_small_group_is_cautioned_and_an_empty_one_said_so() {
+        assert_eq!(caution(10, 30), None);
+        assert_eq!(caution(20, 30), None);
+        assert!(caution(9, 30)
+            .unwrap()
+            .starts_with("Caution: only 9 cases failed"));
+        assert!(caution(29, 30)
+            .unwrap()
+            .starts_with("Caution: only 1 case passed"));
+        assert!(caution(0, 30).unwrap().starts_with("No case failed"));
+        assert!(caution(30, 30).unwrap().starts_with("Every case failed"));
+    }
+
+    #[test]
+    fn failures_at_both_ends_rank_by_the_distance_from_the_median() {
+        // Input 0 fails the cases at both of its ends, input 1 the cases at its top: input 0's
+        // KS of the value is 0.5 (half the failures lie below every pass, half above), of the
+        // distance from the median 1.
+        let n = 40;
+        let x0: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let failed: Vec<bool> = (0..n).map(|i| !(10..30).contains(&i)).collect();
+        let x1: Vec<f64> = (0..n)
+            .map(|i| if failed[i] { 1.0 } else { 0.0 } + 0.01 * ((i * 7) % n) as f64)
+            .collect();
+        let cases = Cases {
+            ids: (0..n as u64).collect(),
+            inputs: vec![("both_ends".into(), x0), ("top".into(), x1)],
+            metrics: vec![vec![0.0; n]; Metrics::NAMES.len()],
+            failed,
+        };
+        let no_rho = vec![vec![None; Metrics::NAMES.len()]; 2];
+        let ranked = rank_drivers(&cases, &no_rho, &no_rho);
+        let both = ranked.iter().find(|d| d.input == 0).unwrap();
+        assert_eq!(both.ks, Some(0.5));
+        assert_eq!(both.ks_two_sided, Some(1.0));
+        // Input 1 separates the groups completely by value too: both rank at KS 1.
+        let top = ranked.iter().find(|d| d.input == 1).unwrap();
+        assert_eq!(top.ks, Some(1.0));
+        // An input that separates nothing ranks below them.
+        let mut weak = cases;
+        weak.inputs[1].1 = (0..n).map(|i| ((i * 13) % n) as f64).collect();
+        let ranked = rank_drivers(&weak, &no_rho, &no_rho);
+        assert_eq!(ranked[0].input, 0);
+    }
 
     #[test]
     fn a_case_worst_by_two_criteria_is_drawn_once_with_both_reasons() {
