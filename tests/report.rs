@@ -26,6 +26,8 @@ eps_bias_m = { dist = "normal", mean = 0, sd = 0.001 }
 [stationkeeping_lengths]
 mode = "trimmed"
 mass_estimate_error = { dist = "normal", sd = 0.001 }
+[criteria]
+microg_g = 1e-6   # the eps bias and mass errors would fail every case at 1e-8 g
 [traces]
 nominal = false
 failed_max = 0
@@ -119,7 +121,7 @@ fn run_report() -> (tempfile::TempDir, String) {
 
 #[test]
 fn report_holds_every_section_and_only_inline_pngs() {
-    let (_tmp, html) = run_report();
+    let (tmp, html) = run_report();
     assert!(html.starts_with("<!DOCTYPE html>") && html.ends_with("</html>\n"));
     for section in ["glance", "failures", "histograms", "drivers", "histories"] {
         assert!(
@@ -163,8 +165,20 @@ fn report_holds_every_section_and_only_inline_pngs() {
     );
     // Both tethers' reel speeds dispersed: their ratio is ranked too.
     row(&html, "driver-reel_speed_factor1/reel_speed_factor2");
-    // 16 cases: the smaller of the failed and passed groups has fewer than 10.
-    assert!(html.contains("Caution: only"), "no small-group caution");
+    // 16 cases: the smaller of the failed and passed groups has fewer than 10, and the
+    // ranking says so.
+    let dir = tmp.path().join("out");
+    let failed: usize = query_csv(&dir, "SELECT failures FROM summary WHERE name = 'failed'")[0][0]
+        .parse()
+        .unwrap();
+    assert!(
+        (2..=8).contains(&failed),
+        "{failed} of 16 failed: a mix is needed"
+    );
+    assert!(
+        html.contains(&format!("Caution: only {failed} cases failed")),
+        "no small-group caution"
+    );
     // Self-contained: every src is a data URI, nothing links out.
     assert_eq!(
         html.matches("src=\"").count(),
