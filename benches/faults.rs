@@ -17,6 +17,7 @@ use std::time::Instant;
 use tethermc::campaign::merge::merge;
 use tethermc::campaign::runner::{
     run_campaign, run_case, CaseWatch, RunSettings, CHUNK_CASES, PART_MAX_CASES, PART_MAX_S,
+    WRITER_QUEUE_CHUNKS,
 };
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::shard::Shard;
@@ -153,7 +154,7 @@ fn plain_run(c: &Campaign, sampler: &Sampler, pool: &rayon::ThreadPool, out: &Pa
         FrameWriter::create(&out.join("series.parquet"), &schema, &[], FileRole::Table)
             .expect("series");
     let never = AtomicBool::new(false);
-    let (send, receive) = sync_channel::<(Vec<CaseRow>, SeriesColumns)>(1);
+    let (send, receive) = sync_channel::<(Vec<CaseRow>, SeriesColumns)>(WRITER_QUEUE_CHUNKS);
     std::thread::scope(|scope| {
         scope.spawn(move || {
             for (rows, mut columns) in receive {

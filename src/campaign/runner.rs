@@ -43,6 +43,12 @@ use std::time::{Duration, Instant};
 
 /// Cases per chunk: the unit of parallel work handed to the writer.
 pub const CHUNK_CASES: u64 = 512;
+/// Finished chunks that may wait for the writer while the pool runs the next: with one, the
+/// pool stood idle whenever the writer, sharing the two cores, fell a chunk behind (9.6 % of
+/// the wall time of 10,000 deployments on 2 threads, speed-up 1.82); with three, 4.0-4.9 %
+/// and 1.85-1.87, for at most three chunks more in memory (about 9 MB each with the
+/// deployments' 100-s series; the peak for 100,000 station-keeping cases stays 58-62 MiB).
+pub const WRITER_QUEUE_CHUNKS: usize = 3;
 /// A part file closes after this many cases (one chunk: small parts are written while the
 /// next chunk runs; a 4,096-case part stalls the pool while it is encoded, 7 % of the wall time
 /// in `benches/faults.rs` against 1.5 %) ...
@@ -652,7 +658,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         Duration::try_from_secs_f64(settings.part_max_s).unwrap_or(Duration::MAX),
     );
     // The writer thread takes each chunk while the pool simulates the next one.
-    let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(1);
+    let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(WRITER_QUEUE_CHUNKS);
     let written = std::thread::scope(|scope| -> Result<u64, RunError> {
         let writing = scope.spawn(move || -> Result<u64, TableError> {
             for chunk in receive {
