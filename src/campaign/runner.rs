@@ -465,7 +465,8 @@ pub fn trace_case(
             };
             traced(c, &params, path, run, |row| {
                 let row = row.as_ref().expect("a campaign case has a row");
-                let mut m = case_metadata(c, &id.to_string(), &row.inputs, c.sensor.as_ref());
+                let (lengths, sensor) = (c.sk_lengths.name(), c.sensor.as_ref());
+                let mut m = case_metadata(c, &id.to_string(), &row.inputs, lengths, sensor);
                 m.extend(ending(row.status, row.error.as_deref(), &row.flags));
                 m
             })
@@ -485,8 +486,7 @@ pub fn trace_case(
             // The nominal case runs with perfect sensors and, trimmed or not, the design
             // lengths (the masses are known exactly).
             let case = |outcome: &Result<Flags, CaseFailure>| {
-                let mut m = case_metadata(c, "nominal", &values, None);
-                m.insert("stationkeeping_lengths".into(), "design".into());
+                let mut m = case_metadata(c, "nominal", &values, "design", None);
                 m.extend(match outcome {
                     Ok(flags) => ending(Status::Ok, None, flags),
                     Err((status, error)) => ending(*status, Some(error), &Flags::default()),
@@ -512,11 +512,13 @@ fn ending(status: Status, error: Option<&str>, flags: &Flags) -> [(String, Strin
 
 /// The identity of a traced case for its [`CASE_METADATA`] record: the campaign, the case
 /// (`case`: its id, or "nominal"), its sampled `inputs` by name (the sensors' biases and the
-/// mass estimate errors among them) and the `sensor` it ran with, all as strings.
+/// mass estimate errors among them), and the station-keeping `lengths` and `sensor` it ran
+/// with, all as strings.
 fn case_metadata(
     c: &Campaign,
     case: &str,
     inputs: &[f64],
+    lengths: &str,
     sensor: Option<&SensorSpec>,
 ) -> BTreeMap<String, String> {
     let mut m: BTreeMap<String, String> = c
@@ -531,7 +533,7 @@ fn case_metadata(
             ("campaign_hash", c.hash()),
             ("seed", c.seed.to_string()),
             ("case", case.to_string()),
-            ("stationkeeping_lengths", c.sk_lengths.name().to_string()),
+            ("stationkeeping_lengths", lengths.to_string()),
             (
                 "sensor",
                 if sensor.is_some() {

@@ -313,16 +313,18 @@ fn caution(failures: usize, cases: usize) -> Option<String> {
                 "Every case failed"
             }
         )),
-        1 => Some(format!(
-            "Caution: only 1 case {group}. The ranking then says where that case sits among \
-             the others, not what drives the failures; loosen or tighten the criteria (or run \
-             more cases) for a comparison."
-        )),
-        n => Some(format!(
-            "Caution: only {n} cases {group}. The ranking then says where those cases sit \
-             among the others, not what drives the failures; loosen or tighten the criteria \
-             (or run more cases) for a comparison."
-        )),
+        n => {
+            let (cases, they) = if n == 1 {
+                ("case", "that case sits")
+            } else {
+                ("cases", "those cases sit")
+            };
+            Some(format!(
+                "Caution: only {n} {cases} {group}. The ranking then says where {they} among \
+                 the others, not what drives the failures; loosen or tighten the criteria (or \
+                 run more cases) for a comparison."
+            ))
+        }
     }
 }
 
