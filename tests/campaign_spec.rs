@@ -1317,6 +1317,8 @@ struct Tally {
     rejected_cases: usize,
     /// Ok Latin hypercube campaigns too large to sample here.
     too_large: usize,
+    /// Errors that reported two or more problems.
+    several: usize,
     fields: std::collections::BTreeSet<String>,
 }
 
@@ -1328,36 +1330,38 @@ fn property_violation(text: &str, tally: &mut Tally) -> Option<String> {
     };
     let c = match parsed {
         Ok(c) => c,
-        Err(CampaignError::Invalid {
-            line,
-            column,
-            field,
-            message,
-            ..
-        }) => {
+        Err(e) => {
             tally.err += 1;
-            let lines: Vec<&str> = text.split('\n').collect();
-            if !(1..=text.lines().count() + 1).contains(&line) {
-                return Some(format!(
-                    "line {line} of {} lines: {field}: {message}",
-                    lines.len()
-                ));
+            let problems = e.problems();
+            if matches!(e, CampaignError::Several(_)) {
+                tally.several += 1;
+                if problems.len() < 2 {
+                    return Some(format!("Several with {} problem(s): {e}", problems.len()));
+                }
             }
-            let width = lines[line - 1].chars().count();
-            if !(1..=width + 1).contains(&column) {
-                return Some(format!(
-                    "column {column} of a {width}-character line {line}: {field}: {message}"
-                ));
+            let mut last = (0, 0);
+            for problem in problems {
+                let CampaignError::Invalid {
+                    line,
+                    column,
+                    field,
+                    message,
+                    ..
+                } = problem
+                else {
+                    return Some(format!("not an Invalid error: {problem}"));
+                };
+                if let Some(why) = misplaced(text, *line, *column, field, message) {
+                    return Some(why);
+                }
+                if (*line, *column) < last {
+                    return Some(format!("problems out of file order: {e}"));
+                }
+                last = (*line, *column);
+                tally.fields.insert(field.clone());
             }
-            if field.is_empty() || message.trim().is_empty() {
-                return Some(format!(
-                    "empty field or message: {line}:{column}: '{field}': '{message}'"
-                ));
-            }
-            tally.fields.insert(field);
             return None;
         }
-        Err(other) => return Some(format!("not an Invalid error: {other}")),
     };
     tally.ok += 1;
     let resolved = c.to_toml();
@@ -1402,6 +1406,29 @@ fn property_violation(text: &str, tally: &mut Tally) -> Option<String> {
     }
 }
 
+/// Why an `Invalid` at (line, column) naming `field` is not a usable location in `text`.
+fn misplaced(text: &str, line: usize, column: usize, field: &str, message: &str) -> Option<String> {
+    let lines: Vec<&str> = text.split('\n').collect();
+    if !(1..=text.lines().count() + 1).contains(&line) {
+        return Some(format!(
+            "line {line} of {} lines: {field}: {message}",
+            lines.len()
+        ));
+    }
+    let width = lines[line - 1].chars().count();
+    if !(1..=width + 1).contains(&column) {
+        return Some(format!(
+            "column {column} of a {width}-character line {line}: {field}: {message}"
+        ));
+    }
+    if field.is_empty() || message.trim().is_empty() {
+        return Some(format!(
+            "empty field or message: {line}:{column}: '{field}': '{message}'"
+        ));
+    }
+    None
+}
+
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
     payload
         .downcast_ref::<&str>()
@@ -1444,11 +1471,12 @@ fn property_parse_never_panics_and_locates_every_error() {
     let n = PROPERTY_INPUTS;
     let share = |k: usize| 100.0 * k as f64 / n as f64;
     println!(
-        "{n} inputs: {} ok ({:.1} %), {} errors ({:.1} %) naming {} distinct fields; {} sampled ({} cases rejected), {} too large to sample; {:.1} s",
+        "{n} inputs: {} ok ({:.1} %), {} errors ({:.1} %, {} with several problems) naming {} distinct fields; {} sampled ({} cases rejected), {} too large to sample; {:.1} s",
         tally.ok,
         share(tally.ok),
         tally.err,
         share(tally.err),
+        tally.several,
         tally.fields.len(),
         tally.sampled,
         tally.rejected_cases,
@@ -1480,6 +1508,7 @@ fn property_parse_never_panics_and_locates_every_error() {
         tally.sampled >= n / 20 && tally.rejected_cases > 0,
         "few campaigns sampled"
     );
+    assert!(tally.several > 0, "no input gave several problems at once");
 }
 
 /// Regression (found by the property test): a uniform whose width high - low overflows f64
@@ -1546,4 +1575,70 @@ fn regress_keys_that_are_not_bare_are_quoted_in_the_field() {
         "\"m4_kg\"",
         "set.m4_kg",
     );
+}
+
+/// A file with several independent mistakes names them all at once, in file order, each a
+/// complete `file:line:column: field: message` line; a problem in `[set]` holds back only the
+/// checks that need the base parameters (duration, dispersions), and one that is valid alone
+/// is not reported.
+#[test]
+fn several_problems_are_reported_together_in_file_order() {
+    let text = "name = \"bad name\"\nscenario = \"deployment\"\ncases = 0\nseed = 1\n\
+                [dispersions]\nm3_kg = { dist = \"uniform\", low = 5, high = 1 }\n\
+                m1_kg = { dist = \"normal\", sd = -1 }\n\
+                ea_n = { dist = \"normal\", sd = 100 }\n\
+                [criteria]\nmicrog_g = -1e-8\n";
+    let e = Campaign::parse(text, ORIGIN).expect_err(text);
+    let at: Vec<(usize, usize, &str)> = e
+        .problems()
+        .iter()
+        .map(|p| match p {
+            CampaignError::Invalid {
+                line,
+                column,
+                field,
+                ..
+            } => (*line, *column, field.as_str()),
+            other => panic!("expected Invalid, got {other}"),
+        })
+        .collect();
+    assert_eq!(
+        at,
+        [
+            (1, 8, "name"),
+            (3, 9, "cases"),
+            (6, 45, "dispersions.m3_kg.high"),
+            (7, 33, "dispersions.m1_kg.sd"),
+            (10, 12, "criteria.microg_g"),
+        ],
+        "{e}"
+    );
+    let shown = e.to_string();
+    let mut lines = shown.lines();
+    assert_eq!(lines.next(), Some("5 problems, in file order:"));
+    for (p, line) in e.problems().iter().zip(lines) {
+        assert_eq!(line, p.to_string());
+        assert!(line.starts_with(&format!("{ORIGIN}:")), "{line}");
+    }
+
+    // [set] wrong twice: both named; the dispersions wait for a valid base.
+    let text = format!(
+        "{BASE}[set]\nm1_kg = -5\nm3_kg = 0\n[dispersions]\nm2_kg = {{ dist = \"normal\", sd = -1 }}\n"
+    );
+    let e = Campaign::parse(&text, ORIGIN).expect_err(&text);
+    let fields: Vec<String> = e
+        .problems()
+        .iter()
+        .map(|p| match p {
+            CampaignError::Invalid { field, .. } => field.clone(),
+            other => panic!("expected Invalid, got {other}"),
+        })
+        .collect();
+    assert_eq!(fields, ["set.m1_kg", "set.m3_kg"], "{e}");
+
+    // One problem stays a plain Invalid, as before.
+    let one = format!("{BASE}[criteria]\nmicrog_g = 0\n");
+    let e = Campaign::parse(&one, ORIGIN).expect_err(&one);
+    assert!(matches!(e, CampaignError::Invalid { .. }), "{e}");
+    assert_eq!(e.problems().len(), 1);
 }

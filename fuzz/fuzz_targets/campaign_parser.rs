@@ -19,7 +19,7 @@
 //! - a campaign whose resolved form (`to_toml`) reads back to the same campaign and hash, and
 //!   whose first and last cases can be sampled without a panic (a rejected case is fine), or
 //! - `CampaignError::Invalid` with 1 <= line <= lines + 1, 1 <= column <= the line's length + 1,
-//!   and a non-empty field and message.
+//!   and a non-empty field and message, or `Several` of them (two or more) in file order.
 
 #![no_main]
 
@@ -37,29 +37,41 @@ fuzz_target!(|data: &[u8]| {
     };
     let c = match Campaign::parse(text, "fuzz.toml") {
         Ok(c) => c,
-        Err(CampaignError::Invalid {
-            line,
-            column,
-            field,
-            message,
-            ..
-        }) => {
-            let lines: Vec<&str> = text.split('\n').collect();
-            assert!(
-                (1..=text.lines().count() + 1).contains(&line),
-                "line {line} of {} lines",
-                lines.len()
-            );
-            let width = lines[line - 1].chars().count();
-            assert!(
-                (1..=width + 1).contains(&column),
-                "column {column} of a {width}-character line"
-            );
-            assert!(!field.is_empty(), "an empty field: {message}");
-            assert!(!message.trim().is_empty(), "an empty message at {field}");
+        Err(e) => {
+            let problems = e.problems();
+            if matches!(e, CampaignError::Several(_)) {
+                assert!(problems.len() >= 2, "Several with one problem: {e}");
+            }
+            let mut last = (0, 0);
+            for problem in problems {
+                let CampaignError::Invalid {
+                    line,
+                    column,
+                    field,
+                    message,
+                    ..
+                } = problem
+                else {
+                    panic!("not an Invalid error: {problem}");
+                };
+                let lines: Vec<&str> = text.split('\n').collect();
+                assert!(
+                    (1..=text.lines().count() + 1).contains(line),
+                    "line {line} of {} lines",
+                    lines.len()
+                );
+                let width = lines[line - 1].chars().count();
+                assert!(
+                    (1..=width + 1).contains(column),
+                    "column {column} of a {width}-character line"
+                );
+                assert!(!field.is_empty(), "an empty field: {message}");
+                assert!(!message.trim().is_empty(), "an empty message at {field}");
+                assert!((*line, *column) >= last, "problems out of file order: {e}");
+                last = (*line, *column);
+            }
             return;
         }
-        Err(other) => panic!("not an Invalid error: {other}"),
     };
     let resolved = c.to_toml();
     let back = Campaign::parse(&resolved, "resolved")

@@ -269,6 +269,55 @@ pub enum CampaignError {
         field: String,
         message: String,
     },
+    /// Two or more `Invalid`s, in file order, one per line.
+    #[error("{} problems, in file order:\n{}", .0.len(), lines(.0))]
+    Several(Vec<CampaignError>),
+}
+
+fn lines(errors: &[CampaignError]) -> String {
+    let shown: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+    shown.join("\n")
+}
+
+impl CampaignError {
+    /// The problems this error holds: itself, or each of `Several`.
+    pub fn problems(&self) -> &[CampaignError] {
+        match self {
+            CampaignError::Several(all) => all,
+            one => std::slice::from_ref(one),
+        }
+    }
+
+    /// (line, column) of an `Invalid`, for ordering.
+    fn position(&self) -> (usize, usize) {
+        match self {
+            CampaignError::Invalid { line, column, .. } => (*line, *column),
+            _ => (0, 0),
+        }
+    }
+}
+
+/// The problems found so far: validation goes on past the first, so that a file with several
+/// mistakes is mended in one round. Sections that need another one resolved (the dispersions
+/// need `[set]`) are checked only when it was.
+#[derive(Default)]
+struct Problems(Vec<CampaignError>);
+
+impl Problems {
+    /// The value, or `None` with its error kept.
+    fn take<T>(&mut self, r: Result<T, CampaignError>) -> Option<T> {
+        r.map_err(|e| self.0.push(e)).ok()
+    }
+
+    /// Ok when nothing was found; else the one error, or all of them in file order.
+    fn finish(mut self) -> Result<(), CampaignError> {
+        self.0.sort_by_key(CampaignError::position);
+        match self.0.len() {
+            0 => Ok(()),
+            1 => Err(self.0.remove(0)),
+            _ => Err(CampaignError::Several(self.0)),
+        }
+    }
 }
 
 /// Most cases of a Latin hypercube: its permutations take 4 bytes per case and input.
@@ -979,61 +1028,89 @@ fn unknown_parameter(name: &str) -> String {
 }
 
 fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
-    let name = resolve_name(cx, &raw.name)?;
+    let mut p = Problems::default();
+    let name = p.take(resolve_name(cx, &raw.name));
     let scenario = *raw.scenario.get_ref();
-    let cases = *raw.cases.get_ref();
-    if cases == 0 {
-        return Err(cx.err(raw.cases.span(), "cases", "cases must be >= 1, got 0"));
-    }
     let sampling = raw
         .sampling
         .as_ref()
         .map_or(Sampling::MonteCarlo, |s| *s.get_ref());
-    if sampling == Sampling::LatinHypercube && cases > LHS_MAX_CASES {
-        return Err(cx.err(
-            raw.cases.span(),
-            "cases",
-            format!(
-                "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation \
-                 of the cases per input), got {cases}; use monte_carlo"
-            ),
-        ));
-    }
-    let integrator = resolve_integrator(cx, raw.integrator.as_ref(), scenario)?;
-    let max_case_wall_s = match raw.integrator.as_ref() {
+    p.take(check_cases(cx, &raw.cases, sampling));
+    let integrator = p.take(resolve_integrator(cx, raw.integrator.as_ref(), scenario));
+    let max_case_wall_s = p.take(match raw.integrator.as_ref() {
         Some(int) => opt(
             cx,
             &int.get_ref().max_case_wall_s,
             DEFAULT_MAX_CASE_WALL_S,
             "integrator.max_case_wall_s",
             POSITIVE_OR_INF,
-        )?,
-        None => DEFAULT_MAX_CASE_WALL_S,
+        ),
+        None => Ok(DEFAULT_MAX_CASE_WALL_S),
+    });
+    let base = resolve_set(cx, raw.set.as_ref(), scenario, &mut p);
+    let duration_s = base
+        .as_ref()
+        .and_then(|b| p.take(resolve_duration(cx, &raw, scenario, b)));
+    let sk_lengths = p.take(resolve_sk_lengths(cx, raw.stationkeeping_lengths.as_ref()));
+    let dispersions = match (&base, &sk_lengths) {
+        (Some(b), Some(sk)) => Some(resolve_dispersions(
+            cx,
+            raw.dispersions.as_ref(),
+            b,
+            sk,
+            &mut p,
+        )),
+        _ => None,
     };
-    let base = resolve_set(cx, raw.set.as_ref(), scenario)?;
-    let duration_s = resolve_duration(cx, &raw, scenario, &base)?;
-    let sk_lengths = resolve_sk_lengths(cx, raw.stationkeeping_lengths.as_ref())?;
-    let dispersions = resolve_dispersions(cx, raw.dispersions.as_ref(), &base, &sk_lengths)?;
     let sensor = match &raw.sensor {
-        None => None,
-        Some(s) => Some(resolve_sensor(cx, s.get_ref())?),
+        None => Some(None),
+        Some(s) => p.take(resolve_sensor(cx, s.get_ref())).map(Some),
     };
     let criteria = match &raw.criteria {
-        None => Criteria::default(),
-        Some(c) => resolve_criteria(cx, c.get_ref())?,
+        None => Some(Criteria::default()),
+        Some(c) => p.take(resolve_criteria(cx, c.get_ref())),
     };
     let traces = match &raw.traces {
-        None => TraceSpec::default(),
-        Some(t) => resolve_traces(cx, t.get_ref())?,
+        None => Some(TraceSpec::default()),
+        Some(t) => p.take(resolve_traces(cx, t.get_ref())),
     };
-    check_output_sizes(cx, &raw, duration_s, &traces)?;
-    if let Some(sensor) = &sensor {
-        check_sensor_rate(cx, &raw, duration_s, sensor, integrator.max_rhs_evals)?;
+    if let (Some(d), Some(t)) = (duration_s, &traces) {
+        p.take(check_output_sizes(cx, &raw, d, t));
     }
+    if let (Some(d), Some(Some(s)), Some(int)) = (duration_s, &sensor, &integrator) {
+        p.take(check_sensor_rate(cx, &raw, d, s, int.max_rhs_evals));
+    }
+    p.finish()?;
+    let (
+        Some(name),
+        Some(integrator),
+        Some(max_case_wall_s),
+        Some(base),
+        Some(duration_s),
+        Some(sk_lengths),
+        Some(dispersions),
+        Some(sensor),
+        Some(criteria),
+        Some(traces),
+    ) = (
+        name,
+        integrator,
+        max_case_wall_s,
+        base,
+        duration_s,
+        sk_lengths,
+        dispersions,
+        sensor,
+        criteria,
+        traces,
+    )
+    else {
+        unreachable!("a section that did not resolve left a problem behind");
+    };
     Ok(Campaign {
         name,
         scenario,
-        cases,
+        cases: *raw.cases.get_ref(),
         seed: *raw.seed.get_ref(),
         duration_s,
         sampling,
@@ -1048,6 +1125,25 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         criteria,
         traces,
     })
+}
+
+/// `cases`: at least one, and within what the sampling can hold.
+fn check_cases(cx: &Cx, cases: &Spanned<u64>, sampling: Sampling) -> Result<(), CampaignError> {
+    let n = *cases.get_ref();
+    if n == 0 {
+        return Err(cx.err(cases.span(), "cases", "cases must be >= 1, got 0"));
+    }
+    if sampling == Sampling::LatinHypercube && n > LHS_MAX_CASES {
+        return Err(cx.err(
+            cases.span(),
+            "cases",
+            format!(
+                "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation \
+                 of the cases per input), got {n}; use monte_carlo"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The name becomes a directory: [A-Za-z0-9_-]+.
@@ -1103,27 +1199,36 @@ fn resolve_set(
     cx: &Cx,
     raw: Option<&Spanned<BTreeMap<Spanned<String>, Spanned<Number>>>>,
     scenario: Scenario,
-) -> Result<Params, CampaignError> {
+    p: &mut Problems,
+) -> Option<Params> {
     let mut base = Params::nominal(scenario);
     let Some(set) = raw else {
-        return Ok(base);
+        return Some(base);
     };
+    let before = p.0.len();
     let mut seen: Vec<&'static ParamSpec> = Vec::new();
     for (key, value) in set.get_ref() {
         let path = format!("set.{}", dotted_key(key.get_ref()));
-        let spec = known_param(cx, key, &path, &seen, "set")?;
+        let Some(spec) = p.take(known_param(cx, key, &path, &seen, "set")) else {
+            continue;
+        };
         seen.push(spec);
         let Number(v, IsBool(boolean)) = *value.get_ref();
-        if boolean {
+        let applied = if boolean {
             base.set_flag(spec.name, v == 1.0)
         } else {
             base.set(spec.name, v)
-        }
-        .map_err(|e| cx.err(value.span(), &path, e.to_string()))?;
+        };
+        p.take(applied.map_err(|e| cx.err(value.span(), &path, e.to_string())));
     }
-    base.validate()
-        .map_err(|e| cx.err(set.span(), "set", e.to_string()))?;
-    Ok(base)
+    if p.0.len() > before {
+        return None;
+    }
+    p.take(
+        base.validate()
+            .map_err(|e| cx.err(set.span(), "set", e.to_string())),
+    )?;
+    Some(base)
 }
 
 /// A `[set]` or `[dispersions]` key: a `Params::table()` name that does not overlap one
@@ -1344,85 +1449,101 @@ fn resolve_sk_lengths(
     }
 }
 
-/// `[dispersions]`, sorted by name (the draw order).
+/// `[dispersions]`, sorted by name (the draw order); an entry with a problem is left out.
 fn resolve_dispersions(
     cx: &Cx,
     raw: Option<&Spanned<BTreeMap<Spanned<String>, Spanned<RawDist>>>>,
     base: &Params,
     sk_lengths: &SkLengths,
-) -> Result<Vec<Dispersion>, CampaignError> {
+    p: &mut Problems,
+) -> Vec<Dispersion> {
     let mut dispersions = Vec::new();
     let Some(table) = raw else {
-        return Ok(dispersions);
+        return dispersions;
     };
     let mut seen: Vec<&'static ParamSpec> = Vec::new();
     for (key, value) in table.get_ref() {
         let path = format!("dispersions.{}", dotted_key(key.get_ref()));
-        let spec = known_param(cx, key, &path, &seen, "disperse")?;
-        seen.push(spec);
-        let name = spec.name;
-        if spec.range == ParamRange::Flag {
-            return Err(cx.err(
-                key.span(),
-                &path,
-                format!("{name} is a flag (0 or 1) and cannot be dispersed; fix it in [set]"),
-            ));
-        }
-        if name == "l_sk2_m" && matches!(sk_lengths, SkLengths::Trimmed { .. }) {
-            return Err(cx.err(
-                key.span(),
-                &path,
-                "l_sk2_m is computed by [stationkeeping_lengths] mode = \"trimmed\"; it cannot also be dispersed",
-            ));
-        }
-        let raw_dist = value.get_ref();
-        let relative = raw_dist.relative.as_ref().is_some_and(|r| *r.get_ref());
-        let nominal = (spec.get)(base);
-        if relative && nominal == 0.0 {
-            return Err(cx.err(
-                value.span(),
-                &path,
-                format!("a relative dispersion of {name} does nothing: its nominal value is 0; use an absolute one"),
-            ));
-        }
-        let center = if relative { 1.0 } else { nominal };
-        let dist = resolve_dist(cx, raw_dist, value.span(), &path, center)?;
-        if let Distribution::Fixed { value: x } = dist {
-            // A fixed value must be physical like any [set] value.
-            let v = if relative { nominal * x } else { x };
-            base.clone().set(name, v).map_err(|e| {
-                let span = raw_dist.value.as_ref().map_or(value.span(), |s| s.span());
-                cx.err(span, format!("{path}.value"), e.to_string())
-            })?;
-        }
-        let dispersion = Dispersion {
-            name: name.to_string(),
-            dist,
-            relative,
+        let Some(spec) = p.take(known_param(cx, key, &path, &seen, "disperse")) else {
+            continue;
         };
-        // Values partly outside the range are rejected case by case; entirely outside, every
-        // case would be.
-        let (lo, hi) = dispersion.values_within(nominal);
-        if !spec.range.meets(lo, hi) {
-            return Err(cx.err(
-                value.span(),
-                &path,
-                format!(
-                    "every value this distribution gives {name} ({lo} to {hi} {}{}) is \
-                     outside its range ({}): every case would be rejected",
-                    spec.unit,
-                    if relative {
-                        format!(", the nominal {nominal} {} times the draw", spec.unit)
-                    } else {
-                        String::new()
-                    },
-                    spec.range.describe()
-                ),
-            ));
-        }
-        dispersions.push(dispersion);
+        seen.push(spec);
+        let one = resolve_dispersion(cx, spec, (key, value), &path, base, sk_lengths);
+        dispersions.extend(p.take(one));
     }
-    Ok(dispersions)
+    dispersions
+}
+
+/// The dispersion of the parameter `spec` that the entry (key, value) at `path` describes.
+fn resolve_dispersion(
+    cx: &Cx,
+    spec: &'static ParamSpec,
+    (key, value): (&Spanned<String>, &Spanned<RawDist>),
+    path: &str,
+    base: &Params,
+    sk_lengths: &SkLengths,
+) -> Result<Dispersion, CampaignError> {
+    let name = spec.name;
+    if spec.range == ParamRange::Flag {
+        return Err(cx.err(
+            key.span(),
+            path,
+            format!("{name} is a flag (0 or 1) and cannot be dispersed; fix it in [set]"),
+        ));
+    }
+    if name == "l_sk2_m" && matches!(sk_lengths, SkLengths::Trimmed { .. }) {
+        return Err(cx.err(
+            key.span(),
+            path,
+            "l_sk2_m is computed by [stationkeeping_lengths] mode = \"trimmed\"; it cannot also be dispersed",
+        ));
+    }
+    let raw_dist = value.get_ref();
+    let relative = raw_dist.relative.as_ref().is_some_and(|r| *r.get_ref());
+    let nominal = (spec.get)(base);
+    if relative && nominal == 0.0 {
+        return Err(cx.err(
+            value.span(),
+            path,
+            format!("a relative dispersion of {name} does nothing: its nominal value is 0; use an absolute one"),
+        ));
+    }
+    let center = if relative { 1.0 } else { nominal };
+    let dist = resolve_dist(cx, raw_dist, value.span(), path, center)?;
+    if let Distribution::Fixed { value: x } = dist {
+        // A fixed value must be physical like any [set] value.
+        let v = if relative { nominal * x } else { x };
+        base.clone().set(name, v).map_err(|e| {
+            let span = raw_dist.value.as_ref().map_or(value.span(), |s| s.span());
+            cx.err(span, format!("{path}.value"), e.to_string())
+        })?;
+    }
+    let dispersion = Dispersion {
+        name: name.to_string(),
+        dist,
+        relative,
+    };
+    // Values partly outside the range are rejected case by case; entirely outside, every
+    // case would be.
+    let (lo, hi) = dispersion.values_within(nominal);
+    if !spec.range.meets(lo, hi) {
+        return Err(cx.err(
+            value.span(),
+            path,
+            format!(
+                "every value this distribution gives {name} ({lo} to {hi} {}{}) is \
+                 outside its range ({}): every case would be rejected",
+                spec.unit,
+                if relative {
+                    format!(", the nominal {nominal} {} times the draw", spec.unit)
+                } else {
+                    String::new()
+                },
+                spec.range.describe()
+            ),
+        ));
+    }
+    Ok(dispersion)
 }
 
 fn resolve_sensor(cx: &Cx, s: &RawSensor) -> Result<SensorSpec, CampaignError> {
