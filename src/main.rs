@@ -5,6 +5,7 @@ mod cli;
 
 use clap::Parser;
 use cli::{Cli, Command};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -16,6 +17,7 @@ fn main() -> ExitCode {
             return ExitCode::from(err.exit_code() as u8);
         }
     };
+    tethermc::campaign::outdir::set_program(invoked_as());
     let campaign_job = matches!(args.command, Command::Run(_) | Command::Merge(_));
     if !campaign_job {
         quit_when_the_reader_does();
@@ -33,6 +35,28 @@ fn main() -> ExitCode {
                 code
             })
         }
+    }
+}
+
+/// How the commands in messages call this binary again from here: as it was called (argv[0]: a name found on the
+/// PATH, or a path, shown relative to the working directory when under it, as
+/// `target/debug/tethermc` after `cargo run`), quoted when it holds a space.
+fn invoked_as() -> String {
+    let called = std::env::args_os()
+        .next()
+        .map(PathBuf::from)
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| PathBuf::from("tethermc"));
+    let shown = std::env::current_dir()
+        .ok()
+        .and_then(|cwd| called.strip_prefix(cwd).ok().map(Path::to_path_buf))
+        .unwrap_or(called)
+        .display()
+        .to_string();
+    if shown.contains(char::is_whitespace) {
+        format!("'{shown}'")
+    } else {
+        shown
     }
 }
 

@@ -304,48 +304,75 @@ fn a_run_names_the_next_commands_as_this_binary_is_called() {
     )
     .unwrap();
     let exe = Path::new(env!("CARGO_BIN_EXE_tethermc"));
-    let next = |program: &Path, cwd: &Path, out: &str| {
+    let call = |program: &Path, cwd: &Path, args: &[&str]| {
         let path = format!(
             "{}:{}",
             exe.parent().unwrap().display(),
             std::env::var("PATH").unwrap_or_default()
         );
-        let run = Command::new(program)
+        Command::new(program)
             .env("PATH", path)
-            .arg("run")
-            .arg(&campaign)
-            .args(["--out", out])
+            .args(args)
             .current_dir(cwd)
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    let c = campaign.display().to_string();
+    // The commands after "next:", one a line, each starting with the program as called.
+    let next = |program: &Path, cwd: &Path, out: &str| {
+        let run = call(program, cwd, &["run", &c, "--out", out]);
         assert!(run.status.success(), "{}", stderr(&run));
         let text = stdout(&run);
-        text.lines()
-            .find(|l| l.trim_start().starts_with("next:"))
-            .unwrap_or_else(|| panic!("no next line: {text}"))
-            .to_string()
+        let commands: Vec<String> = text
+            .lines()
+            .skip_while(|l| l.trim() != "next:")
+            .skip(1)
+            .map(|l| l.trim().to_string())
+            .collect();
+        assert_eq!(commands.len(), 3, "{text}");
+        commands
+    };
+    let expect = |me: &str, out: &str| {
+        [
+            format!("{me} failures {out}"),
+            format!("{me} report {out}"),
+            format!("{me} query {out} \"SELECT * FROM summary\""),
+        ]
     };
     // From elsewhere: the binary's full path, which works from anywhere.
     let out = tmp.path().join("a").display().to_string();
-    let line = next(exe, tmp.path(), &out);
-    assert!(
-        line.contains(&format!("{} failures {out}", exe.display())),
-        "{line}"
-    );
+    let me = exe.display().to_string();
+    assert_eq!(next(exe, tmp.path(), &out), expect(&me, &out));
     // Found on the PATH: by its name.
     let out = tmp.path().join("c").display().to_string();
-    let line = next(Path::new("tethermc"), tmp.path(), &out);
-    assert!(
-        line.contains(&format!("next: tethermc failures {out}")),
-        "{line}"
+    assert_eq!(
+        next(Path::new("tethermc"), tmp.path(), &out),
+        expect("tethermc", &out)
     );
     // From a directory above it (the project, after `cargo run`): the path from there.
     let above = exe.parent().unwrap().parent().unwrap();
     let relative = exe.strip_prefix(above).unwrap().display().to_string();
     let out = tmp.path().join("b").display().to_string();
-    let line = next(exe, above, &out);
+    assert_eq!(next(exe, above, &out), expect(&relative, &out));
+
+    // The library's hints call it the same way: a merge with a shard missing says how to
+    // run it, and the shard's own summary how to merge.
+    let out = tmp.path().join("s").display().to_string();
+    let shard = call(exe, above, &["run", &c, "--out", &out, "--shard", "0/2"]);
+    assert!(shard.status.success(), "{}", stderr(&shard));
     assert!(
-        line.contains(&format!(" {relative} failures {out}")),
-        "{line}"
+        stdout(&shard).contains(&format!("when every shard has run: {relative} merge {out}")),
+        "{}",
+        stdout(&shard)
+    );
+    let merge = call(exe, above, &["merge", &out]);
+    assert_eq!(merge.status.code(), Some(2), "{}", stderr(&merge));
+    let resolved = Path::new(&out).join("campaign.toml").display().to_string();
+    assert!(
+        stderr(&merge).contains(&format!(
+            "`{relative} run {resolved} --out {out} --shard 1/2 --resume`"
+        )),
+        "{}",
+        stderr(&merge)
     );
 }

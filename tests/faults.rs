@@ -15,6 +15,14 @@ fn tethermc() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tethermc"))
 }
 
+/// How the binary's messages name it when these tests call it: its path, relative to the
+/// working directory when under it.
+fn called_as() -> String {
+    let exe = Path::new(env!("CARGO_BIN_EXE_tethermc"));
+    let cwd = std::env::current_dir().unwrap();
+    exe.strip_prefix(&cwd).unwrap_or(exe).display().to_string()
+}
+
 /// `tethermc COMMAND DIR ARGS...`, run to its end.
 fn on_dir(command: &str, dir: &Path, args: &[&str]) -> Output {
     tethermc()
@@ -150,7 +158,13 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     }
     let early = on_dir("merge", &sharded, &[]);
     assert_eq!(early.status.code(), Some(2), "{}", text(&early));
-    assert!(text(&early).contains("1-of-4"), "{}", text(&early));
+    assert!(
+        text(&early).contains("1 of 4 shards missing or unfinished")
+            && text(&early).contains("run or continue shard 1 of 4 with `")
+            && text(&early).contains("--shard 1/4 --resume`, then merge"),
+        "{}",
+        text(&early)
+    );
     assert!(!sharded.join("cases.parquet").exists());
     // Meanwhile the tools read what is there, and say that it is not all.
     let partial = on_dir("query", &sharded, &["SELECT count(*) AS n FROM cases"]);
@@ -350,6 +364,46 @@ fn start_and_wait_for_a_part(file: &Path, out: &Path) -> std::process::Child {
     child
 }
 
+/// While a run writes a directory, a second run, a resume or a merge of it is refused with
+/// the writer's pid, and nothing of the first run is disturbed; the lock dies with its process.
+#[test]
+fn a_directory_being_written_is_refused_to_a_second_process() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let out = tmp.path().join("busy");
+    let mut child = start_and_wait_for_a_part(&file, &out);
+    let busy = format!(
+        "{} is being written by another tethermc process (pid {}) right now",
+        out.display(),
+        child.id()
+    );
+    for refused in [
+        run(&file, &out, &[]),
+        run(&file, &out, &["--resume"]),
+        on_dir("merge", &out, &[]),
+    ] {
+        assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+        assert!(text(&refused).contains(&busy), "{}", text(&refused));
+    }
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run ended before the checks: they tested nothing"
+    );
+    let first = child.wait_with_output().unwrap();
+    assert!(first.status.success(), "{}", text(&first));
+    assert!(out.join("manifest.json").is_file());
+    // Done: the directory is free again (the lock file stays, hidden).
+    assert!(out.join(".tethermc.lock").is_file());
+    run_ok(&file, &out, &["--resume"]);
+
+    // kill -9 leaves no stale lock.
+    let killed = tmp.path().join("killed");
+    let mut child = start_and_wait_for_a_part(&file, &killed);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    run_ok(&file, &killed, &["--resume"]);
+}
+
 #[test]
 fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     let tmp = tempfile::tempdir().unwrap();
@@ -433,7 +487,10 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
         .unwrap();
     assert!(resumed.status.success(), "{}", text(&resumed));
     assert!(
-        text(&resumed).contains(&format!("{kept} kept from the interrupted run")),
+        text(&resumed).contains(&format!(
+            "{} of 1600 deployment cases run ({kept} kept from the interrupted run)",
+            1600 - kept
+        )),
         "{}",
         text(&resumed)
     );
@@ -612,7 +669,8 @@ fn unfinished_splits_and_unsharded_runs_say_what_to_run() {
     let out = on_dir("query", &split, &["SELECT count(*) AS n FROM cases"]);
     assert!(out.status.success(), "{}", text(&out));
     let hint = format!(
-        "shard 0 of 2 with `tethermc run {} --out {} --shard 0/2 --resume`",
+        "shard 0 of 2 with `{} run {} --out {} --shard 0/2 --resume`",
+        called_as(),
         split.join("campaign.toml").display(),
         split.display()
     );

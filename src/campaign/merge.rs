@@ -49,12 +49,12 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         )));
     }
     let mut manifests = Vec::new();
-    let mut unfinished = Vec::new();
+    let mut unfinished = 0;
     for index in 0..count {
         let shard = Shard { index, count };
         let path = shard.dir(dir).join(MANIFEST_FILE);
         if !path.is_file() {
-            unfinished.push(shard.dir_name());
+            unfinished += 1;
             continue;
         }
         let manifest: Manifest = read_json(&path).map_err(fail)?;
@@ -64,11 +64,11 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         }
         manifests.push((shard, manifest));
     }
-    if !unfinished.is_empty() {
+    if unfinished > 0 {
+        // The hint names them, as ranges of indices: a thousand shards make one short line.
         return Err(fail(format!(
-            "{} of {count} shards missing or unfinished (no manifest.json): {}; {}, then merge",
-            unfinished.len(),
-            unfinished.join(", "),
+            "{unfinished} of {count} shards missing or unfinished (no manifest.json): {}, then \
+             merge",
             super::outdir::unfinished_shards_hint(dir, count)
         )));
     }
@@ -149,6 +149,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
             what: "campaign directory",
         }));
     }
+    let _lock = super::runner::lock(dir)?;
     let campaign_file = dir.join(CAMPAIGN_FILE);
     let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
         dir: dir.to_path_buf(),

@@ -7,6 +7,26 @@ use super::shard::{shards_in, Shard};
 use super::spec::RESOLVED_HEADER;
 use super::table::CAMPAIGN_FILE;
 use std::path::Path;
+use std::sync::OnceLock;
+
+static PROGRAM: OnceLock<String> = OnceLock::new();
+
+/// Sets how the commands in tethermc's messages call the binary (the command line sets it
+/// once, to the name it was called by: `target/debug/tethermc` after `cargo run`).
+pub fn set_program(name: String) {
+    // Set once per process; a second call keeps the first name.
+    let _ = PROGRAM.set(name);
+}
+
+/// How the commands in messages call the binary: as set, else `tethermc`.
+pub fn program() -> &'static str {
+    PROGRAM.get().map_or("tethermc", String::as_str)
+}
+
+/// `tethermc merge TOP`.
+pub fn merge_command(top: &Path) -> String {
+    format!("{} merge {}", program(), top.display())
+}
 
 /// The name of an entry of `dir` when `dir` holds someone else's files: it shows no sign of a
 /// tethermc run (below) and has an entry a run would not have put there before it starts.
@@ -56,6 +76,63 @@ pub fn foreign_entry(dir: &Path) -> Option<String> {
     names.into_iter().find(|name| !before_a_run(name))
 }
 
+/// The file a run or a merge locks in the directory it writes. It stays when they end (taking
+/// it away could let two processes lock two files of one name); only the lock goes.
+pub const LOCK_FILE: &str = ".tethermc.lock";
+
+/// The exclusive lock on a directory that one process writes, held while this lives. The
+/// system releases it when the process ends, however it ends (kill -9 included), so a lock is
+/// never stale.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: std::fs::File,
+}
+
+/// Locks `dir` (which exists) for writing: `Ok(Err(pid))` when another process holds it, `pid`
+/// as that process wrote it into the lock file (empty if it could not be read).
+///
+/// The lock file is made writable by everyone, so that users who share a directory can each
+/// lock it; one they cannot write (made by an older tethermc, or its mode changed) is locked
+/// read-only, and keeps the pid its last writer wrote.
+pub fn lock_dir(dir: &Path) -> std::io::Result<Result<DirLock, String>> {
+    use std::io::Write;
+    use std::os::unix::fs::PermissionsExt;
+    let path = dir.join(LOCK_FILE);
+    let created = !path.exists();
+    let open = |write: bool| {
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(write)
+            .create(write)
+            .truncate(false)
+            .open(&path)
+    };
+    let (mut file, writable) = match open(true) {
+        Ok(file) => (file, true),
+        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && path.is_file() => {
+            (open(false)?, false)
+        }
+        Err(e) => return Err(e),
+    };
+    if created {
+        // Best effort: a file system without modes keeps its own.
+        let _ = file.set_permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let pid = std::fs::read_to_string(&path).unwrap_or_default();
+            return Ok(Err(pid.trim().to_string()));
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(e),
+    }
+    if writable {
+        file.set_len(0)?;
+        write!(file, "{}", std::process::id())?;
+    }
+    Ok(Ok(DirLock { _file: file }))
+}
+
 /// The command that runs the campaign of the directory `top` into it, or its `shard` ("3/8",
 /// or "I/8" as a placeholder), continuing what an interrupted run left (`--resume` starts
 /// afresh when there is nothing to continue).
@@ -67,7 +144,8 @@ pub fn resume_command(top: &Path, shard: Option<&str>) -> String {
 /// `tethermc run CAMPAIGN --out TOP [--shard S] [--resume]`.
 pub fn run_command(campaign: &str, top: &Path, shard: Option<&str>, resume: bool) -> String {
     format!(
-        "tethermc run {campaign} --out {}{}{}",
+        "{} run {campaign} --out {}{}{}",
+        program(),
         top.display(),
         shard.map_or(String::new(), |s| format!(" --shard {s}")),
         if resume { " --resume" } else { "" }
@@ -153,6 +231,23 @@ fn index_ranges(indices: &[u64]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_directory_is_locked_by_one_holder_at_a_time() {
+        let tmp = tempfile::tempdir().unwrap();
+        let first = lock_dir(tmp.path()).unwrap().expect("free");
+        // Another open file description is another holder, even in this process.
+        let pid = lock_dir(tmp.path()).unwrap().expect_err("held");
+        assert_eq!(pid, std::process::id().to_string());
+        drop(first);
+        let again = lock_dir(tmp.path()).unwrap().expect("released");
+        drop(again);
+        assert_eq!(
+            foreign_entry(tmp.path()),
+            None,
+            "the lock file is not someone's file"
+        );
+    }
 
     #[test]
     fn indices_read_as_ranges() {

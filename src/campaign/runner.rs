@@ -96,6 +96,12 @@ pub enum RunError {
     #[error("{}: {message}", dir.display())]
     Shards { dir: PathBuf, message: String },
     #[error(
+        "{} is being written by another tethermc process{} right now: wait for it to finish, \
+         or stop it (Ctrl-C) and continue the run with --resume", dir.display(),
+        if pid.is_empty() { String::new() } else { format!(" (pid {pid})") }
+    )]
+    Busy { dir: PathBuf, pid: String },
+    #[error(
         "{} is not empty and holds no tethermc run (it has {example}): a run writes there, and \
          clears what an earlier run left (traces/, cases.parquet, ...); choose a new or empty \
          directory for --out", dir.display()
@@ -111,7 +117,7 @@ impl RunError {
             RunError::Unfinished { .. }
             | RunError::CannotResume { .. }
             | RunError::Occupied { .. } => true,
-            RunError::Shards { .. } | RunError::Foreign { .. } => true,
+            RunError::Shards { .. } | RunError::Foreign { .. } | RunError::Busy { .. } => true,
             RunError::Table(t) => t.is_bad_input(),
             _ => false,
         }
@@ -599,6 +605,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         }
     }
     mkdir(&dir)?;
+    let _lock = lock(&dir)?;
     let state = RunState::of(c, shard);
     let parts_dir = dir.join(PARTS_DIR);
     let state_path = parts_dir.join(STATE_FILE);
@@ -857,6 +864,19 @@ fn listed_changes(changes: &[String]) -> String {
 /// old results) and records which run the new parts belong to. The manifest goes first, so
 /// that the old run no longer passes for complete, and the tables last: a directory that
 /// cannot be cleared (an unwritable `traces/`) keeps them.
+/// The lock on `dir` for this process's run or merge, or why it cannot be had.
+pub(crate) fn lock(dir: &Path) -> Result<super::outdir::DirLock, RunError> {
+    super::outdir::lock_dir(dir)
+        .map_err(|source| RunError::Io {
+            path: dir.join(super::outdir::LOCK_FILE),
+            source,
+        })?
+        .map_err(|pid| RunError::Busy {
+            dir: dir.to_path_buf(),
+            pid,
+        })
+}
+
 fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
     clear_outputs(
         dir,

@@ -103,10 +103,9 @@ pub enum TableError {
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
     #[error(
-        "{} holds a merge that did not finish (tables, but no manifest.json): run `tethermc \
-         merge {}` again",
+        "{} holds a merge that did not finish (tables, but no manifest.json): run `{}` again",
         dir.display(),
-        dir.display()
+        super::outdir::merge_command(dir)
     )]
     UnfinishedMerge { dir: PathBuf },
     #[error(

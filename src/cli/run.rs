@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use tethermc::campaign::merge::merge;
+use tethermc::campaign::outdir;
 use tethermc::campaign::runner::{
     run_campaign, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S,
 };
@@ -170,9 +171,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     if !args.quiet {
         let ran = report.cases - report.resumed;
+        let cases = counted(report.cases, &format!("{} case", campaign.scenario));
+        // After a resume the time and the rate are this run's: of the cases it ran.
+        let which = if report.resumed > 0 {
+            format!(
+                "{ran} of {cases} run ({} kept from the interrupted run)",
+                report.resumed
+            )
+        } else {
+            cases
+        };
         println!(
-            "{what}: {} in {:.2} s on {}{}{}",
-            counted(report.cases, &format!("{} case", campaign.scenario)),
+            "{what}: {which} in {:.2} s on {}{}",
             report.wall_s,
             counted(report.threads as u64, "thread"),
             // A resume that found every case done ran none: no rate to speak of.
@@ -181,11 +191,6 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             } else {
                 String::new()
             },
-            if report.resumed > 0 {
-                format!(", {} kept from the interrupted run", report.resumed)
-            } else {
-                String::new()
-            }
         );
         print_outcome(&report, &out_dir, args.shard.is_some());
     }
@@ -233,36 +238,18 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
             "cases.parquet, summary.parquet, series.parquet, traces/"
         }
     );
-    let me = program();
     if shard {
-        println!("  when every shard has run: {me} merge {dir}");
-    } else {
         println!(
-            "  next: {me} failures {dir}    {me} report {dir}    {me} query {dir} \
-             \"SELECT * FROM summary\""
+            "  when every shard has run: {}",
+            outdir::merge_command(out_dir)
         );
-    }
-}
-
-/// How to call this binary again from here: as it was called (argv[0]: a name found on the
-/// PATH, or a path, shown relative to the working directory when under it, as
-/// `target/debug/tethermc` after `cargo run`), quoted when it holds a space.
-fn program() -> String {
-    let called = std::env::args_os()
-        .next()
-        .map(PathBuf::from)
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or_else(|| PathBuf::from("tethermc"));
-    let shown = std::env::current_dir()
-        .ok()
-        .and_then(|cwd| called.strip_prefix(cwd).ok().map(Path::to_path_buf))
-        .unwrap_or(called)
-        .display()
-        .to_string();
-    if shown.contains(char::is_whitespace) {
-        format!("'{shown}'")
     } else {
-        shown
+        // One command a line, so that the lines paste into a shell as they are.
+        let me = outdir::program();
+        println!("  next:");
+        println!("    {me} failures {dir}");
+        println!("    {me} report {dir}");
+        println!("    {me} query {dir} \"SELECT * FROM summary\"");
     }
 }
 
