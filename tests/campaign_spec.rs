@@ -1642,3 +1642,28 @@ fn several_problems_are_reported_together_in_file_order() {
     assert!(matches!(e, CampaignError::Invalid { .. }), "{e}");
     assert_eq!(e.problems().len(), 1);
 }
+
+/// `set_values` lists what `[set]` moved from the design, an alias as the parameters it sets,
+/// and nothing that kept its design value (set to it explicitly, or not set).
+#[test]
+fn set_values_are_what_differs_from_the_design() {
+    let c = parse(&format!(
+        "{BASE}[set]\nea_n = 50000\ndampers_on = false\nk_theta_per_rad = 0.55\n"
+    ));
+    let mut set: Vec<(&str, f64, f64)> = c
+        .set_values()
+        .iter()
+        .map(|(spec, v, d)| (spec.name, *v, *d))
+        .collect();
+    set.sort_by(|a, b| a.0.cmp(b.0));
+    let design_ea = Params::nominal(Scenario::Deployment).ea1_n;
+    assert_eq!(
+        set,
+        [
+            ("dampers_on", 0.0, 1.0),
+            ("ea1_n", 50000.0, design_ea),
+            ("ea2_n", 50000.0, design_ea)
+        ]
+    );
+    assert!(parse(BASE).set_values().is_empty());
+}

@@ -15,6 +15,8 @@ name = "report-test"
 scenario = "deployment"
 cases = 16
 seed = 11
+[set]
+settle_eps_m = 0.02   # looser than the design's 0.01 m: shown among the fixed values
 [dispersions]
 reel_speed_factor1 = { dist = "uniform", low = 0.85, high = 1.1 }
 reel_speed_factor2 = { dist = "uniform", low = 0.95, high = 1.05 }
@@ -129,8 +131,20 @@ fn report_holds_every_section_and_only_inline_pngs() {
             "{section}"
         );
     }
+    // What [set] fixed, against the design, and nothing else.
+    assert_eq!(
+        row(&html, "set-settle_eps_m"),
+        [
+            "settle_eps_m (m)",
+            "0.02",
+            "0.01",
+            "settling tolerance on |eps|"
+        ]
+    );
+    assert_eq!(html.matches("<tr id=\"set-").count(), 1);
     for table in [
         "campaign",
+        "set",
         "dispersions",
         "status",
         "flags",

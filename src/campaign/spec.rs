@@ -446,6 +446,19 @@ impl Campaign {
 
     /// The resolved campaign as TOML, every default filled in and `[set]` holding every
     /// parameter; [`Campaign::parse`] reads it back to an equal campaign.
+    /// The parameters `[set]` fixed away from the design: (parameter, its value here, its
+    /// design value), in the order of `tethermc params` (names that set several parameters at
+    /// once, like `ea_n`, appear as the parameters they set).
+    pub fn set_values(&self) -> Vec<(&'static ParamSpec, f64, f64)> {
+        let design = Params::nominal(self.scenario);
+        Params::table()
+            .iter()
+            .filter(|spec| !is_alias(spec))
+            .map(|spec| (spec, (spec.get)(&self.base), (spec.get)(&design)))
+            .filter(|(_, value, design)| value.to_bits() != design.to_bits())
+            .collect()
+    }
+
     pub fn to_toml(&self) -> String {
         let mut s = String::new();
         let f = fmt_f64;

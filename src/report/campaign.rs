@@ -17,7 +17,7 @@ use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths, MASS_ERROR_NAMES};
 use crate::campaign::table::{open_tables, TableError, Tables, CAMPAIGN_FILE};
 use crate::physics::metrics::Metrics;
-use crate::physics::params::Params;
+use crate::physics::params::{Params, Range};
 use crate::physics::recorder::{MemoryRecorder, Sample};
 use crate::physics::sim::Unwatched;
 use crate::trace::history_fields;
@@ -401,7 +401,17 @@ fn glance(
         ("seed", c.seed.to_string()),
         ("sampling", c.sampling.name().to_string()),
         ("duration of each case (s)", number(c.duration_s)),
-        ("integrator rtol", number(c.rtol)),
+        (
+            "integrator",
+            format!(
+                "rtol {}, steps of at most {} s; a case stops (timeout) after {} RHS \
+                 evaluations or {} s of wall time",
+                number(c.rtol),
+                number(c.max_step_s),
+                c.max_rhs_evals,
+                number(c.max_case_wall_s)
+            ),
+        ),
         ("sensors", sensor),
         ("station-keeping lengths", lengths.to_string()),
         ("wall time (s)", field("wall_s")),
@@ -419,6 +429,39 @@ fn glance(
              figure below holds only their cases, not the {} of the campaign.",
             c.cases
         ));
+    }
+
+    page.heading("Fixed away from the design ([set])");
+    let set = c.set_values();
+    if set.is_empty() {
+        page.paragraph("Nothing: every parameter that is not dispersed has its design value.");
+    } else {
+        let rows: Vec<Row> = set
+            .iter()
+            .map(|(spec, value, design)| {
+                let shown = |v: f64| match spec.range {
+                    Range::Flag => (if v != 0.0 { "true" } else { "false" }).to_string(),
+                    _ => number(v),
+                };
+                Row::new(vec![
+                    input_label(spec.name),
+                    shown(*value),
+                    shown(*design),
+                    spec.doc.to_string(),
+                ])
+                .with_id(format!("set-{}", spec.name))
+            })
+            .collect();
+        page.table(
+            "set",
+            &[
+                "parameter",
+                "value in every case",
+                "design value",
+                "meaning",
+            ],
+            &rows,
+        );
     }
 
     page.heading("Dispersions");
