@@ -133,7 +133,7 @@ fn malformed_set_and_inconsistent_parameters_are_bad_input() {
 }
 
 #[test]
-fn comma_separated_sets_apply_in_order() {
+fn sets_apply_in_order_and_name_each_parameter_once() {
     let dir = tempfile::tempdir().unwrap();
     let base = ["sim", "stationkeeping", "--duration-s", "200", "--json"];
     let run = |extra: &[&str]| {
@@ -145,6 +145,25 @@ fn comma_separated_sets_apply_in_order() {
     let joined = run(&["--set", "theta_i_deg=2,eps_i_m=0.2"]);
     assert_eq!(split, joined);
     assert_ne!(split, run(&[]));
+    // A parameter given twice, or by two names (ea_n sets ea1_n too), is ambiguous, as it is
+    // in a campaign file: refused, whichever comes first.
+    for (sets, says) in [
+        (
+            "ea_n=61645,ea1_n=50000",
+            "ea_n and ea1_n set the same parameter",
+        ),
+        (
+            "ea1_n=50000,ea_n=61645",
+            "ea1_n and ea_n set the same parameter",
+        ),
+        ("m1_kg=90000,m1_kg=91000", "m1_kg is set twice"),
+    ] {
+        let out = tethermc(dir.path(), &[&base[..], &["--set", sets]].concat());
+        assert_eq!(out.status.code(), Some(2), "{sets}: {}", stderr(&out));
+        assert!(stderr(&out).contains(says), "{sets}: {}", stderr(&out));
+    }
+    // Different parameters of one tether pair are fine.
+    run(&["--set", "ea1_n=50000,ea2_n=60000"]);
 }
 
 #[test]

@@ -453,7 +453,7 @@ impl Campaign {
         let design = Params::nominal(self.scenario);
         Params::table()
             .iter()
-            .filter(|spec| !is_alias(spec))
+            .filter(|spec| !spec.is_alias())
             .map(|spec| (spec, (spec.get)(&self.base), (spec.get)(&design)))
             .filter(|(_, value, design)| value.to_bits() != design.to_bits())
             .collect()
@@ -476,7 +476,7 @@ impl Campaign {
         let _ = writeln!(s, "max_case_wall_s = {}", f(self.max_case_wall_s));
         let _ = writeln!(s, "\n[set]");
         for spec in Params::table() {
-            if is_alias(spec) {
+            if spec.is_alias() {
                 continue;
             }
             let v = (spec.get)(&self.base);
@@ -995,43 +995,6 @@ fn find_spec(name: &str) -> Option<&'static ParamSpec> {
     Params::table().iter().find(|s| s.name == name)
 }
 
-/// Names that write the same field: setting one changes what the other reads
-/// (`ea_n` and `ea1_n`, `reel_speed_factor` and `reel_speed_factor2`).
-fn overlaps(a: &ParamSpec, b: &ParamSpec) -> bool {
-    let changes = |x: &ParamSpec, y: &ParamSpec| {
-        let p = Params::nominal(Scenario::Deployment);
-        let mut q = p.clone();
-        (x.set)(&mut q, probe_value(x, &p));
-        (y.get)(&q) != (y.get)(&p)
-    };
-    a.name != b.name && (changes(a, b) || changes(b, a))
-}
-
-/// A value different from the current one, within the parameter's range.
-fn probe_value(spec: &ParamSpec, p: &Params) -> f64 {
-    let v = (spec.get)(p);
-    match spec.range {
-        ParamRange::Flag => 1.0 - v,
-        ParamRange::Open(lo, hi) => 0.5 * (v + if v < 0.5 * (lo + hi) { hi } else { lo }),
-        _ => v * 1.5 + 1.0,
-    }
-}
-
-/// A name that sets several parameters at once (`ea_n`, `reel_speed_factor`).
-fn is_alias(spec: &ParamSpec) -> bool {
-    Params::table()
-        .iter()
-        .filter(|other| other.name != spec.name)
-        .filter(|other| {
-            let p = Params::nominal(Scenario::Deployment);
-            let mut q = p.clone();
-            (spec.set)(&mut q, probe_value(spec, &p));
-            (other.get)(&q) != (other.get)(&p)
-        })
-        .count()
-        >= 2
-}
-
 fn unknown_parameter(name: &str) -> String {
     let valid: Vec<&str> = Params::table().iter().map(|s| s.name).collect();
     format!(
@@ -1255,7 +1218,7 @@ fn known_param(
 ) -> Result<&'static ParamSpec, CampaignError> {
     let name = key.get_ref().as_str();
     let spec = find_spec(name).ok_or_else(|| cx.err(key.span(), path, unknown_parameter(name)))?;
-    if let Some(other) = seen.iter().find(|o| overlaps(o, spec)) {
+    if let Some(other) = seen.iter().find(|o| o.overlaps(spec)) {
         return Err(cx.err(
             key.span(),
             path,

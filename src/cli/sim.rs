@@ -107,7 +107,21 @@ fn positive_finite(arg: &str) -> Result<f64, String> {
 /// The scenario's parameters with every `--set` applied, checked as a whole.
 fn resolve_params(scenario: Scenario, sets: &[Assignment]) -> Result<Params, UsageError> {
     let mut p = Params::nominal(scenario);
-    for a in sets {
+    for (i, a) in sets.iter().enumerate() {
+        // Given twice, or with another name for the same parameter: which one is meant?
+        if let Some(earlier) = sets[..i].iter().find(|b| same_parameter(&a.name, &b.name)) {
+            return Err(UsageError::Option(if earlier.name == a.name {
+                format!(
+                    "--set {a}: {} is set twice ({earlier} and {a}); give it once",
+                    a.name
+                )
+            } else {
+                format!(
+                    "--set {a}: {} and {} set the same parameter; give only one",
+                    earlier.name, a.name
+                )
+            }));
+        }
         match a.value {
             Value::Number(v) => p.set(&a.name, v),
             Value::Flag(on) => p.set_flag(&a.name, on),
@@ -119,6 +133,12 @@ fn resolve_params(scenario: Scenario, sets: &[Assignment]) -> Result<Params, Usa
     }
     p.validate()?;
     Ok(p)
+}
+
+/// Whether two `--set` names write the same parameter (unknown names are left to `set`).
+fn same_parameter(a: &str, b: &str) -> bool {
+    let spec = |name: &str| Params::table().iter().find(|s| s.name == name);
+    a == b || matches!((spec(a), spec(b)), (Some(x), Some(y)) if x.overlaps(y))
 }
 
 fn options(args: &SimArgs) -> SimOptions {

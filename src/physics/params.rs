@@ -343,6 +343,39 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
+    /// Names that write the same field: setting one changes what the other reads (`ea_n` and
+    /// `ea1_n`, `reel_speed_factor` and `reel_speed_factor2`).
+    pub fn overlaps(&self, other: &ParamSpec) -> bool {
+        self.name != other.name && (self.moves(other) || other.moves(self))
+    }
+
+    /// A name that sets several parameters at once (`ea_n`, `reel_speed_factor`).
+    pub fn is_alias(&self) -> bool {
+        Params::table()
+            .iter()
+            .filter(|other| other.name != self.name && self.moves(other))
+            .count()
+            >= 2
+    }
+
+    /// Whether setting this parameter (on the nominal deployment) changes what `other` reads.
+    fn moves(&self, other: &ParamSpec) -> bool {
+        let p = Params::nominal(Scenario::Deployment);
+        let mut q = p.clone();
+        (self.set)(&mut q, self.probe_value(&p));
+        (other.get)(&q) != (other.get)(&p)
+    }
+
+    /// A value different from the one `p` has, within the parameter's range.
+    fn probe_value(&self, p: &Params) -> f64 {
+        let v = (self.get)(p);
+        match self.range {
+            Range::Flag => 1.0 - v,
+            Range::Open(lo, hi) => 0.5 * (v + if v < 0.5 * (lo + hi) { hi } else { lo }),
+            _ => v * 1.5 + 1.0,
+        }
+    }
+
     fn check(&self, value: f64) -> Result<(), ParamError> {
         if self.range.admits(value) {
             Ok(())
