@@ -807,10 +807,22 @@ fn other_semantic_errors() {
     // Integrator and criteria ranges.
     let text = format!("{BASE}[integrator]\nrtol = 1.5\n");
     invalid(&text, "1.5", "integrator.rtol");
+    // Below 100 machine epsilons every step would be rejected: every case a timeout.
+    let text = format!("{BASE}[integrator]\nrtol = 1e-20\n");
+    let m = invalid(&text, "1e-20", "integrator.rtol");
+    assert!(m.contains("in [2.22e-14, 1)"), "{m}");
+    assert_eq!(
+        parse(&format!("{BASE}[integrator]\nrtol = 2.3e-14\n")).rtol,
+        2.3e-14
+    );
     let text = format!("{BASE}[integrator]\nmax_rhs_evals = 0\n");
     invalid(&text, "0\n", "integrator.max_rhs_evals");
     let text = format!("{BASE}[criteria]\nmicrog_g = 0\n");
     invalid(&text, "0\n", "criteria.microg_g");
+    // A tiny value is shown as it is written, not as 0.00000001.
+    let text = format!("{BASE}[criteria]\nmicrog_g = -1e-8\n");
+    let m = invalid(&text, "-1e-8", "criteria.microg_g");
+    assert!(m.ends_with("got -1e-8"), "{m}");
     let text = format!("{BASE}[sensor]\nrate_hz = 0\n");
     invalid(&text, "0\n", "sensor.rate_hz");
     let text = format!("{BASE}[traces]\nrate_hz = nan\n");

@@ -109,6 +109,7 @@ fn malformed_set_and_inconsistent_parameters_are_bad_input() {
         &["sim", "stationkeeping", "--set", "l_e1_m=10"],
         &["sim", "stationkeeping", "--duration-s", "-5"],
         &["sim", "stationkeeping", "--rtol", "2"],
+        &["sim", "stationkeeping", "--rtol", "1e-20"],
         &["sim", "orbit"],
         // More than 1e6 samples: refused before anything is written.
         &[

@@ -78,8 +78,8 @@
 
 pub use super::dist::Dispersion;
 use super::dist::{DistError, Distribution};
-use crate::physics::params::{ParamSpec, Params, Range as ParamRange, Scenario};
-use crate::physics::sim::SimOptions;
+use crate::physics::params::{shown, ParamSpec, Params, Range as ParamRange, Scenario};
+use crate::physics::sim::{SimOptions, MIN_RTOL};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -958,9 +958,10 @@ const POSITIVE_OR_INF: Rule = Rule {
     ok: |x| x > 0.0,
     reads: "> 0 (inf for no limit)",
 };
-const UNIT_OPEN: Rule = Rule {
-    ok: |x| x > 0.0 && x < 1.0,
-    reads: "in (0, 1)",
+const RTOL: Rule = Rule {
+    ok: |x| (MIN_RTOL..1.0).contains(&x),
+    reads: "in [2.22e-14, 1) (below 100 machine epsilons the error estimate is rounding noise \
+            and the step shrinks to nothing)",
 };
 
 /// `v` checked against `rule` (NaN never passes), else an error naming `path`.
@@ -971,7 +972,7 @@ fn check(cx: &Cx, v: &Spanned<f64>, path: &str, rule: Rule) -> Result<f64, Campa
         return Err(cx.err(
             v.span(),
             path,
-            format!("{key} must be {}, got {x}", rule.reads),
+            format!("{key} must be {}, got {}", rule.reads, shown(x)),
         ));
     }
     Ok(x)
@@ -1147,7 +1148,7 @@ fn resolve_integrator(
     let mut o = SimOptions::for_scenario(scenario);
     if let Some(int) = raw {
         let int = int.get_ref();
-        o.rtol = opt(cx, &int.rtol, o.rtol, "integrator.rtol", UNIT_OPEN)?;
+        o.rtol = opt(cx, &int.rtol, o.rtol, "integrator.rtol", RTOL)?;
         o.max_step_s = opt(
             cx,
             &int.max_step_s,
@@ -1609,7 +1610,11 @@ fn absolute_dist(
     match v.get_ref() {
         RawDistOrNumber::Number(x) => {
             if !x.is_finite() {
-                return Err(cx.err(v.span(), path, format!("{path} must be finite, got {x}")));
+                return Err(cx.err(
+                    v.span(),
+                    path,
+                    format!("{path} must be finite, got {}", shown(*x)),
+                ));
             }
             Ok(Distribution::Fixed { value: *x })
         }

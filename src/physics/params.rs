@@ -391,7 +391,7 @@ impl ParamSpec {
 
 /// A value as a person writes it: plain, or in exponent form when it is huge or tiny (1e308
 /// rather than 309 digits).
-fn shown(v: f64) -> String {
+pub fn shown(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) {
         format!("{v:e}")
     } else {

@@ -14,6 +14,11 @@ use super::params::{ParamError, Params, Scenario};
 use super::recorder::{Event, EventKind, Recorder, Sample};
 use super::scenario::{initial_condition, station_keeping_equilibrium, InitialCondition};
 
+/// The smallest relative tolerance (100 machine epsilons, SciPy's floor): below it the error
+/// estimate of a step is rounding, steps are rejected down to nothing, and every case would
+/// end on its budget.
+pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+
 /// Integration settings of one run.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SimOptions {
@@ -40,8 +45,12 @@ impl SimOptions {
                 self.duration_s
             ));
         }
-        if !(self.rtol > 0.0 && self.rtol < 1.0) {
-            return bad(format!("rtol = {} must be in (0, 1)", self.rtol));
+        if !(MIN_RTOL..1.0).contains(&self.rtol) {
+            return bad(format!(
+                "rtol = {} must be in [{MIN_RTOL:.2e}, 1) (below 100 machine epsilons the \
+                 error estimate is rounding noise and the step shrinks to nothing)",
+                super::params::shown(self.rtol)
+            ));
         }
         if self.max_step_s.is_nan() || self.max_step_s <= 0.0 {
             return bad(format!("max step = {} s must be positive", self.max_step_s));
