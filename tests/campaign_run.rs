@@ -7,6 +7,7 @@ use std::path::Path;
 use tethermc::campaign::runner::{run_campaign, run_case, RunSettings};
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::Campaign;
+use tethermc::campaign::table::query;
 use tethermc::campaign::Status;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::{MemoryRecorder, NullRecorder};
@@ -612,5 +613,67 @@ fn run_warns_of_likely_mistakes_and_runs() {
                 "dispersions.reel_speed_factor1: the stationkeeping scenario does not use"
             ),
         "{stderr}"
+    );
+}
+
+/// Cases that did not run to their end are traced as far as they got, and their trace says
+/// so as the table does (status, error, and no `failed`: null in the table); cases rejected
+/// before they ran have nothing to trace.
+#[test]
+fn unfinished_cases_are_traced_as_the_table_has_them_and_rejected_ones_not_at_all() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = "scenario = \"stationkeeping\"\ncases = 3\nseed = 1\nduration_s = 1500\n";
+    let traced = |name: &str, extra: &str| {
+        let file = tmp.path().join(format!("{name}.toml"));
+        std::fs::write(&file, format!("name = \"{name}\"\n{base}{extra}")).unwrap();
+        let out_dir = tmp.path().join(name);
+        let out = tethermc_run(&file, &out_dir);
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut names: Vec<String> = std::fs::read_dir(out_dir.join("traces"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        (out_dir, names)
+    };
+    let (dir, names) = traced("budget", "[integrator]\nmax_rhs_evals = 300\n");
+    assert_eq!(
+        names,
+        [
+            "case-000000.mcap",
+            "case-000001.mcap",
+            "case-000002.mcap",
+            "nominal.mcap"
+        ]
+    );
+    let failed = query(&dir, "SELECT count(*) AS n FROM cases WHERE failed IS NULL").unwrap();
+    assert_eq!(failed.column("n").unwrap().u32().unwrap().get(0), Some(3));
+    // The nominal case has the same budget.
+    for name in &names {
+        let case = case_record(&dir.join("traces").join(name));
+        assert_eq!(case["status"], "timeout", "{case:?}");
+        assert!(
+            case["error"].contains("right-hand-side evaluations"),
+            "{case:?}"
+        );
+        assert_eq!(case["failed"], "", "{case:?}");
+    }
+
+    let (dir, names) = traced(
+        "impossible",
+        "[dispersions]\nea1_n = { dist = \"uniform\", low = 0.001, high = 0.01 }\n",
+    );
+    assert_eq!(names, ["nominal.mcap"]);
+    // The nominal (not dispersed) ran to its end: passed or failed on its flags.
+    let nominal = case_record(&dir.join("traces/nominal.mcap"));
+    assert_eq!(nominal["status"], "ok", "{nominal:?}");
+    assert!(
+        ["true", "false"].contains(&nominal["failed"].as_str()),
+        "{nominal:?}"
     );
 }

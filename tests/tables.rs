@@ -786,14 +786,12 @@ fn failures_lists_the_worst_first_with_standout_inputs_and_traces() {
     let list = v.as_array().unwrap();
     assert_eq!(list.len(), 2);
     assert_eq!(list[0]["trace"], trace.display().to_string());
-    // The case that did not run has no slack time (nor any metric), not zero.
-    assert_eq!(
-        list[0]["slack_time_s"],
-        serde_json::Value::Null,
-        "{}",
-        list[0]
-    );
-    assert!(list[1]["slack_time_s"].is_f64(), "{}", list[1]);
+    // The case that did not run has no slack time (nor any metric), not zero; the others
+    // each tether's, as in `cases`.
+    for tether in ["slack_time_1_s", "slack_time_2_s"] {
+        assert_eq!(list[0][tether], serde_json::Value::Null, "{}", list[0]);
+        assert!(list[1][tether].is_f64(), "{}", list[1]);
+    }
     assert_eq!(list[1]["case_id"], 2);
     assert_eq!(
         list[1]["flags"],

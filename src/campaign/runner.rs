@@ -506,12 +506,18 @@ pub fn trace_case(
 
 /// How a traced case ended, for its [`CASE_METADATA`] record.
 fn ending(status: Status, error: Option<&str>, flags: &Flags) -> [(String, String); 4] {
-    let failed = status != Status::Ok || flags.failed();
+    // As in the `cases` table: a case that did not run to its end has no flags, and `failed`
+    // is empty there (null in the table), its status says what happened.
+    let failed = if status == Status::Ok {
+        flags.failed().to_string()
+    } else {
+        String::new()
+    };
     [
         ("status", status.name().to_string()),
         ("error", error.unwrap_or_default().to_string()),
         ("flags_raised", flags.raised()),
-        ("failed", failed.to_string()),
+        ("failed", failed),
     ]
     .map(|(k, v)| (k.to_string(), v))
 }
@@ -1134,8 +1140,10 @@ fn chosen_traces(c: &Campaign, cases: &Path) -> Result<Vec<u64>, TableError> {
             .limit(n as IdxSize)
     };
     let settling = col("settling_time_s").fill_null(lit(f64::INFINITY));
+    // A rejected case never ran: it has nothing to trace.
+    let ran = col("status").neq(lit(Status::Rejected.name()));
     let queries = [
-        failures_worst_first(lf.clone()).limit(c.traces.failed_max as IdxSize),
+        failures_worst_first(lf.clone().filter(ran)).limit(c.traces.failed_max as IdxSize),
         worst(col("residual_accel_rms_g"), c.traces.worst),
         worst(settling, c.traces.worst),
     ];

@@ -9,9 +9,7 @@ use super::table;
 use polars::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use tethermc::campaign::runner::{
-    failed_expr, failures_worst_first, find_trace, SLACK_TIME_COLUMN,
-};
+use tethermc::campaign::runner::{failed_expr, failures_worst_first, find_trace};
 use tethermc::campaign::table::open_tables;
 use tethermc::campaign::Flags;
 
@@ -35,10 +33,13 @@ pub struct FailuresArgs {
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum Format {
     Table,
-    /// One JSON array of {case_id, status, error, flags, slack_time_s, residual_accel_rms_g,
-    /// inputs, trace}
+    /// One JSON array of {case_id, status, error, flags, slack_time_1_s, slack_time_2_s,
+    /// residual_accel_rms_g, inputs, trace}
     Json,
 }
+
+/// The slack time columns of `cases` that the list shows.
+const SLACK_TIME_COLUMNS: [&str; 2] = ["slack_time_1_s", "slack_time_2_s"];
 
 /// An input of a case, in units of the input's spread over the campaign.
 struct Standout {
@@ -54,7 +55,8 @@ struct Failure {
     error: Option<String>,
     /// The names of the flags raised.
     flags: Vec<&'static str>,
-    slack_s: Option<f64>,
+    /// Each tether's slack time, as in `cases` (null for a case that did not run).
+    slack_s: [Option<f64>; 2],
     rank_metric: Option<f64>,
     standouts: Vec<Standout>,
     trace: Option<PathBuf>,
@@ -130,7 +132,10 @@ fn failures(
     let status = strings("status")?;
     let error = strings("error")?;
     let rank_metric = floats(RANK_METRIC)?;
-    let slack = floats(SLACK_TIME_COLUMN)?;
+    let slack = [
+        floats(SLACK_TIME_COLUMNS[0])?,
+        floats(SLACK_TIME_COLUMNS[1])?,
+    ];
     let flags: Vec<Vec<Option<bool>>> = Flags::NAMES
         .iter()
         .map(|f| Ok(worst.column(f)?.bool()?.iter().collect()))
@@ -167,7 +172,7 @@ fn failures(
                     .filter(|(_, raised)| raised[i] == Some(true))
                     .map(|(name, _)| *name)
                     .collect(),
-                slack_s: slack[i],
+                slack_s: [slack[0][i], slack[1][i]],
                 rank_metric: rank_metric[i],
                 standouts,
                 trace: find_trace(dir, case_ids[i]),
@@ -194,7 +199,8 @@ fn to_table(failures: &[Failure]) -> String {
         "case",
         "status",
         "flags / error",
-        SLACK_TIME_COLUMN,
+        SLACK_TIME_COLUMNS[0],
+        SLACK_TIME_COLUMNS[1],
         RANK_METRIC,
         "inputs that stand out",
         "trace",
@@ -220,7 +226,8 @@ fn to_table(failures: &[Failure]) -> String {
             f.case_id.to_string(),
             f.status.clone(),
             what,
-            f.slack_s.map_or("-".into(), short),
+            f.slack_s[0].map_or("-".into(), short),
+            f.slack_s[1].map_or("-".into(), short),
             f.rank_metric.map_or("-".into(), short),
             standouts.join("  "),
             f.trace
@@ -228,7 +235,7 @@ fn to_table(failures: &[Failure]) -> String {
                 .map_or("-".into(), |p| p.display().to_string()),
         ]);
     }
-    table::aligned(&rows, &[true, false, false, true, true, false, false])
+    table::aligned(&rows, &[true, false, false, true, true, true, false, false])
 }
 
 fn to_json(failures: &[Failure]) -> serde_json::Value {
@@ -240,7 +247,8 @@ fn to_json(failures: &[Failure]) -> serde_json::Value {
                 "status": f.status,
                 "error": f.error,
                 "flags": f.flags,
-                SLACK_TIME_COLUMN: f.slack_s,
+                SLACK_TIME_COLUMNS[0]: f.slack_s[0],
+                SLACK_TIME_COLUMNS[1]: f.slack_s[1],
                 RANK_METRIC: f.rank_metric,
                 "inputs": f.standouts.iter().map(|s| json!({
                     "name": s.name, "value": s.value, "z": s.z,
