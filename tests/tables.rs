@@ -586,6 +586,19 @@ fn query_prints_a_table_csv_and_json_or_writes_parquet() {
         })
         .unwrap_or_default();
     assert_eq!(types, ["f64"], "{table}");
+    // Each value on its own: a small one does not turn its column's others into 1.2500e1.
+    let out = tethermc(&[
+        "query",
+        &d,
+        "SELECT case_id, CASE WHEN case_id = 1 THEN 0.0000001 ELSE 12.5 END AS mixed \
+         FROM cases WHERE case_id IN (1, 2) ORDER BY case_id",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(
+        table.contains("1.0000e-7") && table.contains("12.5 ") && !table.contains("e1"),
+        "{table}"
+    );
 
     let out = tethermc(&["query", &d, sql, "--format", "csv"]);
     assert!(out.status.success(), "{}", text(&out.stderr));

@@ -183,15 +183,7 @@ fn failures(
 
 /// Four significant digits, scientific notation below 1e-3 and from 1e6.
 fn short(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || !a.is_finite() {
-        format!("{v}")
-    } else if (1e-3..1e6).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.3e}")
-    }
+    table::significant(v, 4)
 }
 
 fn to_table(failures: &[Failure]) -> String {
@@ -257,18 +249,4 @@ fn to_json(failures: &[Failure]) -> serde_json::Value {
             })
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_show_four_significant_digits() {
-        assert_eq!(short(90000.0), "90000");
-        assert_eq!(short(1.5), "1.500");
-        assert_eq!(short(-0.012345), "-0.01235");
-        assert_eq!(short(2.5e-9), "2.500e-9");
-        assert_eq!(short(0.0), "0");
-    }
 }

@@ -16,8 +16,8 @@ pub struct QueryArgs {
     sql: String,
     /// How to print the result; a table shows up to 50 rows (POLARS_FMT_MAX_ROWS), every
     /// column (POLARS_FMT_MAX_COLS), strings up to 200 characters (POLARS_FMT_STR_LEN), does
-    /// not wrap (POLARS_TABLE_WIDTH), and prints a float column with values below 1e-2 in
-    /// scientific notation, to 5 digits (csv and json: every digit)
+    /// not wrap (POLARS_TABLE_WIDTH), and prints each float to 6 significant digits, in
+    /// scientific notation below 1e-3 and from 1e6 (csv and json: every digit)
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Writes the result to this Parquet file instead of printing it
@@ -117,11 +117,11 @@ fn is_a_campaign_table(dir: &Path, out: &Path) -> bool {
     }
 }
 
-/// `df` for polars' table: a float column with a value below 1e-2 in magnitude (micro-g,
-/// small angles) as text in scientific notation, which polars' table would print with six
-/// decimals (3.2e-6 as 0.000003). Each header carries the column's own data type (name, ---,
-/// type, as polars lays it out), so that a column shown as text still says f64 or f32; the
-/// caller hides polars' row of types.
+/// `df` for polars' table, each float cell as text on its own ([`terminal_float`]): polars
+/// formats a float column as a whole, six decimals (3.2e-6 as 0.000003) or, when one value
+/// is small, every value in scientific notation (a mass as 9.0587e4). Each header carries the
+/// column's own data type (name, ---, type, as polars lays it out), so that a column shown as
+/// text still says f64 or f32; the caller hides polars' row of types.
 fn for_terminal(df: &DataFrame) -> PolarsResult<DataFrame> {
     let mut columns = Vec::with_capacity(df.width());
     for column in df.columns() {
@@ -129,18 +129,54 @@ fn for_terminal(df: &DataFrame) -> PolarsResult<DataFrame> {
         let mut shown = column.clone();
         if column.dtype().is_float() {
             let values = column.cast(&DataType::Float64)?;
-            let values = values.f64()?;
-            if values.iter().flatten().any(|v| v != 0.0 && v.abs() < 1e-2) {
-                let text: StringChunked = values
-                    .iter()
-                    .map(|v| v.map(|v| format!("{v:.4e}")))
-                    .collect();
-                shown = text.into_column();
-            }
+            let text: StringChunked = values
+                .f64()?
+                .iter()
+                .map(|v| v.map(terminal_float))
+                .collect();
+            shown = text.into_column();
         }
         columns.push(shown.with_name(header.into()));
     }
     DataFrame::new(df.height(), columns)
+}
+
+/// A float for the terminal: six significant digits, trailing zeros dropped, from 1e-3 to
+/// 1e6 (90468.7, 0.048894, 1), five in scientific notation outside (4.0577e-9).
+fn terminal_float(v: f64) -> String {
+    if !(1e-3..1e6).contains(&v.abs()) {
+        return super::table::significant(v, 5);
+    }
+    let text = super::table::significant(v, 6);
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_read_on_their_own() {
+        let shown: Vec<String> = [90468.659722, 0.048894, 1.0, 300.0, 4.0577e-9, -2.0e7, 0.0]
+            .map(terminal_float)
+            .to_vec();
+        assert_eq!(
+            shown,
+            [
+                "90468.7",
+                "0.048894",
+                "1",
+                "300",
+                "4.0577e-9",
+                "-2.0000e7",
+                "0"
+            ]
+        );
+    }
 }
 
 /// A cell as JSON: numbers, booleans, strings and nulls as such (NaN as null), anything else

@@ -34,9 +34,37 @@ pub fn aligned(rows: &[Vec<String>], right: &[bool]) -> String {
     out
 }
 
+/// `v` to `digits` significant digits (at least 1): fixed-point from 1e-3 to 1e6 (1.500,
+/// -0.01235, 90000), scientific notation outside (2.500e-9); 0, infinities and NaN as Rust
+/// writes them.
+pub fn significant(v: f64, digits: usize) -> String {
+    let a = v.abs();
+    let digits = digits.max(1);
+    if a == 0.0 || !a.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.prec$e}", prec = digits - 1)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_keep_their_significant_digits() {
+        assert_eq!(significant(90000.0, 4), "90000");
+        assert_eq!(significant(1.5, 4), "1.500");
+        assert_eq!(significant(-0.012345, 4), "-0.01235");
+        assert_eq!(significant(2.5e-9, 4), "2.500e-9");
+        assert_eq!(significant(0.0, 4), "0");
+        assert_eq!(significant(90468.659722, 6), "90468.7");
+        assert_eq!(significant(4.0577e-9, 5), "4.0577e-9");
+        assert_eq!(significant(1.2e6, 3), "1.20e6");
+    }
 
     #[test]
     fn columns_line_up() {
