@@ -155,30 +155,6 @@ fn terminal_float(v: f64) -> String {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn floats_read_on_their_own() {
-        let shown: Vec<String> = [90468.659722, 0.048894, 1.0, 300.0, 4.0577e-9, -2.0e7, 0.0]
-            .map(terminal_float)
-            .to_vec();
-        assert_eq!(
-            shown,
-            [
-                "90468.7",
-                "0.048894",
-                "1",
-                "300",
-                "4.0577e-9",
-                "-2.0000e7",
-                "0"
-            ]
-        );
-    }
-}
-
 /// A cell as JSON: numbers, booleans, strings and nulls as such (NaN as null), anything else
 /// (dates, lists) as its polars text.
 fn json_value(value: AnyValue) -> Value {
@@ -253,4 +229,28 @@ fn write_csv(df: &DataFrame, out: &mut impl Write) -> anyhow::Result<()> {
         writeln!(out, "{}", fields.join(","))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_read_on_their_own() {
+        let shown: Vec<String> = [90468.659722, 0.048894, 1.0, 300.0, 4.0577e-9, -2.0e7, 0.0]
+            .map(terminal_float)
+            .to_vec();
+        assert_eq!(
+            shown,
+            [
+                "90468.7",
+                "0.048894",
+                "1",
+                "300",
+                "4.0577e-9",
+                "-2.0000e7",
+                "0"
+            ]
+        );
+    }
 }
