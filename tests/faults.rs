@@ -421,14 +421,35 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     for name in ["manifest.json", "cases.parquet", "summary.parquet"] {
         assert!(!killed.join(name).exists(), "{name} after a kill");
     }
-    // The tables of an unfinished run are not there yet: query says so, and how far it got.
-    let query = on_dir("query", &killed, &["SELECT count(*) FROM cases"]);
-    assert_eq!(query.status.code(), Some(2), "{}", text(&query));
+    // The tables of an unfinished run are not there yet: query reads the finished parts, and
+    // warns how far it got.
+    let query = on_dir("query", &killed, &["SELECT count(*) AS n FROM cases"]);
+    assert!(query.status.success(), "{}", text(&query));
     assert!(
-        text(&query).contains(&format!("unfinished run ({kept} of 1600 cases done")),
+        text(&query).contains(&format!("unfinished run ({kept} of 1600 cases done)"))
+            && text(&query).contains(&format!("│ {kept} ")),
         "{}",
         text(&query)
     );
+    // Those cases are the uninterrupted run's own.
+    let done = table(&killed, "cases");
+    let same = table(&reference, "cases").slice(0, done.height());
+    assert!(done.equals_missing(&same), "{done}\n{same}");
+    // A case not done yet is said to be so, not missing.
+    let replay = on_dir("replay", &killed, &["--case", "1599"]);
+    assert_eq!(replay.status.code(), Some(2), "{}", text(&replay));
+    assert!(
+        text(&replay).contains("case 1599 is not done yet"),
+        "{}",
+        text(&replay)
+    );
+    // A report made now says it is partial, and goes when the run goes on.
+    let report = on_dir("report", &killed, &[]);
+    assert!(report.status.success(), "{}", text(&report));
+    let html = std::fs::read_to_string(killed.join("report.html")).unwrap();
+    assert!(html.contains(&format!(
+        "Partial: an unfinished run with {kept} of its 1600"
+    )));
     // ... and names a command that continues it: the resolved campaign it keeps (used below).
     let resolved = killed.join("campaign.toml");
     let hint = format!(
@@ -493,6 +514,10 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
         )),
         "{}",
         text(&resumed)
+    );
+    assert!(
+        !killed.join("report.html").exists(),
+        "the partial report outlived the resume"
     );
     assert_same_tables(&reference, &killed);
     assert!(
@@ -605,15 +630,17 @@ fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
     assert!(out_dir.join("cases.parquet").is_file(), "{}", text(&out));
     assert!(!out_dir.join("manifest.json").exists());
     let dir = out_dir.display().to_string();
+    // Its tables are not taken for finished: the tools read its parts, and warn.
     for args in [
         vec!["query", &dir, "SELECT count(*) AS n FROM cases"],
         vec!["failures", &dir],
         vec!["report", &dir],
     ] {
         let out = tethermc().args(&args).output().unwrap();
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out));
+        assert!(out.status.success(), "{args:?}: {}", text(&out));
         assert!(
-            text(&out).contains("unfinished run (40 of 40 cases done")
+            text(&out).contains("warning: ")
+                && text(&out).contains("unfinished run (40 of 40 cases done)")
                 && text(&out).contains("--resume"),
             "{args:?}: {}",
             text(&out)

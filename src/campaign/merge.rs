@@ -196,6 +196,15 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     .write(&case_files, &series_files)
 }
 
+/// `(cases done, cases to do)` when `manifest` is that of an unfinished run
+/// ([`manifest_json`]).
+pub fn partial_run(manifest: &serde_json::Value) -> Option<(u64, u64)> {
+    Some((
+        manifest["cases_done"].as_u64()?,
+        manifest["cases_total"].as_u64()?,
+    ))
+}
+
 /// `(finished, count)` of the shards when `manifest` (of [`manifest_json`]) is that of a
 /// sharded run, not merged, whose shards have not all finished.
 pub fn partial_shards(manifest: &serde_json::Value) -> Option<(u64, u64)> {
@@ -204,13 +213,24 @@ pub fn partial_shards(manifest: &serde_json::Value) -> Option<(u64, u64)> {
     (done < count).then_some((done, count))
 }
 
-/// The manifest of a campaign directory: its own when it ran whole or was merged, else one
+/// The manifest of a campaign directory: its own when it ran whole or was merged; while its
+/// run is unfinished, one that says how far it got (no wall time or threads yet); else one
 /// made from its finished shards (wall time summed, the version and threads of the first),
-/// for reports on a sharded directory before the merge. `None` when there is neither.
+/// for reports on a sharded directory before the merge. `None` when there is none of them.
 pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
     let own = dir.join(MANIFEST_FILE);
     if own.is_file() {
         return read_json(&own).ok();
+    }
+    if let Some(run) = super::parts::unfinished_run(dir) {
+        // The run's own figures come with its manifest; until then, how far it got.
+        return Some(serde_json::json!({
+            "tethermc_version": run.state.tethermc_version,
+            "threads": null,
+            "wall_s": null,
+            "cases_done": run.done,
+            "cases_total": run.total(),
+        }));
     }
     let manifests: Vec<Manifest> = finished_shards(dir)
         .iter()

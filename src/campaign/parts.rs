@@ -104,25 +104,62 @@ fn parse_part_name(name: &str, kind: &str) -> Option<(u64, u64)> {
     (part_name(kind, part.0, part.1) == name).then_some(part)
 }
 
-/// How far the unfinished run of `dir` got, read without touching anything (a run may still
-/// be writing): `(cases done, cases in the run)`, or `None` if `dir` holds no unfinished run.
-/// A run is unfinished from its first part until its manifest is written: after its tables
-/// (while it writes the traces) too, so a run killed then is not taken for a finished one.
-pub fn unfinished_progress(dir: &Path) -> Option<(u64, u64)> {
+/// What the unfinished run of a directory has finished: its complete parts, read without
+/// touching anything (a run may still be writing).
+pub struct UnfinishedRun {
+    pub state: RunState,
+    /// The complete case parts, in case order.
+    pub cases: Vec<PathBuf>,
+    /// The series parts of those cases that have one (the series part lands first).
+    pub series: Vec<PathBuf>,
+    /// Cases in those parts.
+    pub done: u64,
+}
+
+impl UnfinishedRun {
+    /// Cases the run (or its shard) is to do.
+    pub fn total(&self) -> u64 {
+        let range = self.state.shard.cases(self.state.campaign_cases);
+        range.end - range.start
+    }
+}
+
+/// The unfinished run of `dir`, or `None` if `dir` holds none. A run is unfinished from its
+/// first part until its manifest is written: after its tables (while it writes the traces)
+/// too, so a run killed then is not taken for a finished one.
+pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
     if dir.join(MANIFEST_FILE).is_file() {
         return None;
     }
     let parts_dir = dir.join(PARTS_DIR);
     let text = std::fs::read_to_string(parts_dir.join(STATE_FILE)).ok()?;
     let state: RunState = serde_json::from_str(&text).ok()?;
-    let done = std::fs::read_dir(&parts_dir)
+    let mut parts: Vec<(u64, u64)> = std::fs::read_dir(&parts_dir)
         .ok()?
         .filter_map(|e| e.ok())
         .filter_map(|e| parse_part_name(&e.file_name().to_string_lossy(), "cases"))
-        .map(|(_, rows)| rows)
-        .sum();
-    let range = state.shard.cases(state.campaign_cases);
-    Some((done, range.end - range.start))
+        .collect();
+    parts.sort_unstable();
+    let series = parts
+        .iter()
+        .map(|&(first, rows)| parts_dir.join(part_name("series", first, rows)))
+        .filter(|p| p.is_file())
+        .collect();
+    Some(UnfinishedRun {
+        state,
+        cases: parts
+            .iter()
+            .map(|&(first, rows)| parts_dir.join(part_name("cases", first, rows)))
+            .collect(),
+        series,
+        done: parts.iter().map(|&(_, rows)| rows).sum(),
+    })
+}
+
+/// How far the unfinished run of `dir` got: `(cases done, cases in the run)`, or `None` if
+/// `dir` holds no unfinished run ([`unfinished_run`]).
+pub fn unfinished_progress(dir: &Path) -> Option<(u64, u64)> {
+    unfinished_run(dir).map(|u| (u.done, u.total()))
 }
 
 fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {

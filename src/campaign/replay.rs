@@ -34,6 +34,18 @@ pub enum ReplayError {
         shard: Shard,
         dir: PathBuf,
     },
+    #[error(
+        "case {case_id} is not done yet: {} holds an unfinished run ({done} of {total} cases \
+         done); continue it with `{}`",
+        dir.display(),
+        super::outdir::rerun_command(dir, true)
+    )]
+    NotRunYet {
+        case_id: u64,
+        done: u64,
+        total: u64,
+        dir: PathBuf,
+    },
     #[error("building the replayed row: {0}")]
     Frame(#[from] polars::error::PolarsError),
 }
@@ -45,6 +57,7 @@ impl ReplayError {
         match self {
             ReplayError::Campaign(_)
             | ReplayError::NoSuchCase { .. }
+            | ReplayError::NotRunYet { .. }
             | ReplayError::ShardNotRun { .. } => true,
             ReplayError::Table(t) => t.is_bad_input(),
             ReplayError::Run(r) => r.is_bad_input(),
@@ -86,6 +99,14 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
         &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
     )?;
     if stored.height() != 1 {
+        if let Some((done, total)) = super::parts::unfinished_progress(dir) {
+            return Err(ReplayError::NotRunYet {
+                case_id,
+                done,
+                total,
+                dir: dir.to_path_buf(),
+            });
+        }
         // Before a merge the tables are those of the finished shards.
         let split = shards_in(dir).first().map(|s| s.count);
         if let Some(count) = split {

@@ -649,6 +649,8 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         start_fresh(&dir, &state)?;
     }
     write_atomic(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
+    // A report made while the run was unfinished shows part of it: gone when it goes on.
+    remove_if_there(&dir.join(REPORT_FILE))?;
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(settings.threads)
@@ -895,18 +897,21 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
     write_atomic(&parts.join(STATE_FILE), &json)
 }
 
+/// Removes the file `path` if there is one.
+fn remove_if_there(path: &Path) -> Result<(), RunError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(RunError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Removes from `dir`, those that exist, in this order: the manifest (so that what stays no
 /// longer passes for complete), the directories `subdirs`, the files `files`.
 pub(crate) fn clear_outputs(dir: &Path, subdirs: &[&str], files: &[&str]) -> Result<(), RunError> {
-    let remove_file = |name: &str| {
-        let path = dir.join(name);
-        match std::fs::remove_file(&path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                Err(RunError::Io { path, source: e })
-            }
-            _ => Ok(()),
-        }
-    };
+    let remove_file = |name: &str| remove_if_there(&dir.join(name));
     remove_file(MANIFEST_FILE)?;
     for sub in subdirs {
         let path = dir.join(sub);

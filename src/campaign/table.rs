@@ -95,13 +95,12 @@ pub enum TableError {
     #[error("{}: {message}", path.display())]
     Corrupt { path: PathBuf, message: String },
     #[error(
-        "{} holds an unfinished run ({done} of {total} cases done, in its parts/); its tables \
-         are written when it finishes: continue it with `{}` (its campaign as resolved, or \
-         the file it was started from)",
+        "{} holds an unfinished run that has no case done yet (of {total}): nothing to read; \
+         continue it with `{}` (its campaign as resolved, or the file it was started from)",
         dir.display(),
         super::outdir::rerun_command(dir, true)
     )]
-    Unfinished { dir: PathBuf, done: u64, total: u64 },
+    Unfinished { dir: PathBuf, total: u64 },
     #[error(
         "{} holds a merge that did not finish (tables, but no manifest.json): run `{}` again",
         dir.display(),
@@ -698,13 +697,13 @@ fn finished_shard_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), Tabl
 /// The tables of a campaign directory.
 pub struct Tables {
     dir: PathBuf,
-    /// `DIR/cases.parquet`, or those of the finished shards, `DIR/shards/*/cases.parquet`,
-    /// when that is missing.
+    /// `DIR/cases.parquet`; or those of the finished shards, `DIR/shards/*/cases.parquet`,
+    /// when that is missing; or, while a run is unfinished, the case parts it finished.
     pub cases: LazyFrame,
     /// The input columns of `cases`.
     pub inputs: Vec<String>,
-    /// `DIR/summary.parquet`, when it exists; before the shards are merged, the summary of
-    /// all their cases.
+    /// `DIR/summary.parquet`, when it exists; before the shards are merged, or the run has
+    /// finished, the summary of the cases there are.
     pub summary: Option<LazyFrame>,
     /// `DIR/series.parquet` (every case's coarse history), when it exists; before the shards
     /// are merged, the series parts the finished ones keep in `shards/*/series/`.
@@ -725,13 +724,15 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         });
     }
     // Before the shards: a run of the whole campaign that has not finished, even one that got
-    // as far as its tables.
-    if let Some((done, total)) = super::parts::unfinished_progress(dir) {
-        return Err(TableError::Unfinished {
-            dir: dir.to_path_buf(),
-            done,
-            total,
-        });
+    // as far as its tables, is read from the parts it finished (or says it has none yet).
+    if let Some(run) = super::parts::unfinished_run(dir) {
+        if run.done == 0 {
+            return Err(TableError::Unfinished {
+                dir: dir.to_path_buf(),
+                total: run.total(),
+            });
+        }
+        return computed_tables(dir, &run.cases, &run.series);
     }
     let single = dir.join(CASES_FILE);
     let has_shards = !shards_in(dir).is_empty();
@@ -749,27 +750,24 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             TableError::NoManifest { dir }
         });
     }
-    // Before a merge, the shards that finished (their tables are complete).
-    let (shard_cases, shard_series) = if single.is_file() {
-        (Vec::new(), Vec::new())
-    } else {
-        finished_shard_files(dir)?
-    };
-    let (cases, schema) = if single.is_file() {
-        scan(&single, false)?
-    } else if !shard_cases.is_empty() {
-        scan_files(dir, &shard_cases)?
-    } else if let Some(count) = shards_in(dir).first().map(|s| s.count) {
-        return Err(TableError::NoShardFinished {
-            dir: dir.to_path_buf(),
-            hint: super::outdir::unfinished_shards_hint(dir, count),
-        });
-    } else {
+    if !single.is_file() {
+        // Before a merge, the shards that finished (their tables are complete).
+        let (shard_cases, shard_series) = finished_shard_files(dir)?;
+        if !shard_cases.is_empty() {
+            return computed_tables(dir, &shard_cases, &shard_series);
+        }
+        if let Some(count) = shards_in(dir).first().map(|s| s.count) {
+            return Err(TableError::NoShardFinished {
+                dir: dir.to_path_buf(),
+                hint: super::outdir::unfinished_shards_hint(dir, count),
+            });
+        }
         return Err(TableError::NotFound {
             path: single,
             what: "case table",
         });
-    };
+    }
+    let (cases, schema) = scan(&single, false)?;
     let optional = |name: &str| -> Result<Option<LazyFrame>, TableError> {
         let file = dir.join(name);
         Ok(if file.is_file() {
@@ -778,25 +776,36 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             None
         })
     };
+    Ok(Tables {
+        dir: dir.to_path_buf(),
+        cases,
+        inputs: input_names(&schema),
+        summary: optional(SUMMARY_FILE)?,
+        series: optional(SERIES_FILE)?,
+    })
+}
+
+/// The tables of what is finished so far, the case and series files of the finished shards
+/// or of an unfinished run's parts: their cases, the summary of those computed here, and
+/// their series.
+fn computed_tables(
+    dir: &Path,
+    case_files: &[PathBuf],
+    series_files: &[PathBuf],
+) -> Result<Tables, TableError> {
+    let (cases, schema) = scan_files(dir, case_files)?;
     let inputs = input_names(&schema);
-    let (summary, series) = if single.is_file() {
-        (optional(SUMMARY_FILE)?, optional(SERIES_FILE)?)
+    let summary = summarize(cases.clone(), &inputs).map_err(polars_at(dir))?;
+    let series = if series_files.is_empty() {
+        None
     } else {
-        // Before a merge: the summary of all shards' cases, computed here, and the series
-        // parts the shards kept.
-        let summary = summarize(cases.clone(), &inputs).map_err(polars_at(dir))?;
-        let series = if shard_series.is_empty() {
-            None
-        } else {
-            Some(scan_files(dir, &shard_series)?.0)
-        };
-        (Some(summary.lazy()), series)
+        Some(scan_files(dir, series_files)?.0)
     };
     Ok(Tables {
         dir: dir.to_path_buf(),
         cases,
         inputs,
-        summary,
+        summary: Some(summary.lazy()),
         series,
     })
 }

@@ -66,15 +66,26 @@ pub enum UsageError {
 }
 
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
-/// finished: its tables then hold only the finished shards' cases.
+/// finished, or an unfinished run: its tables then hold only the finished cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
-    use tethermc::campaign::merge::{manifest_json, partial_shards};
-    if let Some((done, count)) = manifest_json(dir).as_ref().and_then(partial_shards) {
+    use tethermc::campaign::merge::{manifest_json, partial_run, partial_shards};
+    use tethermc::campaign::outdir;
+    let Some(manifest) = manifest_json(dir) else {
+        return;
+    };
+    if let Some((done, count)) = partial_shards(&manifest) {
         eprintln!(
             "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
              hold only their cases ({})",
             dir.display(),
-            tethermc::campaign::outdir::unfinished_shards_hint(dir, count)
+            outdir::unfinished_shards_hint(dir, count)
+        );
+    } else if let Some((done, total)) = partial_run(&manifest) {
+        eprintln!(
+            "warning: {} holds an unfinished run ({done} of {total} cases done): the tables hold \
+             only those cases, and its traces come when it finishes (continue it with `{}`)",
+            dir.display(),
+            outdir::rerun_command(dir, true)
         );
     }
 }

@@ -429,6 +429,11 @@ fn glance(
              figure below holds only their cases, not the {} of the campaign.",
             c.cases
         ));
+    } else if let Some((done, total)) = crate::campaign::merge::partial_run(manifest) {
+        page.paragraph(&format!(
+            "Partial: an unfinished run with {done} of its {total} cases done; every table and \
+             figure below holds only those (the worst cases' traces come when it finishes)."
+        ));
     }
 
     page.heading("Fixed away from the design ([set])");
