@@ -177,6 +177,18 @@ fn report_holds_every_section_and_only_inline_pngs() {
         row(&html, "dispersion-sensor_eps_bias_m")[1..3],
         ["normal".to_string(), "mean = 0, sd = 0.001".to_string()]
     );
+    // Inputs the same in every case (the biases left at 0) are named, not ranked.
+    assert!(
+        html.contains("Not analysed, being the same in every case: sensor_theta_bias_deg, sensor_length_bias_m."),
+        "constant inputs"
+    );
+    for constant in ["sensor_theta_bias_deg", "sensor_length_bias_m"] {
+        assert!(
+            !html.contains(&format!("<tr id=\"driver-{constant}\">")),
+            "{constant}"
+        );
+    }
+    row(&html, "driver-sensor_eps_bias_m");
     // Both tethers' reel speeds dispersed: their ratio is ranked too.
     row(&html, "driver-reel_speed_factor1/reel_speed_factor2");
     // 16 cases: the smaller of the failed and passed groups has fewer than 10, and the

@@ -142,7 +142,10 @@ fn query_table(page: &mut Page, tables: &Tables, id: &str, sql: &str) -> Result<
 /// The cases that ran (status ok), column by column.
 struct Cases {
     ids: Vec<u64>,
+    /// The inputs that vary from case to case, with the ratios of the tether pairs.
     inputs: Vec<(String, Vec<f64>)>,
+    /// The inputs that are the same in every case (a bias fixed at 0): nothing to analyse.
+    constant: Vec<String>,
     metrics: Vec<Vec<f64>>,
     failed: Vec<bool>,
 }
@@ -162,6 +165,12 @@ impl Cases {
             let ratio = ratio.collect();
             inputs.push((name, ratio));
         }
+        let (inputs, constant): (Vec<_>, Vec<_>) = inputs.into_iter().partition(|(_, x)| {
+            let mut finite = x.iter().filter(|v| v.is_finite());
+            let first = finite.next();
+            finite.any(|v| Some(v) != first)
+        });
+        let constant = constant.into_iter().map(|(name, _)| name).collect();
         let metrics = Metrics::NAMES
             .iter()
             .map(|n| floats(&df, n))
@@ -170,6 +179,7 @@ impl Cases {
         Ok(Cases {
             ids,
             inputs,
+            constant,
             metrics,
             failed,
         })
@@ -753,8 +763,14 @@ struct Driver {
 
 fn drivers(page: &mut Page, cases: &Cases, nominal: &NominalRun) -> Result<(), ReportError> {
     page.section("drivers", "What drives failures");
+    if !cases.constant.is_empty() {
+        page.paragraph(&format!(
+            "Not analysed, being the same in every case: {}.",
+            cases.constant.join(", ")
+        ));
+    }
     if cases.inputs.is_empty() {
-        page.paragraph("The campaign disperses no input.");
+        page.paragraph("No input varies from case to case.");
         return Ok(());
     }
     let header: Vec<&str> = std::iter::once("metric")
@@ -1099,6 +1115,7 @@ mod tests {
         let cases = Cases {
             ids: (0..n as u64).collect(),
             inputs: vec![("both_ends".into(), x0), ("top".into(), x1)],
+            constant: Vec::new(),
             metrics: vec![vec![0.0; n]; Metrics::NAMES.len()],
             failed,
         };
@@ -1130,6 +1147,7 @@ mod tests {
         let cases = Cases {
             ids: vec![10, 11, 12],
             inputs: Vec::new(),
+            constant: Vec::new(),
             metrics,
             failed: vec![false; 3],
         };
