@@ -997,11 +997,7 @@ fn find_spec(name: &str) -> Option<&'static ParamSpec> {
 }
 
 fn unknown_parameter(name: &str) -> String {
-    let valid: Vec<&str> = Params::table().iter().map(|s| s.name).collect();
-    format!(
-        "unknown parameter '{name}'; valid parameters: {}",
-        valid.join(", ")
-    )
+    crate::physics::params::unknown(name).to_string()
 }
 
 fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {

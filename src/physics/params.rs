@@ -401,8 +401,16 @@ pub fn shown(v: f64) -> String {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamError {
-    #[error("unknown parameter '{name}'; valid parameters: {valid}")]
-    Unknown { name: String, valid: String },
+    #[error(
+        "unknown parameter '{name}'{}; valid parameters: {valid}",
+        meant.map_or(String::new(), |m| format!(" (did you mean {m}?)"))
+    )]
+    Unknown {
+        name: String,
+        /// The parameter the name most likely means ([`likely_meant`]).
+        meant: Option<&'static str>,
+        valid: String,
+    },
     #[error("parameter {name} = {} is not physical: it must be {range}", shown(*value))]
     OutOfRange {
         name: String,
@@ -419,14 +427,53 @@ fn find_spec(name: &str) -> Result<&'static ParamSpec, ParamError> {
     PARAM_TABLE
         .iter()
         .find(|s| s.name == name)
-        .ok_or_else(|| ParamError::Unknown {
-            name: name.to_string(),
-            valid: PARAM_TABLE
-                .iter()
-                .map(|s| s.name)
-                .collect::<Vec<_>>()
-                .join(", "),
-        })
+        .ok_or_else(|| unknown(name))
+}
+
+/// The error for a name that is no parameter: what it most likely means, and every name.
+pub fn unknown(name: &str) -> ParamError {
+    ParamError::Unknown {
+        name: name.to_string(),
+        meant: likely_meant(name),
+        valid: PARAM_TABLE
+            .iter()
+            .map(|s| s.name)
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+/// The parameter a mistyped `name` most likely means: the only one it begins, case aside
+/// (`m3` for `m3_kg`, `K_theta` for `k_theta_per_rad`), or the nearest within a few edits
+/// (`m1kg` for `m1_kg`, `ea_kg` for `ea_n`); `None` when nothing is close (`mass1`).
+pub fn likely_meant(name: &str) -> Option<&'static str> {
+    let names = || PARAM_TABLE.iter().map(|s| s.name);
+    let lower = name.to_ascii_lowercase();
+    let begun: Vec<&'static str> = names().filter(|n| n.starts_with(&lower)).collect();
+    if !lower.is_empty() && begun.len() == 1 {
+        return Some(begun[0]);
+    }
+    names()
+        .map(|n| (edit_distance(&lower, n), n))
+        .filter(|&(d, _)| d <= 2.max(lower.len() / 4))
+        .min()
+        .map(|(_, n)| n)
+}
+
+/// Levenshtein distance: single-character insertions, deletions and substitutions.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substituted = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substituted.min(row[j] + 1).min(diagonal + 1);
+        }
+    }
+    row[b.len()]
 }
 
 fn flag(v: f64) -> bool {
@@ -654,6 +701,32 @@ static PARAM_TABLE: &[ParamSpec] = &[
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_mistyped_name_finds_what_it_means() {
+        for (typed, meant) in [
+            ("m3", Some("m3_kg")),
+            ("K_theta", Some("k_theta_per_rad")),
+            ("m1kg", Some("m1_kg")),
+            ("ea_kg", Some("ea_n")),
+            ("theta_i", Some("theta_i_deg")),
+            ("mass1", None),
+            ("foo", None),
+            // Begins several: no guess.
+            ("m", None),
+        ] {
+            assert_eq!(likely_meant(typed), meant, "{typed}");
+        }
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "ab"), 2);
+        let shown = unknown("m3").to_string();
+        assert!(
+            shown.starts_with(
+                "unknown parameter 'm3' (did you mean m3_kg?); valid parameters: m1_kg, "
+            ),
+            "{shown}"
+        );
+    }
     use super::*;
 
     #[test]
