@@ -701,6 +701,7 @@ static PARAM_TABLE: &[ParamSpec] = &[
 
 #[cfg(test)]
 mod tests {
+    use super::*;
 
     #[test]
     fn a_mistyped_name_finds_what_it_means() {
@@ -727,7 +728,6 @@ mod tests {
             "{shown}"
         );
     }
-    use super::*;
 
     #[test]
     fn out_of_range_values_read_as_written() {
