@@ -102,9 +102,14 @@ fn formatted(field: &str) -> String {
 }
 
 fn run_report() -> (tempfile::TempDir, String) {
+    report_of(CAMPAIGN)
+}
+
+/// The report of the campaign `text`, run in a temporary directory.
+fn report_of(text: &str) -> (tempfile::TempDir, String) {
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("campaign.toml");
-    std::fs::write(&file, CAMPAIGN).unwrap();
+    std::fs::write(&file, text).unwrap();
     let dir = tmp.path().join("out");
     let run = tethermc(&[
         "run",
@@ -312,4 +317,24 @@ fn report_on_a_missing_directory_is_bad_input() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("/nonexistent/campaign"), "{stderr}");
+}
+
+/// A campaign in which no case, the nominal neither, runs to its end still has a report, and
+/// it says why the nominal case is missing from the plots instead of claiming to draw it.
+#[test]
+fn a_campaign_where_nothing_ran_reports_what_is_missing() {
+    let (_tmp, html) = report_of(
+        "name = \"nothing\"\nscenario = \"stationkeeping\"\ncases = 3\nseed = 1\n\
+         duration_s = 1500\n[integrator]\nmax_rhs_evals = 300\n",
+    );
+    assert!(
+        html.contains("The nominal case failed to run, so it is not marked: budget of 300"),
+        "histograms"
+    );
+    assert!(
+        html.contains("The worst cases: none (the nominal case is not drawn: it failed to run"),
+        "histories"
+    );
+    assert!(!html.contains("The nominal case (rerun"));
+    assert!(html.contains("No input varies from case to case."));
 }

@@ -1034,20 +1034,27 @@ fn histories(
         .iter()
         .map(|(id, why)| format!("case {id} ({why})"))
         .collect();
+    let listed = if who.is_empty() {
+        "none".to_string()
+    } else {
+        who.join(", ")
+    };
+    let drawn = match &nominal.run {
+        Ok(_) => format!(
+            "The nominal case (rerun, sampled every {} s) and the worst cases: {listed}",
+            number(NOMINAL_INTERVAL_S)
+        ),
+        Err(e) => format!(
+            "The worst cases: {listed} (the nominal case is not drawn: it failed to run, {e})"
+        ),
+    };
     page.paragraph(&format!(
-        "The nominal case (rerun, sampled every {} s) and the worst cases: {}; over the band \
-         between the 5th and 95th percentiles of all cases at each instant (series.parquet, \
-         every {} s). The worst cases and the band come from those samples: motion faster \
-         than them (m2 ringing along the line, a period near 50 s at the station-keeping \
-         lengths) shows aliased, as jagged lines; a case's MCAP trace holds it at the trace \
-         rate (traces/, when the campaign traced the case; `tethermc replay DIR --case N` \
-         writes one for any case).",
-        number(NOMINAL_INTERVAL_S),
-        if who.is_empty() {
-            "none".to_string()
-        } else {
-            who.join(", ")
-        },
+        "{drawn}; over the band between the 5th and 95th percentiles of all cases at each \
+         instant (series.parquet, every {} s). The worst cases and the band come from those \
+         samples: motion faster than them (m2 ringing along the line, a period near 50 s at \
+         the station-keeping lengths) shows aliased, as jagged lines; a case's MCAP trace holds \
+         it at the trace rate (traces/, when the campaign traced the case; `tethermc replay DIR \
+         --case N` writes one for any case).",
         number(c.traces.series_interval_s)
     ));
     for (name, title, label, scale) in HISTORIES {
