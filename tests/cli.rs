@@ -396,3 +396,23 @@ fn a_run_names_the_next_commands_as_this_binary_is_called() {
         stderr(&merge)
     );
 }
+
+/// A tether of 6 % of the design stiffness lets the deployment tumble (theta past 90 deg)
+/// until the integrator gives up: the error says where the system was, so that a tumble is
+/// not taken for a numerical accident.
+#[test]
+fn an_integrator_failure_says_where_the_system_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tethermc(dir.path(), &["sim", "deployment", "--set", "ea_n=3797"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let said = stderr(&out);
+    assert!(said.contains("fell below the minimum at t = "), "{said}");
+    let theta: f64 = said
+        .split("; there theta = ")
+        .nth(1)
+        .and_then(|rest| rest.split(" deg").next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no theta in: {said}"));
+    assert!(theta.abs() > 90.0, "theta = {theta} deg: {said}");
+    assert!(said.contains(" m commanded"), "{said}");
+}

@@ -29,12 +29,16 @@ pub struct Stats {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IntegratorError {
     #[error(
-        "step size {h_s:e} s fell below the minimum at t = {t_s} s (stiff or singular dynamics)"
+        "step size {h_s:.3e} s fell below the minimum at t = {t_s:.3} s (stiff or singular \
+         dynamics)"
     )]
     StepTooSmall { t_s: f64, h_s: f64 },
-    #[error("{count} successive rejected steps at t = {t_s} s (state not finite or error uncontrollable)")]
+    #[error(
+        "{count} successive rejected steps at t = {t_s:.3} s (state not finite or error \
+         uncontrollable)"
+    )]
     TooManyRejections { t_s: f64, count: u32 },
-    #[error("state is not finite at t = {t_s} s")]
+    #[error("state is not finite at t = {t_s:.3} s")]
     NotFinite { t_s: f64 },
 }
 

@@ -114,8 +114,13 @@ pub const WATCH_EVERY_STEPS: u32 = 64;
 pub enum SimError {
     #[error(transparent)]
     Params(#[from] ParamError),
-    #[error(transparent)]
-    Integrator(#[from] IntegratorError),
+    /// The integrator gave up; `state` says where the system was (a tumbled system, or a
+    /// tether far longer than commanded, is not a numerical accident).
+    #[error("{error}; there {state}")]
+    Integrator {
+        error: IntegratorError,
+        state: String,
+    },
     #[error("budget of {budget} right-hand-side evaluations exhausted at t = {t_s:.3} s")]
     Budget { budget: u64, t_s: f64 },
     #[error("stopped at t = {t_s:.3} s: {reason}")]
@@ -133,6 +138,26 @@ pub struct RunResult {
     pub final_t_s: f64,
     pub final_state: State,
     pub final_mode: Mode,
+}
+
+/// The integrator's error `e` with the state it stopped at (t, y): theta, eps and each
+/// tether's length against its commanded length.
+fn failed_at(e: IntegratorError, model: &Model, mode: &Mode, t: f64, y: &State) -> SimError {
+    let att = attitude(y);
+    let ts = model.tethers(mode, t, y);
+    SimError::Integrator {
+        error: e,
+        state: format!(
+            "theta = {:.2} deg, eps = {:.3} m, tether lengths {:.1} and {:.1} m for {:.1} and \
+             {:.1} m commanded",
+            att.theta_rad.to_degrees(),
+            att.eps_m,
+            ts.l_m[0],
+            ts.l_m[1],
+            ts.lc_m[0],
+            ts.lc_m[1]
+        ),
+    }
 }
 
 /// Absolute tolerances per MODEL.md: positions rtol L, velocities rtol L Omega, damper lengths
@@ -637,11 +662,14 @@ pub fn simulate_from(
         let mode = run.mode;
         let mut f = rhs_for(model, mode);
         // The tether state at the step's end comes with it (the last stage, first same as last).
-        let ts_b = ig.step(&mut f, t_stop)?;
+        let ts_b = ig
+            .step(&mut f, t_stop)
+            .map_err(|e| failed_at(e, model, &mode, ig.t(), ig.y()))?;
         let (ta, tb) = (ig.t_prev(), ig.t());
         let yb = *ig.y();
         if yb.iter().any(|v| !v.is_finite()) {
-            return Err(IntegratorError::NotFinite { t_s: tb }.into());
+            let e = IntegratorError::NotFinite { t_s: tb };
+            return Err(failed_at(e, model, &mode, ta, ig.y_prev()));
         }
 
         // State events: the earliest sign change inside the step.
