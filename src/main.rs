@@ -38,21 +38,27 @@ fn main() -> ExitCode {
     }
 }
 
-/// How the commands in messages call this binary again from here: as it was called (argv[0]: a name found on the
-/// PATH, or a path, shown relative to the working directory when under it, as
-/// `target/debug/tethermc` after `cargo run`), quoted when it holds a space.
+/// How the commands in messages call this binary again from here: as it was called (argv[0]:
+/// a name found on the PATH, or a path, shown relative to the working directory when under it,
+/// as `target/debug/tethermc` after `cargo run`, or `./tethermc`), quoted when it holds a
+/// space.
 fn invoked_as() -> String {
     let called = std::env::args_os()
         .next()
         .map(PathBuf::from)
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or_else(|| PathBuf::from("tethermc"));
-    let shown = std::env::current_dir()
+    let shown = match std::env::current_dir()
         .ok()
         .and_then(|cwd| called.strip_prefix(cwd).ok().map(Path::to_path_buf))
-        .unwrap_or(called)
-        .display()
-        .to_string();
+    {
+        // The binary in the working directory: `./tethermc`, not a name the PATH resolves.
+        Some(relative) if relative.parent() == Some(Path::new("")) => Path::new(".").join(relative),
+        Some(relative) => relative,
+        None => called,
+    }
+    .display()
+    .to_string();
     if shown.contains(char::is_whitespace) {
         format!("'{shown}'")
     } else {

@@ -10,6 +10,7 @@ use tethermc::campaign::dist::Distribution;
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::{Campaign, CampaignError, Criteria, Sampling, SkLengths, TraceSpec};
 use tethermc::physics::params::{Params, Range as ParamRange, Scenario};
+use tethermc::physics::sim::MIN_RTOL;
 
 const ORIGIN: &str = "campaigns/bad.toml";
 
@@ -810,11 +811,11 @@ fn other_semantic_errors() {
     // Below 100 machine epsilons every step would be rejected: every case a timeout.
     let text = format!("{BASE}[integrator]\nrtol = 1e-20\n");
     let m = invalid(&text, "1e-20", "integrator.rtol");
-    assert!(m.contains("in [2.22e-14, 1)"), "{m}");
-    assert_eq!(
-        parse(&format!("{BASE}[integrator]\nrtol = 2.3e-14\n")).rtol,
-        2.3e-14
-    );
+    let bound = tethermc::physics::params::shown(MIN_RTOL);
+    assert!(m.contains(&format!("in [{bound}, 1)")), "{m}");
+    // The bound as written is admitted.
+    let at = format!("{BASE}[integrator]\nrtol = {bound}\n");
+    assert_eq!(parse(&at).rtol, MIN_RTOL);
     let text = format!("{BASE}[integrator]\nmax_rhs_evals = 0\n");
     invalid(&text, "0\n", "integrator.max_rhs_evals");
     let text = format!("{BASE}[criteria]\nmicrog_g = 0\n");
@@ -1678,4 +1679,25 @@ fn set_values_are_what_differs_from_the_design() {
         ]
     );
     assert!(parse(BASE).set_values().is_empty());
+    // A parameter set and dispersed varies from its set value, and says how.
+    let c = parse(&format!(
+        "{BASE}[set]\nm1_kg = 95000\nea1_n = 50000\nl_sk2_m = 9000\n[dispersions]\n\
+         m1_kg = {{ dist = \"normal\", sd = 0.01, relative = true }}\n\
+         ea_n = {{ dist = \"normal\", mean = 60000, sd = 100 }}\n\
+         [stationkeeping_lengths]\nmode = \"trimmed\"\n"
+    ));
+    let how = |name: &str| {
+        let spec = Params::table().iter().find(|s| s.name == name).unwrap();
+        c.varies(spec)
+    };
+    assert_eq!(how("m1_kg"), Some("scaled in each case by its dispersion"));
+    assert_eq!(
+        how("ea1_n"),
+        Some("replaced in each case by its dispersion")
+    );
+    assert_eq!(
+        how("l_sk2_m"),
+        Some("replaced in each case by the trim to the estimated masses")
+    );
+    assert_eq!(how("m3_kg"), None);
 }

@@ -374,6 +374,12 @@ fn a_run_names_the_next_commands_as_this_binary_is_called() {
     let relative = exe.strip_prefix(above).unwrap().display().to_string();
     let out = tmp.path().join("b").display().to_string();
     assert_eq!(next(exe, above, &out), expect(&relative, &out));
+    // From its own directory: `./tethermc`, not whatever the PATH holds under that name.
+    let out = tmp.path().join("d").display().to_string();
+    assert_eq!(
+        next(exe, exe.parent().unwrap(), &out),
+        expect("./tethermc", &out)
+    );
 
     // The library's hints call it the same way: a merge with a shard missing says how to
     // run it, and the shard's own summary how to merge.

@@ -369,7 +369,12 @@ fn start_and_wait_for_a_part(file: &Path, out: &Path) -> std::process::Child {
 #[test]
 fn a_directory_being_written_is_refused_to_a_second_process() {
     let tmp = tempfile::tempdir().unwrap();
-    let file = write(tmp.path(), "long.toml", LONG);
+    // Long enough (about 5 s on one thread) for the checks to run while it writes.
+    let file = write(
+        tmp.path(),
+        "long.toml",
+        &LONG.replace("cases = 1600", "cases = 4000"),
+    );
     let out = tmp.path().join("busy");
     let mut child = start_and_wait_for_a_part(&file, &out);
     let busy = format!(
@@ -385,6 +390,18 @@ fn a_directory_being_written_is_refused_to_a_second_process() {
         assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
         assert!(text(&refused).contains(&busy), "{}", text(&refused));
     }
+    // Meanwhile it can be looked into, and the warning says it is going on.
+    let query = on_dir("query", &out, &["SELECT count(*) AS n FROM cases"]);
+    assert!(query.status.success(), "{}", text(&query));
+    assert!(
+        text(&query).contains(&format!("being written right now, by pid {}", child.id()))
+            && !text(&query).contains("--resume"),
+        "{}",
+        text(&query)
+    );
+    let report = on_dir("report", &out, &[]);
+    assert!(report.status.success(), "{}", text(&report));
+    assert!(out.join("report.html").is_file());
     assert!(
         child.try_wait().unwrap().is_none(),
         "the run ended before the checks: they tested nothing"
@@ -392,6 +409,8 @@ fn a_directory_being_written_is_refused_to_a_second_process() {
     let first = child.wait_with_output().unwrap();
     assert!(first.status.success(), "{}", text(&first));
     assert!(out.join("manifest.json").is_file());
+    // The partial report went with the run's end.
+    assert!(!out.join("report.html").exists());
     // Done: the directory is free again (the lock file stays, hidden).
     assert!(out.join(".tethermc.lock").is_file());
     run_ok(&file, &out, &["--resume"]);
@@ -826,7 +845,9 @@ fn a_trace_stands_under_its_name_only_when_complete() {
     let tmp = tempfile::tempdir().unwrap();
     let c = Campaign::parse(SMALL, "small.toml").unwrap();
     let path = tmp.path().join("case-000001.mcap");
-    let temp = tmp.path().join("case-000001.mcap.tmp");
+    let temp = tmp
+        .path()
+        .join(format!("case-000001.mcap.{}.tmp", std::process::id()));
     let case = |_: &()| std::collections::BTreeMap::new();
     let run = |_: &mut dyn tethermc::physics::recorder::Recorder| {
         // Mid-trace, as a kill would find it.

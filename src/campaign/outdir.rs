@@ -88,23 +88,35 @@ pub struct DirLock {
     _file: std::fs::File,
 }
 
-/// Locks `dir` (which exists) for writing: `Ok(Err(pid))` when another process holds it, `pid`
-/// as that process wrote it into the lock file (empty if it could not be read).
-///
-/// The lock file is made writable by everyone, so that users who share a directory can each
-/// lock it; one they cannot write (made by an older tethermc, or its mode changed) is locked
-/// read-only, and keeps the pid its last writer wrote.
-pub fn lock_dir(dir: &Path) -> std::io::Result<Result<DirLock, String>> {
+/// What [`lock_dir`] found.
+#[derive(Debug)]
+pub enum Locked {
+    Held(DirLock),
+    /// Another process holds the lock; `pid` as the lock file records it (empty when it
+    /// records none).
+    Busy {
+        pid: String,
+    },
+    /// The file system cannot lock (an NFS mount without a lock manager, Lustre without
+    /// flock): nothing stops two writers there.
+    Unsupported,
+}
+
+/// Locks `dir` (which exists) for writing, through `dir/.tethermc.lock`, which is opened
+/// without following a symbolic link and created with the mode the umask gives. The holder
+/// records its pid there; a lock file this user cannot write (another user's) is locked
+/// read-only and records no pid.
+pub fn lock_dir(dir: &Path) -> std::io::Result<Locked> {
     use std::io::Write;
-    use std::os::unix::fs::PermissionsExt;
+    use std::os::unix::fs::OpenOptionsExt;
     let path = dir.join(LOCK_FILE);
-    let created = !path.exists();
     let open = |write: bool| {
         std::fs::OpenOptions::new()
             .read(true)
             .write(write)
             .create(write)
             .truncate(false)
+            .custom_flags(libc::O_NOFOLLOW)
             .open(&path)
     };
     let (mut file, writable) = match open(true) {
@@ -114,23 +126,52 @@ pub fn lock_dir(dir: &Path) -> std::io::Result<Result<DirLock, String>> {
         }
         Err(e) => return Err(e),
     };
-    if created {
-        // Best effort: a file system without modes keeps its own.
-        let _ = file.set_permissions(std::fs::Permissions::from_mode(0o666));
-    }
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
             let pid = std::fs::read_to_string(&path).unwrap_or_default();
-            return Ok(Err(pid.trim().to_string()));
+            return Ok(Locked::Busy {
+                pid: pid.trim().to_string(),
+            });
         }
+        Err(std::fs::TryLockError::Error(e)) if cannot_lock(&e) => return Ok(Locked::Unsupported),
         Err(std::fs::TryLockError::Error(e)) => return Err(e),
     }
     if writable {
         file.set_len(0)?;
         write!(file, "{}", std::process::id())?;
     }
-    Ok(Ok(DirLock { _file: file }))
+    Ok(Locked::Held(DirLock { _file: file }))
+}
+
+/// The pid (as recorded, maybe empty) of the process that holds the lock on `dir` right now,
+/// if one does: a run still writing there. Probed with a shared lock, released at once.
+pub fn writer_of(dir: &Path) -> Option<String> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let path = dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NOFOLLOW)
+        .open(&path)
+        .ok()?;
+    match file.try_lock_shared() {
+        Err(std::fs::TryLockError::WouldBlock) => Some(
+            std::fs::read_to_string(&path)
+                .unwrap_or_default()
+                .trim()
+                .to_string(),
+        ),
+        _ => None,
+    }
+}
+
+/// The file system does not lock: no lock manager (ENOLCK), no flock (ENOSYS, EOPNOTSUPP),
+/// or flock emulated by fcntl (NFS), which locks only files open for writing (EBADF).
+fn cannot_lock(e: &std::io::Error) -> bool {
+    matches!(
+        e.raw_os_error(),
+        Some(libc::ENOLCK | libc::ENOSYS | libc::EOPNOTSUPP | libc::EBADF)
+    )
 }
 
 /// The command that runs the campaign of the directory `top` into it, or its `shard` ("3/8",
@@ -235,13 +276,31 @@ mod tests {
     #[test]
     fn a_directory_is_locked_by_one_holder_at_a_time() {
         let tmp = tempfile::tempdir().unwrap();
-        let first = lock_dir(tmp.path()).unwrap().expect("free");
+        let Locked::Held(first) = lock_dir(tmp.path()).unwrap() else {
+            panic!("not free")
+        };
         // Another open file description is another holder, even in this process.
-        let pid = lock_dir(tmp.path()).unwrap().expect_err("held");
+        let Locked::Busy { pid } = lock_dir(tmp.path()).unwrap() else {
+            panic!("not held")
+        };
         assert_eq!(pid, std::process::id().to_string());
+        assert_eq!(writer_of(tmp.path()), Some(pid));
         drop(first);
-        let again = lock_dir(tmp.path()).unwrap().expect("released");
-        drop(again);
+        assert_eq!(writer_of(tmp.path()), None);
+        assert!(
+            matches!(lock_dir(tmp.path()).unwrap(), Locked::Held(_)),
+            "released"
+        );
+        // A symbolic link in its place is not followed.
+        let target = tmp.path().join("elsewhere");
+        std::fs::write(&target, "precious").unwrap();
+        std::fs::remove_file(tmp.path().join(LOCK_FILE)).unwrap();
+        std::os::unix::fs::symlink(&target, tmp.path().join(LOCK_FILE)).unwrap();
+        assert!(lock_dir(tmp.path()).is_err());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious");
+        std::fs::remove_file(tmp.path().join(LOCK_FILE)).unwrap();
+        std::fs::remove_file(&target).unwrap();
+        assert!(matches!(lock_dir(tmp.path()).unwrap(), Locked::Held(_)));
         assert_eq!(
             foreign_entry(tmp.path()),
             None,

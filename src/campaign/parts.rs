@@ -386,7 +386,8 @@ impl PartWriter {
     }
 }
 
-/// Writes `df` to `path.tmp`, removing it again when the write fails; returns the temporary.
+/// Writes `df` to its temporary ([`temp_path`]), removing it again when the write fails;
+/// returns the temporary.
 fn df_to_temp(
     df: &DataFrame,
     path: &Path,
@@ -399,10 +400,12 @@ fn df_to_temp(
     Ok(tmp)
 }
 
-/// `path` + `.tmp`: where a file is written before it is renamed into place.
+/// `path` + `.PID.tmp`: where a file is written before it is renamed into place. The pid
+/// keeps two processes that write one file (a replay beside the run that traces the same
+/// case) off each other's temporary.
 pub fn temp_path(path: &Path) -> PathBuf {
     let mut name = path.as_os_str().to_owned();
-    name.push(".tmp");
+    name.push(format!(".{}.tmp", std::process::id()));
     PathBuf::from(name)
 }
 

@@ -99,11 +99,17 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
         &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
     )?;
     if stored.height() != 1 {
-        if let Some((done, total)) = super::parts::unfinished_progress(dir) {
+        // Not done yet by the unfinished run of this directory (a shard's: if it is one of
+        // its cases).
+        let unfinished = super::parts::unfinished_run(dir).filter(|run| {
+            let range = run.state.shard.cases(run.state.campaign_cases);
+            range.contains(&case_id)
+        });
+        if let Some(run) = unfinished {
             return Err(ReplayError::NotRunYet {
                 case_id,
-                done,
-                total,
+                done: run.done,
+                total: run.total(),
                 dir: dir.to_path_buf(),
             });
         }

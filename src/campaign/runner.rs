@@ -96,8 +96,8 @@ pub enum RunError {
     #[error("{}: {message}", dir.display())]
     Shards { dir: PathBuf, message: String },
     #[error(
-        "{} is being written by another tethermc process{} right now: wait for it to finish, \
-         or stop it (Ctrl-C) and continue the run with --resume", dir.display(),
+        "{} is being written by another tethermc process{} right now: wait for it to finish \
+         (a run stopped with Ctrl-C continues with --resume)", dir.display(),
         if pid.is_empty() { String::new() } else { format!(" (pid {pid})") }
     )]
     Busy { dir: PathBuf, pid: String },
@@ -807,7 +807,7 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
         });
     }
     // Shards may start at once: each writes its own temporary, and all write the same text.
-    let tmp = top.join(format!("{CAMPAIGN_FILE}.{}.tmp", std::process::id()));
+    let tmp = temp_path(&path);
     let io = |source| RunError::Io {
         path: path.clone(),
         source,
@@ -868,23 +868,28 @@ fn listed_changes(changes: &[String]) -> String {
     format!("; what changed: {list}")
 }
 
+/// The lock on `dir` for this process's run or merge (`None` where the file system cannot
+/// lock), or why it cannot be had.
+pub(crate) fn lock(dir: &Path) -> Result<Option<super::outdir::DirLock>, RunError> {
+    use super::outdir::{lock_dir, Locked};
+    match lock_dir(dir) {
+        Ok(Locked::Held(lock)) => Ok(Some(lock)),
+        Ok(Locked::Unsupported) => Ok(None),
+        Ok(Locked::Busy { pid }) => Err(RunError::Busy {
+            dir: dir.to_path_buf(),
+            pid,
+        }),
+        Err(source) => Err(RunError::Io {
+            path: dir.join(super::outdir::LOCK_FILE),
+            source,
+        }),
+    }
+}
+
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
 /// old results) and records which run the new parts belong to. The manifest goes first, so
 /// that the old run no longer passes for complete, and the tables last: a directory that
 /// cannot be cleared (an unwritable `traces/`) keeps them.
-/// The lock on `dir` for this process's run or merge, or why it cannot be had.
-pub(crate) fn lock(dir: &Path) -> Result<super::outdir::DirLock, RunError> {
-    super::outdir::lock_dir(dir)
-        .map_err(|source| RunError::Io {
-            path: dir.join(super::outdir::LOCK_FILE),
-            source,
-        })?
-        .map_err(|pid| RunError::Busy {
-            dir: dir.to_path_buf(),
-            pid,
-        })
-}
-
 fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
     clear_outputs(
         dir,
@@ -1038,6 +1043,8 @@ impl Finish<'_> {
             report: report.clone(),
         };
         let json = serde_json::to_string_pretty(&manifest).expect("the manifest serialises");
+        // A report made while the run went on shows part of it.
+        remove_if_there(&dir.join(REPORT_FILE))?;
         write_atomic(&dir.join(MANIFEST_FILE), &(json + "\n"))?;
         Ok(report)
     }

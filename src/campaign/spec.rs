@@ -18,7 +18,7 @@
 //! sampling = "monte_carlo"   # or "latin_hypercube" (at most 10,000,000 cases); default monte_carlo
 //!
 //! [integrator]               # optional; defaults shown
-//! rtol = 1e-9                # in (0, 1)
+//! rtol = 1e-9                # in [2.5e-14, 1)
 //! max_step_s = inf           # > 0
 //! max_rhs_evals = 5000000    # >= 1; a case that needs more is a "timeout" row
 //! max_case_wall_s = 60.0     # > 0 (inf: none); a case running longer is a "timeout" row
@@ -444,11 +444,10 @@ impl Campaign {
         names
     }
 
-    /// The resolved campaign as TOML, every default filled in and `[set]` holding every
-    /// parameter; [`Campaign::parse`] reads it back to an equal campaign.
-    /// The parameters `[set]` fixed away from the design: (parameter, its value here, its
+    /// The parameters `[set]` moved away from the design: (parameter, its value here, its
     /// design value), in the order of `tethermc params` (names that set several parameters at
-    /// once, like `ea_n`, appear as the parameters they set).
+    /// once, like `ea_n`, appear as the parameters they set). A parameter also dispersed
+    /// varies from this value ([`Campaign::varies`]).
     pub fn set_values(&self) -> Vec<(&'static ParamSpec, f64, f64)> {
         let design = Params::nominal(self.scenario);
         Params::table()
@@ -459,6 +458,27 @@ impl Campaign {
             .collect()
     }
 
+    /// How the parameter `spec` varies from case to case, if it does: dispersed (by its name
+    /// or by a name that sets it) relative to its base value or in place of it, or (`l_sk2_m`)
+    /// trimmed to the estimated masses.
+    pub fn varies(&self, spec: &ParamSpec) -> Option<&'static str> {
+        let sets_it = |d: &&Dispersion| {
+            find_spec(&d.name).is_some_and(|s| s.name == spec.name || s.overlaps(spec))
+        };
+        match self.dispersions.iter().find(sets_it) {
+            Some(d) if d.relative => Some("scaled in each case by its dispersion"),
+            Some(_) => Some("replaced in each case by its dispersion"),
+            None if spec.name == "l_sk2_m"
+                && matches!(self.sk_lengths, SkLengths::Trimmed { .. }) =>
+            {
+                Some("replaced in each case by the trim to the estimated masses")
+            }
+            None => None,
+        }
+    }
+
+    /// The resolved campaign as TOML, every default filled in and `[set]` holding every
+    /// parameter; [`Campaign::parse`] reads it back to an equal campaign.
     pub fn to_toml(&self) -> String {
         let mut s = String::new();
         let f = fmt_f64;
@@ -960,8 +980,9 @@ const POSITIVE_OR_INF: Rule = Rule {
 };
 const RTOL: Rule = Rule {
     ok: |x| (MIN_RTOL..1.0).contains(&x),
-    reads: "in [2.22e-14, 1) (below 100 machine epsilons the error estimate is rounding noise \
-            and the step shrinks to nothing)",
+    // MIN_RTOL as `shown` writes it (a test holds them together).
+    reads: "in [2.5e-14, 1) (below about 100 machine epsilons the error estimate is rounding \
+            noise and the step shrinks to nothing)",
 };
 
 /// `v` checked against `rule` (NaN never passes), else an error naming `path`.

@@ -80,12 +80,16 @@ pub fn warn_if_partial(dir: &std::path::Path) {
             dir.display(),
             outdir::unfinished_shards_hint(dir, count)
         );
-    } else if let Some((done, total)) = partial_run(&manifest) {
+    } else if let Some((done, total)) = partial_run(&manifest).filter(|&(done, _)| done > 0) {
+        let going_on = match outdir::writer_of(dir) {
+            Some(pid) if pid.is_empty() => "it is being written right now".to_string(),
+            Some(pid) => format!("it is being written right now, by pid {pid}"),
+            None => format!("continue it with `{}`", outdir::rerun_command(dir, true)),
+        };
         eprintln!(
             "warning: {} holds an unfinished run ({done} of {total} cases done): the tables hold \
-             only those cases, and its traces come when it finishes (continue it with `{}`)",
+             only those cases, and its traces come when it finishes ({going_on})",
             dir.display(),
-            outdir::rerun_command(dir, true)
         );
     }
 }

@@ -16,8 +16,9 @@ pub struct QueryArgs {
     sql: String,
     /// How to print the result; a table shows up to 50 rows (POLARS_FMT_MAX_ROWS), every
     /// column (POLARS_FMT_MAX_COLS), strings up to 200 characters (POLARS_FMT_STR_LEN), does
-    /// not wrap (POLARS_TABLE_WIDTH), and prints each float to 6 significant digits, in
-    /// scientific notation below 1e-3 and from 1e6 (csv and json: every digit)
+    /// not wrap (POLARS_TABLE_WIDTH), and prints each float to 6 significant digits (trailing
+    /// zeros dropped), below 1e-3 and from 1e6 to 5 in scientific notation (csv and json:
+    /// every digit)
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
     /// Writes the result to this Parquet file instead of printing it
@@ -144,11 +145,10 @@ fn for_terminal(df: &DataFrame) -> PolarsResult<DataFrame> {
 /// A float for the terminal: six significant digits, trailing zeros dropped, from 1e-3 to
 /// 1e6 (90468.7, 0.048894, 1), five in scientific notation outside (4.0577e-9).
 fn terminal_float(v: f64) -> String {
-    if !(1e-3..1e6).contains(&v.abs()) {
-        return super::table::significant(v, 5);
-    }
     let text = super::table::significant(v, 6);
-    if text.contains('.') {
+    if text.contains('e') {
+        super::table::significant(v, 5)
+    } else if text.contains('.') {
         text.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
         text

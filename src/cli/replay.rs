@@ -20,6 +20,7 @@ pub struct ReplayArgs {
 
 /// Exit code 0 when every stored value is reproduced bit for bit, 1 otherwise.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
+    super::warn_if_partial(&args.dir);
     let r = replay(&args.dir, args.case, args.trace.as_deref())
         .with_context(|| format!("replaying case {} of {}", args.case, args.dir.display()))?;
     println!(

@@ -34,19 +34,26 @@ pub fn aligned(rows: &[Vec<String>], right: &[bool]) -> String {
     out
 }
 
-/// `v` to `digits` significant digits (at least 1): fixed-point from 1e-3 to 1e6 (1.500,
-/// -0.01235, 90000), scientific notation outside (2.500e-9); 0, infinities and NaN as Rust
-/// writes them.
+/// `v` to `digits` significant digits (at least 1): fixed-point when it rounds to 1e-3 up to
+/// 1e6 (1.500, -0.01235, 90000), scientific notation outside (2.500e-9); 0, infinities and
+/// NaN as Rust writes them. The notation follows the rounded value (9.99996 to 4 digits is
+/// 10.00, 999999.7 to 6 is 1.00000e6).
 pub fn significant(v: f64, digits: usize) -> String {
-    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
     let digits = digits.max(1);
-    if a == 0.0 || !a.is_finite() {
-        format!("{v}")
-    } else if (1e-3..1e6).contains(&a) {
-        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+    let scientific = format!("{v:.prec$e}", prec = digits - 1);
+    let exponent: i32 = scientific
+        .rsplit('e')
+        .next()
+        .and_then(|e| e.parse().ok())
+        .expect("{:e} has an exponent");
+    if (-3..6).contains(&exponent) {
+        let decimals = (digits as i32 - 1 - exponent).max(0) as usize;
         format!("{v:.decimals$}")
     } else {
-        format!("{v:.prec$e}", prec = digits - 1)
+        scientific
     }
 }
 
@@ -64,6 +71,11 @@ mod tests {
         assert_eq!(significant(90468.659722, 6), "90468.7");
         assert_eq!(significant(4.0577e-9, 5), "4.0577e-9");
         assert_eq!(significant(1.2e6, 3), "1.20e6");
+        // The notation and the decimals follow the value as rounded.
+        assert_eq!(significant(9.99996, 4), "10.00");
+        assert_eq!(significant(999999.7, 6), "1.00000e6");
+        assert_eq!(significant(0.00099999996, 5), "0.0010000");
+        assert_eq!(significant(0.000999, 3), "9.99e-4");
     }
 
     #[test]

@@ -14,10 +14,10 @@ use super::params::{ParamError, Params, Scenario};
 use super::recorder::{Event, EventKind, Recorder, Sample};
 use super::scenario::{initial_condition, station_keeping_equilibrium, InitialCondition};
 
-/// The smallest relative tolerance (100 machine epsilons, SciPy's floor): below it the error
-/// estimate of a step is rounding, steps are rejected down to nothing, and every case would
-/// end on its budget.
-pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+/// The smallest relative tolerance, SciPy's floor of 100 machine epsilons (2.2e-14) rounded
+/// up to a number one can write: below it the error estimate of a step is rounding, steps are
+/// rejected down to nothing, and every case would end on its budget.
+pub const MIN_RTOL: f64 = 2.5e-14;
 
 /// Integration settings of one run.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -47,9 +47,10 @@ impl SimOptions {
         }
         if !(MIN_RTOL..1.0).contains(&self.rtol) {
             return bad(format!(
-                "rtol = {} must be in [{MIN_RTOL:.2e}, 1) (below 100 machine epsilons the \
-                 error estimate is rounding noise and the step shrinks to nothing)",
-                super::params::shown(self.rtol)
+                "rtol = {} must be in [{}, 1) (below about 100 machine epsilons the error \
+                 estimate is rounding noise and the step shrinks to nothing)",
+                super::params::shown(self.rtol),
+                super::params::shown(MIN_RTOL)
             ));
         }
         if self.max_step_s.is_nan() || self.max_step_s <= 0.0 {

@@ -458,9 +458,13 @@ fn glance(
                     Range::Flag => (if v != 0.0 { "true" } else { "false" }).to_string(),
                     _ => number(v),
                 };
+                let value = match c.varies(spec) {
+                    Some(how) => format!("{}, {how}", shown(*value)),
+                    None => shown(*value),
+                };
                 Row::new(vec![
                     input_label(spec.name),
-                    shown(*value),
+                    value,
                     shown(*design),
                     spec.doc.to_string(),
                 ])
