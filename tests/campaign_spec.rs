@@ -5,6 +5,10 @@ use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 use std::fmt::Write as _;
 use std::panic;
+
+#[path = "common/campaign_property.rs"]
+mod campaign_property;
+use campaign_property::Outcome;
 use std::path::{Path, PathBuf};
 use tethermc::campaign::dist::Distribution;
 use tethermc::campaign::sampling::Sampler;
@@ -1335,111 +1339,33 @@ struct Tally {
     fields: std::collections::BTreeSet<String>,
 }
 
-/// Why `text` breaks the property, if it does.
+/// Why `text` breaks the property ([`campaign_property::check`]), if it does.
 fn property_violation(text: &str, tally: &mut Tally) -> Option<String> {
-    let parsed = match panic::catch_unwind(|| Campaign::parse(text, ORIGIN)) {
-        Ok(p) => p,
-        Err(p) => return Some(format!("Campaign::parse panicked: {}", panic_message(&*p))),
-    };
-    let c = match parsed {
-        Ok(c) => c,
-        Err(e) => {
+    let checked =
+        panic::catch_unwind(|| campaign_property::check(text, ORIGIN, PROPERTY_MAX_LHS_CELLS));
+    match checked {
+        Err(p) => Some(format!("a panic: {}", panic_message(&*p))),
+        Ok(Err(why)) => Some(why),
+        Ok(Ok(Outcome::Invalid { fields, several })) => {
             tally.err += 1;
-            let problems = e.problems();
-            if matches!(e, CampaignError::Several(_)) {
-                tally.several += 1;
-                if problems.len() < 2 {
-                    return Some(format!("Several with {} problem(s): {e}", problems.len()));
-                }
-            }
-            let mut last = (0, 0);
-            for problem in problems {
-                let CampaignError::Invalid {
-                    line,
-                    column,
-                    field,
-                    message,
-                    ..
-                } = problem
-                else {
-                    return Some(format!("not an Invalid error: {problem}"));
-                };
-                if let Some(why) = misplaced(text, *line, *column, field, message) {
-                    return Some(why);
-                }
-                if (*line, *column) < last {
-                    return Some(format!("problems out of file order: {e}"));
-                }
-                last = (*line, *column);
-                tally.fields.insert(field.clone());
-            }
-            return None;
-        }
-    };
-    tally.ok += 1;
-    let resolved = c.to_toml();
-    match Campaign::parse(&resolved, "resolved") {
-        Ok(back) if back.hash() == c.hash() && back == c => {}
-        Ok(_) => {
-            return Some(format!(
-                "the resolved form reads back differently:\n{resolved}"
-            ))
-        }
-        Err(e) => return Some(format!("the resolved form does not parse: {e}\n{resolved}")),
-    }
-    let inputs = c.input_names().len() as u64;
-    if c.sampling == Sampling::LatinHypercube
-        && c.cases.saturating_mul(inputs) > PROPERTY_MAX_LHS_CELLS
-    {
-        tally.too_large += 1;
-        return None;
-    }
-    let sampled = panic::catch_unwind(|| {
-        let sampler = Sampler::new(&c);
-        [0, c.cases - 1].map(|id| {
-            let values = sampler.values(id);
-            let case = sampler.case(id);
-            if let Ok(case) = &case {
-                assert_eq!(case.values.len(), c.input_names().len());
-                assert_eq!(values.as_ref(), Ok(&case.values));
-            }
-            case.is_err()
-        })
-    });
-    match sampled {
-        Ok(rejected) => {
-            tally.sampled += 1;
-            tally.rejected_cases += rejected.iter().filter(|&&r| r).count();
+            tally.several += usize::from(several);
+            tally.fields.extend(fields);
             None
         }
-        Err(p) => Some(format!(
-            "sampling case 0 or the last case panicked: {}",
-            panic_message(&*p)
-        )),
+        Ok(Ok(Outcome::Valid { rejected: None })) => {
+            tally.ok += 1;
+            tally.too_large += 1;
+            None
+        }
+        Ok(Ok(Outcome::Valid {
+            rejected: Some(rejected),
+        })) => {
+            tally.ok += 1;
+            tally.sampled += 1;
+            tally.rejected_cases += rejected;
+            None
+        }
     }
-}
-
-/// Why an `Invalid` at (line, column) naming `field` is not a usable location in `text`.
-fn misplaced(text: &str, line: usize, column: usize, field: &str, message: &str) -> Option<String> {
-    let lines: Vec<&str> = text.split('\n').collect();
-    if !(1..=text.lines().count() + 1).contains(&line) {
-        return Some(format!(
-            "line {line} of {} lines: {field}: {message}",
-            lines.len()
-        ));
-    }
-    let width = lines[line - 1].chars().count();
-    if !(1..=width + 1).contains(&column) {
-        return Some(format!(
-            "column {column} of a {width}-character line {line}: {field}: {message}"
-        ));
-    }
-    if field.is_empty() || message.trim().is_empty() {
-        return Some(format!(
-            "empty field or message: {line}:{column}: '{field}': '{message}'"
-        ));
-    }
-    None
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
