@@ -677,3 +677,50 @@ fn unfinished_cases_are_traced_as_the_table_has_them_and_rejected_ones_not_at_al
         "{nominal:?}"
     );
 }
+
+/// `--cases N` runs the file's first N Monte Carlo cases, the same rows as the full run's,
+/// into a directory of their own by default; N = 0 is bad input.
+#[test]
+fn fewer_cases_are_the_first_cases_of_the_full_campaign() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("small.toml");
+    std::fs::write(&file, SMALL).unwrap();
+    let c = Campaign::parse(SMALL, "small.toml").unwrap();
+    let full = run_in(&tmp.path().join("full"), &c, 2);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args([
+            "run".as_ref(),
+            file.as_os_str(),
+            "--cases".as_ref(),
+            "5".as_ref(),
+        ])
+        .arg("--quiet")
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dir = tmp.path().join("reports/small-5-cases");
+    let few = query(&dir, "SELECT * FROM cases ORDER BY case_id").unwrap();
+    let few = few.drop("wall_ms").unwrap();
+    let first = full.slice(0, 5);
+    assert_eq!(few.height(), 5);
+    assert!(few.equals_missing(&first), "{few}\n{first}");
+    assert!(
+        std::fs::read_to_string(dir.join("campaign.toml"))
+            .unwrap()
+            .contains("\ncases = 5\n"),
+        "the resolved campaign records the cases it ran"
+    );
+    let zero = tethermc(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--cases".as_ref(),
+        "0".as_ref(),
+    ]);
+    assert_eq!(zero.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&zero.stderr).contains("--cases 0: cases must be >= 1"));
+}

@@ -358,6 +358,19 @@ impl Campaign {
         resolve(&cx, raw)
     }
 
+    /// The campaign with `cases` cases instead of its own number (`tethermc run --cases`):
+    /// under Monte Carlo sampling its cases are the first `cases` of this one, case for case
+    /// (case i depends on the seed and i only); a Latin hypercube is drawn anew for `cases`.
+    pub fn with_cases(mut self, cases: u64) -> Result<Campaign, String> {
+        match cases_problem(cases, self.sampling) {
+            Some(problem) => Err(problem),
+            None => {
+                self.cases = cases;
+                Ok(self)
+            }
+        }
+    }
+
     /// Integration settings of every case.
     pub fn sim_options(&self) -> SimOptions {
         SimOptions {
@@ -1123,21 +1136,24 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
 
 /// `cases`: at least one, and within what the sampling can hold.
 fn check_cases(cx: &Cx, cases: &Spanned<u64>, sampling: Sampling) -> Result<(), CampaignError> {
-    let n = *cases.get_ref();
+    match cases_problem(*cases.get_ref(), sampling) {
+        Some(message) => Err(cx.err(cases.span(), "cases", message)),
+        None => Ok(()),
+    }
+}
+
+/// What is wrong with `n` cases under `sampling`, if anything.
+fn cases_problem(n: u64, sampling: Sampling) -> Option<String> {
     if n == 0 {
-        return Err(cx.err(cases.span(), "cases", "cases must be >= 1, got 0"));
+        Some("cases must be >= 1, got 0".to_string())
+    } else if sampling == Sampling::LatinHypercube && n > LHS_MAX_CASES {
+        Some(format!(
+            "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation of \
+             the cases per input), got {n}; use monte_carlo"
+        ))
+    } else {
+        None
     }
-    if sampling == Sampling::LatinHypercube && n > LHS_MAX_CASES {
-        return Err(cx.err(
-            cases.span(),
-            "cases",
-            format!(
-                "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation \
-                 of the cases per input), got {n}; use monte_carlo"
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// The name becomes a directory: [A-Za-z0-9_-]+.

@@ -26,9 +26,14 @@ pub const INCOMPLETE_EXIT: u8 = 3;
 pub struct RunArgs {
     /// The campaign file (see campaigns/)
     campaign: PathBuf,
-    /// Output directory [default: reports/<campaign name>/]
+    /// Output directory [default: reports/<campaign name>/, with --cases
+    /// reports/<campaign name>-<N>-cases/]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Run N cases instead of the file's `cases`: under Monte Carlo sampling the file's first
+    /// N, case for case (a Latin hypercube is drawn anew for N)
+    #[arg(long, value_name = "N")]
+    cases: Option<u64>,
     /// Worker threads, at most 1024 (0: one per core) [default: one per core]
     #[arg(long, value_name = "N", value_parser = thread_count)]
     threads: Option<usize>,
@@ -103,6 +108,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     for warning in campaign.warnings_at(&args.campaign.display().to_string(), &text) {
         eprintln!("warning: {warning}");
     }
+    let campaign = match args.cases {
+        Some(n) => campaign
+            .with_cases(n)
+            .map_err(|problem| UsageError::Option(format!("--cases {n}: {problem}")))?,
+        None => campaign,
+    };
     if args.part_cases == 0 {
         return Err(
             UsageError::Option("--part-cases 0: a part holds at least 1 case".into()).into(),
@@ -115,10 +126,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         ))
         .into());
     }
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&campaign.name));
+    let out_dir = args.out.clone().unwrap_or_else(|| {
+        // Not the full campaign's directory, which a run of fewer cases would replace.
+        let name = match args.cases {
+            Some(n) => format!("{}-{n}-cases", campaign.name),
+            None => campaign.name.clone(),
+        };
+        PathBuf::from("reports").join(name)
+    });
     let settings = RunSettings {
         threads: args.threads.unwrap_or(0),
         progress: !args.quiet,
