@@ -29,10 +29,11 @@
 # once, the others continue where they stopped. Changing the campaign file (the ConfigMap) or the
 # image's tethermc version in between makes every shard refuse with exit 2.
 #
-# Exit codes of `tethermc run`: 0 all cases ran; 1 some cases errored or timed out (they are rows
-# of the table, the shard is complete: counted as success below); 2 bad input (fails the Job at
-# once, see podFailurePolicy); 130 interrupted (retried, resumes); anything else a failure
-# (retried up to backoffLimit).
+# Exit codes of `tethermc run`: 0 all cases ran; 1 some cases did not run to their end (error,
+# timeout, rejected: rows of the table, the shard is complete: counted as success below); 2 bad
+# input (fails the Job at once, see podFailurePolicy); 4 another process writes the shard's
+# directory (two pods of one index overlapping: retried); 130 interrupted (retried, resumes);
+# anything else a failure (retried up to backoffLimit).
 #
 # The number of shards appears twice in the shard Job: `completions` and the SHARDS variable.
 # Keep them equal (and parallelism <= completions). OUT must be the same in both Jobs.

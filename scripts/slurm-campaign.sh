@@ -154,9 +154,10 @@ done
 echo "tethermc shard $shard exited $rc at $(date -Is)"
 case $rc in
     0) ;;
-    1) echo "some cases errored or timed out (rows of the table); the shard is complete"; rc=0 ;;
+    1) echo "some cases did not run to their end (error, timeout or rejected: rows of the table); the shard is complete"; rc=0 ;;
     2) echo "bad input (campaign file, or a resume that does not match): see the message above" ;;
     3) echo "could not finish (disk full, directory not writable): finished cases are kept; rerun to resume" ;;
+    4) echo "another process writes this shard's directory (see above): rerun when it has ended" ;;
     130) echo "interrupted: finished cases are kept; rerun scripts/slurm-campaign.sh to resume" ;;
 esac
 exit "$rc"
@@ -178,9 +179,10 @@ rc=0
 echo "tethermc merge exited $rc at $(date -Is)"
 case $rc in
     0) ;;
-    1) echo "merged; some cases errored or timed out (rows of the table)"; rc=0 ;;
+    1) echo "merged; some cases did not run to their end (error, timeout or rejected: rows of the table)"; rc=0 ;;
     2) echo "shards missing or inconsistent (see above): rerun scripts/slurm-campaign.sh to resume them" ;;
     3) echo "could not finish writing the merged tables (disk full, directory not writable)" ;;
+    4) echo "a shard or the directory is being written by another process (see above): merge when it has ended" ;;
 esac
 exit "$rc"
 EOF

@@ -303,8 +303,9 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
             text(&out)
         );
     }
-    let again = on_dir("merge", &sharded, &[]);
+    let again = on_dir("merge", &sharded, &["--quiet"]);
     assert!(again.status.success(), "{}", text(&again));
+    assert!(again.stdout.is_empty(), "--quiet: {}", text(&again));
     assert_same_tables(&whole, &sharded);
 
     // A shard of another campaign is refused by name.
@@ -387,7 +388,7 @@ fn a_directory_being_written_is_refused_to_a_second_process() {
         run(&file, &out, &["--resume"]),
         on_dir("merge", &out, &[]),
     ] {
-        assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+        assert_eq!(refused.status.code(), Some(4), "{}", text(&refused));
         assert!(text(&refused).contains(&busy), "{}", text(&refused));
     }
     // Meanwhile it can be looked into, and the warning says it is going on.
@@ -1041,4 +1042,31 @@ fn slurm_job_array_runs_the_shards_and_merges() {
         ["0-of-3", "1-of-3", "2-of-3"]
     );
     assert_same_tables(&whole, &out_dir);
+}
+
+/// A whole run into a directory of shards replaces them as it replaces any earlier run: no
+/// stale shard of another campaign is left for a later merge to trip on.
+#[test]
+fn a_whole_run_replaces_the_shards_it_finds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "small.toml", SMALL);
+    let dir = tmp.path().join("mixed");
+    run_ok(&file, &dir, &["--shard", "0/2"]);
+    assert!(dir.join("shards/0-of-2/manifest.json").is_file());
+    let other = write(
+        tmp.path(),
+        "other.toml",
+        &SMALL.replace("seed = 3", "seed = 4"),
+    );
+    run_ok(&other, &dir, &[]);
+    assert!(!dir.join("shards").exists(), "{:?}", file_names(&dir));
+    let merge = on_dir("merge", &dir, &[]);
+    assert_eq!(merge.status.code(), Some(2), "{}", text(&merge));
+    assert!(
+        text(&merge).contains("nothing to merge"),
+        "{}",
+        text(&merge)
+    );
+    let rows = query(&dir, "SELECT count(*) AS n FROM cases").unwrap();
+    assert_eq!(rows.column("n").unwrap().u32().unwrap().get(0), Some(40));
 }

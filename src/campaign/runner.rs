@@ -90,7 +90,7 @@ pub enum RunError {
     Occupied { dir: PathBuf, reason: String },
     #[error(
         "interrupted: {done} of {total} cases are safe in {}; continue with the same command \
-         and --resume", dir.display()
+         (with --resume)", dir.display()
     )]
     Interrupted { dir: PathBuf, done: u64, total: u64 },
     #[error("{}: {message}", dir.display())]
@@ -117,7 +117,7 @@ impl RunError {
             RunError::Unfinished { .. }
             | RunError::CannotResume { .. }
             | RunError::Occupied { .. } => true,
-            RunError::Shards { .. } | RunError::Foreign { .. } | RunError::Busy { .. } => true,
+            RunError::Shards { .. } | RunError::Foreign { .. } => true,
             RunError::Table(t) => t.is_bad_input(),
             _ => false,
         }
@@ -612,6 +612,14 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     }
     mkdir(&dir)?;
     let _lock = lock(&dir)?;
+    // A whole run replaces the shards it finds: none may be being written.
+    let _shard_locks = match settings.shard {
+        Some(_) => Vec::new(),
+        None => shards_in(top)
+            .iter()
+            .map(|s| lock(&s.dir(top)))
+            .collect::<Result<Vec<_>, _>>()?,
+    };
     let state = RunState::of(c, shard);
     let parts_dir = dir.join(PARTS_DIR);
     let state_path = parts_dir.join(STATE_FILE);
@@ -891,9 +899,11 @@ pub(crate) fn lock(dir: &Path) -> Result<Option<super::outdir::DirLock>, RunErro
 /// that the old run no longer passes for complete, and the tables last: a directory that
 /// cannot be cleared (an unwritable `traces/`) keeps them.
 fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
+    // The shards of an earlier sharded run too: a whole run replaces it (a shard directory
+    // has none).
     clear_outputs(
         dir,
-        &["traces", PARTS_DIR, SHARD_SERIES_DIR],
+        &["traces", PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
         &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE],
     )?;
     let parts = dir.join(PARTS_DIR);

@@ -94,8 +94,19 @@ pub fn warn_if_partial(dir: &std::path::Path) {
     }
 }
 
-/// 2 when the error is in what the user asked for, 1 when doing it failed.
+/// 2 when the error is in what the user asked for, 1 when doing it failed, 4 when another
+/// process writes the directory.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
+    // Another process writes the directory: worth a retry later, unlike bad input.
+    let busy = err.chain().any(|cause| {
+        matches!(
+            cause.downcast_ref::<RunError>(),
+            Some(RunError::Busy { .. })
+        )
+    });
+    if busy {
+        return run::BUSY_EXIT;
+    }
     let bad_input = err.chain().any(|cause| {
         cause.is::<UsageError>()
             || cause

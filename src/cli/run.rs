@@ -14,13 +14,16 @@ use tethermc::campaign::runner::{
 };
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
-use tethermc::campaign::table::CAMPAIGN_FILE;
+use tethermc::campaign::table::{CAMPAIGN_FILE, SERIES_FILE};
 
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_EXIT: u8 = 130;
 /// Exit code of a `run` or `merge` that could not finish (I/O: a full disk, an unwritable or
 /// missing directory); the cases finished are kept in their parts.
 pub const INCOMPLETE_EXIT: u8 = 3;
+/// Exit code of a `run` or `merge` refused because another process writes its directory now
+/// (a scheduler may retry it later; bad input, 2, it should not).
+pub const BUSY_EXIT: u8 = 4;
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -61,6 +64,9 @@ pub struct MergeArgs {
     /// Threads for the traces, at most 1024 [default: one per core]
     #[arg(long, value_name = "N", value_parser = thread_count)]
     threads: Option<usize>,
+    /// No summary
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// Most threads `--threads` starts: beyond, a typo (100000) would spend minutes and gigabytes
@@ -80,7 +86,7 @@ fn thread_count(arg: &str) -> Result<usize, String> {
 fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
     let message = b"\nstopped at once by a second signal: the finished cases are kept; continue \
-                    with the same command and --resume\n";
+                    with the same command (with --resume)\n";
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let stopping = Arc::clone(&flag);
         // Runs before the flag is set below, so it finds the flag set from the second signal.
@@ -244,13 +250,19 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
         counted(report.traces.len() as u64, "trace")
     );
     let dir = out_dir.display();
+    // series.parquet only where the campaign keeps a series.
+    let series = if report.out_dir.join(SERIES_FILE).is_file() {
+        "series.parquet, "
+    } else {
+        ""
+    };
     println!(
         "  results in {}/ ({})",
         report.out_dir.display(),
         if shard {
-            "cases.parquet, traces/; the summary comes with the merge"
+            "cases.parquet, traces/; the summary comes with the merge".to_string()
         } else {
-            "cases.parquet, summary.parquet, series.parquet, traces/"
+            format!("cases.parquet, summary.parquet, {series}traces/")
         }
     );
     if shard {
@@ -280,7 +292,9 @@ fn exit_code(report: &RunReport) -> ExitCode {
 pub fn merge_shards(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     let report = merge(&args.dir, args.threads.unwrap_or(0))
         .with_context(|| format!("merging the shards of {}", args.dir.display()))?;
-    println!("merged {} cases in {:.2} s", report.cases, report.wall_s);
-    print_outcome(&report, &args.dir, false);
+    if !args.quiet {
+        println!("merged {} cases in {:.2} s", report.cases, report.wall_s);
+        print_outcome(&report, &args.dir, false);
+    }
     Ok(exit_code(&report))
 }
