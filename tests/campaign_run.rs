@@ -490,6 +490,27 @@ fn diverging_and_impossible_cases_are_error_and_rejected_rows_and_the_campaign_g
     assert_eq!(rows["rejected"], rejected);
     assert_eq!(rows["error"], 10 - rejected);
     assert_eq!(rows["ok"], 0);
+    // A rejected case replays to its row, with nothing to trace; an error case to its row
+    // and the trace of how far it got.
+    let first = |want: &str| status.iter().position(|s| *s == want).unwrap() as u64;
+    let rejected = tethermc::campaign::replay::replay(&dir, first("rejected"), None).unwrap();
+    assert!(rejected.differences.is_empty() && rejected.trace.is_none());
+    let errored = tethermc::campaign::replay::replay(&dir, first("error"), None).unwrap();
+    assert!(errored.differences.is_empty());
+    assert!(errored.trace.is_some_and(|t| t.is_file()));
+    let shown = tethermc(&[
+        "replay".as_ref(),
+        dir.as_os_str(),
+        "--case".as_ref(),
+        first("rejected").to_string().as_ref(),
+    ]);
+    let said = String::from_utf8_lossy(&shown.stdout);
+    assert!(
+        said.contains(
+            "status rejected, it did not run to its end, no trace (rejected before it ran)"
+        ) && !said.contains("(failed)"),
+        "{said}"
+    );
 }
 
 #[test]

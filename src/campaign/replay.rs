@@ -1,13 +1,15 @@
 //! Re-runs one case of a finished campaign from its stored `campaign.toml` and checks that the
 //! new row equals the stored one, column by column, bit for bit (all but `wall_ms`).
 
-use super::runner::{mkdir, trace_case, trace_path, RunError};
+use super::runner::{mkdir, run_case, trace_case, trace_path, CaseWatch, RunError};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
 use super::table::{case_frame, query, TableError, CAMPAIGN_FILE};
 use super::CaseRow;
+use crate::physics::recorder::NullRecorder;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -80,7 +82,8 @@ pub struct Replay {
     /// Columns compared (every column but `wall_ms`).
     pub compared: usize,
     pub differences: Vec<Difference>,
-    pub trace: PathBuf,
+    /// The trace written; `None` for a case rejected before it ran.
+    pub trace: Option<PathBuf>,
 }
 
 /// Replays case `case_id` of the campaign in `dir`, writing its trace to `trace` (default
@@ -132,12 +135,22 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
             dir: dir.to_path_buf(),
         });
     }
-    let trace = trace.map_or_else(|| trace_path(dir, case_id), Path::to_path_buf);
-    if let Some(parent) = trace.parent() {
-        mkdir(parent)?;
-    }
     let sampler = Sampler::new(&c);
-    let row = trace_case(&c, &sampler, Some(case_id), &trace)?.expect("a campaign case has a row");
+    let (row, trace) = if sampler.case(case_id).is_err() {
+        // Rejected before it ran: its row again, and nothing to trace.
+        let never = AtomicBool::new(false);
+        let watch = CaseWatch::start(c.max_case_wall_s, &never);
+        let run = run_case(&c, &sampler, case_id, &mut NullRecorder, &watch);
+        (run.row, None)
+    } else {
+        let trace = trace.map_or_else(|| trace_path(dir, case_id), Path::to_path_buf);
+        if let Some(parent) = trace.parent() {
+            mkdir(parent)?;
+        }
+        let row =
+            trace_case(&c, &sampler, Some(case_id), &trace)?.expect("a campaign case has a row");
+        (row, Some(trace))
+    };
     let fresh = case_frame(std::slice::from_ref(&row), &c.input_names())?;
     let mut differences = Vec::new();
     let mut compared = 0;

@@ -5,6 +5,7 @@ use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use tethermc::campaign::replay::replay;
+use tethermc::campaign::Status;
 
 #[derive(Debug, clap::Args)]
 pub struct ReplayArgs {
@@ -23,13 +24,24 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     super::warn_if_partial(&args.dir);
     let r = replay(&args.dir, args.case, args.trace.as_deref())
         .with_context(|| format!("replaying case {} of {}", args.case, args.dir.display()))?;
+    // As the table has it: flags for a case that ran to its end, the status otherwise.
+    let outcome = if r.row.status == Status::Ok {
+        format!(
+            "flags raised: {}{}",
+            r.row.flags.raised(),
+            if r.row.failed() { " (failed)" } else { "" }
+        )
+    } else {
+        "it did not run to its end".to_string()
+    };
+    let trace = r.trace.as_ref().map_or_else(
+        || "no trace (rejected before it ran)".to_string(),
+        |t| format!("trace {}", t.display()),
+    );
     println!(
-        "case {}: status {}, flags raised: {}{}, trace {}",
+        "case {}: status {}, {outcome}, {trace}",
         args.case,
         r.row.status.name(),
-        r.row.flags.raised(),
-        if r.row.failed() { " (failed)" } else { "" },
-        r.trace.display()
     );
     if let Some(e) = &r.row.error {
         println!("  error: {e}");
