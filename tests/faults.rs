@@ -1070,3 +1070,68 @@ fn a_whole_run_replaces_the_shards_it_finds() {
     let rows = query(&dir, "SELECT count(*) AS n FROM cases").unwrap();
     assert_eq!(rows.column("n").unwrap().u32().unwrap().get(0), Some(40));
 }
+
+/// Before the merge, the tools read what every shard has finished: the tables of the shards
+/// that ended and the parts of one still running, whose warning says it is being written
+/// (not to run it again), and, once it is killed, how to continue it.
+#[test]
+fn a_split_is_read_as_far_as_its_shards_got() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Shard 1 long enough (about 3 s on one thread) to be looked into while it runs.
+    let file = write(
+        tmp.path(),
+        "long.toml",
+        &LONG.replace("cases = 1600", "cases = 4000"),
+    );
+    let dir = tmp.path().join("split");
+    run_ok(&file, &dir, &["--shard", "0/2"]);
+    let mut child = spawn_run(
+        &file,
+        &dir,
+        &["--shard", "1/2", "--threads=1", "--part-seconds=0.2"],
+    );
+    let shard = dir.join("shards/1-of-2");
+    let started = Instant::now();
+    while parts_rows(&shard) == 0 {
+        assert!(child.try_wait().unwrap().is_none(), "shard 1 ended first");
+        assert!(started.elapsed() < Duration::from_secs(120), "no part");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let count = |out: &Output| -> u64 {
+        let csv = String::from_utf8_lossy(&out.stdout).to_string();
+        csv.lines()
+            .nth(1)
+            .and_then(|l| l.parse().ok())
+            .unwrap_or_else(|| panic!("{csv}"))
+    };
+    let sql = ["SELECT count(*) AS n FROM cases", "--format", "csv"];
+    let live = on_dir("query", &dir, &sql);
+    assert!(live.status.success(), "{}", text(&live));
+    let n = count(&live);
+    assert!(
+        n > 2000,
+        "{n} rows: shard 1's parts are not read\n{}",
+        text(&live)
+    );
+    assert!(
+        text(&live).contains("1 of 2 shards finished")
+            && text(&live).contains("shard 1 of 2 is being written now")
+            && !text(&live).contains("--resume"),
+        "{}",
+        text(&live)
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let stopped = on_dir("query", &dir, &sql);
+    assert_eq!(
+        count(&stopped),
+        2000 + parts_rows(&shard),
+        "{}",
+        text(&stopped)
+    );
+    assert!(
+        text(&stopped).contains("--shard 1/2 --resume`"),
+        "{}",
+        text(&stopped)
+    );
+}

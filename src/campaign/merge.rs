@@ -210,6 +210,11 @@ pub fn partial_run(manifest: &serde_json::Value) -> Option<(u64, u64)> {
     ))
 }
 
+/// The cases that the unfinished shards of a sharded run hold so far ([`manifest_json`]).
+pub fn cases_in_unfinished_shards(manifest: &serde_json::Value) -> u64 {
+    manifest["cases_in_unfinished_shards"].as_u64().unwrap_or(0)
+}
+
 /// `(finished, count)` of the shards when `manifest` (of [`manifest_json`]) is that of a
 /// sharded run, not merged, whose shards have not all finished.
 pub fn partial_shards(manifest: &serde_json::Value) -> Option<(u64, u64)> {
@@ -220,8 +225,9 @@ pub fn partial_shards(manifest: &serde_json::Value) -> Option<(u64, u64)> {
 
 /// The manifest of a campaign directory: its own when it ran whole or was merged; while its
 /// run is unfinished, one that says how far it got (no wall time or threads yet); else one
-/// made from its finished shards (wall time summed, the version and threads of the first),
-/// for reports on a sharded directory before the merge. `None` when there is none of them.
+/// made from its shards (the finished ones' wall time summed, the version and threads of the
+/// first, and the cases the unfinished ones hold so far), for reports on a sharded directory
+/// before the merge. `None` when there is none of them.
 pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
     let own = dir.join(MANIFEST_FILE);
     if own.is_file() {
@@ -241,14 +247,21 @@ pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
         .iter()
         .filter_map(|s| read_json(&s.dir(dir).join(MANIFEST_FILE)).ok())
         .collect();
-    let first = manifests.first()?;
+    let unfinished = super::shard::unfinished_shard_runs(dir);
+    let begun: u64 = unfinished.iter().map(|(_, run)| run.done).sum();
+    let (version, count) = match (manifests.first(), unfinished.first()) {
+        (Some(m), _) => (m.state.tethermc_version.clone(), m.state.shard.count),
+        (None, Some((s, run))) if begun > 0 => (run.state.tethermc_version.clone(), s.count),
+        _ => return None,
+    };
     let wall_s: f64 = manifests.iter().map(|m| m.report.wall_s).sum();
     Some(serde_json::json!({
-        "tethermc_version": first.state.tethermc_version,
-        "threads": first.report.threads,
-        "wall_s": wall_s,
+        "tethermc_version": version,
+        "threads": manifests.first().map(|m| m.report.threads),
+        "wall_s": (!manifests.is_empty()).then_some(wall_s),
         "shards_finished": manifests.len(),
-        "shards": first.state.shard.count,
+        "shards": count,
+        "cases_in_unfinished_shards": begun,
     }))
 }
 

@@ -231,13 +231,26 @@ pub fn shards_hint(top: &Path, count: u64, left: &[u64]) -> String {
     }
 }
 
-/// [`shards_hint`] for the shards of `top`'s N-way split that have not finished.
+/// [`shards_hint`] for the shards of `top`'s N-way split that have not finished, but for
+/// those being written right now, which are said to be.
 pub fn unfinished_shards_hint(top: &Path, count: u64) -> String {
     let finished = super::shard::finished_shards(top);
-    let left: Vec<u64> = (0..count)
+    let (running, left): (Vec<u64>, Vec<u64>) = (0..count)
         .filter(|&index| !finished.contains(&Shard { index, count }))
-        .collect();
-    shards_hint(top, count, &left)
+        .partition(|&index| writer_of(&Shard { index, count }.dir(top)).is_some());
+    let writing = match running.as_slice() {
+        [] => return shards_hint(top, count, &left),
+        [one] => format!("shard {one} of {count} is being written now"),
+        _ => format!(
+            "shards {} of {count} are being written now",
+            index_ranges(&running)
+        ),
+    };
+    if left.is_empty() {
+        writing
+    } else {
+        format!("{writing}; {}", shards_hint(top, count, &left))
+    }
 }
 
 /// The shard of `dir` when it is a shard directory `TOP/shards/I-of-N/`, with TOP.

@@ -124,6 +124,23 @@ pub fn finished_shards(dir: &Path) -> Vec<Shard> {
         .collect()
 }
 
+/// The shards of `dir` that began but have not finished, with what they finished so far
+/// (their part files, read without touching anything), in the order of [`shards_in`]: only
+/// those of the campaign of `dir/campaign.toml`, each in its own directory.
+pub fn unfinished_shard_runs(dir: &Path) -> Vec<(Shard, super::parts::UnfinishedRun)> {
+    let Ok(campaign) = super::spec::Campaign::load(&dir.join(super::table::CAMPAIGN_FILE)) else {
+        return Vec::new();
+    };
+    let hash = campaign.hash();
+    shards_in(dir)
+        .into_iter()
+        .filter_map(|s| {
+            let run = super::parts::unfinished_run(&s.dir(dir))?;
+            (run.state.shard == s && run.state.campaign_hash == hash).then_some((s, run))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -675,20 +675,29 @@ fn scan_files(dir: &Path, paths: &[PathBuf]) -> Result<(LazyFrame, SchemaRef), T
     Ok((lf, schema))
 }
 
-/// The tables of the finished shards of `dir` ([`finished_shards`]): their `cases.parquet`
-/// files and the series parts they keep.
-fn finished_shard_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), TableError> {
+/// What the shards of `dir` finished, in shard order: the `cases.parquet` and kept series
+/// parts of those that finished ([`finished_shards`]), the part files of those that began
+/// and have not ([`unfinished_shard_runs`]).
+fn shard_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), TableError> {
+    let finished = finished_shards(dir);
+    let mut unfinished = super::shard::unfinished_shard_runs(dir);
     let mut cases = Vec::new();
     let mut series = Vec::new();
-    for shard in finished_shards(dir) {
+    for shard in shards_in(dir) {
         let shard_dir = shard.dir(dir);
-        let file = shard_dir.join(CASES_FILE);
-        if file.is_file() {
-            cases.push(file);
-        }
-        let kept = shard_dir.join(SHARD_SERIES_DIR);
-        if kept.is_dir() {
-            series.extend(super::parts::kept_series_parts(&kept)?);
+        if finished.contains(&shard) {
+            let file = shard_dir.join(CASES_FILE);
+            if file.is_file() {
+                cases.push(file);
+            }
+            let kept = shard_dir.join(SHARD_SERIES_DIR);
+            if kept.is_dir() {
+                series.extend(super::parts::kept_series_parts(&kept)?);
+            }
+        } else if let Some(i) = unfinished.iter().position(|(s, _)| *s == shard) {
+            let (_, run) = unfinished.swap_remove(i);
+            cases.extend(run.cases);
+            series.extend(run.series);
         }
     }
     Ok((cases, series))
@@ -751,8 +760,9 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         });
     }
     if !single.is_file() {
-        // Before a merge, the shards that finished (their tables are complete).
-        let (shard_cases, shard_series) = finished_shard_files(dir)?;
+        // Before a merge, what the shards finished (the tables of those that did, the parts
+        // of those still going or stopped).
+        let (shard_cases, shard_series) = shard_files(dir)?;
         if !shard_cases.is_empty() {
             return computed_tables(dir, &shard_cases, &shard_series);
         }

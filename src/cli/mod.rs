@@ -68,15 +68,23 @@ pub enum UsageError {
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
 /// finished, or an unfinished run: its tables then hold only the finished cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
-    use tethermc::campaign::merge::{manifest_json, partial_run, partial_shards};
+    use tethermc::campaign::merge::{
+        cases_in_unfinished_shards, manifest_json, partial_run, partial_shards,
+    };
     use tethermc::campaign::outdir;
     let Some(manifest) = manifest_json(dir) else {
         return;
     };
     if let Some((done, count)) = partial_shards(&manifest) {
+        let begun = cases_in_unfinished_shards(&manifest);
+        let cases = if begun > 0 {
+            format!("their cases and the {begun} the others have finished so far")
+        } else {
+            "only their cases".to_string()
+        };
         eprintln!(
             "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
-             hold only their cases ({})",
+             hold {cases} ({})",
             dir.display(),
             outdir::unfinished_shards_hint(dir, count)
         );

@@ -434,9 +434,15 @@ fn glance(
         .collect();
     page.table("campaign", &["", "value"], &rows);
     if let Some((done, count)) = crate::campaign::merge::partial_shards(manifest) {
+        let begun = crate::campaign::merge::cases_in_unfinished_shards(manifest);
+        let others = if begun > 0 {
+            format!(" and the {begun} the others have finished so far")
+        } else {
+            String::new()
+        };
         page.paragraph(&format!(
             "Partial: a sharded run with {done} of {count} shards finished; every table and \
-             figure below holds only their cases, not the {} of the campaign.",
+             figure below holds only their cases{others}, not the {} of the campaign.",
             c.cases
         ));
     } else if let Some((done, total)) = crate::campaign::merge::partial_run(manifest) {
