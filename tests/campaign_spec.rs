@@ -1575,6 +1575,36 @@ fn several_problems_are_reported_together_in_file_order() {
         .collect();
     assert_eq!(fields, ["set.m1_kg", "set.m3_kg"], "{e}");
 
+    // Within a section too: every field is checked.
+    let text = format!(
+        "{BASE}[integrator]\nrtol = -1\nmax_rhs_evals = 0\n[sensor]\ntheta_sd_deg = -2\n\
+         eps_sd_m = -1\n[criteria]\nmicrog_g = -1e-8\nlibration_deg = 0\n[traces]\n\
+         rate_hz = -1\nseries_interval_s = -5\n"
+    );
+    let e = Campaign::parse(&text, ORIGIN).expect_err(&text);
+    let fields: Vec<String> = e
+        .problems()
+        .iter()
+        .map(|p| match p {
+            CampaignError::Invalid { field, .. } => field.clone(),
+            other => panic!("expected Invalid, got {other}"),
+        })
+        .collect();
+    assert_eq!(
+        fields,
+        [
+            "integrator.rtol",
+            "integrator.max_rhs_evals",
+            "sensor.theta_sd_deg",
+            "sensor.eps_sd_m",
+            "criteria.microg_g",
+            "criteria.libration_deg",
+            "traces.rate_hz",
+            "traces.series_interval_s"
+        ],
+        "{e}"
+    );
+
     // One problem stays a plain Invalid, as before.
     let one = format!("{BASE}[criteria]\nmicrog_g = 0\n");
     let e = Campaign::parse(&one, ORIGIN).expect_err(&one);

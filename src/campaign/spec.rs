@@ -309,6 +309,17 @@ impl Problems {
         r.map_err(|e| self.0.push(e)).ok()
     }
 
+    /// The value, or `fallback` with the error kept (so that the rest of a section is
+    /// checked too).
+    fn or<T>(&mut self, r: Result<T, CampaignError>, fallback: T) -> T {
+        self.take(r).unwrap_or(fallback)
+    }
+
+    /// `value` when no problem was found since there were `before`.
+    fn unless_since<T>(&self, before: usize, value: T) -> Option<T> {
+        (self.0.len() == before).then_some(value)
+    }
+
     /// Ok when nothing was found; else the one error, or all of them in file order.
     fn finish(mut self) -> Result<(), CampaignError> {
         self.0.sort_by_key(CampaignError::position);
@@ -1043,7 +1054,7 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
         .as_ref()
         .map_or(Sampling::MonteCarlo, |s| *s.get_ref());
     p.take(check_cases(cx, &raw.cases, sampling));
-    let integrator = p.take(resolve_integrator(cx, raw.integrator.as_ref(), scenario));
+    let integrator = resolve_integrator(cx, raw.integrator.as_ref(), scenario, &mut p);
     let max_case_wall_s = p.take(match raw.integrator.as_ref() {
         Some(int) => opt(
             cx,
@@ -1071,15 +1082,15 @@ fn resolve(cx: &Cx, raw: RawCampaign) -> Result<Campaign, CampaignError> {
     };
     let sensor = match &raw.sensor {
         None => Some(None),
-        Some(s) => p.take(resolve_sensor(cx, s.get_ref())).map(Some),
+        Some(s) => resolve_sensor(cx, s.get_ref(), &mut p).map(Some),
     };
     let criteria = match &raw.criteria {
         None => Some(Criteria::default()),
-        Some(c) => p.take(resolve_criteria(cx, c.get_ref())),
+        Some(c) => resolve_criteria(cx, c.get_ref(), &mut p),
     };
     let traces = match &raw.traces {
         None => Some(TraceSpec::default()),
-        Some(t) => p.take(resolve_traces(cx, t.get_ref())),
+        Some(t) => resolve_traces(cx, t.get_ref(), &mut p),
     };
     if let (Some(d), Some(t)) = (duration_s, &traces) {
         p.take(check_output_sizes(cx, &raw, d, t));
@@ -1177,30 +1188,34 @@ fn resolve_integrator(
     cx: &Cx,
     raw: Option<&Spanned<RawIntegrator>>,
     scenario: Scenario,
-) -> Result<SimOptions, CampaignError> {
+    p: &mut Problems,
+) -> Option<SimOptions> {
     let mut o = SimOptions::for_scenario(scenario);
-    if let Some(int) = raw {
-        let int = int.get_ref();
-        o.rtol = opt(cx, &int.rtol, o.rtol, "integrator.rtol", RTOL)?;
-        o.max_step_s = opt(
-            cx,
-            &int.max_step_s,
-            o.max_step_s,
-            "integrator.max_step_s",
-            POSITIVE_OR_INF,
-        )?;
-        if let Some(m) = &int.max_rhs_evals {
-            if *m.get_ref() == 0 {
-                return Err(cx.err(
-                    m.span(),
-                    "integrator.max_rhs_evals",
-                    "max_rhs_evals must be >= 1, got 0",
-                ));
-            }
-            o.max_rhs_evals = *m.get_ref();
+    let Some(int) = raw else {
+        return Some(o);
+    };
+    let before = p.0.len();
+    let int = int.get_ref();
+    o.rtol = p.or(opt(cx, &int.rtol, o.rtol, "integrator.rtol", RTOL), o.rtol);
+    let max_step_s = opt(
+        cx,
+        &int.max_step_s,
+        o.max_step_s,
+        "integrator.max_step_s",
+        POSITIVE_OR_INF,
+    );
+    o.max_step_s = p.or(max_step_s, o.max_step_s);
+    if let Some(m) = &int.max_rhs_evals {
+        if *m.get_ref() == 0 {
+            p.0.push(cx.err(
+                m.span(),
+                "integrator.max_rhs_evals",
+                "max_rhs_evals must be >= 1, got 0",
+            ));
         }
+        o.max_rhs_evals = *m.get_ref();
     }
-    Ok(o)
+    p.unless_since(before, o)
 }
 
 /// The base parameters: the scenario's nominal with `[set]` applied, each value in its range
@@ -1556,80 +1571,97 @@ fn resolve_dispersion(
     Ok(dispersion)
 }
 
-fn resolve_sensor(cx: &Cx, s: &RawSensor) -> Result<SensorSpec, CampaignError> {
-    let sd = |v: &Option<Spanned<f64>>, key: &str| {
-        opt(cx, v, 0.0, &format!("sensor.{key}"), NON_NEGATIVE)
+fn resolve_sensor(cx: &Cx, s: &RawSensor, p: &mut Problems) -> Option<SensorSpec> {
+    let before = p.0.len();
+    let zero = || Distribution::Fixed { value: 0.0 };
+    let sd = |p: &mut Problems, v: &Option<Spanned<f64>>, key: &str| {
+        p.or(opt(cx, v, 0.0, &format!("sensor.{key}"), NON_NEGATIVE), 0.0)
     };
-    let bias = |v: &Option<Spanned<RawDistOrNumber>>, key: &str| match v {
-        None => Ok(Distribution::Fixed { value: 0.0 }),
-        Some(v) => absolute_dist(
-            cx,
-            v,
-            &format!("sensor.{key}"),
-            "a bias is absolute (its nominal value is 0)",
+    let bias = |p: &mut Problems, v: &Option<Spanned<RawDistOrNumber>>, key: &str| match v {
+        None => zero(),
+        Some(v) => p.or(
+            absolute_dist(
+                cx,
+                v,
+                &format!("sensor.{key}"),
+                "a bias is absolute (its nominal value is 0)",
+            ),
+            zero(),
         ),
     };
-    Ok(SensorSpec {
-        rate_hz: opt(cx, &s.rate_hz, 1.0, "sensor.rate_hz", POSITIVE)?,
-        theta_sd_deg: sd(&s.theta_sd_deg, "theta_sd_deg")?,
-        theta_bias_deg: bias(&s.theta_bias_deg, "theta_bias_deg")?,
-        eps_sd_m: sd(&s.eps_sd_m, "eps_sd_m")?,
-        eps_bias_m: bias(&s.eps_bias_m, "eps_bias_m")?,
-        length_sd_m: sd(&s.length_sd_m, "length_sd_m")?,
-        length_bias_m: bias(&s.length_bias_m, "length_bias_m")?,
-    })
+    let spec = SensorSpec {
+        rate_hz: p.or(opt(cx, &s.rate_hz, 1.0, "sensor.rate_hz", POSITIVE), 1.0),
+        theta_sd_deg: sd(p, &s.theta_sd_deg, "theta_sd_deg"),
+        theta_bias_deg: bias(p, &s.theta_bias_deg, "theta_bias_deg"),
+        eps_sd_m: sd(p, &s.eps_sd_m, "eps_sd_m"),
+        eps_bias_m: bias(p, &s.eps_bias_m, "eps_bias_m"),
+        length_sd_m: sd(p, &s.length_sd_m, "length_sd_m"),
+        length_bias_m: bias(p, &s.length_bias_m, "length_bias_m"),
+    };
+    p.unless_since(before, spec)
 }
 
-fn resolve_criteria(cx: &Cx, c: &RawCriteria) -> Result<Criteria, CampaignError> {
+fn resolve_criteria(cx: &Cx, c: &RawCriteria, p: &mut Problems) -> Option<Criteria> {
+    let before = p.0.len();
     let d = Criteria::default();
-    Ok(Criteria {
-        slack_grace_s: opt(
-            cx,
+    let mut get = |v: &Option<Spanned<f64>>, default: f64, path: &str, rule: Rule| {
+        p.or(opt(cx, v, default, path, rule), default)
+    };
+    let criteria = Criteria {
+        slack_grace_s: get(
             &c.slack_grace_s,
             d.slack_grace_s,
             "criteria.slack_grace_s",
             NON_NEGATIVE,
-        )?,
-        slack_max_duration_s: opt(
-            cx,
+        ),
+        slack_max_duration_s: get(
             &c.slack_max_duration_s,
             d.slack_max_duration_s,
             "criteria.slack_max_duration_s",
             NON_NEGATIVE,
-        )?,
-        overtension_n: opt(
-            cx,
+        ),
+        overtension_n: get(
             &c.overtension_n,
             d.overtension_n,
             "criteria.overtension_n",
             POSITIVE,
-        )?,
-        libration_deg: opt(
-            cx,
+        ),
+        libration_deg: get(
             &c.libration_deg,
             d.libration_deg,
             "criteria.libration_deg",
             POSITIVE,
-        )?,
-        microg_g: opt(cx, &c.microg_g, d.microg_g, "criteria.microg_g", POSITIVE)?,
-    })
+        ),
+        microg_g: get(&c.microg_g, d.microg_g, "criteria.microg_g", POSITIVE),
+    };
+    p.unless_since(before, criteria)
 }
 
-fn resolve_traces(cx: &Cx, t: &RawTraces) -> Result<TraceSpec, CampaignError> {
+fn resolve_traces(cx: &Cx, t: &RawTraces, p: &mut Problems) -> Option<TraceSpec> {
+    let before = p.0.len();
     let d = TraceSpec::default();
-    Ok(TraceSpec {
-        rate_hz: opt(cx, &t.rate_hz, d.rate_hz, "traces.rate_hz", POSITIVE)?,
-        nominal: t.nominal.as_ref().map_or(d.nominal, |n| *n.get_ref()),
-        failed_max: t.failed_max.as_ref().map_or(d.failed_max, |n| *n.get_ref()),
-        worst: t.worst.as_ref().map_or(d.worst, |n| *n.get_ref()),
-        series_interval_s: opt(
+    let rate_hz = p.or(
+        opt(cx, &t.rate_hz, d.rate_hz, "traces.rate_hz", POSITIVE),
+        d.rate_hz,
+    );
+    let series_interval_s = p.or(
+        opt(
             cx,
             &t.series_interval_s,
             d.series_interval_s,
             "traces.series_interval_s",
             NON_NEGATIVE,
-        )?,
-    })
+        ),
+        d.series_interval_s,
+    );
+    let traces = TraceSpec {
+        rate_hz,
+        nominal: t.nominal.as_ref().map_or(d.nominal, |n| *n.get_ref()),
+        failed_max: t.failed_max.as_ref().map_or(d.failed_max, |n| *n.get_ref()),
+        worst: t.worst.as_ref().map_or(d.worst, |n| *n.get_ref()),
+        series_interval_s,
+    };
+    p.unless_since(before, traces)
 }
 
 /// A number or a distribution that must be absolute (nominal value 0): sensor biases and mass

@@ -13,7 +13,7 @@ use tethermc::campaign::runner::{
     run_campaign, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S,
 };
 use tethermc::campaign::shard::Shard;
-use tethermc::campaign::spec::Campaign;
+use tethermc::campaign::spec::{Campaign, Sampling};
 use tethermc::campaign::table::{CAMPAIGN_FILE, SERIES_FILE};
 
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
@@ -115,9 +115,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         eprintln!("warning: {warning}");
     }
     let campaign = match args.cases {
-        Some(n) => campaign
-            .with_cases(n)
-            .map_err(|problem| UsageError::Option(format!("--cases {n}: {problem}")))?,
+        Some(n) => {
+            if campaign.sampling == Sampling::LatinHypercube && n != campaign.cases {
+                eprintln!(
+                    "note: --cases {n} draws a new Latin hypercube of {n} cases: they are not \
+                     the first {n} of the file's {}",
+                    campaign.cases
+                );
+            }
+            campaign
+                .with_cases(n)
+                .map_err(|problem| UsageError::Option(format!("--cases {n}: {problem}")))?
+        }
         None => campaign,
     };
     if args.part_cases == 0 {
