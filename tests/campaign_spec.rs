@@ -374,6 +374,7 @@ fn unknown_key_inside_a_table() {
     let text = format!("{BASE}[integrator]\nrtol = 1e-8\nrtoll = 1e-9\n");
     let m = invalid(&text, "rtoll", "integrator.rtoll");
     assert!(m.contains("unknown field `rtoll`"), "{m}");
+    assert!(m.ends_with("(did you mean `rtol`?)"), "{m}");
     let e = Campaign::parse(&text, ORIGIN).unwrap_err().to_string();
     assert!(
         e.starts_with("campaigns/bad.toml:7:1: integrator.rtoll: "),
@@ -381,7 +382,11 @@ fn unknown_key_inside_a_table() {
     );
 
     let text = format!("{BASE}[criteria]\nmicro_g = 1e-8\n");
-    invalid(&text, "micro_g", "criteria.micro_g");
+    let m = invalid(&text, "micro_g", "criteria.micro_g");
+    assert!(m.ends_with("(did you mean `microg_g`?)"), "{m}");
+    let text = format!("{BASE}[critera]\nmicrog_g = 1e-8\n");
+    let m = invalid(&text, "critera", "critera");
+    assert!(m.ends_with("(did you mean `criteria`?)"), "{m}");
     let text = format!("{BASE}[sensor]\nrate = 1\n");
     invalid(&text, "rate", "sensor.rate");
 }

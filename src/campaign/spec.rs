@@ -888,6 +888,15 @@ impl Cx<'_> {
                 }
             }
         };
+        // A misspelt key: the one it most likely means among those expected.
+        if let Some(unknown) = backticked_after(&message, "unknown field ") {
+            if let Some((_, expected)) = message.split_once("expected one of ") {
+                let names = expected.split(", ").map(|n| n.trim_matches('`'));
+                if let Some(meant) = crate::physics::params::closest(&unknown, names) {
+                    message = format!("{message} (did you mean `{meant}`?)");
+                }
+            }
+        }
         // A table where a number goes, most often a distribution where a value is fixed.
         if message.starts_with("invalid type: map") {
             if field.starts_with("set.") {

@@ -447,13 +447,17 @@ pub fn unknown(name: &str) -> ParamError {
 /// (`m3` for `m3_kg`, `K_theta` for `k_theta_per_rad`), or the nearest within a few edits
 /// (`m1kg` for `m1_kg`, `ea_kg` for `ea_n`); `None` when nothing is close (`mass1`).
 pub fn likely_meant(name: &str) -> Option<&'static str> {
-    let names = || PARAM_TABLE.iter().map(|s| s.name);
+    closest(name, PARAM_TABLE.iter().map(|s| s.name))
+}
+
+/// Which of `names` a mistyped `name` most likely means, by the rule of [`likely_meant`].
+pub fn closest<'a>(name: &str, names: impl Iterator<Item = &'a str> + Clone) -> Option<&'a str> {
     let lower = name.to_ascii_lowercase();
-    let begun: Vec<&'static str> = names().filter(|n| n.starts_with(&lower)).collect();
+    let begun: Vec<&str> = names.clone().filter(|n| n.starts_with(&lower)).collect();
     if !lower.is_empty() && begun.len() == 1 {
         return Some(begun[0]);
     }
-    names()
+    names
         .map(|n| (edit_distance(&lower, n), n))
         .filter(|&(d, _)| d <= 2.max(lower.len() / 4))
         .min()
