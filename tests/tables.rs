@@ -431,6 +431,30 @@ fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
     assert!(err.is_bad_input());
     assert!(err.to_string().contains("SELEC nothing"), "{err}");
 
+    // What polars' SQL does not do says what does instead.
+    for (sql, hint) in [
+        (
+            "SELECT count(*) FROM cases WHERE status = \"ok\"",
+            "(a text value takes single quotes: 'ok'; double quotes name a column)",
+        ),
+        (
+            "SELECT c.case_id FROM cases c JOIN summary s ON s.name = 'm1_kg'",
+            "CROSS JOIN a subquery",
+        ),
+        (
+            "SELECT case_id, rank() OVER (ORDER BY case_id) FROM cases",
+            "window functions are not supported: ORDER BY ... LIMIT ranks instead",
+        ),
+        (
+            "SELECT case_id FROM cases WHERE wall_ms > (SELECT avg(wall_ms) FROM cases)",
+            "compare with a CROSS JOIN of the subquery instead",
+        ),
+    ] {
+        let err = table::query(dir.path(), sql).unwrap_err();
+        assert!(err.is_bad_input(), "{err}");
+        assert!(err.to_string().contains(hint), "{sql}: {err}");
+    }
+
     let missing = dir.path().join("nope");
     let err = table::query(&missing, "SELECT 1").unwrap_err();
     assert!(err.is_bad_input());

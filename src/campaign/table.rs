@@ -888,11 +888,24 @@ fn sql_message(e: &PolarsError, sql: &str) -> String {
         .strip_prefix("not found: unable to find column \"")
         .and_then(|rest| rest.split('"').next());
     let bare_word = missing.filter(|name| compared_bare(sql, name));
-    if let (Some(name), false) = (bare_word, text.contains("Did you mean")) {
-        format!("{text} (a text value takes single quotes: '{name}')")
+    let upper = sql.to_ascii_uppercase();
+    // What polars' SQL does not do, and what does instead (the README's list).
+    let hint = if let (Some(name), false) = (bare_word, text.contains("Did you mean")) {
+        format!(" (a text value takes single quotes: '{name}'; double quotes name a column)")
+    } else if missing.is_some() && upper.contains(" JOIN ") && upper.contains(" ON ") {
+        " (polars joins ON columns of both tables; to join on a constant, CROSS JOIN a \
+         subquery: `CROSS JOIN (SELECT p50 FROM summary WHERE name = 'x')`)"
+            .to_string()
+    } else if text.contains("unsupported function") && upper.contains(" OVER") {
+        " (window functions are not supported: ORDER BY ... LIMIT ranks instead)".to_string()
+    } else if text.contains("subquery comparisons") {
+        " (compare with a CROSS JOIN of the subquery instead: `... FROM cases CROSS JOIN \
+         (SELECT avg(x) AS m FROM cases) a WHERE x > a.m`)"
+            .to_string()
     } else {
-        text
-    }
+        String::new()
+    };
+    text + &hint
 }
 
 /// `sql` with a point in the mantissa of every number written with an exponent but without
@@ -957,8 +970,17 @@ fn compared_bare(sql: &str, name: &str) -> bool {
     sql.match_indices(name).any(|(at, _)| {
         let before = sql[..at].trim_end();
         let after = sql[at + name.len()..].chars().next();
-        before.ends_with(['=', '<', '>'])
-            && !after.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '\'')
+        // In double quotes, which name a column in SQL ("ok" for 'ok').
+        let (before, quoted) = match before.strip_suffix('"') {
+            Some(b) => (b.trim_end(), true),
+            None => (before, false),
+        };
+        let ends = if quoted {
+            after == Some('"')
+        } else {
+            !after.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '\'')
+        };
+        before.ends_with(['=', '<', '>']) && ends
     })
 }
 
