@@ -422,3 +422,26 @@ fn an_integrator_failure_says_where_the_system_was() {
     assert!(theta.abs() > 90.0, "theta = {theta} deg: {said}");
     assert!(said.contains(" m commanded"), "{said}");
 }
+
+/// `--set` of a parameter the scenario does not read warns, as a campaign's dispersion of one
+/// does; one it reads does not.
+#[test]
+fn a_set_the_scenario_ignores_is_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = ["sim", "stationkeeping", "--duration-s", "200", "--json"];
+    let out = tethermc(
+        dir.path(),
+        &[&base[..], &["--set", "reel_speed_factor2=0.9"]].concat(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains(
+            "warning: --set reel_speed_factor2=0.9: the stationkeeping scenario does not use \
+             reel_speed_factor2"
+        ),
+        "{}",
+        stderr(&out)
+    );
+    let out = tethermc(dir.path(), &[&base[..], &["--set", "m1_kg=90000"]].concat());
+    assert!(!stderr(&out).contains("warning: --set"), "{}", stderr(&out));
+}

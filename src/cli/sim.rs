@@ -152,6 +152,15 @@ fn options(args: &SimArgs) -> SimOptions {
 pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     let scenario = args.scenario;
     let params = resolve_params(scenario, &args.set)?;
+    for a in &args.set {
+        if !scenario.uses(&a.name) {
+            eprintln!(
+                "warning: --set {a}: the {} scenario does not use {}",
+                scenario.name(),
+                a.name
+            );
+        }
+    }
     let opts = options(args);
     if opts.duration_s < params.accel_window_s {
         eprintln!(

@@ -414,12 +414,19 @@ fn glance(
         (
             "integrator",
             format!(
-                "rtol {}, steps of at most {} s; a case stops (timeout) after {} RHS \
-                 evaluations or {} s of wall time",
+                "rtol {}, {}; a case stops (timeout) after {} RHS evaluations{}",
                 number(c.rtol),
-                number(c.max_step_s),
+                if c.max_step_s.is_finite() {
+                    format!("steps of at most {} s", number(c.max_step_s))
+                } else {
+                    "no step limit".to_string()
+                },
                 c.max_rhs_evals,
-                number(c.max_case_wall_s)
+                if c.max_case_wall_s.is_finite() {
+                    format!(" or {} s of wall time", number(c.max_case_wall_s))
+                } else {
+                    String::new()
+                }
             ),
         ),
         ("sensors", sensor),
@@ -747,11 +754,17 @@ fn histograms(
             caption += "; the nominal case has no value";
         }
         if spec.scale == Scale::Log {
+            let at = if c.rtol == 1e-9 {
+                "the campaign ran at the default rtol 1e-9, at which".to_string()
+            } else {
+                format!(
+                    "the campaign ran at rtol {}; at the default 1e-9",
+                    number(c.rtol)
+                )
+            };
             caption += &format!(
-                "; the campaign ran at rtol {}; at the default 1e-9 the figures agree with \
-                 rtol 1e-12 to about 0.1 % (README, \"How small a micro-g the figures \
-                 resolve\")",
-                number(c.rtol)
+                "; {at} the figures agree with rtol 1e-12 to about 0.1 % (README, \"How small \
+                 a micro-g the figures resolve\")"
             );
         }
         show(page, &fig, &caption)?;
