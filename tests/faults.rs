@@ -199,7 +199,12 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
     // Another split into the same directory is refused before it writes anything.
     let other = run(&file, &sharded, &["--shard=0/3"]);
     assert_eq!(other.status.code(), Some(2), "{}", text(&other));
-    assert!(text(&other).contains("another split"), "{}", text(&other));
+    assert!(
+        text(&other).contains("shards/ holds another split, 4-way")
+            && text(&other).contains("remove shards/"),
+        "{}",
+        text(&other)
+    );
     assert!(!sharded.join("shards/0-of-3").exists());
 
     // A shard cut short after its table (no manifest) and a shard directory holding another

@@ -602,9 +602,9 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
             return Err(RunError::Shards {
                 dir: top.to_path_buf(),
                 message: format!(
-                    "{SHARDS_DIR}/ holds a {}-way split (shard {} and others); the shards of \
-                     one directory split it one way: remove {SHARDS_DIR}/ (after a merge the \
-                     directory's own tables stand without it) or choose another --out",
+                    "{SHARDS_DIR}/ holds another split, {}-way (shard {} and others); the \
+                     shards of one directory split it one way: remove {SHARDS_DIR}/ (after a \
+                     merge the directory's own tables stand without it) or choose another --out",
                     other.count,
                     other.dir_name()
                 ),
