@@ -263,10 +263,16 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         .output()
         .unwrap();
     assert!(replay.status.success(), "{}", text(&replay));
-    // Into the directory's traces/ (which the merge then writes as the unsharded run would).
+    // Into the traces/ of the shard that holds the case: the merge rewrites the directory's
+    // own traces/ as the unsharded run would, and leaves the shards' alone.
+    let holder = (0..4)
+        .map(|index| tethermc::campaign::shard::Shard { index, count: 4 })
+        .find(|s| s.cases(90).contains(&50))
+        .unwrap();
+    let replayed = holder.dir(&sharded).join("traces/case-000050.mcap");
     let replay = on_dir("replay", &sharded, &["--case", "50"]);
     assert!(replay.status.success(), "{}", text(&replay));
-    assert!(sharded.join("traces/case-000050.mcap").is_file());
+    assert!(replayed.is_file(), "{}", text(&replay));
     let report = on_dir("report", &sharded, &[]);
     assert!(report.status.success(), "{}", text(&report));
     let page = std::fs::read_to_string(sharded.join("report.html")).unwrap();
@@ -288,6 +294,7 @@ fn four_shards_as_separate_processes_merge_into_the_unsharded_run() {
         let b = std::fs::read(sharded.join("traces").join(name)).unwrap();
         assert!(a == b, "trace {name} differs");
     }
+    assert!(replayed.is_file(), "the merge removed the replayed trace");
     let manifest: serde_json::Value =
         serde_json::from_slice(&std::fs::read(sharded.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["merged_shards"], 4);

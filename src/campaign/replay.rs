@@ -86,8 +86,21 @@ pub struct Replay {
     pub trace: Option<PathBuf>,
 }
 
+/// Where a replayed case's trace goes by default: `dir`, or before a merge the shard of `dir`
+/// that holds the case (a merge rewrites `dir/traces/`; it leaves the shards' as they are).
+fn trace_home(dir: &Path, cases: u64, case_id: u64) -> PathBuf {
+    let merged = dir.join(super::parts::MANIFEST_FILE).is_file();
+    let shard = shards_in(dir)
+        .into_iter()
+        .find(|s| s.cases(cases).contains(&case_id));
+    match shard {
+        Some(s) if !merged => s.dir(dir),
+        _ => dir.to_path_buf(),
+    }
+}
+
 /// Replays case `case_id` of the campaign in `dir`, writing its trace to `trace` (default
-/// `dir/traces/case-NNNNNN.mcap`).
+/// `dir/traces/case-NNNNNN.mcap`, or before a merge the same in the case's shard).
 pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, ReplayError> {
     let c = Campaign::load(&dir.join(CAMPAIGN_FILE))?;
     if case_id >= c.cases {
@@ -143,7 +156,10 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
         let run = run_case(&c, &sampler, case_id, &mut NullRecorder, &watch);
         (run.row, None)
     } else {
-        let trace = trace.map_or_else(|| trace_path(dir, case_id), Path::to_path_buf);
+        let trace = trace.map_or_else(
+            || trace_path(&trace_home(dir, c.cases, case_id), case_id),
+            Path::to_path_buf,
+        );
         if let Some(parent) = trace.parent() {
             mkdir(parent)?;
         }
