@@ -1570,14 +1570,7 @@ fn several_problems_are_reported_together_in_file_order() {
         "{BASE}[set]\nm1_kg = -5\nm3_kg = 0\n[dispersions]\nm2_kg = {{ dist = \"normal\", sd = -1 }}\n"
     );
     let e = Campaign::parse(&text, ORIGIN).expect_err(&text);
-    let fields: Vec<String> = e
-        .problems()
-        .iter()
-        .map(|p| match p {
-            CampaignError::Invalid { field, .. } => field.clone(),
-            other => panic!("expected Invalid, got {other}"),
-        })
-        .collect();
+    let fields = problem_fields(&e);
     assert_eq!(fields, ["set.m1_kg", "set.m3_kg"], "{e}");
 
     // Within a section too: every field is checked.
@@ -1587,14 +1580,7 @@ fn several_problems_are_reported_together_in_file_order() {
          rate_hz = -1\nseries_interval_s = -5\n"
     );
     let e = Campaign::parse(&text, ORIGIN).expect_err(&text);
-    let fields: Vec<String> = e
-        .problems()
-        .iter()
-        .map(|p| match p {
-            CampaignError::Invalid { field, .. } => field.clone(),
-            other => panic!("expected Invalid, got {other}"),
-        })
-        .collect();
+    let fields = problem_fields(&e);
     assert_eq!(
         fields,
         [
@@ -1661,4 +1647,15 @@ fn set_values_are_what_differs_from_the_design() {
         Some("replaced in each case by the trim to the estimated masses")
     );
     assert_eq!(how("m3_kg"), None);
+}
+
+/// The fields the problems of `e` name, in its order; each must be an `Invalid`.
+fn problem_fields(e: &CampaignError) -> Vec<String> {
+    e.problems()
+        .iter()
+        .map(|p| match p {
+            CampaignError::Invalid { field, .. } => field.clone(),
+            other => panic!("expected Invalid, got {other}"),
+        })
+        .collect()
 }
