@@ -151,10 +151,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     }
     // The directory and every shard's, so that no run writes a shard while it is read.
     let _lock = super::runner::lock(dir)?;
-    let _shard_locks = shards_in(dir)
-        .iter()
-        .map(|s| super::runner::lock(&s.dir(dir)))
-        .collect::<Result<Vec<_>, _>>()?;
+    let _shard_locks = super::runner::lock_shards(dir)?;
     let campaign_file = dir.join(CAMPAIGN_FILE);
     let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
         dir: dir.to_path_buf(),

@@ -616,10 +616,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     // A whole run replaces the shards it finds: none may be being written.
     let _shard_locks = match settings.shard {
         Some(_) => Vec::new(),
-        None => shards_in(top)
-            .iter()
-            .map(|s| lock(&s.dir(top)))
-            .collect::<Result<Vec<_>, _>>()?,
+        None => lock_shards(top)?,
     };
     let state = RunState::of(c, shard);
     let parts_dir = dir.join(PARTS_DIR);
@@ -893,6 +890,11 @@ pub(crate) fn lock(dir: &Path) -> Result<Option<super::outdir::DirLock>, RunErro
             source,
         }),
     }
+}
+
+/// The locks on every shard directory of `top` ([`lock`]), in shard order.
+pub(crate) fn lock_shards(top: &Path) -> Result<Vec<Option<super::outdir::DirLock>>, RunError> {
+    shards_in(top).iter().map(|s| lock(&s.dir(top))).collect()
 }
 
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
