@@ -436,6 +436,72 @@ fn a_directory_being_written_is_refused_to_a_second_process() {
     run_ok(&file, &killed, &["--resume"]);
 }
 
+/// Readers started again and again while a run goes on and finishes (a query in one thread,
+/// reports in another) each see the unfinished run or the finished one: none fails on parts
+/// that the finish removed under it, and no report of the unfinished run outlives the finish.
+#[test]
+fn readers_during_the_finish_see_the_unfinished_run_or_the_finished_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(
+        tmp.path(),
+        "long.toml",
+        &LONG.replace("cases = 1600", "cases = 300"),
+    );
+    for round in 0..3 {
+        let out = tmp.path().join(format!("round-{round}"));
+        let mut child = start_and_wait_for_a_part(&file, &out);
+        let finished = std::sync::atomic::AtomicBool::new(false);
+        // Failures are collected, not asserted inside the scope, so that a failed reader
+        // stops both loops instead of leaving the other one running.
+        let failed_reader = |out: &Output| (!out.status.success()).then(|| text(out));
+        let (queries, reports) = std::thread::scope(|scope| {
+            let querying = scope.spawn(|| {
+                let mut n = 0;
+                while !finished.load(std::sync::atomic::Ordering::Relaxed) {
+                    let q = on_dir("query", &out, &["SELECT count(*) AS n FROM cases"]);
+                    if let Some(failure) = failed_reader(&q) {
+                        finished.store(true, std::sync::atomic::Ordering::Relaxed);
+                        return Err(failure);
+                    }
+                    n += 1;
+                }
+                Ok(n)
+            });
+            let mut reports = Ok(0);
+            while child.try_wait().unwrap().is_none()
+                && !finished.load(std::sync::atomic::Ordering::Relaxed)
+            {
+                let r = on_dir("report", &out, &[]);
+                reports = match failed_reader(&r) {
+                    Some(failure) => Err(failure),
+                    None => reports.map(|n| n + 1),
+                };
+                if reports.is_err() {
+                    break;
+                }
+            }
+            finished.store(true, std::sync::atomic::Ordering::Relaxed);
+            (querying.join().unwrap(), reports)
+        });
+        let run = child.wait_with_output().unwrap();
+        assert!(run.status.success(), "{}", text(&run));
+        let (queries, reports) = match (queries, reports) {
+            (Ok(q), Ok(r)) => (q, r),
+            (Err(failure), _) | (_, Err(failure)) => panic!("round {round}: {failure}"),
+        };
+        assert!(reports > 0 && queries > 0, "round {round}: no reader ran");
+        assert!(out.join("manifest.json").is_file());
+        assert!(!out.join("parts").exists());
+        // A page made while the run went on is gone; one made after it is whole.
+        if let Ok(page) = std::fs::read_to_string(out.join("report.html")) {
+            assert!(
+                !page.contains("Partial"),
+                "round {round}: a partial report in a finished run directory"
+            );
+        }
+    }
+}
+
 #[test]
 fn killed_and_interrupted_runs_resume_to_the_uninterrupted_tables() {
     let tmp = tempfile::tempdir().unwrap();

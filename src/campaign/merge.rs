@@ -194,6 +194,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         resumed: 0,
         merged_shards: Some(shards.len() as u64),
         shard_run: false,
+        parts_dir: None,
     }
     .write(&case_files, &series_files)
 }

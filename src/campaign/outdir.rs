@@ -144,6 +144,59 @@ pub fn lock_dir(dir: &Path) -> std::io::Result<Locked> {
     Ok(Locked::Held(DirLock { _file: file }))
 }
 
+/// The file that keeps readers and a writer's switch-overs apart: readers hold it shared, a
+/// run or a merge holds it exclusive only while it replaces one state of the directory by
+/// another (clearing an earlier run, publishing its manifest and removing its parts).
+pub const READ_LOCK_FILE: &str = ".tethermc.read.lock";
+
+/// A lock on [`READ_LOCK_FILE`], shared or exclusive, held while this lives; holds nothing
+/// where the file system cannot lock or a reader may not create the file.
+#[derive(Debug)]
+pub struct ReadLock {
+    _file: Option<std::fs::File>,
+}
+
+/// Waits for any switch-over in `dir` to end, then holds `dir` in its present state (a
+/// finished run, or an unfinished one) for a reader, until the guard is dropped.
+pub fn read_lock(dir: &Path) -> std::io::Result<ReadLock> {
+    switch_lock(dir, false)
+}
+
+/// Waits for the readers of `dir` to finish, then keeps new ones out until the guard is
+/// dropped: for a writer about to replace one state of the directory by another.
+pub fn switch_over(dir: &Path) -> std::io::Result<ReadLock> {
+    switch_lock(dir, true)
+}
+
+/// The lock of [`read_lock`] (shared) or [`switch_over`] (exclusive). The writer creates the
+/// file; a reader only opens it, read-only, and reads unlocked where there is none (no
+/// writer has been there to wait for) or the file system cannot lock.
+fn switch_lock(dir: &Path, exclusive: bool) -> std::io::Result<ReadLock> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let opened = std::fs::OpenOptions::new()
+        .read(true)
+        .write(exclusive)
+        .create(exclusive)
+        .truncate(false)
+        .custom_flags(libc::O_NOFOLLOW)
+        .open(dir.join(READ_LOCK_FILE));
+    let file = match opened {
+        Ok(file) => file,
+        Err(e) if exclusive => return Err(e),
+        Err(_) => return Ok(ReadLock { _file: None }),
+    };
+    let locked = if exclusive {
+        file.lock()
+    } else {
+        file.lock_shared()
+    };
+    match locked {
+        Ok(()) => Ok(ReadLock { _file: Some(file) }),
+        Err(e) if cannot_lock(&e) => Ok(ReadLock { _file: None }),
+        Err(e) => Err(e),
+    }
+}
+
 /// The pid (as recorded, maybe empty) of the process that holds the lock on `dir` right now,
 /// if one does: a run still writing there. Probed with a shared lock, released at once.
 pub fn writer_of(dir: &Path) -> Option<String> {

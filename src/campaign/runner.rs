@@ -739,7 +739,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     }
     let case_files: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
     let series_files: Vec<PathBuf> = parts.iter().filter_map(|p| p.series.clone()).collect();
-    let report = Finish {
+    Finish {
         c,
         dir: &dir,
         shard,
@@ -751,13 +751,9 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         resumed,
         merged_shards: None,
         shard_run: settings.shard.is_some(),
+        parts_dir: Some(&parts_dir),
     }
-    .write(&case_files, &series_files)?;
-    std::fs::remove_dir_all(&parts_dir).map_err(|source| RunError::Io {
-        path: parts_dir,
-        source,
-    })?;
-    Ok(report)
+    .write(&case_files, &series_files)
 }
 
 /// The ids of `gap` in chunks of at most [`CHUNK_CASES`].
@@ -902,6 +898,8 @@ pub(crate) fn lock_shards(top: &Path) -> Result<Vec<Option<super::outdir::DirLoc
 /// that the old run no longer passes for complete, and the tables last: a directory that
 /// cannot be cleared (an unwritable `traces/`) keeps them.
 fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
+    // Readers see the earlier run or the new one begun, never a half-cleared directory.
+    let _switch = switch_over(dir)?;
     // The shards of an earlier sharded run too: a whole run replaces it (a shard directory
     // has none).
     clear_outputs(
@@ -972,6 +970,8 @@ pub(crate) struct Finish<'a> {
     /// A shard run: its series parts are kept for the merge, unjoined, and it writes no
     /// summary (the tables of an unmerged directory compute theirs from all the shards).
     pub shard_run: bool,
+    /// The part directory the tables were joined from, removed once the manifest is written.
+    pub parts_dir: Option<&'a Path>,
 }
 
 impl Finish<'_> {
@@ -1056,9 +1056,17 @@ impl Finish<'_> {
             report: report.clone(),
         };
         let json = serde_json::to_string_pretty(&manifest).expect("the manifest serialises");
-        // A report made while the run went on shows part of it.
+        // Readers see the unfinished run or the finished one: none reads the parts while they
+        // go, and a report made while the run went on (it shows part of it) is gone.
+        let _switch = switch_over(dir)?;
         remove_if_there(&dir.join(REPORT_FILE))?;
         write_atomic(&dir.join(MANIFEST_FILE), &(json + "\n"))?;
+        if let Some(parts) = self.parts_dir {
+            std::fs::remove_dir_all(parts).map_err(|source| RunError::Io {
+                path: parts.to_path_buf(),
+                source,
+            })?;
+        }
         Ok(report)
     }
 }
@@ -1209,6 +1217,14 @@ fn write_traces(
     })?;
     let cpu_s = written.iter().map(|(_, s)| s).sum();
     Ok((written.into_iter().map(|(p, _)| p).collect(), cpu_s))
+}
+
+/// [`super::outdir::switch_over`] of `dir`, or why it cannot be had.
+fn switch_over(dir: &Path) -> Result<super::outdir::ReadLock, RunError> {
+    super::outdir::switch_over(dir).map_err(|source| RunError::Io {
+        path: dir.join(super::outdir::READ_LOCK_FILE),
+        source,
+    })
 }
 
 /// Key-value provenance stored in the Parquet files.

@@ -9,6 +9,7 @@
 //! `status`, `error` (String) and `wall_ms` (Float64). Metrics and flags are null for error
 //! rows; NaN is written as null.
 
+use super::outdir::{read_lock, ReadLock, READ_LOCK_FILE};
 use super::shard::{finished_shards, shards_in};
 use super::{CaseRow, Flags, Status};
 use crate::physics::metrics::Metrics;
@@ -717,6 +718,9 @@ pub struct Tables {
     /// `DIR/series.parquet` (every case's coarse history), when it exists; before the shards
     /// are merged, the series parts the finished ones keep in `shards/*/series/`.
     pub series: Option<LazyFrame>,
+    /// The directory and its shards held in the state they were opened in: the files above
+    /// are read lazily, and a run that finishes meanwhile must not remove them.
+    _held: Vec<ReadLock>,
 }
 
 /// Opens the tables of the campaign in `dir` (reading their footers only).
@@ -732,6 +736,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             what: "campaign directory",
         });
     }
+    let held = hold(dir)?;
     // Before the shards: a run of the whole campaign that has not finished, even one that got
     // as far as its tables, is read from the parts it finished (or says it has none yet).
     if let Some(run) = super::parts::unfinished_run(dir) {
@@ -741,17 +746,19 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
                 total: run.total(),
             });
         }
-        return computed_tables(dir, &run.cases, &run.series);
+        return computed_tables(dir, &run.cases, &run.series, held);
     }
     let single = dir.join(CASES_FILE);
     let has_shards = !shards_in(dir).is_empty();
     // A run or a merge writes its manifest last: its tables without one, beside the campaign
     // a run writes first, are not all there, or are an earlier run's that a new one began to
     // replace. (Tables copied without the rest of their directory are read as they are.)
-    if single.is_file()
+    let unpublished = single.is_file()
         && !dir.join(super::parts::MANIFEST_FILE).is_file()
-        && dir.join(CAMPAIGN_FILE).is_file()
-    {
+        && dir.join(CAMPAIGN_FILE).is_file();
+    // A merge going on now: its shards stand as they were until its manifest is written.
+    let merging = unpublished && has_shards && super::outdir::writer_of(dir).is_some();
+    if unpublished && !merging {
         let dir = dir.to_path_buf();
         return Err(if has_shards {
             TableError::UnfinishedMerge { dir }
@@ -759,12 +766,12 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             TableError::NoManifest { dir }
         });
     }
-    if !single.is_file() {
+    if !single.is_file() || merging {
         // Before a merge, what the shards finished (the tables of those that did, the parts
         // of those still going or stopped).
         let (shard_cases, shard_series) = shard_files(dir)?;
         if !shard_cases.is_empty() {
-            return computed_tables(dir, &shard_cases, &shard_series);
+            return computed_tables(dir, &shard_cases, &shard_series, held);
         }
         if let Some(count) = shards_in(dir).first().map(|s| s.count) {
             return Err(TableError::NoShardFinished {
@@ -792,7 +799,23 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         inputs: input_names(&schema),
         summary: optional(SUMMARY_FILE)?,
         series: optional(SERIES_FILE)?,
+        _held: held,
     })
+}
+
+/// Read locks on `dir` and on each of its shard directories ([`read_lock`]), taken in that
+/// order, which is the order no writer waits in: a run or a merge switches over one
+/// directory at a time.
+pub(crate) fn hold(dir: &Path) -> Result<Vec<ReadLock>, TableError> {
+    let dirs =
+        std::iter::once(dir.to_path_buf()).chain(shards_in(dir).into_iter().map(|s| s.dir(dir)));
+    dirs.map(|d| {
+        read_lock(&d).map_err(|source| TableError::Io {
+            path: d.join(READ_LOCK_FILE),
+            source,
+        })
+    })
+    .collect()
 }
 
 /// The tables of what is finished so far, the case and series files of the finished shards
@@ -802,6 +825,7 @@ fn computed_tables(
     dir: &Path,
     case_files: &[PathBuf],
     series_files: &[PathBuf],
+    held: Vec<ReadLock>,
 ) -> Result<Tables, TableError> {
     let (cases, schema) = scan_files(dir, case_files)?;
     let inputs = input_names(&schema);
@@ -817,6 +841,7 @@ fn computed_tables(
         inputs,
         summary: Some(summary.lazy()),
         series,
+        _held: held,
     })
 }
 

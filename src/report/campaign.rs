@@ -15,7 +15,7 @@ use crate::campaign::merge::manifest_json;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths, MASS_ERROR_NAMES};
-use crate::campaign::table::{open_tables, TableError, Tables, CAMPAIGN_FILE};
+use crate::campaign::table::{hold, open_tables, TableError, Tables, CAMPAIGN_FILE};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::{Params, Range};
 use crate::physics::recorder::{MemoryRecorder, Sample};
@@ -61,6 +61,9 @@ pub enum ReportError {
 
 /// Writes `dir/report.html` and returns its path.
 pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
+    // Held until the page is written: a run that finishes meanwhile waits, then removes a
+    // page made of its unfinished tables, so a partial page never outlives its inputs.
+    let _held = hold(dir)?;
     let html = render(dir)?;
     let path = dir.join(REPORT_FILE);
     std::fs::write(&path, html).map_err(|source| ReportError::Io {
