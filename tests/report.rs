@@ -338,3 +338,20 @@ fn a_campaign_where_nothing_ran_reports_what_is_missing() {
     assert!(!html.contains("The nominal case (rerun"));
     assert!(html.contains("No input varies from case to case."));
 }
+
+/// A link standing where the page goes is replaced by the page, not followed: the file it
+/// names (someone's notes) is left as it was.
+#[test]
+fn a_link_in_the_pages_place_is_replaced_not_followed() {
+    let (tmp, first) = run_report();
+    let dir = tmp.path().join("out");
+    let notes = tmp.path().join("notes.txt");
+    std::fs::write(&notes, "mine").unwrap();
+    let page = dir.join("report.html");
+    std::fs::remove_file(&page).unwrap();
+    std::os::unix::fs::symlink(&notes, &page).unwrap();
+    ok(tethermc(&["report", dir.to_str().unwrap()]));
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "mine");
+    assert!(!page.symlink_metadata().unwrap().file_type().is_symlink());
+    assert_eq!(std::fs::read_to_string(&page).unwrap().len(), first.len());
+}

@@ -66,10 +66,19 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
     let _held = hold(dir)?;
     let html = render(dir)?;
     let path = dir.join(REPORT_FILE);
-    std::fs::write(&path, html).map_err(|source| ReportError::Io {
+    // Through a temporary and a rename: two reports at once do not interleave, and a link
+    // standing in the page's place is replaced, not followed to the file it names.
+    let tmp = crate::campaign::parts::temp_path(&path);
+    let io = |source| ReportError::Io {
         path: path.clone(),
         source,
-    })?;
+    };
+    std::fs::write(&tmp, html)
+        .and_then(|()| std::fs::rename(&tmp, &path))
+        .inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })
+        .map_err(io)?;
     Ok(path)
 }
 
