@@ -372,7 +372,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     run_in(tmp.path(), &c, 2);
     for case in [0, 5, 23] {
         let trace = tmp.path().join(format!("replay-{case}.mcap"));
-        let r = tethermc::campaign::replay::replay(tmp.path(), case, Some(&trace)).unwrap();
+        let r = tethermc::campaign::replay::replay(tmp.path(), case, Some(&trace), false).unwrap();
         assert!(r.differences.is_empty(), "case {case}: {:?}", r.differences);
         assert!(r.compared > 30);
         let bytes = std::fs::read(&trace).unwrap();
@@ -381,7 +381,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
             .expect("summary section");
         assert!(summary.stats.unwrap().message_count > 100);
     }
-    let err = tethermc::campaign::replay::replay(tmp.path(), 99, None).unwrap_err();
+    let err = tethermc::campaign::replay::replay(tmp.path(), 99, None, false).unwrap_err();
     assert!(err.to_string().contains("case 99"), "{err}");
     assert!(err.is_bad_input(), "{err}");
     let out = tethermc(&["replay", &tmp.path().display().to_string(), "--case", "99"]);
@@ -408,7 +408,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
         tethermc::campaign::table::FileRole::Table,
     )
     .unwrap();
-    let r = tethermc::campaign::replay::replay(tmp.path(), 5, None).unwrap();
+    let r = tethermc::campaign::replay::replay(tmp.path(), 5, None, false).unwrap();
     let columns: Vec<&str> = r.differences.iter().map(|d| d.column.as_str()).collect();
     assert_eq!(columns, ["tension_max_1_n"]);
 }
@@ -493,9 +493,10 @@ fn diverging_and_impossible_cases_are_error_and_rejected_rows_and_the_campaign_g
     // A rejected case replays to its row, with nothing to trace; an error case to its row
     // and the trace of how far it got.
     let first = |want: &str| status.iter().position(|s| *s == want).unwrap() as u64;
-    let rejected = tethermc::campaign::replay::replay(&dir, first("rejected"), None).unwrap();
+    let rejected =
+        tethermc::campaign::replay::replay(&dir, first("rejected"), None, false).unwrap();
     assert!(rejected.differences.is_empty() && rejected.trace.is_none());
-    let errored = tethermc::campaign::replay::replay(&dir, first("error"), None).unwrap();
+    let errored = tethermc::campaign::replay::replay(&dir, first("error"), None, false).unwrap();
     assert!(errored.differences.is_empty());
     assert!(errored.trace.is_some_and(|t| t.is_file()));
     let shown = tethermc(&[

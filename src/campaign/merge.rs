@@ -179,7 +179,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     // complete once it is back), traces written before (a replay's: the merge writes those
     // an unsharded run would) and a report of the shards, which does not describe the
     // merged tables.
-    clear_outputs(dir, &["traces"], &[REPORT_FILE])?;
+    let others_in_traces = clear_outputs(dir, &[], &[REPORT_FILE])?;
     let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
     metadata.push(("merged_shards".into(), shards.len().to_string()));
     Finish {
@@ -196,6 +196,10 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         shard_run: false,
     }
     .write(&case_files, &series_files)
+    .map(|report| RunReport {
+        others_in_traces,
+        ..report
+    })
 }
 
 /// `(cases done, cases to do)` when `manifest` is that of an unfinished run

@@ -2,12 +2,14 @@
 //! ([`dist`], [`sampling`], [`noise`]); [`runner`] runs the cases in parallel, or one
 //! [`shard`] of them, and streams one row per case into crash-safe part files ([`parts`]) that
 //! become the Parquet tables ([`table`]); [`merge`] joins the shards; [`flags`] turns each
-//! case's metrics into failure flags; [`replay`] re-runs one case. Depends on
+//! case's metrics into failure flags; [`replay`] re-runs one case; [`guard`] checks a file the
+//! user names before it is written. Depends on
 //! [`crate::physics`], never the reverse.
 
 pub mod columns;
 pub mod dist;
 pub mod flags;
+pub mod guard;
 pub mod merge;
 pub mod noise;
 pub mod outdir;

@@ -32,12 +32,10 @@ pub fn merge_command(top: &Path) -> String {
 /// tethermc run (below) and has an entry a run would not have put there before it starts.
 /// `None` for a run directory, an empty or a missing one.
 ///
-/// A run is recognised by what only tethermc writes: the resolved `campaign.toml` (its first
-/// line), `parts/run.json`, a `manifest.json` naming the tethermc version, or `shards/I-of-N/`.
-/// Before any of them exists a directory may hold hidden files, the Slurm script's `slurm/`,
-/// logs (`*.log`, `*.out`: a redirected run, `nohup.out`, Slurm's `slurm-%j.out`), a volume's
-/// `lost+found`, and the temporaries of shards starting at the same moment
-/// (`campaign.toml.*.tmp`). The directory is listed once, so a shard that starts while
+/// A run is recognised by what only tethermc writes ([`is_run_dir`]). Before any of it exists
+/// a directory may hold hidden files, the Slurm script's `slurm/`, logs (`*.log`, `*.out`: a
+/// redirected run, `nohup.out`, Slurm's `slurm-%j.out`), a volume's `lost+found`, and the
+/// temporaries of shards starting at the same moment (`campaign.toml.*.tmp`). The directory is listed once, so a shard that starts while
 /// another writes its first files sees either their temporaries or the finished ones.
 pub fn foreign_entry(dir: &Path) -> Option<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -46,15 +44,7 @@ pub fn foreign_entry(dir: &Path) -> Option<String> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
-    let is_run = names.iter().any(|name| match name.as_str() {
-        CAMPAIGN_FILE => read(CAMPAIGN_FILE).starts_with(RESOLVED_HEADER),
-        PARTS_DIR => dir.join(PARTS_DIR).join(STATE_FILE).is_file(),
-        MANIFEST_FILE => read(MANIFEST_FILE).contains("\"tethermc_version\""),
-        super::shard::SHARDS_DIR => !shards_in(dir).is_empty(),
-        _ => false,
-    });
-    if is_run {
+    if is_run_dir(dir) {
         return None;
     }
     // A first run stopped between making parts/ and renaming its run.json into it.
@@ -74,6 +64,16 @@ pub fn foreign_entry(dir: &Path) -> Option<String> {
             || (name.starts_with(&format!("{CAMPAIGN_FILE}.")) && name.ends_with(".tmp"))
     };
     names.into_iter().find(|name| !before_a_run(name))
+}
+
+/// `dir` holds a tethermc run, finished or not: the resolved `campaign.toml` (its first line),
+/// `parts/run.json`, a `manifest.json` naming the tethermc version, or `shards/I-of-N/`.
+pub fn is_run_dir(dir: &Path) -> bool {
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    read(CAMPAIGN_FILE).starts_with(RESOLVED_HEADER)
+        || dir.join(PARTS_DIR).join(STATE_FILE).is_file()
+        || read(MANIFEST_FILE).contains("\"tethermc_version\"")
+        || !shards_in(dir).is_empty()
 }
 
 /// The file a run or a merge locks in the directory it writes. It stays when they end (taking

@@ -1,6 +1,7 @@
 //! Re-runs one case of a finished campaign from its stored `campaign.toml` and checks that the
 //! new row equals the stored one, column by column, bit for bit (all but `wall_ms`).
 
+use super::guard::{Output, OutputError, OutputKind};
 use super::runner::{mkdir, run_case, trace_case, trace_path, CaseWatch, RunError};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
@@ -19,6 +20,8 @@ pub enum ReplayError {
     Table(#[from] TableError),
     #[error(transparent)]
     Run(#[from] RunError),
+    #[error("--trace")]
+    Output(#[from] OutputError),
     #[error("case {case_id} is not in {dir} (the campaign has cases 0 to {})", cases - 1)]
     NoSuchCase {
         case_id: u64,
@@ -63,6 +66,7 @@ impl ReplayError {
             | ReplayError::ShardNotRun { .. } => true,
             ReplayError::Table(t) => t.is_bad_input(),
             ReplayError::Run(r) => r.is_bad_input(),
+            ReplayError::Output(o) => o.is_bad_input(),
             ReplayError::Frame(_) => false,
         }
     }
@@ -100,8 +104,14 @@ fn trace_home(dir: &Path, cases: u64, case_id: u64) -> PathBuf {
 }
 
 /// Replays case `case_id` of the campaign in `dir`, writing its trace to `trace` (default
-/// `dir/traces/case-NNNNNN.mcap`, or before a merge the same in the case's shard).
-pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, ReplayError> {
+/// `dir/traces/case-NNNNNN.mcap`, or before a merge the same in the case's shard). A `trace`
+/// given is checked as [`Output::check`] does (`force`: replace a file that is not a trace).
+pub fn replay(
+    dir: &Path,
+    case_id: u64,
+    trace: Option<&Path>,
+    force: bool,
+) -> Result<Replay, ReplayError> {
     let c = Campaign::load(&dir.join(CAMPAIGN_FILE))?;
     if case_id >= c.cases {
         return Err(ReplayError::NoSuchCase {
@@ -156,16 +166,27 @@ pub fn replay(dir: &Path, case_id: u64, trace: Option<&Path>) -> Result<Replay, 
         let run = run_case(&c, &sampler, case_id, &mut NullRecorder, &watch);
         (run.row, None)
     } else {
-        let trace = trace.map_or_else(
-            || trace_path(&trace_home(dir, c.cases, case_id), case_id),
-            Path::to_path_buf,
-        );
-        if let Some(parent) = trace.parent() {
+        let own = trace_path(&trace_home(dir, c.cases, case_id), case_id);
+        // Written where the links lead; reported as given.
+        let (shown, target) = match trace {
+            Some(path) => {
+                let output = Output {
+                    path,
+                    kind: OutputKind::Trace,
+                    force,
+                    owned: Some(&own),
+                    source: Some(dir),
+                };
+                (path.to_path_buf(), output.check()?)
+            }
+            None => (own.clone(), own),
+        };
+        if let Some(parent) = target.parent() {
             mkdir(parent)?;
         }
         let row =
-            trace_case(&c, &sampler, Some(case_id), &trace)?.expect("a campaign case has a row");
-        (row, Some(trace))
+            trace_case(&c, &sampler, Some(case_id), &target)?.expect("a campaign case has a row");
+        (row, Some(shown))
     };
     let fresh = case_frame(std::slice::from_ref(&row), &c.input_names())?;
     let mut differences = Vec::new();

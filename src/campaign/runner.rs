@@ -57,6 +57,8 @@ pub const PART_MAX_CASES: usize = CHUNK_CASES as usize;
 pub const PART_MAX_S: f64 = 10.0;
 /// The report `tethermc report` writes into a run directory; a fresh run removes it.
 pub const REPORT_FILE: &str = "report.html";
+/// The directory of a run's traces.
+pub const TRACES_DIR: &str = "traces";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -204,6 +206,10 @@ pub struct RunReport {
     #[serde(default)]
     pub writing_cpu_s: f64,
     pub traces: Vec<PathBuf>,
+    /// What `traces/` holds that tethermc did not write (names, a directory's with a trailing
+    /// `/`), left in place when the run cleared the earlier traces. Not in the manifest.
+    #[serde(skip)]
+    pub others_in_traces: Vec<String>,
     /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
     pub peak_rss_mib: Option<f64>,
 }
@@ -619,6 +625,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         None => lock_shards(top)?,
     };
     let state = RunState::of(c, shard);
+    let mut others_in_traces = Vec::new();
     let parts_dir = dir.join(PARTS_DIR);
     let state_path = parts_dir.join(STATE_FILE);
     if state_path.is_file() {
@@ -652,7 +659,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
                 return Ok(report);
             }
         }
-        start_fresh(&dir, &state)?;
+        others_in_traces = start_fresh(&dir, &state)?;
     }
     write_atomic(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
     // A report made while the run was unfinished shows part of it: gone when it goes on.
@@ -739,7 +746,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     }
     let case_files: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
     let series_files: Vec<PathBuf> = parts.iter().filter_map(|p| p.series.clone()).collect();
-    let report = Finish {
+    let mut report = Finish {
         c,
         dir: &dir,
         shard,
@@ -753,6 +760,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         shard_run: settings.shard.is_some(),
     }
     .write(&case_files, &series_files)?;
+    report.others_in_traces = others_in_traces;
     std::fs::remove_dir_all(&parts_dir).map_err(|source| RunError::Io {
         path: parts_dir,
         source,
@@ -898,21 +906,23 @@ pub(crate) fn lock_shards(top: &Path) -> Result<Vec<Option<super::outdir::DirLoc
 }
 
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
-/// old results) and records which run the new parts belong to. The manifest goes first, so
-/// that the old run no longer passes for complete, and the tables last: a directory that
-/// cannot be cleared (an unwritable `traces/`) keeps them.
-fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
+/// old results) and records which run the new parts belong to; returns what `traces/` keeps
+/// ([`clear_outputs`]). The manifest goes first, so that the old run no longer passes for
+/// complete, and the tables last: a directory that cannot be cleared (an unwritable
+/// `traces/`) keeps them.
+fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
     // The shards of an earlier sharded run too: a whole run replaces it (a shard directory
     // has none).
-    clear_outputs(
+    let kept = clear_outputs(
         dir,
-        &["traces", PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
+        &[PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
         &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE],
     )?;
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;
     let json = serde_json::to_string_pretty(state).expect("the run state serialises") + "\n";
-    write_atomic(&parts.join(STATE_FILE), &json)
+    write_atomic(&parts.join(STATE_FILE), &json)?;
+    Ok(kept)
 }
 
 /// Removes the file `path` if there is one.
@@ -927,17 +937,90 @@ fn remove_if_there(path: &Path) -> Result<(), RunError> {
 }
 
 /// Removes from `dir`, those that exist, in this order: the manifest (so that what stays no
-/// longer passes for complete), the directories `subdirs`, the files `files`.
-pub(crate) fn clear_outputs(dir: &Path, subdirs: &[&str], files: &[&str]) -> Result<(), RunError> {
+/// longer passes for complete), the traces tethermc wrote ([`clear_traces`]), the directories
+/// `subdirs`, the files `files`. Returns what `traces/` keeps: the entries it did not write.
+pub(crate) fn clear_outputs(
+    dir: &Path,
+    subdirs: &[&str],
+    files: &[&str],
+) -> Result<Vec<String>, RunError> {
     let remove_file = |name: &str| remove_if_there(&dir.join(name));
+    let listed = listed_traces(dir);
     remove_file(MANIFEST_FILE)?;
+    let kept = clear_traces(&dir.join(TRACES_DIR), &listed)?;
     for sub in subdirs {
         let path = dir.join(sub);
         if path.is_dir() {
             std::fs::remove_dir_all(&path).map_err(|source| RunError::Io { path, source })?;
         }
     }
-    files.iter().try_for_each(|name| remove_file(name))
+    files.iter().try_for_each(|name| remove_file(name))?;
+    Ok(kept)
+}
+
+/// The file names of the traces that the manifest of `dir` lists; none without a readable
+/// manifest.
+fn listed_traces(dir: &Path) -> Vec<std::ffi::OsString> {
+    let manifest: serde_json::Value = read_json(&dir.join(MANIFEST_FILE)).unwrap_or_default();
+    let paths = manifest["traces"].as_array().cloned().unwrap_or_default();
+    paths
+        .iter()
+        .filter_map(|p| Some(Path::new(p.as_str()?).file_name()?.to_owned()))
+        .collect()
+}
+
+/// Removes from the directory `traces` the files tethermc wrote there: those `listed` by
+/// name, and those named as its traces are ([`is_trace_name`]), so that no trace of an
+/// earlier run stays to pass for one of the next. Anything else stays (a user's notes, a
+/// Foxglove layout, a subfolder); their names are returned, sorted, a directory's with a
+/// trailing `/`. An emptied `traces/` goes too.
+fn clear_traces(traces: &Path, listed: &[std::ffi::OsString]) -> Result<Vec<String>, RunError> {
+    let io = |source| RunError::Io {
+        path: traces.to_path_buf(),
+        source,
+    };
+    let entries = match std::fs::read_dir(traces) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        entries => entries.map_err(io)?,
+    };
+    let mut kept = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(io)?;
+        let name = entry.file_name();
+        let is_dir = entry.file_type().map_err(io)?.is_dir();
+        if !is_dir && (listed.contains(&name) || is_trace_name(&name.to_string_lossy())) {
+            remove_if_there(&entry.path())?;
+        } else {
+            kept.push(format!(
+                "{}{}",
+                name.to_string_lossy(),
+                if is_dir { "/" } else { "" }
+            ));
+        }
+    }
+    kept.sort();
+    if kept.is_empty() {
+        std::fs::remove_dir(traces).map_err(io)?;
+    }
+    Ok(kept)
+}
+
+/// A name tethermc gives its traces: `nominal.mcap`, `case-NNNNNN.mcap`, or the `.PID.tmp`
+/// temporary of one ([`temp_path`]). The name suffices: a trace cut short by a kill is not a
+/// valid MCAP file, and must go as well.
+fn is_trace_name(name: &str) -> bool {
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let Some((stem, rest)) = name.split_once(".mcap") else {
+        return false;
+    };
+    let case = stem
+        .strip_prefix("case-")
+        .is_some_and(|id| id.len() >= 6 && digits(id));
+    let temporary = rest
+        .strip_prefix('.')
+        .and_then(|r| r.strip_suffix(".tmp"))
+        .is_some_and(digits);
+    (stem == "nominal" || case) && (rest.is_empty() || temporary)
 }
 
 /// `manifest.json`: which run, and what it reported. Written last: a run directory with a
@@ -1041,6 +1124,7 @@ impl Finish<'_> {
             traces_cpu_s,
             writing_cpu_s: cpu_s - self.simulation_cpu_s - traces_cpu_s,
             traces,
+            others_in_traces: Vec::new(),
             peak_rss_mib: peak_rss_mib(),
         };
         let manifest = Manifest {

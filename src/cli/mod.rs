@@ -12,6 +12,7 @@ pub mod run;
 pub mod sim;
 mod table;
 
+use tethermc::campaign::guard::OutputError;
 use tethermc::campaign::replay::ReplayError;
 use tethermc::campaign::runner::RunError;
 use tethermc::campaign::table::TableError;
@@ -63,6 +64,20 @@ pub enum UsageError {
     Campaign(#[from] tethermc::campaign::spec::CampaignError),
     #[error("{0}")]
     Option(String),
+}
+
+/// A refused output file (given with `option`) as the user's error: one of a campaign's
+/// files, or a file that only `--force` replaces. One that cannot be checked as it is.
+pub fn refused_output(option: &str, err: OutputError) -> anyhow::Error {
+    match err {
+        OutputError::InCampaign { .. } => {
+            UsageError::Option(format!("{option} {err}; write elsewhere")).into()
+        }
+        OutputError::NotOurs { .. } => {
+            UsageError::Option(format!("{option} {err}; give --force to replace it")).into()
+        }
+        OutputError::Io { .. } => err.into(),
+    }
 }
 
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all

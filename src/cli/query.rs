@@ -2,10 +2,13 @@
 //! kept), printed as a table, CSV or JSON, or written to a Parquet file.
 
 use super::UsageError;
+use anyhow::Context;
 use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, StringChunked};
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use tethermc::campaign::guard::{Output, OutputError, OutputKind};
+use tethermc::campaign::parts::temp_path;
 use tethermc::campaign::table;
 
 #[derive(Debug, clap::Args)]
@@ -24,6 +27,9 @@ pub struct QueryArgs {
     /// Writes the result to this Parquet file instead of printing it
     #[arg(long, value_name = "FILE.parquet", conflicts_with = "format")]
     out: Option<PathBuf>,
+    /// Replaces an --out FILE that is not a query result of tethermc (never a campaign's file)
+    #[arg(long, requires = "out")]
+    force: bool,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -36,35 +42,32 @@ enum Format {
 
 pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
     super::warn_if_partial(&args.dir);
-    if let Some(out) = &args.out {
-        let parquet = out
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
-        if !parquet {
-            return Err(UsageError::Option(format!(
-                "--out {}: writes Parquet, so FILE must end in .parquet (for CSV or JSON: \
-                 --format csv|json > FILE)",
-                out.display()
-            ))
-            .into());
-        }
-        if is_a_campaign_table(&args.dir, out) {
-            return Err(UsageError::Option(format!(
-                "--out {}: that is a table of the campaign being queried; write elsewhere",
-                out.display()
-            ))
-            .into());
-        }
-    }
+    let target = args
+        .out
+        .as_deref()
+        .map(|out| checked_out(args, out))
+        .transpose()?;
     let df = table::query(&args.dir, &args.sql)?;
-    if let Some(out) = &args.out {
+    if let (Some(out), Some(target)) = (&args.out, target) {
         let metadata = [
             ("tethermc_version", env!("CARGO_PKG_VERSION")),
             ("source", &args.dir.display().to_string()),
             ("query", &args.sql),
         ]
         .map(|(k, v)| (k.to_string(), v.to_string()));
-        table::write_parquet(&df, out, &metadata, table::FileRole::Table)?;
+        // Renamed into place when complete: a link to the file keeps pointing to it, and a
+        // failed write leaves the earlier file as it was.
+        let tmp = temp_path(&target);
+        let written = table::write_parquet(&df, &tmp, &metadata, table::FileRole::Table)
+            .map_err(anyhow::Error::from)
+            .and_then(|()| {
+                std::fs::rename(&tmp, &target)
+                    .with_context(|| format!("cannot write {}", out.display()))
+            });
+        if written.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written?;
         let rows = df.height();
         let noun = if rows == 1 { "row" } else { "rows" };
         eprintln!("{rows} {noun} written to {}", out.display());
@@ -96,27 +99,46 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `out` would replace one of the tables of `dir` (or of its shards).
-fn is_a_campaign_table(dir: &Path, out: &Path) -> bool {
-    let tables = [table::CASES_FILE, table::SUMMARY_FILE, table::SERIES_FILE];
-    let named_like_one = out
-        .file_name()
-        .is_some_and(|n| tables.iter().any(|t| n == std::ffi::OsStr::new(t)));
-    let parent = out.parent().map(|p| {
-        if p.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            p
-        }
-    });
-    match (
-        parent.and_then(|p| p.canonicalize().ok()),
-        dir.canonicalize(),
-    ) {
-        (Some(parent), Ok(dir)) => named_like_one && parent.starts_with(dir),
-        _ => false,
+/// The file `--out` names, links followed, once it is known not to be a file of a campaign
+/// (of the one queried above all) nor, unless forced, a file that is not a query result.
+fn checked_out(args: &QueryArgs, out: &Path) -> anyhow::Result<PathBuf> {
+    let parquet = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    if !parquet {
+        return Err(UsageError::Option(format!(
+            "--out {}: writes Parquet, so FILE must end in .parquet (for CSV or JSON: \
+             --format csv|json > FILE)",
+            out.display()
+        ))
+        .into());
     }
+    let output = Output {
+        path: out,
+        kind: OutputKind::QueryResult,
+        force: args.force,
+        owned: None,
+        source: Some(&args.dir),
+    };
+    output.check().map_err(|e| match e {
+        OutputError::InCampaign {
+            campaign, entry, ..
+        } if args.dir.canonicalize().is_ok_and(|d| d == campaign)
+            && TABLES.iter().any(|t| entry == Path::new(t)) =>
+        {
+            UsageError::Option(format!(
+                "--out {}: that is a table of the campaign being queried ({}); write elsewhere",
+                out.display(),
+                entry.display()
+            ))
+            .into()
+        }
+        e => super::refused_output("--out", e),
+    })
 }
+
+/// The tables of a campaign directory.
+const TABLES: [&str; 3] = [table::CASES_FILE, table::SUMMARY_FILE, table::SERIES_FILE];
 
 /// `df` for polars' table, each float cell as text on its own ([`terminal_float`]): polars
 /// formats a float column as a whole, six decimals (3.2e-6 as 0.000003) or, when one value

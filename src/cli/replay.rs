@@ -1,10 +1,9 @@
 //! `tethermc replay`: re-runs one case of a finished campaign exactly, compares it with the
 //! stored row and writes its trace.
 
-use anyhow::Context;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use tethermc::campaign::replay::replay;
+use tethermc::campaign::replay::{replay, ReplayError};
 use tethermc::campaign::Status;
 
 #[derive(Debug, clap::Args)]
@@ -17,13 +16,23 @@ pub struct ReplayArgs {
     /// Where to write the trace [default: DIR/traces/case-NNNNNN.mcap]
     #[arg(long, value_name = "FILE.mcap")]
     trace: Option<PathBuf>,
+    /// Replaces a --trace FILE that is not a tethermc trace (never a campaign's file)
+    #[arg(long, requires = "trace")]
+    force: bool,
 }
 
 /// Exit code 0 when every stored value is reproduced bit for bit, 1 otherwise.
 pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
     super::warn_if_partial(&args.dir);
-    let r = replay(&args.dir, args.case, args.trace.as_deref())
-        .with_context(|| format!("replaying case {} of {}", args.case, args.dir.display()))?;
+    let r =
+        replay(&args.dir, args.case, args.trace.as_deref(), args.force).map_err(|e| match e {
+            ReplayError::Output(refused) => super::refused_output("--trace", refused),
+            e => anyhow::Error::new(e).context(format!(
+                "replaying case {} of {}",
+                args.case,
+                args.dir.display()
+            )),
+        })?;
     // As the table has it: flags for a case that ran to its end, the status otherwise.
     let outcome = if r.row.status == Status::Ok {
         format!(

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use tethermc::campaign::merge::merge;
 use tethermc::campaign::outdir;
 use tethermc::campaign::runner::{
-    run_campaign, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S,
+    run_campaign, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S, TRACES_DIR,
 };
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::{Campaign, Sampling};
@@ -189,6 +189,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e).with_context(|| format!("{what} into {}", out_dir.display())),
     };
+    warn_of_others_in_traces(&report);
     if settings.cancel.load(std::sync::atomic::Ordering::Relaxed) {
         // The signal came after the last case: the tables and traces were finished instead.
         eprintln!("interrupt received while the results were being written; the run is complete");
@@ -239,6 +240,19 @@ fn note_replaced(campaign: &Campaign, dir: &Path) {
             "note: replacing the finished run of another campaign in {} (what changed: {})",
             dir.display(),
             changes.join("; ")
+        );
+    }
+}
+
+/// Says on stderr what the run or merge left in `traces/` that tethermc did not write.
+fn warn_of_others_in_traces(report: &RunReport) {
+    let others = &report.others_in_traces;
+    if !others.is_empty() {
+        eprintln!(
+            "warning: {}/ keeps {} tethermc did not write: {}",
+            report.out_dir.join(TRACES_DIR).display(),
+            counted(others.len() as u64, "file"),
+            others.join(", ")
         );
     }
 }
@@ -301,6 +315,7 @@ fn exit_code(report: &RunReport) -> ExitCode {
 pub fn merge_shards(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     let report = merge(&args.dir, args.threads.unwrap_or(0))
         .with_context(|| format!("merging the shards of {}", args.dir.display()))?;
+    warn_of_others_in_traces(&report);
     if !args.quiet {
         println!("merged {} cases in {:.2} s", report.cases, report.wall_s);
         print_outcome(&report, &args.dir, false);

@@ -6,6 +6,8 @@ use anyhow::Context;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use tethermc::campaign::guard::{Output, OutputKind};
+use tethermc::campaign::parts::temp_path;
 use tethermc::campaign::spec::MAX_TRACE_SAMPLES;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::{Params, Scenario};
@@ -30,6 +32,10 @@ pub struct SimArgs {
     /// Writes the sampled history as CSV
     #[arg(long, value_name = "FILE.csv")]
     csv: Option<PathBuf>,
+    /// Replaces a --trace or --csv FILE that is not tethermc's trace or history (never a
+    /// campaign's file)
+    #[arg(long)]
+    force: bool,
     /// Sample rate of --trace and --csv
     #[arg(long, value_name = "R", default_value_t = 1.0, value_parser = positive_finite)]
     trace_rate_hz: f64,
@@ -186,10 +192,24 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let mut mcap = opened(args.trace.as_deref(), |p| {
-        McapRecorder::create(p, interval_s, &info)
+    let trace = out_file(
+        args.trace.as_deref(),
+        "--trace",
+        OutputKind::Trace,
+        args.force,
+    )?;
+    let csv = out_file(
+        args.csv.as_deref(),
+        "--csv",
+        OutputKind::CsvHistory,
+        args.force,
+    )?;
+    let mut mcap = opened(trace, |p| McapRecorder::create(p, interval_s, &info))?;
+    let mut csv = opened(csv, |p| CsvRecorder::create(p, interval_s)).inspect_err(|_| {
+        if let Some((f, _)) = &mcap {
+            let _ = std::fs::remove_file(f.temp());
+        }
     })?;
-    let mut csv = opened(args.csv.as_deref(), |p| CsvRecorder::create(p, interval_s))?;
 
     let started = Instant::now();
     let result = {
@@ -227,37 +247,81 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Opens the recorder of an optional output file, and keeps its path for messages.
-fn opened<R>(
-    path: Option<&Path>,
-    open: impl FnOnce(&Path) -> Result<R, TraceError>,
-) -> anyhow::Result<Option<(&Path, R)>> {
-    path.map(|p| {
-        // A missing directory is made, as `replay --trace` and `run --out` make theirs.
-        if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)
-                .with_context(|| format!("cannot create {}", p.display()))?;
+/// An output file of the run: the path as given, for messages, and the file it names
+/// ([`Output::check`]), written under a temporary name and renamed into place when closed.
+struct OutFile<'a> {
+    given: &'a Path,
+    target: PathBuf,
+}
+
+impl OutFile<'_> {
+    fn temp(&self) -> PathBuf {
+        temp_path(&self.target)
+    }
+
+    /// Puts the finished temporary in place, or removes it when `finished` failed.
+    fn close(&self, finished: Result<(), TraceError>) -> anyhow::Result<()> {
+        let failed = || format!("cannot write {}", self.given.display());
+        let renamed = finished
+            .map_err(anyhow::Error::from)
+            .and_then(|()| std::fs::rename(self.temp(), &self.target).map_err(Into::into));
+        if renamed.is_err() {
+            let _ = std::fs::remove_file(self.temp());
         }
-        let r = open(p).with_context(|| format!("cannot create {}", p.display()))?;
-        Ok((p, r))
+        renamed.with_context(failed)
+    }
+}
+
+/// The output file `path` of `option`, checked before anything is written.
+fn out_file<'a>(
+    path: Option<&'a Path>,
+    option: &str,
+    kind: OutputKind,
+    force: bool,
+) -> anyhow::Result<Option<OutFile<'a>>> {
+    path.map(|given| {
+        let output = Output {
+            path: given,
+            kind,
+            force,
+            owned: None,
+            source: None,
+        };
+        let target = output
+            .check()
+            .map_err(|e| super::refused_output(option, e))?;
+        Ok(OutFile { given, target })
     })
     .transpose()
 }
 
-/// Finishes the trace files.
+/// Opens the recorder of an optional output file on its temporary.
+fn opened<'a, R>(
+    file: Option<OutFile<'a>>,
+    open: impl FnOnce(&Path) -> Result<R, TraceError>,
+) -> anyhow::Result<Option<(OutFile<'a>, R)>> {
+    file.map(|f| {
+        let cannot = || format!("cannot create {}", f.given.display());
+        // A missing directory is made, as `replay --trace` and `run --out` make theirs.
+        if let Some(parent) = f.target.parent() {
+            std::fs::create_dir_all(parent).with_context(cannot)?;
+        }
+        let r = open(&f.temp()).with_context(cannot)?;
+        Ok((f, r))
+    })
+    .transpose()
+}
+
+/// Finishes the trace files and puts them in place.
 fn close(
-    mcap: Option<(&Path, McapRecorder)>,
-    csv: Option<(&Path, CsvRecorder)>,
+    mcap: Option<(OutFile, McapRecorder)>,
+    csv: Option<(OutFile, CsvRecorder)>,
     metrics: Option<&Metrics>,
 ) -> anyhow::Result<()> {
-    let failed = |p: &Path| format!("cannot write {}", p.display());
-    if let Some((p, r)) = mcap {
-        r.finish(metrics).with_context(|| failed(p))?;
-    }
-    if let Some((p, r)) = csv {
-        r.finish().with_context(|| failed(p))?;
-    }
-    Ok(())
+    // Both, even when the first fails.
+    let traced = mcap.map_or(Ok(()), |(f, r)| f.close(r.finish(metrics).map(drop)));
+    let history = csv.map_or(Ok(()), |(f, r)| f.close(r.finish().map(drop)));
+    traced.and(history)
 }
 
 fn header(args: &SimArgs, opts: &SimOptions, wall_s: f64) -> String {
