@@ -137,10 +137,12 @@ fn query_out_replaces_its_own_result_and_other_parquet_only_when_forced() {
         &out,
         "is not a query result of tethermc (Parquet); give --force",
     );
-    // A copy of a campaign's table outside it is someone's file, not a query result.
+    // A hard link to a campaign's table, outside it, is not a query result; forced, the new
+    // file replaces the link's name, and the campaign keeps its table.
+    let table = a.join("cases.parquet");
+    let before = std::fs::read(&table).unwrap();
     let copy = tmp.path().join("cases-copy.parquet");
-    std::fs::copy(a.join("cases.parquet"), &copy).unwrap();
-    let before = std::fs::read(&copy).unwrap();
+    std::fs::hard_link(&table, &copy).unwrap();
     let out = query(&copy, &[]);
     assert_refused(&out, "give --force to replace it");
     assert_eq!(std::fs::read(&copy).unwrap(), before);
@@ -148,6 +150,8 @@ fn query_out_replaces_its_own_result_and_other_parquet_only_when_forced() {
         let out = query(forced, &["--force"]);
         assert!(out.status.success(), "{}", text(&out));
     }
+    assert_eq!(std::fs::read(&table).unwrap(), before);
+    assert_ne!(std::fs::read(&copy).unwrap(), before);
     let rows = tethermc(&["query", arg(&a), "SELECT count(*) AS n FROM cases"]);
     assert!(text(&rows).contains('6'), "{}", text(&rows));
     assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());

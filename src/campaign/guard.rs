@@ -245,3 +245,63 @@ fn tethermc_trace(head: &[u8]) -> bool {
             _ => false,
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::symlink;
+
+    #[test]
+    fn a_path_resolves_through_links_to_the_file_it_would_write() {
+        let tmp = tempfile::tempdir().unwrap();
+        let real = tmp.path().canonicalize().unwrap();
+        let dir = real.join("d");
+        std::fs::create_dir(&dir).unwrap();
+        // A dangling link writes the file it names; a missing directory comes with the rest.
+        symlink(dir.join("new.parquet"), real.join("link")).unwrap();
+        assert_eq!(
+            resolve(&real.join("link")).unwrap(),
+            dir.join("new.parquet")
+        );
+        let missing = real.join("d/../d/a/b.csv");
+        assert_eq!(resolve(&missing).unwrap(), dir.join("a/b.csv"));
+        assert!(same_file(
+            &dir.join("x"),
+            &resolve(&real.join("d/./x")).unwrap()
+        ));
+        assert!(!same_file(&dir.join("x"), &dir.join("y")));
+    }
+
+    #[test]
+    fn a_dangling_link_into_a_campaign_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let campaign = tmp.path().join("c");
+        std::fs::create_dir_all(campaign.join("traces")).unwrap();
+        std::fs::write(
+            campaign.join(MANIFEST_FILE),
+            r#"{"tethermc_version": "0.5.0"}"#,
+        )
+        .unwrap();
+        let link = tmp.path().join("t.mcap");
+        symlink(campaign.join("traces/new.mcap"), &link).unwrap();
+        let output = Output {
+            path: &link,
+            kind: OutputKind::Trace,
+            force: true,
+            owned: None,
+            source: None,
+        };
+        let Err(OutputError::InCampaign { entry, .. }) = output.check() else {
+            panic!("not refused")
+        };
+        assert_eq!(entry, Path::new("traces/new.mcap"));
+        // Beside the campaign's entries, a file of the user's may be written.
+        let beside = campaign.join("picked.mcap");
+        assert!(Output {
+            path: &beside,
+            ..output
+        }
+        .check()
+        .is_ok());
+    }
+}

@@ -979,10 +979,11 @@ fn clear_traces(traces: &Path, listed: &[std::ffi::OsString]) -> Result<Vec<Stri
         path: traces.to_path_buf(),
         source,
     };
-    let entries = match std::fs::read_dir(traces) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        entries => entries.map_err(io)?,
-    };
+    // A file in its place stays for the run to report where it writes the traces.
+    if !traces.is_dir() {
+        return Ok(Vec::new());
+    }
+    let entries = std::fs::read_dir(traces).map_err(io)?;
     let mut kept = Vec::new();
     for entry in entries {
         let entry = entry.map_err(io)?;
@@ -1340,4 +1341,33 @@ fn progress_bar(cases: u64, visible: bool) -> indicatif::ProgressBar {
         ),
     );
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_names_are_those_tethermc_gives() {
+        for name in [
+            "nominal.mcap",
+            "case-000003.mcap",
+            "case-1234567.mcap",
+            "case-000003.mcap.4242.tmp",
+            "nominal.mcap.7.tmp",
+        ] {
+            assert!(is_trace_name(name), "{name}");
+        }
+        for name in [
+            "notes.txt",
+            "case-3.mcap",
+            "case-00000x.mcap",
+            "nominal.mcap.tmp",
+            "nominal.mcap.bak",
+            "mine.mcap",
+            "layout.json",
+        ] {
+            assert!(!is_trace_name(name), "{name}");
+        }
+    }
 }
