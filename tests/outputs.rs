@@ -216,6 +216,12 @@ fn sim_never_writes_a_campaign_file_and_replaces_another_only_when_forced() {
         .starts_with(CSV_HEADER));
     // The other kind of tethermc file is not its own: a history is no trace.
     assert_refused(&sim(&["--trace", arg(&csv)]), "is not a trace of tethermc");
+    // Nor both outputs one file, however named.
+    let out = sim(&["--trace", arg(&link), "--csv", arg(&csv), "--force"]);
+    assert_refused(&out, "name one file; give each its own");
+    assert!(std::fs::read_to_string(&csv)
+        .unwrap()
+        .starts_with(CSV_HEADER));
 }
 
 #[test]

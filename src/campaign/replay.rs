@@ -20,7 +20,7 @@ pub enum ReplayError {
     Table(#[from] TableError),
     #[error(transparent)]
     Run(#[from] RunError),
-    #[error("--trace")]
+    #[error(transparent)]
     Output(#[from] OutputError),
     #[error("case {case_id} is not in {dir} (the campaign has cases 0 to {})", cases - 1)]
     NoSuchCase {

@@ -204,6 +204,16 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         OutputKind::CsvHistory,
         args.force,
     )?;
+    if let (Some(t), Some(c)) = (&trace, &csv) {
+        if t.target == c.target {
+            return Err(UsageError::Option(format!(
+                "--trace {} and --csv {} name one file; give each its own",
+                t.given.display(),
+                c.given.display()
+            ))
+            .into());
+        }
+    }
     let mut mcap = opened(trace, |p| McapRecorder::create(p, interval_s, &info))?;
     let mut csv = opened(csv, |p| CsvRecorder::create(p, interval_s)).inspect_err(|_| {
         if let Some((f, _)) = &mcap {
