@@ -1,7 +1,7 @@
 //! Dispersion campaigns: a campaign file ([`spec`]) says what to perturb and how
 //! ([`dist`], [`sampling`], [`noise`]); [`runner`] runs the cases in parallel, or one
 //! [`shard`] of them, and streams one row per case into crash-safe part files ([`parts`]) that
-//! become the Parquet tables ([`table`]); [`merge`] joins the shards; [`flags`] turns each
+//! become the Parquet tables ([`table`]), which queries read ([`query_check`]); [`merge`] joins the shards; [`flags`] turns each
 //! case's metrics into failure flags; [`replay`] re-runs one case. Depends on
 //! [`crate::physics`], never the reverse.
 
@@ -12,6 +12,7 @@ pub mod merge;
 pub mod noise;
 pub mod outdir;
 pub mod parts;
+pub mod query_check;
 pub mod replay;
 pub mod runner;
 pub mod sampling;

@@ -9,6 +9,7 @@
 //! `status`, `error` (String) and `wall_ms` (Float64). Metrics and flags are null for error
 //! rows; NaN is written as null.
 
+use super::query_check::{self, Refusal};
 use super::shard::{finished_shards, shards_in};
 use super::{CaseRow, Flags, Status};
 use crate::physics::metrics::Metrics;
@@ -24,6 +25,8 @@ use polars_parquet::write::{
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 
 /// The campaign as resolved, written into a run directory before its first case: what
 /// `replay`, `report`, `merge` and `--resume` read back.
@@ -127,6 +130,10 @@ pub enum TableError {
         /// missing.
         message: String,
     },
+    #[error("SQL query `{sql}`: {refusal}")]
+    Refused { sql: String, refusal: Refusal },
+    #[error("SQL query `{sql}`: stopped after {seconds_s} s, its time budget")]
+    TimedOut { sql: String, seconds_s: f64 },
 }
 
 impl TableError {
@@ -142,6 +149,7 @@ impl TableError {
                 | TableError::NoManifest { .. }
                 | TableError::NoShardFinished { .. }
                 | TableError::Query { .. }
+                | TableError::Refused { .. }
         )
     }
 }
@@ -820,46 +828,114 @@ fn computed_tables(
     })
 }
 
+/// The stack of the thread a query runs on. Planning recurses once per level of an
+/// expression: [`query_check::MAX_EXPR_DEPTH`] levels take about 3 MiB in a debug build, and
+/// dropping the tree of a chain as long as [`query_check::MAX_SQL_BYTES`] allows (8000 terms)
+/// about as much again.
+const QUERY_STACK_BYTES: usize = 64 * 1024 * 1024;
+
+/// What the query's thread sends back: a refusal, or what polars made of the query.
+type QueryOutcome = Result<PolarsResult<DataFrame>, Refusal>;
+
 impl Tables {
-    /// Runs a polars SQL query over the tables `cases` and `summary`.
+    /// Runs a polars SQL query over the tables `cases`, `summary` and `series`, however long
+    /// it takes ([`query_within`](Self::query_within)).
     pub fn query(&self, sql: &str) -> Result<DataFrame, TableError> {
-        let mut ctx = SQLContext::new();
-        ctx.register("cases", self.cases.clone());
-        if let Some(summary) = &self.summary {
-            ctx.register("summary", summary.clone());
-        }
-        if let Some(series) = &self.series {
-            ctx.register("series", series.clone());
-        }
+        self.query_within(sql, None)
+    }
+
+    /// Runs a polars SQL query over the tables `cases`, `summary` and `series` once
+    /// [`query_check::check`] accepts it, and waits at most `budget` for its result.
+    /// Polars cannot stop a query from outside, so it runs on a thread of its own, which a
+    /// query out of time leaves running (a command that then exits ends it).
+    pub fn query_within(
+        &self,
+        sql: &str,
+        budget: Option<Duration>,
+    ) -> Result<DataFrame, TableError> {
+        let tables: Vec<(&str, LazyFrame)> = [
+            ("cases", Some(&self.cases)),
+            ("summary", self.summary.as_ref()),
+            ("series", self.series.as_ref()),
+        ]
+        .into_iter()
+        .filter_map(|(name, lf)| Some((name, lf?.clone())))
+        .collect();
         let normalised = exponents_with_point(sql);
-        ctx.execute(&normalised)
-            .and_then(LazyFrame::collect)
-            .map_err(|e| {
-                let mut message = sql_message(&e, sql);
-                let why_missing = [
-                    (
-                        "summary",
-                        self.summary.is_none(),
-                        format!("{} does not exist", self.dir.join(SUMMARY_FILE).display()),
-                    ),
-                    (
-                        "series",
-                        self.series.is_none(),
-                        "no series.parquet, nor a finished shard's series parts; a campaign \
-                     keeps none when its [traces] series_interval_s is 0"
-                            .to_string(),
-                    ),
-                ];
-                for (table, missing, why) in why_missing {
-                    if missing && message.contains(&format!("'{table}'")) {
-                        message += &format!(" ({why}, so there is no table `{table}`)");
-                    }
-                }
-                TableError::Query {
-                    sql: sql.to_string(),
-                    message,
-                }
+        let (sender, receiver) = mpsc::channel();
+        let worker = std::thread::Builder::new()
+            .name("query".into())
+            .stack_size(QUERY_STACK_BYTES)
+            .spawn(move || {
+                // The receiver is gone only when the budget ran out: nobody wants the result.
+                let _ = sender.send(checked_query(&normalised, tables));
             })
+            .map_err(io_at(&self.dir))?;
+        let outcome = match budget {
+            Some(budget) => receiver.recv_timeout(budget),
+            None => receiver.recv().map_err(|_| RecvTimeoutError::Disconnected),
+        };
+        match outcome {
+            Ok(Ok(result)) => result.map_err(|e| self.query_error(&e, sql)),
+            Ok(Err(refusal)) => Err(TableError::Refused {
+                sql: sql.to_string(),
+                refusal,
+            }),
+            Err(RecvTimeoutError::Timeout) => Err(TableError::TimedOut {
+                sql: sql.to_string(),
+                seconds_s: budget.unwrap_or_default().as_secs_f64(),
+            }),
+            // The thread panicked (and said so on stderr): so does the caller, as before.
+            Err(RecvTimeoutError::Disconnected) => match worker.join() {
+                Err(panic) => std::panic::resume_unwind(panic),
+                Ok(()) => unreachable!("the query's thread ended without sending its result"),
+            },
+        }
+    }
+
+    /// A failed query as its user reads it ([`sql_message`]), and why a table it names is
+    /// missing.
+    fn query_error(&self, e: &PolarsError, sql: &str) -> TableError {
+        let mut message = sql_message(e, sql);
+        let why_missing = [
+            (
+                "summary",
+                self.summary.is_none(),
+                format!("{} does not exist", self.dir.join(SUMMARY_FILE).display()),
+            ),
+            (
+                "series",
+                self.series.is_none(),
+                "no series.parquet, nor a finished shard's series parts; a campaign \
+             keeps none when its [traces] series_interval_s is 0"
+                    .to_string(),
+            ),
+        ];
+        for (table, missing, why) in why_missing {
+            if missing && message.contains(&format!("'{table}'")) {
+                message += &format!(" ({why}, so there is no table `{table}`)");
+            }
+        }
+        TableError::Query {
+            sql: sql.to_string(),
+            message,
+        }
+    }
+}
+
+/// Checks `sql` ([`query_check::check`]), then runs it over `tables`. A syntax error is
+/// polars' error, as polars would have reported it.
+fn checked_query(sql: &str, tables: Vec<(&str, LazyFrame)>) -> QueryOutcome {
+    match query_check::check(sql) {
+        Err(Refusal::Syntax { message }) => Ok(Err(PolarsError::SQLInterface(message.into()))),
+        Err(refusal) => Err(refusal),
+        Ok(()) => {
+            let mut ctx = SQLContext::new();
+            for (name, lf) in tables {
+                ctx.register(name, lf);
+            }
+            Ok(ctx.execute(sql).and_then(LazyFrame::collect))
+        }
     }
 }
 

@@ -6,6 +6,7 @@ use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, S
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 use tethermc::campaign::table;
 
 #[derive(Debug, clap::Args)]
@@ -24,6 +25,20 @@ pub struct QueryArgs {
     /// Writes the result to this Parquet file instead of printing it
     #[arg(long, value_name = "FILE.parquet", conflicts_with = "format")]
     out: Option<PathBuf>,
+    /// Stops a query that has not finished after this many seconds (exit code 1); 0 waits
+    /// however long it takes
+    #[arg(long, value_name = "S", default_value_t = 60.0, value_parser = time_budget_s)]
+    timeout_s: f64,
+}
+
+/// A time budget in seconds: finite and not negative.
+fn time_budget_s(arg: &str) -> Result<f64, String> {
+    match arg.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "'{arg}' is not a number of seconds (0 or more; 0 for no limit)"
+        )),
+    }
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -56,7 +71,8 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
             .into());
         }
     }
-    let df = table::query(&args.dir, &args.sql)?;
+    let budget = (args.timeout_s > 0.0).then(|| Duration::from_secs_f64(args.timeout_s));
+    let df = table::open_tables(&args.dir)?.query_within(&args.sql, budget)?;
     if let Some(out) = &args.out {
         let metadata = [
             ("tethermc_version", env!("CARGO_PKG_VERSION")),
