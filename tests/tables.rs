@@ -777,6 +777,220 @@ fn query_errors_exit_2_and_say_what() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
 }
 
+/// The refusal a failed query prints, without the query it echoes.
+fn refusal(out: &Output) -> String {
+    let stderr = text(&out.stderr);
+    stderr
+        .split_once("`: ")
+        .map_or(stderr.clone(), |(_, why)| why.to_string())
+}
+
+#[test]
+fn query_reads_no_file_nor_url_outside_the_campaign() {
+    let dir = campaign_dir();
+    let cases = dir.path().join(CASES_FILE).display().to_string();
+    let missing = dir.path().join("nope.parquet").display().to_string();
+    let glob = format!("{}/*.parquet", dir.path().display());
+    let mut said = Vec::new();
+    for sql in [
+        format!("SELECT * FROM read_parquet('{cases}')"),
+        format!("SELECT * FROM read_parquet('{missing}')"),
+        format!("SELECT * FROM read_parquet('{glob}')"),
+        "SELECT * FROM read_parquet('https://example.com/cases.parquet')".to_string(),
+        format!("SELECT case_id FROM cases WHERE case_id IN (SELECT case_id FROM read_parquet('{cases}'))"),
+        format!("WITH c AS (SELECT * FROM read_parquet('{cases}')) SELECT * FROM c"),
+    ] {
+        let out = tethermc(&["query", &dir_arg(&dir), &sql]);
+        assert_eq!(out.status.code(), Some(2), "{sql}: {}", text(&out.stderr));
+        assert!(out.stdout.is_empty(), "{sql}");
+        said.push(refusal(&out));
+    }
+    // The same words whether the file exists, is missing, is a glob or a URL.
+    assert!(said.iter().all(|s| s == &said[0]), "{said:#?}");
+    assert!(
+        said[0].contains(
+            "table function `read_parquet(...)` is refused: a query reads only \
+                          the campaign's tables (cases, summary, series)"
+        ),
+        "{}",
+        said[0]
+    );
+    let out = tethermc(&[
+        "query",
+        &dir_arg(&dir),
+        "SELECT * FROM read_csv('/etc/passwd')",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(refusal(&out).contains("table function `read_csv(...)` is refused"));
+}
+
+#[test]
+fn long_expressions_are_refused_before_they_crash_or_stall() {
+    let dir = campaign_dir();
+    let d = dir_arg(&dir);
+    let chain = |op: &str, terms: usize| {
+        let terms: Vec<String> = (0..terms)
+            .map(|i| format!("case_id <> {}", i + 100))
+            .collect();
+        format!("SELECT count(*) AS n FROM cases WHERE {}", terms.join(op))
+    };
+    // 0.5.0 aborted on the first (stack overflow) and spent a minute on the second.
+    for sql in [chain(" OR ", 200), chain(" AND ", 600)] {
+        let out = tethermc(&["query", &d, &sql]);
+        assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+        assert!(
+            refusal(&out).starts_with("expressions nested more than 64 deep"),
+            "{}",
+            refusal(&out)
+        );
+    }
+    // As long as a query may be, and one byte more.
+    let mut longest = chain(" OR ", 4000);
+    longest.truncate(longest[..65536].rfind(" OR ").unwrap());
+    let out = tethermc(&["query", &d, &longest]);
+    assert!(
+        refusal(&out).starts_with("expressions nested"),
+        "{}",
+        refusal(&out)
+    );
+    let too_long = format!("{longest}{}", " ".repeat(65537 - longest.len()));
+    let out = tethermc(&["query", &d, &too_long]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        refusal(&out).starts_with("the query is 65537 bytes long, more than the 65536"),
+        "{}",
+        refusal(&out)
+    );
+
+    // Realistic queries pass: a 40-term chain, a 5000-value IN list, every column by name.
+    let out = tethermc(&["query", &d, &chain(" AND ", 40), "--format", "csv"]);
+    assert_eq!(text(&out.stdout), "n\n6\n", "{}", text(&out.stderr));
+    let values: Vec<String> = (2..5002).map(|i| i.to_string()).collect();
+    let sql = format!(
+        "SELECT count(*) AS n FROM cases WHERE case_id IN ({})",
+        values.join(", ")
+    );
+    let out = tethermc(&["query", &d, &sql, "--format", "csv"]);
+    assert_eq!(text(&out.stdout), "n\n4\n", "{}", text(&out.stderr));
+    let columns: Vec<String> = expected_columns()
+        .iter()
+        .map(|c| format!("\"{c}\""))
+        .collect();
+    let sql = format!("SELECT {} FROM cases", columns.join(", "));
+    let out = tethermc(&["query", &d, &sql]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains(&format!("shape: (6, {})", columns.len())),
+        "{}",
+        text(&out.stdout)
+    );
+}
+
+#[test]
+fn statements_that_would_change_a_table_are_refused_as_read_only() {
+    let dir = campaign_dir();
+    let d = dir_arg(&dir);
+    let before = std::fs::read(dir.path().join(CASES_FILE)).unwrap();
+    for (sql, keyword) in [
+        ("DROP TABLE cases", "DROP"),
+        ("DELETE FROM cases WHERE failed", "DELETE"),
+        ("TRUNCATE TABLE cases", "TRUNCATE"),
+        ("INSERT INTO cases SELECT * FROM cases", "INSERT"),
+        ("UPDATE cases SET wall_ms = 0", "UPDATE"),
+        ("CREATE TABLE copy AS SELECT * FROM cases", "CREATE"),
+        ("EXPLAIN DROP TABLE cases", "DROP"),
+    ] {
+        let out = tethermc(&["query", &d, sql]);
+        assert_eq!(out.status.code(), Some(2), "{sql}: {}", text(&out.stderr));
+        assert!(
+            refusal(&out).starts_with(&format!(
+                "{keyword} is refused: queries are read-only (SELECT, WITH ... SELECT"
+            )),
+            "{sql}: {}",
+            refusal(&out)
+        );
+    }
+    let out = tethermc(&["query", &d, "SELECT 1 AS a; SELECT 2 AS b"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        refusal(&out).starts_with("2 statements"),
+        "{}",
+        refusal(&out)
+    );
+    assert_eq!(std::fs::read(dir.path().join(CASES_FILE)).unwrap(), before);
+    // What only reads still runs.
+    for (sql, says) in [
+        ("SHOW TABLES", "name\ncases\n"),
+        ("EXPLAIN SELECT count(*) FROM cases", "Logical Plan\n"),
+        (
+            "WITH bad AS (SELECT case_id FROM cases WHERE failed) SELECT count(*) AS n FROM bad",
+            "n\n3\n",
+        ),
+    ] {
+        let out = tethermc(&["query", &d, sql, "--format", "csv"]);
+        assert!(out.status.success(), "{sql}: {}", text(&out.stderr));
+        assert!(text(&out.stdout).contains(says), "{}", text(&out.stdout));
+    }
+}
+
+#[test]
+fn a_query_out_of_time_stops_with_exit_1() {
+    // 8000 cases: the 64 million pairs of a cross join take seconds.
+    let dir = tempfile::tempdir().unwrap();
+    let many: Vec<CaseRow> = (0..8000)
+        .map(|i| CaseRow {
+            case_id: i,
+            ..rows()[(i % 6) as usize].clone()
+        })
+        .collect();
+    let mut cases =
+        CaseTableWriter::create(&dir.path().join(CASES_FILE), &input_names(), &metadata()).unwrap();
+    cases.write(&many).unwrap();
+    cases.finish().unwrap();
+    let sql = "SELECT count(*) AS n FROM cases a CROSS JOIN cases b \
+               WHERE a.wall_ms + b.wall_ms > 21.0";
+    let out = tethermc(&["query", &dir_arg(&dir), sql, "--timeout-s", "0.5"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert_eq!(
+        text(&out.stderr),
+        format!("error: SQL query `{sql}`: stopped after 0.5 s, its time budget\n")
+    );
+    assert!(out.stdout.is_empty());
+    for bad in ["-1", "nan", "inf", "soon"] {
+        let arg = format!("--timeout-s={bad}");
+        let out = tethermc(&["query", &dir_arg(&dir), "SELECT 1", &arg]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        assert!(
+            text(&out.stderr).contains(&format!(
+                "'{bad}' is not a number of seconds (0 or more; 0 for no limit)"
+            )),
+            "{}",
+            text(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn the_readme_queries_run() {
+    let dir = campaign_dir();
+    for sql in [
+        "SELECT name, probability, wilson_low, wilson_high FROM summary WHERE kind = 'flag'",
+        "SELECT case_id, reel_speed_m_s, first_slack_s FROM cases WHERE flag_slack \
+         ORDER BY first_slack_s",
+        "SELECT case_id FROM cases WHERE residual_accel_peak_g > 1e-8",
+        "SELECT min(wall_ms) AS lo, max(wall_ms) AS hi FROM cases",
+        "SELECT quantile_cont(wall_ms, 0.95) AS p95 FROM cases",
+        "SELECT count(*) FROM cases WHERE status = 'ok'",
+        "SELECT c.case_id FROM cases c CROSS JOIN (SELECT p50 FROM summary \
+         WHERE name = 'm1_kg') s WHERE c.m1_kg > s.p50",
+        "SELECT case_id FROM cases ORDER BY wall_ms DESC LIMIT 3",
+    ] {
+        let out = tethermc(&["query", &dir_arg(&dir), sql, "--format", "csv"]);
+        assert!(out.status.success(), "{sql}: {}", text(&out.stderr));
+        assert!(text(&out.stdout).lines().count() > 1, "{sql}");
+    }
+}
+
 #[test]
 fn failures_lists_the_worst_first_with_standout_inputs_and_traces() {
     let dir = campaign_dir();
