@@ -844,6 +844,28 @@ fn long_expressions_are_refused_before_they_crash_or_stall() {
             refusal(&out)
         );
     }
+    // 600 comparisons ANDed as a balanced tree, 10 deep: 0.5.0 planned it for a minute.
+    fn balanced(ids: std::ops::Range<u32>) -> String {
+        match ids.len() {
+            1 => format!("case_id <> {}", ids.start),
+            n => {
+                let mid = ids.start + n as u32 / 2;
+                format!(
+                    "({} AND {})",
+                    balanced(ids.start..mid),
+                    balanced(mid..ids.end)
+                )
+            }
+        }
+    }
+    let sql = format!("SELECT count(*) AS n FROM cases WHERE {}", balanced(0..600));
+    let out = tethermc(&["query", &d, &sql]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        refusal(&out).starts_with("more than the 500 expression terms"),
+        "{}",
+        refusal(&out)
+    );
     // As long as a query may be, and one byte more.
     let mut longest = chain(" OR ", 4000);
     longest.truncate(longest[..65536].rfind(" OR ").unwrap());

@@ -4,7 +4,8 @@
 //! Polars' SQL reaches outside the campaign through its table functions (`read_parquet('/any/
 //! file')`, globs, URLs), and "runs" `DROP` or `DELETE` on its in-memory copy. Its planner
 //! recurses once per operator of an `AND`/`OR` chain (a 200-term chain overflows the stack)
-//! and its optimizer grows with the cube of a filter's terms, so size is bounded here too.
+//! and its optimizer's time grows faster than the square of a filter's terms, so the size of
+//! a query is bounded here too.
 
 use sqlparser::ast::{Expr, Statement, TableFactor, Visit, Visitor};
 use sqlparser::dialect::GenericDialect;
@@ -40,10 +41,10 @@ pub enum Refusal {
     )]
     TooDeep { max: usize },
     #[error(
-        "{terms} expression terms (names, operators, functions; values not counted), more \
-         than the {max} a query may have"
+        "more than the {max} expression terms a query may have (names, operators, functions; \
+         values not counted)"
     )]
-    TooLarge { terms: usize, max: usize },
+    TooLarge { max: usize },
     #[error("{count} statements: a query is one statement")]
     Statements { count: usize },
     #[error(
@@ -135,7 +136,6 @@ impl Visitor for Walk {
             self.terms += 1;
             if self.terms > MAX_EXPR_TERMS {
                 return ControlFlow::Break(Refusal::TooLarge {
-                    terms: self.terms,
                     max: MAX_EXPR_TERMS,
                 });
             }
@@ -201,7 +201,6 @@ mod tests {
         assert_eq!(
             check(&sql),
             Err(Refusal::TooLarge {
-                terms: MAX_EXPR_TERMS + 1,
                 max: MAX_EXPR_TERMS
             })
         );

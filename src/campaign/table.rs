@@ -829,9 +829,9 @@ fn computed_tables(
 }
 
 /// The stack of the thread a query runs on. Planning recurses once per level of an
-/// expression: [`query_check::MAX_EXPR_DEPTH`] levels take about 3 MiB in a debug build, and
-/// dropping the tree of a chain as long as [`query_check::MAX_SQL_BYTES`] allows (8000 terms)
-/// about as much again.
+/// expression, about 50 KiB each in a debug build (a 200-term chain overflowed 8 MiB), so
+/// [`query_check::MAX_EXPR_DEPTH`] levels take about 3 MiB; the parsed tree of the longest
+/// chain [`query_check::MAX_SQL_BYTES`] allows (9000 levels, refused) is dropped recursively.
 const QUERY_STACK_BYTES: usize = 64 * 1024 * 1024;
 
 /// What the query's thread sends back: a refusal, or what polars made of the query.
