@@ -1147,3 +1147,216 @@ fn a_split_is_read_as_far_as_its_shards_got() {
         text(&stopped)
     );
 }
+
+/// The case part files in `dir/parts/`, in case order.
+fn case_parts(dir: &Path) -> Vec<PathBuf> {
+    file_names(&dir.join("parts"))
+        .into_iter()
+        .filter(|n| n.starts_with("cases-") && n.ends_with(".parquet"))
+        .map(|n| dir.join("parts").join(n))
+        .collect()
+}
+
+/// A one-thread run into `out` with parts of 100 cases, killed once `n` parts have landed.
+fn killed_after_parts(file: &Path, out: &Path, n: usize) {
+    let mut child = spawn_run(file, out, &["--threads=1", "--part-cases=100"]);
+    let started = Instant::now();
+    while case_parts(out).len() < n {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before {n} parts"
+        );
+        assert!(started.elapsed() < Duration::from_secs(120), "no parts");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+/// Inverts 16 bytes in the middle of `path`, inside a data page (the footer, at the end, stays
+/// readable).
+fn flip_bytes(path: &Path) {
+    let mut bytes = std::fs::read(path).unwrap();
+    let middle = bytes.len() / 2;
+    for b in &mut bytes[middle..middle + 16] {
+        *b = !*b;
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Parts copied over others, cut short, with flipped bytes or swapped names are named on
+/// `--resume`, moved aside (not deleted) and their cases run again: the tables equal an
+/// uninterrupted run's, in case order.
+#[test]
+fn untrusted_parts_are_set_aside_on_resume_and_run_again() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let reference = tmp.path().join("reference");
+    run_ok(&file, &reference, &[]);
+    type Tamper = fn(&[PathBuf]) -> Vec<PathBuf>;
+    let tampers: [(&str, Tamper); 4] = [
+        ("copied", |p| {
+            // Same rows, other case ids.
+            std::fs::copy(&p[0], &p[1]).unwrap();
+            vec![p[1].clone()]
+        }),
+        ("truncated", |p| {
+            let bytes = std::fs::read(&p[1]).unwrap();
+            std::fs::write(&p[1], &bytes[..bytes.len() / 2]).unwrap();
+            vec![p[1].clone()]
+        }),
+        ("flipped", |p| {
+            flip_bytes(&p[0]);
+            vec![p[0].clone()]
+        }),
+        ("swapped", |p| {
+            let aside = p[0].with_extension("swap");
+            std::fs::rename(&p[0], &aside).unwrap();
+            std::fs::rename(&p[1], &p[0]).unwrap();
+            std::fs::rename(&aside, &p[1]).unwrap();
+            vec![p[0].clone(), p[1].clone()]
+        }),
+    ];
+    for (name, tamper) in tampers {
+        let dir = tmp.path().join(name);
+        killed_after_parts(&file, &dir, 3);
+        let untrusted = tamper(&case_parts(&dir));
+        let resumed = run(&file, &dir, &["--resume"]);
+        assert!(resumed.status.success(), "{name}: {}", text(&resumed));
+        for part in &untrusted {
+            let warning = format!("warning: {} is not trusted (", part.display());
+            assert!(
+                text(&resumed).contains(&warning),
+                "{name}: {}",
+                text(&resumed)
+            );
+            // Moved aside under its own name, with its series twin.
+            let aside = dir.join("parts-rejected").join(part.file_name().unwrap());
+            assert!(aside.is_file(), "{name}: {} is gone", aside.display());
+            let series = part
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .replace("cases-", "series-");
+            assert!(dir.join("parts-rejected").join(series).is_file(), "{name}");
+        }
+        assert_same_tables(&reference, &dir);
+        // The table is in case order, as the uninterrupted run's (not just when sorted).
+        let ids = |d: &Path| query(d, "SELECT case_id FROM cases").unwrap();
+        assert!(
+            ids(&dir).equals(&ids(&reference)),
+            "{name}: rows out of order"
+        );
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap())
+                .unwrap();
+        assert!(
+            manifest["untrusted_parts"].as_array().unwrap().len() >= untrusted.len(),
+            "{name}: {manifest}"
+        );
+    }
+}
+
+/// Part files whose run state is gone are refused, resume or not, and left as they are: a
+/// fresh start deleted them, and nothing says which run they belong to.
+#[test]
+fn parts_without_their_run_state_are_refused_and_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let dir = tmp.path().join("stateless");
+    killed_after_parts(&file, &dir, 1);
+    std::fs::remove_file(dir.join("parts/run.json")).unwrap();
+    let before = file_names(&dir.join("parts"));
+    for args in [&["--resume"][..], &[]] {
+        let refused = run(&file, &dir, args);
+        assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+        assert!(
+            text(&refused).contains("but no run state (parts/run.json)")
+                && text(&refused).contains(&dir.join("parts").display().to_string()),
+            "{}",
+            text(&refused)
+        );
+        assert_eq!(file_names(&dir.join("parts")), before);
+    }
+}
+
+/// A reader of an unfinished run leaves out a part that fails its checksum, says so and moves
+/// nothing; a part whose ledger line is not written yet is simply not done yet.
+#[test]
+fn readers_of_an_unfinished_run_leave_out_untrusted_parts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let dir = tmp.path().join("read");
+    killed_after_parts(&file, &dir, 3);
+    let parts = case_parts(&dir);
+    let count = || {
+        let out = on_dir(
+            "query",
+            &dir,
+            &["SELECT count(*) AS n FROM cases", "--format", "csv"],
+        );
+        assert!(out.status.success(), "{}", text(&out));
+        let n: u64 = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
+        (n, text(&out))
+    };
+    let (all, _) = count();
+    flip_bytes(&parts[0]);
+    let (n, said) = count();
+    assert_eq!(n, all - 100, "{said}");
+    assert!(
+        said.contains(&format!(
+            "warning: {} is left out of the tables: its BLAKE3 checksum",
+            parts[0].display()
+        )) && said.contains(&format!(
+            "unfinished run ({} of 1600 cases done)",
+            all - 100
+        )),
+        "{said}"
+    );
+    assert!(parts[0].is_file() && !dir.join("parts-rejected").exists());
+    // The ledger without its last line, as a live run just after a rename.
+    let ledger = dir.join("parts/ledger.jsonl");
+    let text_before = std::fs::read_to_string(&ledger).unwrap();
+    let lines: Vec<&str> = text_before.lines().collect();
+    std::fs::write(&ledger, lines[..lines.len() - 1].join("\n") + "\n").unwrap();
+    let (fewer, said) = count();
+    assert!(fewer < n, "{said}");
+    assert_eq!(said.matches("is left out").count(), 1, "{said}");
+}
+
+/// A merge refuses a shard whose case table or kept series part changed after the shard
+/// finished, naming the file; restored, it merges.
+#[test]
+fn a_merge_refuses_a_shard_file_that_is_not_the_one_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "sharded.toml", SHARDED);
+    let dir = tmp.path().join("sharded");
+    for shard in ["0/2", "1/2"] {
+        run_ok(&file, &dir, &["--shard", shard]);
+    }
+    let series = dir.join("shards/1-of-2/series");
+    let kept = series.join(&file_names(&series)[0]);
+    for target in [dir.join("shards/0-of-2/cases.parquet"), kept] {
+        let original = std::fs::read(&target).unwrap();
+        flip_bytes(&target);
+        let refused = on_dir("merge", &dir, &[]);
+        assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+        assert!(
+            text(&refused).contains(&format!(
+                "{} is not the file its shard wrote (its BLAKE3 checksum",
+                target.display()
+            )),
+            "{}",
+            text(&refused)
+        );
+        assert!(!dir.join("manifest.json").exists());
+        std::fs::write(&target, original).unwrap();
+    }
+    let merged = on_dir("merge", &dir, &[]);
+    assert!(merged.status.success(), "{}", text(&merged));
+}

@@ -3,7 +3,7 @@
 //! the campaign writes, after checking that every shard is complete and that together they
 //! hold every case exactly once.
 
-use super::parts::{kept_series_parts, parquet_rows};
+use super::parts::{kept_series_parts, parquet_rows, UntrustedPart};
 use super::runner::{
     clear_outputs, read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE, REPORT_FILE,
 };
@@ -73,6 +73,54 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         )));
     }
     Ok(manifests)
+}
+
+/// Checks that the files the merge reads from each shard (its `cases.parquet`, and its kept
+/// series parts when `series`) are those its manifest records, by size and checksum: a file
+/// changed after its shard finished (copied over, cut short, bytes flipped) is refused.
+fn check_shard_files(
+    dir: &Path,
+    shards: &[(Shard, Manifest)],
+    series: bool,
+) -> Result<(), RunError> {
+    let fail = |message: String| RunError::Shards {
+        dir: dir.to_path_buf(),
+        message,
+    };
+    for (shard, manifest) in shards {
+        let shard_dir = shard.dir(dir);
+        let rerun = format!("run shard {shard} again (or restore the file)");
+        if !manifest.files.contains_key(CASES_FILE) {
+            return Err(fail(format!(
+                "{} records no checksum of its {CASES_FILE} (an earlier tethermc wrote it): {rerun}",
+                shard_dir.join(MANIFEST_FILE).display()
+            )));
+        }
+        let kept = if series {
+            kept_series_parts(&shard_dir.join(SHARD_SERIES_DIR))?
+        } else {
+            Vec::new()
+        };
+        for path in kept {
+            let name = path.strip_prefix(&shard_dir).unwrap_or(&path);
+            if !manifest.files.contains_key(&*name.to_string_lossy()) {
+                return Err(fail(format!(
+                    "{} is not among the files its shard recorded: remove it or {rerun}",
+                    path.display()
+                )));
+            }
+        }
+        for (name, digest) in &manifest.files {
+            let path = shard_dir.join(name);
+            if let Some(reason) = digest.check(&path) {
+                return Err(fail(format!(
+                    "{} is not the file its shard wrote ({reason}): {rerun}",
+                    path.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Checks that the shard tables hold every case id of the campaign exactly once.
@@ -162,6 +210,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         .iter()
         .map(|(s, _)| s.dir(dir).join(CASES_FILE))
         .collect();
+    check_shard_files(dir, &shards, c.traces.series_interval_s > 0.0)?;
     check_case_ids(dir, &c, &case_files)?;
     let mut series_files: Vec<PathBuf> = Vec::new();
     if c.traces.series_interval_s > 0.0 {
@@ -192,6 +241,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         simulation_cpu_s: 0.0,
         waited_s: 0.0,
         resumed: 0,
+        untrusted: &[],
         merged_shards: Some(shards.len() as u64),
         shard_run: false,
     }
@@ -238,6 +288,7 @@ pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
             "wall_s": null,
             "cases_done": run.done,
             "cases_total": run.total(),
+            "untrusted_parts": untrusted_json(&run.untrusted),
         }));
     }
     let manifests: Vec<Manifest> = finished_shards(dir)
@@ -259,7 +310,30 @@ pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
         "shards_finished": manifests.len(),
         "shards": count,
         "cases_in_unfinished_shards": begun,
+        "untrusted_parts": untrusted_json(
+            &unfinished.iter().flat_map(|(_, run)| run.untrusted.clone()).collect::<Vec<_>>()
+        ),
     }))
+}
+
+/// `[{"path": ..., "reason": ...}]` of the parts an unfinished run leaves out.
+fn untrusted_json(parts: &[UntrustedPart]) -> serde_json::Value {
+    parts
+        .iter()
+        .map(|u| serde_json::json!({"path": u.path, "reason": u.reason.to_string()}))
+        .collect()
+}
+
+/// `(path, reason)` of each part file that the tables of an unfinished run (or shard) leave
+/// out because it fails its checks ([`manifest_json`]).
+pub fn untrusted_parts(manifest: &serde_json::Value) -> Vec<(String, String)> {
+    let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().to_string();
+    manifest["untrusted_parts"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|u| (text(&u["path"]), text(&u["reason"])))
+        .collect()
 }
 
 /// An error's message followed by those of its causes, as `anyhow` prints them with `{:#}`.

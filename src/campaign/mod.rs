@@ -8,6 +8,7 @@
 pub mod columns;
 pub mod dist;
 pub mod flags;
+pub mod ledger;
 pub mod merge;
 pub mod noise;
 pub mod outdir;

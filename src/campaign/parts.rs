@@ -4,11 +4,13 @@
 //! Rows go to `RUN_DIR/parts/` in parts of contiguous case ids, closed after a bounded number of
 //! cases or seconds. A part is written under a temporary name (`*.tmp`) and renamed when its
 //! footer is on disk: first `series-F-N.parquet`, then `cases-F-N.parquet` (cases F..F+N), so
-//! a part is complete exactly when its `cases-` file exists. `parts/run.json` says which
-//! campaign, tool version and shard the parts belong to; [`scan_parts`] lists the complete
-//! parts of an interrupted run (removing the debris of an unfinished one), and [`concat`]
-//! streams them, in case order, into the final tables.
+//! a part is complete exactly when its `cases-` file exists. Each rename is followed by a line
+//! in the ledger ([`super::ledger`]) with the file's checksum. `parts/run.json` says which
+//! campaign, tool version and shard the parts belong to; [`resume_parts`] lists the parts of an
+//! interrupted run that pass their checks (removing the debris of an unfinished one and moving
+//! the untrusted aside), and [`concat`] streams them, in case order, into the final tables.
 
+use super::ledger::{append, FileDigest, Ledger, Untrusted, LEDGER_FILE};
 use super::shard::Shard;
 use super::spec::Campaign;
 use super::table::{case_frame, write_parquet, FileRole, FrameWriter, SeriesColumns, TableError};
@@ -26,6 +28,9 @@ pub const PARTS_DIR: &str = "parts";
 pub const STATE_FILE: &str = "run.json";
 /// The manifest of a finished run directory: written last, so its presence means complete.
 pub const MANIFEST_FILE: &str = "manifest.json";
+/// Where a resumed run moves the part files that fail their checks, beside `parts/`: they
+/// outlive the run, for the user to look at.
+pub const REJECTED_DIR: &str = "parts-rejected";
 /// Rows read at a time when parts are joined: bounds the memory of [`concat`].
 pub const CONCAT_SLICE_ROWS: usize = 16_384;
 
@@ -114,6 +119,9 @@ pub struct UnfinishedRun {
     pub series: Vec<PathBuf>,
     /// Cases in those parts.
     pub done: u64,
+    /// The parts left out because they fail their checks (not those without a ledger line
+    /// yet: a live run writes that line just after the part lands).
+    pub untrusted: Vec<UntrustedPart>,
 }
 
 impl UnfinishedRun {
@@ -134,25 +142,42 @@ pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
     let parts_dir = dir.join(PARTS_DIR);
     let text = std::fs::read_to_string(parts_dir.join(STATE_FILE)).ok()?;
     let state: RunState = serde_json::from_str(&text).ok()?;
-    let mut parts: Vec<(u64, u64)> = std::fs::read_dir(&parts_dir)
-        .ok()?
-        .filter_map(|e| e.ok())
-        .filter_map(|e| parse_part_name(&e.file_name().to_string_lossy(), "cases"))
-        .collect();
-    parts.sort_unstable();
-    let series = parts
-        .iter()
-        .map(|&(first, rows)| parts_dir.join(part_name("series", first, rows)))
-        .filter(|p| p.is_file())
-        .collect();
-    Some(UnfinishedRun {
+    let series = has_series(&parts_dir);
+    let ledger = Ledger::read(&parts_dir);
+    let range = state.shard.cases(state.campaign_cases);
+    let mut run = UnfinishedRun {
         state,
-        cases: parts
-            .iter()
-            .map(|&(first, rows)| parts_dir.join(part_name("cases", first, rows)))
-            .collect(),
-        series,
-        done: parts.iter().map(|&(_, rows)| rows).sum(),
+        cases: Vec::new(),
+        series: Vec::new(),
+        done: 0,
+        untrusted: Vec::new(),
+    };
+    for part in list_parts(&parts_dir, series).ok()?.0 {
+        match check_part(&part, &ledger, &range) {
+            None => {
+                run.done += part.rows;
+                run.cases.push(part.cases);
+                run.series.extend(part.series);
+            }
+            Some(Untrusted::Unrecorded) => {}
+            Some(reason) => run.untrusted.push(UntrustedPart {
+                path: part.cases,
+                reason,
+                moved_to: None,
+            }),
+        }
+    }
+    Some(run)
+}
+
+/// The parts of `parts_dir` have series parts: a reader, which has no campaign, tells from
+/// the files (a run with series writes each series part before its case part).
+fn has_series(parts_dir: &Path) -> bool {
+    std::fs::read_dir(parts_dir).is_ok_and(|entries| {
+        entries.flatten().any(|e| {
+            let name = e.file_name();
+            parse_part_name(&name.to_string_lossy(), "series").is_some()
+        })
     })
 }
 
@@ -169,23 +194,25 @@ fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {
     }
 }
 
-/// The complete parts in `parts_dir`, in case order. Removes what an interrupted writer left
-/// behind (temporary files, a series part whose case part never landed). Fails when a part
-/// file is unreadable or two parts overlap: such a directory was not written by tethermc.
-pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableError> {
+/// A part file that failed its checks ([`check_part`]), and where it was moved (`None`: it
+/// was left in place, by a reader).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UntrustedPart {
+    pub path: PathBuf,
+    pub reason: Untrusted,
+    pub moved_to: Option<PathBuf>,
+}
+
+/// The complete parts in `parts_dir` (each case part with its series twin when `series`), in
+/// case order, and the series part files found; touches nothing.
+fn list_parts(parts_dir: &Path, series: bool) -> Result<(Vec<Part>, Vec<PathBuf>), TableError> {
     let mut parts = Vec::new();
     let mut series_files = Vec::new();
     let entries = std::fs::read_dir(parts_dir).map_err(io_at(parts_dir))?;
     for entry in entries {
         let path = entry.map_err(io_at(parts_dir))?.path();
-        let name = path
-            .file_name()
-            .unwrap_or_default()
-            .to_string_lossy()
-            .into_owned();
-        if name.ends_with(".tmp") {
-            std::fs::remove_file(&path).map_err(io_at(&path))?;
-        } else if let Some((first, rows)) = parse_part_name(&name, "cases") {
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        if let Some((first, rows)) = parse_part_name(&name, "cases") {
             parts.push(Part {
                 first,
                 rows,
@@ -196,12 +223,27 @@ pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableErro
             series_files.push(path);
         }
     }
+    parts.sort_by_key(|p| p.first);
+    Ok((parts, series_files))
+}
+
+/// The complete parts in `parts_dir`, in case order. Removes what an interrupted writer left
+/// behind (temporary files, a series part whose case part never landed). Fails when two parts
+/// overlap: such a directory was not written by tethermc.
+pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableError> {
+    let entries = std::fs::read_dir(parts_dir).map_err(io_at(parts_dir))?;
+    for entry in entries {
+        let path = entry.map_err(io_at(parts_dir))?.path();
+        if path.to_string_lossy().ends_with(".tmp") {
+            std::fs::remove_file(&path).map_err(io_at(&path))?;
+        }
+    }
+    let (parts, series_files) = list_parts(parts_dir, series)?;
     for path in series_files {
         if !parts.iter().any(|p| p.series.as_ref() == Some(&path)) {
             std::fs::remove_file(&path).map_err(io_at(&path))?;
         }
     }
-    parts.sort_by_key(|p| p.first);
     for pair in parts.windows(2) {
         if pair[1].first < pair[0].ids().end {
             return Err(TableError::Corrupt {
@@ -215,24 +257,120 @@ pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableErro
             });
         }
     }
-    for part in &parts {
-        let rows = parquet_rows(&part.cases)?;
-        if rows != part.rows {
-            return Err(TableError::Corrupt {
-                path: part.cases.clone(),
-                message: format!("holds {rows} rows, its name says {}", part.rows),
-            });
-        }
-        if let Some(s) = &part.series {
-            if !s.is_file() {
-                return Err(TableError::Corrupt {
-                    path: s.clone(),
-                    message: "is missing: its case part exists".into(),
-                });
-            }
-        }
-    }
     Ok(parts)
+}
+
+/// The parts of the interrupted run in `parts_dir` that pass their checks ([`check_part`]),
+/// in case order, and those that fail, each moved (with its series twin) into `rejected_dir`
+/// under its own name so that its cases run again. `range`: the run's cases.
+pub fn resume_parts(
+    parts_dir: &Path,
+    series: bool,
+    range: &Range<u64>,
+    rejected_dir: &Path,
+) -> Result<(Vec<Part>, Vec<UntrustedPart>), TableError> {
+    let ledger = Ledger::read(parts_dir);
+    let mut untrusted = Vec::new();
+    // Checked before the overlaps: a part copied under another name is untrusted, not a
+    // directory that tethermc did not write.
+    let (parts, _) = list_parts(parts_dir, series)?;
+    for part in parts {
+        let Some(reason) = check_part(&part, &ledger, range) else {
+            continue;
+        };
+        let moved_to = move_aside(&part.cases, rejected_dir)?;
+        if let Some(s) = part.series.as_ref().filter(|s| s.is_file()) {
+            move_aside(s, rejected_dir)?;
+        }
+        untrusted.push(UntrustedPart {
+            path: part.cases,
+            reason,
+            moved_to: Some(moved_to),
+        });
+    }
+    Ok((scan_parts(parts_dir, series)?, untrusted))
+}
+
+/// Moves `path` into `dir` (made if need be) under its own name, or with `.2`, `.3`, ...
+/// appended when a file of that name is there already; returns where it went.
+fn move_aside(path: &Path, dir: &Path) -> Result<PathBuf, TableError> {
+    std::fs::create_dir_all(dir).map_err(io_at(dir))?;
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let to = (1..)
+        .map(|n| match n {
+            1 => dir.join(&*name),
+            n => dir.join(format!("{name}.{n}")),
+        })
+        .find(|p| !p.exists())
+        .expect("some name is free");
+    std::fs::rename(path, &to).map_err(io_at(path))?;
+    Ok(to)
+}
+
+/// Why `part` is not to be trusted (`None`: it is): its files must be those the ledger
+/// records, its cases within the run's `range`, and its case ids exactly those its name
+/// promises, in order. [`Untrusted::Unrecorded`] comes first, before any file is read.
+pub fn check_part(part: &Part, ledger: &Ledger, range: &Range<u64>) -> Option<Untrusted> {
+    let recorded = |kind, path: &Path| match ledger.get(kind, part.first, part.rows) {
+        None => Some(Untrusted::Unrecorded),
+        Some(digest) => digest.check(path),
+    };
+    if let Some(reason) = recorded("cases", &part.cases) {
+        return Some(reason);
+    }
+    let ids = part.ids();
+    if ids.start < range.start || ids.end > range.end {
+        return Some(Untrusted::OutOfRange {
+            ids,
+            range: range.clone(),
+        });
+    }
+    if let Some(reason) = case_ids_problem(&part.cases, ids) {
+        return Some(reason);
+    }
+    let series = part.series.as_ref()?;
+    if !series.is_file() {
+        return Some(Untrusted::MissingSeries {
+            path: series.clone(),
+        });
+    }
+    recorded("series", series).map(|reason| Untrusted::Series {
+        path: series.clone(),
+        reason: Box::new(reason),
+    })
+}
+
+/// Why the `case_id` column of the Parquet file `path` is not `expected`, in order (`None`:
+/// it is). Reads that column only.
+fn case_ids_problem(path: &Path, expected: Range<u64>) -> Option<Untrusted> {
+    let read = || -> PolarsResult<Vec<Option<u64>>> {
+        let file = File::open(path).map_err(|e| polars_err!(ComputeError: "{e}"))?;
+        let df = ParquetReader::new(file)
+            .with_columns(Some(vec!["case_id".into()]))
+            .finish()?;
+        let ids = df.column("case_id")?.cast(&DataType::UInt64)?;
+        Ok(ids.u64()?.iter().collect())
+    };
+    let ids = match read() {
+        Ok(ids) => ids,
+        Err(e) => {
+            return Some(Untrusted::Unreadable {
+                message: e.to_string(),
+            })
+        }
+    };
+    let wrong = ids
+        .iter()
+        .zip(expected.clone())
+        .position(|(id, want)| *id != Some(want));
+    if ids.len() as u64 == expected.end - expected.start && wrong.is_none() {
+        return None;
+    }
+    let found = match wrong {
+        Some(i) => format!("row {i} holds case {:?}", ids[i]),
+        None => format!("{} rows", ids.len()),
+    };
+    Some(Untrusted::CaseIds { expected, found })
 }
 
 /// Links the series part files into `dir` (emptied first) under their own names, and
@@ -372,13 +510,17 @@ impl PartWriter {
         if self.series {
             let path = self.dir.join(part_name("series", first, n));
             let df = self.series_columns.take_frame().map_err(polars_at(&path))?;
-            landed.push((df_to_temp(&df, &path, &self.metadata)?, path));
+            landed.push(("series", df_to_temp(&df, &path, &self.metadata)?, path));
         }
         let path = self.dir.join(part_name("cases", first, n));
         let df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
-        landed.push((df_to_temp(&df, &path, &self.metadata)?, path));
-        for (tmp, path) in landed {
+        landed.push(("cases", df_to_temp(&df, &path, &self.metadata)?, path));
+        let ledger = self.dir.join(LEDGER_FILE);
+        // Series first: a case part with its ledger line has its series part's line too.
+        for (kind, tmp, path) in landed {
+            let digest = FileDigest::of(&tmp).map_err(io_at(&tmp))?;
             std::fs::rename(&tmp, &path).map_err(io_at(&path))?;
+            append(&self.dir, kind, first, n, &digest).map_err(io_at(&ledger))?;
         }
         self.written += n;
         self.rows.clear();

@@ -8,10 +8,11 @@
 //! on the machine by nature.)
 
 use super::flags::evaluate;
+use super::ledger::FileDigest;
 pub use super::parts::MANIFEST_FILE;
 use super::parts::{
-    concat, keep_series_parts, missing, scan_parts, temp_path, PartWriter, RunState, PARTS_DIR,
-    STATE_FILE,
+    concat, keep_series_parts, missing, resume_parts, scan_parts, temp_path, PartWriter, RunState,
+    UntrustedPart, PARTS_DIR, REJECTED_DIR, STATE_FILE,
 };
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
 use super::shard::{shards_in, Shard, SHARDS_DIR};
@@ -96,6 +97,12 @@ pub enum RunError {
     #[error("{}: {message}", dir.display())]
     Shards { dir: PathBuf, message: String },
     #[error(
+        "{} holds {files} part files but no run state ({PARTS_DIR}/{STATE_FILE}): which run they \
+         belong to is unknown, so they are neither continued nor deleted; move or delete {} to \
+         start over", dir.display(), dir.join(PARTS_DIR).display()
+    )]
+    Stateless { dir: PathBuf, files: usize },
+    #[error(
         "{} is being written by another tethermc process{} right now: wait for it to finish \
          (a run stopped with Ctrl-C continues with --resume)", dir.display(),
         if pid.is_empty() { String::new() } else { format!(" (pid {pid})") }
@@ -117,7 +124,7 @@ impl RunError {
             RunError::Unfinished { .. }
             | RunError::CannotResume { .. }
             | RunError::Occupied { .. } => true,
-            RunError::Shards { .. } | RunError::Foreign { .. } => true,
+            RunError::Shards { .. } | RunError::Foreign { .. } | RunError::Stateless { .. } => true,
             RunError::Table(t) => t.is_bad_input(),
             _ => false,
         }
@@ -204,6 +211,10 @@ pub struct RunReport {
     #[serde(default)]
     pub writing_cpu_s: f64,
     pub traces: Vec<PathBuf>,
+    /// Part files of the interrupted run that failed their checks on `--resume`: moved aside,
+    /// their cases run again.
+    #[serde(default)]
+    pub untrusted_parts: Vec<UntrustedPart>,
     /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
     pub peak_rss_mib: Option<f64>,
 }
@@ -652,6 +663,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
                 return Ok(report);
             }
         }
+        refuse_stateless_parts(&dir)?;
         start_fresh(&dir, &state)?;
     }
     write_atomic(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
@@ -663,7 +675,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         .build()?;
     let metadata = provenance(c, pool.current_num_threads());
     let pool_cpu0_s = pool_cpu_s(&pool);
-    let earlier = scan_parts(&parts_dir, series)?;
+    let (earlier, untrusted) = resume_parts(&parts_dir, series, &range, &dir.join(REJECTED_DIR))?;
     let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
     let todo = missing(range.clone(), &earlier);
 
@@ -749,6 +761,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         simulation_cpu_s,
         waited_s,
         resumed,
+        untrusted: &untrusted,
         merged_shards: None,
         shard_run: settings.shard.is_some(),
     }
@@ -915,6 +928,28 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<(), RunError> {
     write_atomic(&parts.join(STATE_FILE), &json)
 }
 
+/// Refuses a `dir` whose `parts/` holds part files (or their ledger) but no run state, unless
+/// the run there finished (its manifest is written before its parts are removed): without the
+/// state, nothing says which campaign, shard or version wrote them.
+fn refuse_stateless_parts(dir: &Path) -> Result<(), RunError> {
+    if dir.join(MANIFEST_FILE).is_file() {
+        return Ok(());
+    }
+    let files = std::fs::read_dir(dir.join(PARTS_DIR))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| !e.file_name().to_string_lossy().ends_with(".tmp"))
+        .count();
+    if files == 0 {
+        return Ok(());
+    }
+    Err(RunError::Stateless {
+        dir: dir.to_path_buf(),
+        files,
+    })
+}
+
 /// Removes the file `path` if there is one.
 fn remove_if_there(path: &Path) -> Result<(), RunError> {
     match std::fs::remove_file(path) {
@@ -951,6 +986,10 @@ pub struct Manifest {
     pub rows_per_status: BTreeMap<String, u64>,
     /// The number of shards joined by `tethermc merge`, when it wrote this directory.
     pub merged_shards: Option<u64>,
+    /// The size and checksum of the files a merge reads, by path in the directory: its
+    /// `cases.parquet` and, in a shard, its kept series parts.
+    #[serde(default)]
+    pub files: BTreeMap<String, FileDigest>,
     #[serde(flatten)]
     pub report: RunReport,
 }
@@ -968,6 +1007,8 @@ pub(crate) struct Finish<'a> {
     pub simulation_cpu_s: f64,
     pub waited_s: f64,
     pub resumed: u64,
+    /// The parts that failed their checks and were set aside ([`RunReport::untrusted_parts`]).
+    pub untrusted: &'a [UntrustedPart],
     pub merged_shards: Option<u64>,
     /// A shard run: its series parts are kept for the merge, unjoined, and it writes no
     /// summary (the tables of an unmerged directory compute theirs from all the shards).
@@ -986,6 +1027,7 @@ impl Finish<'_> {
         let cases_path = dir.join(CASES_FILE);
         let schema = case_schema(&c.input_names()).map_err(polars_at(cases_path.clone()))?;
         concat(case_files, &cases_path, &schema, self.metadata)?;
+        let mut files = BTreeMap::from([(CASES_FILE.to_string(), digest(&cases_path)?)]);
         let chosen = chosen_traces(c, &cases_path)?;
         let cases_s = joining.elapsed().as_secs_f64();
         // The traced re-runs need only the case table: they run on the pool while this
@@ -997,11 +1039,14 @@ impl Finish<'_> {
                 let (traces, cpu_s) = write_traces(c, &chosen, dir, self.pool)?;
                 Ok::<_, RunError>((traces, started.elapsed().as_secs_f64(), cpu_s))
             });
-            let join = || -> Result<(Counts, f64), RunError> {
+            let mut join = || -> Result<(Counts, f64), RunError> {
                 let started = Instant::now();
                 let series = c.traces.series_interval_s > 0.0;
                 if series && self.shard_run {
-                    keep_series_parts(series_files, &dir.join(SHARD_SERIES_DIR))?;
+                    for kept in keep_series_parts(series_files, &dir.join(SHARD_SERIES_DIR))? {
+                        let name = kept.strip_prefix(dir).unwrap_or(&kept);
+                        files.insert(name.to_string_lossy().into_owned(), digest(&kept)?);
+                    }
                 } else if series {
                     let path = dir.join(SERIES_FILE);
                     let schema = series_schema().map_err(polars_at(path.clone()))?;
@@ -1041,6 +1086,7 @@ impl Finish<'_> {
             traces_cpu_s,
             writing_cpu_s: cpu_s - self.simulation_cpu_s - traces_cpu_s,
             traces,
+            untrusted_parts: self.untrusted.to_vec(),
             peak_rss_mib: peak_rss_mib(),
         };
         let manifest = Manifest {
@@ -1053,6 +1099,7 @@ impl Finish<'_> {
                 .map(|(s, n)| (s.name().to_string(), n))
                 .collect(),
             merged_shards: self.merged_shards,
+            files,
             report: report.clone(),
         };
         let json = serde_json::to_string_pretty(&manifest).expect("the manifest serialises");
@@ -1061,6 +1108,14 @@ impl Finish<'_> {
         write_atomic(&dir.join(MANIFEST_FILE), &(json + "\n"))?;
         Ok(report)
     }
+}
+
+/// [`FileDigest::of`] `path`, an I/O error naming it.
+pub(crate) fn digest(path: &Path) -> Result<FileDigest, RunError> {
+    FileDigest::of(path).map_err(|source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Rows per status and failed rows of a `cases` table.

@@ -69,12 +69,15 @@ pub enum UsageError {
 /// finished, or an unfinished run: its tables then hold only the finished cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
     use tethermc::campaign::merge::{
-        cases_in_unfinished_shards, manifest_json, partial_run, partial_shards,
+        cases_in_unfinished_shards, manifest_json, partial_run, partial_shards, untrusted_parts,
     };
     use tethermc::campaign::outdir;
     let Some(manifest) = manifest_json(dir) else {
         return;
     };
+    for (path, reason) in untrusted_parts(&manifest) {
+        eprintln!("warning: {path} is left out of the tables: {reason}");
+    }
     if let Some((done, count)) = partial_shards(&manifest) {
         let begun = cases_in_unfinished_shards(&manifest);
         let cases = if begun > 0 {

@@ -189,6 +189,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         Err(e) => return Err(e).with_context(|| format!("{what} into {}", out_dir.display())),
     };
+    for part in &report.untrusted_parts {
+        let moved = part
+            .moved_to
+            .as_ref()
+            .map(|to| format!("moved to {}", to.display()))
+            .unwrap_or_default();
+        eprintln!(
+            "warning: {} is not trusted ({}): {moved}; its cases ran again",
+            part.path.display(),
+            part.reason
+        );
+    }
     if settings.cancel.load(std::sync::atomic::Ordering::Relaxed) {
         // The signal came after the last case: the tables and traces were finished instead.
         eprintln!("interrupt received while the results were being written; the run is complete");
