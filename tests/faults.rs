@@ -1280,8 +1280,8 @@ fn parts_without_their_run_state_are_refused_and_kept() {
     }
 }
 
-/// A reader of an unfinished run leaves out a part that fails its checksum, says so and moves
-/// nothing; a part whose ledger line is not written yet is simply not done yet.
+/// A reader of an unfinished run leaves out a part that fails its checksum or has no ledger
+/// line, says so and moves nothing.
 #[test]
 fn readers_of_an_unfinished_run_leave_out_untrusted_parts() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1319,14 +1319,22 @@ fn readers_of_an_unfinished_run_leave_out_untrusted_parts() {
         "{said}"
     );
     assert!(parts[0].is_file() && !dir.join("parts-rejected").exists());
-    // The ledger without its last line, as a live run just after a rename.
+    // A part with no ledger line was not written there by the run.
     let ledger = dir.join("parts/ledger.jsonl");
-    let text_before = std::fs::read_to_string(&ledger).unwrap();
-    let lines: Vec<&str> = text_before.lines().collect();
-    std::fs::write(&ledger, lines[..lines.len() - 1].join("\n") + "\n").unwrap();
+    let lines = std::fs::read_to_string(&ledger).unwrap();
+    let line = r#""kind":"cases","first":100,"rows":100,"#;
+    assert!(lines.contains(line), "{lines}");
+    let kept: Vec<&str> = lines.lines().filter(|l| !l.contains(line)).collect();
+    std::fs::write(&ledger, kept.join("\n") + "\n").unwrap();
     let (fewer, said) = count();
-    assert!(fewer < n, "{said}");
-    assert_eq!(said.matches("is left out").count(), 1, "{said}");
+    assert_eq!(fewer, n - 100, "{said}");
+    assert!(
+        said.contains(&format!(
+            "warning: {} is left out of the tables: the ledger has no line for it",
+            parts[1].display()
+        )),
+        "{said}"
+    );
 }
 
 /// A merge refuses a shard whose case table or kept series part changed after the shard

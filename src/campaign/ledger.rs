@@ -2,10 +2,11 @@
 //! checksum, so that a part is trusted on resume (or by a reader) only when its bytes are the
 //! ones the run wrote.
 //!
-//! `parts/ledger.jsonl` is append-only: [`append`] adds a line, synced, right after each
-//! rename into place. A part without a line (the run stopped between the two, or the file came
-//! from elsewhere) or whose bytes differ from its line is untrusted ([`Untrusted`]). A torn
-//! last line is no line: its part is untrusted, and the next append starts a new line.
+//! `parts/ledger.jsonl` is append-only: [`append`] adds a line, synced, just before each
+//! rename into place, so a file under a part's name has its line from the moment it is there.
+//! A part without a line (it came from elsewhere) or whose bytes differ from its line is
+//! untrusted ([`Untrusted`]). A torn last line is no line (its rename never came), and the
+//! next append starts a new line.
 
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
@@ -64,9 +65,7 @@ impl FileDigest {
 /// Why a part file is not trusted.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, thiserror::Error)]
 pub enum Untrusted {
-    #[error(
-        "the ledger has no line for it (it landed as the run stopped, or came from elsewhere)"
-    )]
+    #[error("the ledger has no line for it (it was not written there by this run)")]
     Unrecorded,
     #[error("it holds {bytes} bytes, the ledger records {recorded}")]
     Size { bytes: u64, recorded: u64 },

@@ -4,7 +4,7 @@
 //! Rows go to `RUN_DIR/parts/` in parts of contiguous case ids, closed after a bounded number of
 //! cases or seconds. A part is written under a temporary name (`*.tmp`) and renamed when its
 //! footer is on disk: first `series-F-N.parquet`, then `cases-F-N.parquet` (cases F..F+N), so
-//! a part is complete exactly when its `cases-` file exists. Each rename is followed by a line
+//! a part is complete exactly when its `cases-` file exists. Each rename is preceded by a line
 //! in the ledger ([`super::ledger`]) with the file's checksum. `parts/run.json` says which
 //! campaign, tool version and shard the parts belong to; [`resume_parts`] lists the parts of an
 //! interrupted run that pass their checks (removing the debris of an unfinished one and moving
@@ -119,8 +119,7 @@ pub struct UnfinishedRun {
     pub series: Vec<PathBuf>,
     /// Cases in those parts.
     pub done: u64,
-    /// The parts left out because they fail their checks (not those without a ledger line
-    /// yet: a live run writes that line just after the part lands).
+    /// The parts left out because they fail their checks ([`check_part`]).
     pub untrusted: Vec<UntrustedPart>,
 }
 
@@ -142,7 +141,8 @@ pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
     let parts_dir = dir.join(PARTS_DIR);
     let text = std::fs::read_to_string(parts_dir.join(STATE_FILE)).ok()?;
     let state: RunState = serde_json::from_str(&text).ok()?;
-    let series = has_series(&parts_dir);
+    // The parts first, then the ledger: every part listed has its line by then.
+    let parts = list_parts(&parts_dir, has_series(&parts_dir)).ok()?.0;
     let ledger = Ledger::read(&parts_dir);
     let range = state.shard.cases(state.campaign_cases);
     let mut run = UnfinishedRun {
@@ -152,14 +152,13 @@ pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
         done: 0,
         untrusted: Vec::new(),
     };
-    for part in list_parts(&parts_dir, series).ok()?.0 {
+    for part in parts {
         match check_part(&part, &ledger, &range) {
             None => {
                 run.done += part.rows;
                 run.cases.push(part.cases);
                 run.series.extend(part.series);
             }
-            Some(Untrusted::Unrecorded) => {}
             Some(reason) => run.untrusted.push(UntrustedPart {
                 path: part.cases,
                 reason,
@@ -269,11 +268,11 @@ pub fn resume_parts(
     range: &Range<u64>,
     rejected_dir: &Path,
 ) -> Result<(Vec<Part>, Vec<UntrustedPart>), TableError> {
-    let ledger = Ledger::read(parts_dir);
-    let mut untrusted = Vec::new();
     // Checked before the overlaps: a part copied under another name is untrusted, not a
     // directory that tethermc did not write.
     let (parts, _) = list_parts(parts_dir, series)?;
+    let ledger = Ledger::read(parts_dir);
+    let mut untrusted = Vec::new();
     for part in parts {
         let Some(reason) = check_part(&part, &ledger, range) else {
             continue;
@@ -309,7 +308,7 @@ fn move_aside(path: &Path, dir: &Path) -> Result<PathBuf, TableError> {
 
 /// Why `part` is not to be trusted (`None`: it is): its files must be those the ledger
 /// records, its cases within the run's `range`, and its case ids exactly those its name
-/// promises, in order. [`Untrusted::Unrecorded`] comes first, before any file is read.
+/// promises, in order.
 pub fn check_part(part: &Part, ledger: &Ledger, range: &Range<u64>) -> Option<Untrusted> {
     let recorded = |kind, path: &Path| match ledger.get(kind, part.first, part.rows) {
         None => Some(Untrusted::Unrecorded),
@@ -516,11 +515,13 @@ impl PartWriter {
         let df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
         landed.push(("cases", df_to_temp(&df, &path, &self.metadata)?, path));
         let ledger = self.dir.join(LEDGER_FILE);
-        // Series first: a case part with its ledger line has its series part's line too.
+        // The ledger line before the rename: a file under a part's name always has its line,
+        // so a reader never finds a live run's part unrecorded (a line whose rename never came
+        // is harmless: no file answers to it, and a later line of the name wins).
         for (kind, tmp, path) in landed {
             let digest = FileDigest::of(&tmp).map_err(io_at(&tmp))?;
-            std::fs::rename(&tmp, &path).map_err(io_at(&path))?;
             append(&self.dir, kind, first, n, &digest).map_err(io_at(&ledger))?;
+            std::fs::rename(&tmp, &path).map_err(io_at(&path))?;
         }
         self.written += n;
         self.rows.clear();
