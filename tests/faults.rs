@@ -1368,3 +1368,39 @@ fn a_merge_refuses_a_shard_file_that_is_not_the_one_written() {
     let merged = on_dir("merge", &dir, &[]);
     assert!(merged.status.success(), "{}", text(&merged));
 }
+
+/// A resume stopped by Ctrl-C still names the parts it set aside: the next resume no longer
+/// finds them.
+#[test]
+fn a_resume_stopped_early_still_names_the_parts_it_set_aside() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let dir = tmp.path().join("again");
+    killed_after_parts(&file, &dir, 2);
+    let parts = case_parts(&dir);
+    flip_bytes(&parts[0]);
+    let child = spawn_run(
+        &file,
+        &dir,
+        &["--resume", "--threads=1", "--part-cases=100"],
+    );
+    let started = Instant::now();
+    // Set aside, and its cases landed again.
+    while !(dir.join("parts-rejected").is_dir() && parts[0].is_file()) {
+        assert!(started.elapsed() < Duration::from_secs(120), "no new part");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pid = i32::try_from(child.id()).unwrap();
+    // SAFETY: signalling our own child, which has not been reaped yet.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", text(&out));
+    assert!(
+        text(&out).contains(&format!(
+            "warning: {} is not trusted (its BLAKE3 checksum",
+            parts[0].display()
+        )),
+        "{}",
+        text(&out)
+    );
+}

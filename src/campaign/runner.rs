@@ -93,7 +93,13 @@ pub enum RunError {
         "interrupted: {done} of {total} cases are safe in {}; continue with the same command \
          (with --resume)", dir.display()
     )]
-    Interrupted { dir: PathBuf, done: u64, total: u64 },
+    Interrupted {
+        dir: PathBuf,
+        done: u64,
+        total: u64,
+        /// The parts this resume set aside before it was stopped.
+        untrusted: Vec<UntrustedPart>,
+    },
     #[error("{}: {message}", dir.display())]
     Shards { dir: PathBuf, message: String },
     #[error(
@@ -738,6 +744,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
             dir: dir.clone(),
             done: resumed + written,
             total,
+            untrusted,
         });
     }
 

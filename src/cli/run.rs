@@ -9,8 +9,9 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use tethermc::campaign::merge::merge;
 use tethermc::campaign::outdir;
+use tethermc::campaign::parts::UntrustedPart;
 use tethermc::campaign::runner::{
-    run_campaign, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S,
+    run_campaign, RunError, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S,
 };
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::{Campaign, Sampling};
@@ -183,24 +184,16 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     let report = match run_campaign(&campaign, &settings) {
         Ok(report) => report,
-        Err(e @ tethermc::campaign::runner::RunError::Interrupted { .. }) => {
+        Err(e) => {
+            let RunError::Interrupted { untrusted, .. } = &e else {
+                return Err(e).with_context(|| format!("{what} into {}", out_dir.display()));
+            };
+            warn_untrusted(untrusted);
             eprintln!("{e}");
             return Ok(ExitCode::from(INTERRUPTED_EXIT));
         }
-        Err(e) => return Err(e).with_context(|| format!("{what} into {}", out_dir.display())),
     };
-    for part in &report.untrusted_parts {
-        let moved = part
-            .moved_to
-            .as_ref()
-            .map(|to| format!("moved to {}", to.display()))
-            .unwrap_or_default();
-        eprintln!(
-            "warning: {} is not trusted ({}): {moved}; its cases ran again",
-            part.path.display(),
-            part.reason
-        );
-    }
+    warn_untrusted(&report.untrusted_parts);
     if settings.cancel.load(std::sync::atomic::Ordering::Relaxed) {
         // The signal came after the last case: the tables and traces were finished instead.
         eprintln!("interrupt received while the results were being written; the run is complete");
@@ -237,6 +230,22 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         print_outcome(&report, &out_dir, args.shard.is_some());
     }
     Ok(exit_code(&report))
+}
+
+/// Says on stderr which parts a resume set aside, why, and where they went.
+fn warn_untrusted(parts: &[UntrustedPart]) {
+    for part in parts {
+        let moved = part
+            .moved_to
+            .as_ref()
+            .map(|to| format!("moved to {}", to.display()))
+            .unwrap_or_default();
+        eprintln!(
+            "warning: {} is not trusted ({}): {moved}; its cases run again",
+            part.path.display(),
+            part.reason
+        );
+    }
 }
 
 /// Says on stderr when a fresh run replaces the finished run of another campaign in `dir`
