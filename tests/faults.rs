@@ -1194,22 +1194,40 @@ fn untrusted_parts_are_set_aside_on_resume_and_run_again() {
     let reference = tmp.path().join("reference");
     run_ok(&file, &reference, &[]);
     type Tamper = fn(&[PathBuf]) -> Vec<PathBuf>;
-    let tampers: [(&str, Tamper); 4] = [
-        ("copied", |p| {
+    // Each with the start of the reason given (a swap changes the size or the checksum).
+    let tampers: [(&str, &str, Tamper); 5] = [
+        ("copied", "its BLAKE3 checksum", |p| {
             // Same rows, other case ids.
             std::fs::copy(&p[0], &p[1]).unwrap();
             vec![p[1].clone()]
         }),
-        ("truncated", |p| {
+        ("truncated", "it holds", |p| {
             let bytes = std::fs::read(&p[1]).unwrap();
             std::fs::write(&p[1], &bytes[..bytes.len() / 2]).unwrap();
             vec![p[1].clone()]
         }),
-        ("flipped", |p| {
+        ("flipped", "its BLAKE3 checksum", |p| {
             flip_bytes(&p[0]);
             vec![p[0].clone()]
         }),
-        ("swapped", |p| {
+        (
+            "copied with its ledger line",
+            "its case ids are not 100..200 once each",
+            |p| {
+                // The checksum then matches: the case ids do not.
+                std::fs::copy(&p[0], &p[1]).unwrap();
+                let ledger = p[0].parent().unwrap().join("ledger.jsonl");
+                let lines = std::fs::read_to_string(&ledger).unwrap();
+                let first = lines
+                    .lines()
+                    .find(|l| l.contains(r#""kind":"cases","first":0,"#))
+                    .unwrap();
+                let forged = first.replace(r#""first":0,"#, r#""first":100,"#);
+                std::fs::write(&ledger, format!("{lines}{forged}\n")).unwrap();
+                vec![p[1].clone()]
+            },
+        ),
+        ("swapped", "it", |p| {
             let aside = p[0].with_extension("swap");
             std::fs::rename(&p[0], &aside).unwrap();
             std::fs::rename(&p[1], &p[0]).unwrap();
@@ -1217,14 +1235,14 @@ fn untrusted_parts_are_set_aside_on_resume_and_run_again() {
             vec![p[0].clone(), p[1].clone()]
         }),
     ];
-    for (name, tamper) in tampers {
+    for (name, reason, tamper) in tampers {
         let dir = tmp.path().join(name);
         killed_after_parts(&file, &dir, 3);
         let untrusted = tamper(&case_parts(&dir));
         let resumed = run(&file, &dir, &["--resume"]);
         assert!(resumed.status.success(), "{name}: {}", text(&resumed));
         for part in &untrusted {
-            let warning = format!("warning: {} is not trusted (", part.display());
+            let warning = format!("warning: {} is not trusted ({reason}", part.display());
             assert!(
                 text(&resumed).contains(&warning),
                 "{name}: {}",
