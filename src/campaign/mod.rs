@@ -10,6 +10,7 @@ pub mod columns;
 pub mod dist;
 pub mod flags;
 pub mod guard;
+pub mod ledger;
 pub mod merge;
 pub mod noise;
 pub mod outdir;
