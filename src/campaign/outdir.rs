@@ -169,17 +169,31 @@ pub fn switch_over(dir: &Path) -> std::io::Result<ReadLock> {
 }
 
 /// The lock of [`read_lock`] (shared) or [`switch_over`] (exclusive). The writer creates the
-/// file; a reader only opens it, read-only, and reads unlocked where there is none (no
-/// writer has been there to wait for) or the file system cannot lock.
+/// file, or opens it read-only when it is another user's (flock needs no write access); a
+/// reader only opens it, read-only, and reads unlocked where there is none (no writer has
+/// been there to wait for) or the file system cannot lock.
 fn switch_lock(dir: &Path, exclusive: bool) -> std::io::Result<ReadLock> {
     use std::os::unix::fs::OpenOptionsExt;
-    let opened = std::fs::OpenOptions::new()
-        .read(true)
-        .write(exclusive)
-        .create(exclusive)
-        .truncate(false)
-        .custom_flags(libc::O_NOFOLLOW)
-        .open(dir.join(READ_LOCK_FILE));
+    let path = dir.join(READ_LOCK_FILE);
+    let open = |create: bool| {
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(create)
+            .create(create)
+            .truncate(false)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&path)
+    };
+    let opened = if exclusive {
+        match open(true) {
+            Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && path.is_file() => {
+                open(false)
+            }
+            other => other,
+        }
+    } else {
+        open(false)
+    };
     let file = match opened {
         Ok(file) => file,
         Err(e) if exclusive => return Err(e),
