@@ -108,24 +108,8 @@ pub enum Locked {
 /// read-only and records no pid.
 pub fn lock_dir(dir: &Path) -> std::io::Result<Locked> {
     use std::io::Write;
-    use std::os::unix::fs::OpenOptionsExt;
     let path = dir.join(LOCK_FILE);
-    let open = |write: bool| {
-        std::fs::OpenOptions::new()
-            .read(true)
-            .write(write)
-            .create(write)
-            .truncate(false)
-            .custom_flags(libc::O_NOFOLLOW)
-            .open(&path)
-    };
-    let (mut file, writable) = match open(true) {
-        Ok(file) => (file, true),
-        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && path.is_file() => {
-            (open(false)?, false)
-        }
-        Err(e) => return Err(e),
-    };
+    let (mut file, writable) = open_lock_file(&path)?;
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
@@ -142,6 +126,29 @@ pub fn lock_dir(dir: &Path) -> std::io::Result<Locked> {
         write!(file, "{}", std::process::id())?;
     }
     Ok(Locked::Held(DirLock { _file: file }))
+}
+
+/// Opens (creating it with the umask's mode) the lock file `path` of a writer, without
+/// following a symbolic link; read-only when it is another user's, which flock allows.
+/// Returns the file and whether it is open for writing.
+fn open_lock_file(path: &Path) -> std::io::Result<(std::fs::File, bool)> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let open = |write: bool| {
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(write)
+            .create(write)
+            .truncate(false)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(path)
+    };
+    match open(true) {
+        Ok(file) => Ok((file, true)),
+        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && path.is_file() => {
+            Ok((open(false)?, false))
+        }
+        Err(e) => Err(e),
+    }
 }
 
 /// The file that keeps readers and a writer's switch-overs apart: readers hold it shared, a
@@ -175,24 +182,13 @@ pub fn switch_over(dir: &Path) -> std::io::Result<ReadLock> {
 fn switch_lock(dir: &Path, exclusive: bool) -> std::io::Result<ReadLock> {
     use std::os::unix::fs::OpenOptionsExt;
     let path = dir.join(READ_LOCK_FILE);
-    let open = |create: bool| {
+    let opened = if exclusive {
+        open_lock_file(&path).map(|(file, _)| file)
+    } else {
         std::fs::OpenOptions::new()
             .read(true)
-            .write(create)
-            .create(create)
-            .truncate(false)
             .custom_flags(libc::O_NOFOLLOW)
             .open(&path)
-    };
-    let opened = if exclusive {
-        match open(true) {
-            Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied && path.is_file() => {
-                open(false)
-            }
-            other => other,
-        }
-    } else {
-        open(false)
     };
     let file = match opened {
         Ok(file) => file,
