@@ -6,8 +6,8 @@
 //! Files are compared by identity (device and inode, links followed), not by how their paths
 //! are spelled: a symbolic link to `DIR/cases.parquet`, or `DIR/./cases.parquet`, is that table.
 
-use super::outdir::{is_run_dir, LOCK_FILE};
-use super::parts::{MANIFEST_FILE, PARTS_DIR};
+use super::outdir::{is_run_dir, LOCK_FILE, READ_LOCK_FILE};
+use super::parts::{MANIFEST_FILE, PARTS_DIR, REJECTED_DIR};
 use super::runner::REPORT_FILE;
 use super::shard::SHARDS_DIR;
 use super::table::{CAMPAIGN_FILE, CASES_FILE, SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE};
@@ -18,7 +18,7 @@ use std::path::{Component, Path, PathBuf};
 
 /// The entries of a campaign directory that its runs, merges and replays write: nothing else
 /// may write there.
-const CAMPAIGN_ENTRIES: [&str; 11] = [
+const CAMPAIGN_ENTRIES: [&str; 13] = [
     CASES_FILE,
     SUMMARY_FILE,
     SERIES_FILE,
@@ -26,8 +26,10 @@ const CAMPAIGN_ENTRIES: [&str; 11] = [
     MANIFEST_FILE,
     REPORT_FILE,
     LOCK_FILE,
+    READ_LOCK_FILE,
     "traces",
     PARTS_DIR,
+    REJECTED_DIR,
     SHARDS_DIR,
     SHARD_SERIES_DIR,
 ];
