@@ -1,0 +1,117 @@
+//! The shipped campaigns give the tables they gave before the code was reorganised: a digest of
+//! every value of `cases`, `summary` and `series` (all columns but `wall_ms`) of 40 cases of
+//! each, pinned to what tethermc 0.5.0 (commit 7c9af54) wrote.
+//!
+//! The pinned digests were computed from run directories that the 0.5.0 binary wrote, with
+//! [`table_digest`] as it stands here. A change that moves one value by one bit, reorders rows
+//! or columns, renames a column or changes a type changes the digest. A deliberate change of
+//! results updates them, and says so in its commit.
+
+use polars::prelude::*;
+use std::path::Path;
+use std::process::Command;
+use tethermc::campaign::table::query;
+
+/// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
+const PINNED: [(&str, &str); 3] = [
+    (
+        "quickstart",
+        "b6bc6d13b9ccd439b100f3b2bb973f5aa365efc43c6e0af969a580bff096a508",
+    ),
+    (
+        "slack-hunt",
+        "015553dc3f84bd56dbdd7704bc0e9e200a3b388e3564369bbd443a4784881d2e",
+    ),
+    (
+        "stationkeeping-noise",
+        "0d95cf5d4fa87a76515d6e967008ea437df4ab1bbe57d3f478b4489d09227530",
+    ),
+];
+
+/// Feeds one column into `hasher`: its name, its type and every value (its bits; nulls as a
+/// marker of their own).
+fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()> {
+    hasher.update(column.name().as_bytes());
+    hasher.update(column.dtype().to_string().as_bytes());
+    let mut value = |bytes: Option<&[u8]>| {
+        match bytes {
+            Some(b) => hasher
+                .update(&[1])
+                .update(&(b.len() as u64).to_le_bytes())
+                .update(b),
+            None => hasher.update(&[0]),
+        };
+    };
+    let series = column.as_materialized_series();
+    match column.dtype() {
+        DataType::Float64 => series.f64()?.iter().for_each(|v| {
+            value(
+                v.map(|x| x.to_bits().to_le_bytes())
+                    .as_ref()
+                    .map(|b| &b[..]),
+            )
+        }),
+        DataType::Float32 => series.f32()?.iter().for_each(|v| {
+            value(
+                v.map(|x| x.to_bits().to_le_bytes())
+                    .as_ref()
+                    .map(|b| &b[..]),
+            )
+        }),
+        DataType::UInt64 => series
+            .u64()?
+            .iter()
+            .for_each(|v| value(v.map(u64::to_le_bytes).as_ref().map(|b| &b[..]))),
+        DataType::Boolean => series
+            .bool()?
+            .iter()
+            .for_each(|v| value(v.map(|b| [b as u8]).as_ref().map(|b| &b[..]))),
+        DataType::String => series
+            .str()?
+            .iter()
+            .for_each(|v| value(v.map(str::as_bytes))),
+        other => panic!("column {} of type {other} is not digested", column.name()),
+    }
+    Ok(())
+}
+
+/// The digest of the tables of the run directory `dir`, `wall_ms` left out.
+fn table_digest(dir: &Path) -> String {
+    let mut hasher = blake3::Hasher::new();
+    for (table, order) in [
+        ("cases", "case_id"),
+        ("summary", "kind, name"),
+        ("series", "case_id, t_s"),
+    ] {
+        let df = query(dir, &format!("SELECT * FROM {table} ORDER BY {order}")).unwrap();
+        let df = df.drop("wall_ms").unwrap_or(df);
+        hasher.update(table.as_bytes());
+        hasher.update(&(df.height() as u64).to_le_bytes());
+        for column in df.columns() {
+            hash_column(&mut hasher, column).unwrap();
+        }
+    }
+    hasher.finalize().to_hex().to_string()
+}
+
+#[test]
+fn regress_shipped_campaigns_give_the_tables_of_0_5_0() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, pinned) in PINNED {
+        let campaign = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("campaigns/{name}.toml"));
+        let dir = tmp.path().join(name);
+        let out = Command::new(env!("CARGO_BIN_EXE_tethermc"))
+            .arg("run")
+            .arg(&campaign)
+            .args(["--cases", "40", "--quiet", "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.code().is_some_and(|c| c <= 1),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(table_digest(&dir), pinned, "{name}: the tables changed");
+    }
+}
