@@ -24,7 +24,6 @@ const KNOWN: &[&str] = &[
     "long file: physics/integrator.rs",
     "long file: physics/params.rs",
     "long file: physics/sim.rs",
-    "long file: report/campaign.rs",
     "long file: report/paper.rs",
     "long fn: campaign/replay.rs::replay",
     "long fn: campaign/runner.rs::run_campaign",
@@ -34,9 +33,6 @@ const KNOWN: &[&str] = &[
     "long fn: cli/run.rs::run",
     "long fn: cli/sim.rs::run",
     "long fn: physics/sim.rs::simulate_from",
-    "long fn: report/campaign.rs::drivers",
-    "long fn: report/campaign.rs::glance",
-    "long fn: report/campaign.rs::histories",
     "long fn: report/paper.rs::claims",
     "long fn: report/plot.rs::draw_layer",
 ];
