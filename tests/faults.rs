@@ -1341,6 +1341,79 @@ fn untrusted_parts_are_set_aside_on_resume_and_run_again() {
     }
 }
 
+/// Parts of another campaign copied in with their ledger lines (checksums and case ids then
+/// match) are told by the campaign their metadata names; bytes written over one ledger line
+/// cost only that line's part; and a ledger that cannot be read moves nothing aside.
+#[test]
+fn foreign_parts_and_a_damaged_ledger_cost_only_what_they_touch() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let other = write(
+        tmp.path(),
+        "other.toml",
+        &LONG.replace("seed = 5", "seed = 6"),
+    );
+    let reference = tmp.path().join("reference");
+    run_ok(&file, &reference, &[]);
+    let (mine, theirs) = (tmp.path().join("mine"), tmp.path().join("theirs"));
+    killed_after_parts(&file, &mine, 2);
+    killed_after_parts(&other, &theirs, 2);
+    for part in case_parts(&mine) {
+        std::fs::remove_file(&part).unwrap();
+    }
+    for name in file_names(&theirs.join("parts")) {
+        if name != "run.json" {
+            std::fs::copy(
+                theirs.join("parts").join(&name),
+                mine.join("parts").join(&name),
+            )
+            .unwrap();
+        }
+    }
+    let resumed = run(&file, &mine, &["--resume"]);
+    assert!(resumed.status.success(), "{}", text(&resumed));
+    assert!(
+        text(&resumed).contains("it was written by another campaign"),
+        "{}",
+        text(&resumed)
+    );
+    assert_same_tables(&reference, &mine);
+
+    // Bytes that are not even UTF-8 over the first ledger line.
+    let damaged = tmp.path().join("damaged");
+    killed_after_parts(&file, &damaged, 3);
+    let ledger = damaged.join("parts/ledger.jsonl");
+    let mut bytes = std::fs::read(&ledger).unwrap();
+    bytes[..10].copy_from_slice(&[0xff; 10]);
+    std::fs::write(&ledger, bytes).unwrap();
+    let resumed = run(&file, &damaged, &["--resume"]);
+    assert!(resumed.status.success(), "{}", text(&resumed));
+    let set_aside = file_names(&damaged.join("parts-rejected"));
+    assert_eq!(
+        set_aside.len(),
+        2,
+        "one part and its series twin: {set_aside:?}"
+    );
+    assert_same_tables(&reference, &damaged);
+
+    // A ledger that is a directory: refused, every part left where it was.
+    let unreadable = tmp.path().join("unreadable");
+    killed_after_parts(&file, &unreadable, 2);
+    let ledger = unreadable.join("parts/ledger.jsonl");
+    std::fs::remove_file(&ledger).unwrap();
+    std::fs::create_dir(&ledger).unwrap();
+    let before = case_parts(&unreadable);
+    let refused = run(&file, &unreadable, &["--resume"]);
+    assert!(!refused.status.success(), "{}", text(&refused));
+    assert!(
+        text(&refused).contains("ledger.jsonl"),
+        "{}",
+        text(&refused)
+    );
+    assert_eq!(case_parts(&unreadable), before);
+    assert!(!unreadable.join("parts-rejected").exists());
+}
+
 /// Part files whose run state is gone are refused, resume or not, and left as they are: a
 /// fresh start deleted them, and nothing says which run they belong to.
 #[test]

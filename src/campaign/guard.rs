@@ -10,7 +10,9 @@ use super::outdir::{is_run_dir, LOCK_FILE, READ_LOCK_FILE};
 use super::parts::{MANIFEST_FILE, PARTS_DIR, REJECTED_DIR};
 use super::runner::REPORT_FILE;
 use super::shard::SHARDS_DIR;
-use super::table::{CAMPAIGN_FILE, CASES_FILE, SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE};
+use super::table::{
+    parquet_metadata_value, CAMPAIGN_FILE, CASES_FILE, SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE,
+};
 use crate::trace::{CSV_HEADER, RUN_METADATA};
 use std::io::Read;
 use std::os::unix::fs::MetadataExt;
@@ -216,16 +218,7 @@ fn head(path: &Path) -> Option<Vec<u8>> {
 
 /// A Parquet file whose key-value metadata holds `tethermc_version` and `query`.
 fn query_result(path: &Path) -> bool {
-    use polars::prelude::{ParquetReader, SerReader};
-    let Ok(file) = std::fs::File::open(path) else {
-        return false;
-    };
-    let mut reader = ParquetReader::new(file);
-    let Ok(metadata) = reader.get_metadata() else {
-        return false;
-    };
-    let keys = metadata.key_value_metadata().as_ref();
-    let has = |key: &str| keys.is_some_and(|kv| kv.iter().any(|e| e.key == key));
+    let has = |key: &str| parquet_metadata_value(path, key).is_some();
     has("tethermc_version") && has("query")
 }
 

@@ -75,6 +75,10 @@ pub enum Untrusted {
     CaseIds { expected: Range<u64>, found: String },
     #[error("its cases {ids:?} are not all in the run's {range:?}")]
     OutOfRange { ids: Range<u64>, range: Range<u64> },
+    #[error(
+        "it was written by another campaign (resolved hash {found}; this run's is {expected})"
+    )]
+    OtherCampaign { found: String, expected: String },
     #[error("its series part {} is missing", path.display())]
     MissingSeries { path: PathBuf },
     #[error("its series part {}: {reason}", path.display())]
@@ -105,15 +109,19 @@ pub struct Ledger {
 
 impl Ledger {
     /// The ledger of `parts_dir`: empty when it has none; lines that do not parse (a torn
-    /// last one) are left out.
-    pub fn read(parts_dir: &Path) -> Ledger {
-        let text = std::fs::read_to_string(parts_dir.join(LEDGER_FILE)).unwrap_or_default();
-        let lines = text
-            .lines()
-            .filter_map(|l| serde_json::from_str::<Line>(l).ok())
+    /// last one, bytes written over one) are left out, each on its own. A ledger that cannot
+    /// be read (a directory, no permission) is an error: no part can be trusted or refused.
+    pub fn read(parts_dir: &Path) -> std::io::Result<Ledger> {
+        let bytes = match std::fs::read(parts_dir.join(LEDGER_FILE)) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+            other => other?,
+        };
+        let lines = bytes
+            .split(|&b| b == b'\n')
+            .filter_map(|l| serde_json::from_slice::<Line>(l).ok())
             .map(|l| ((l.kind, l.first, l.rows), l.digest))
             .collect();
-        Ledger { lines }
+        Ok(Ledger { lines })
     }
 
     /// The digest recorded for part `kind` of cases `first..first + rows`.
@@ -175,9 +183,9 @@ mod tests {
         let mut text = std::fs::read_to_string(&path).unwrap();
         text += r#"{"kind":"cases","first":10,"rows":5,"byt"#;
         std::fs::write(&path, text).unwrap();
-        assert_eq!(Ledger::read(dir.path()).get("cases", 10, 5), None);
+        assert_eq!(Ledger::read(dir.path()).unwrap().get("cases", 10, 5), None);
         append(dir.path(), "series", 10, 5, &digest(3)).unwrap();
-        let ledger = Ledger::read(dir.path());
+        let ledger = Ledger::read(dir.path()).unwrap();
         assert_eq!(ledger.get("cases", 0, 10), Some(&digest(2)));
         assert_eq!(ledger.get("cases", 10, 5), None);
         assert_eq!(ledger.get("series", 10, 5), Some(&digest(3)));

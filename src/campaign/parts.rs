@@ -13,7 +13,10 @@
 use super::ledger::{append, FileDigest, Ledger, Untrusted, LEDGER_FILE};
 use super::shard::Shard;
 use super::spec::Campaign;
-use super::table::{case_frame, write_parquet, FileRole, FrameWriter, SeriesColumns, TableError};
+use super::table::{
+    case_frame, parquet_metadata_value, write_parquet, FileRole, FrameWriter, SeriesColumns,
+    TableError,
+};
 use super::CaseRow;
 use crate::physics::recorder::Sample;
 use polars::prelude::*;
@@ -143,7 +146,7 @@ pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
     let state: RunState = serde_json::from_str(&text).ok()?;
     // The parts first, then the ledger: every part listed has its line by then.
     let parts = list_parts(&parts_dir, has_series(&parts_dir)).ok()?.0;
-    let ledger = Ledger::read(&parts_dir);
+    let ledger = Ledger::read(&parts_dir).ok()?;
     let range = state.shard.cases(state.campaign_cases);
     let mut run = UnfinishedRun {
         state,
@@ -153,7 +156,7 @@ pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
         untrusted: Vec::new(),
     };
     for part in parts {
-        match check_part(&part, &ledger, &range) {
+        match check_part(&part, &ledger, &range, &run.state.campaign_hash) {
             None => {
                 run.done += part.rows;
                 run.cases.push(part.cases);
@@ -265,16 +268,17 @@ pub fn scan_parts(parts_dir: &Path, series: bool) -> Result<Vec<Part>, TableErro
 pub fn resume_parts(
     parts_dir: &Path,
     series: bool,
-    range: &Range<u64>,
+    (range, campaign_hash): (&Range<u64>, &str),
     rejected_dir: &Path,
 ) -> Result<(Vec<Part>, Vec<UntrustedPart>), TableError> {
     // Checked before the overlaps: a part copied under another name is untrusted, not a
     // directory that tethermc did not write.
     let (parts, _) = list_parts(parts_dir, series)?;
-    let ledger = Ledger::read(parts_dir);
+    let ledger_path = parts_dir.join(super::ledger::LEDGER_FILE);
+    let ledger = Ledger::read(parts_dir).map_err(io_at(&ledger_path))?;
     let mut untrusted = Vec::new();
     for part in parts {
-        let Some(reason) = check_part(&part, &ledger, range) else {
+        let Some(reason) = check_part(&part, &ledger, range, campaign_hash) else {
             continue;
         };
         let moved_to = move_aside(&part.cases, rejected_dir)?;
@@ -307,14 +311,22 @@ fn move_aside(path: &Path, dir: &Path) -> Result<PathBuf, TableError> {
 }
 
 /// Why `part` is not to be trusted (`None`: it is): its files must be those the ledger
-/// records, its cases within the run's `range`, and its case ids exactly those its name
-/// promises, in order.
-pub fn check_part(part: &Part, ledger: &Ledger, range: &Range<u64>) -> Option<Untrusted> {
+/// records, written by the run's campaign (`campaign_hash`, in their Parquet metadata), its
+/// cases within the run's `range`, and its case ids exactly those its name promises, in order.
+pub fn check_part(
+    part: &Part,
+    ledger: &Ledger,
+    range: &Range<u64>,
+    campaign_hash: &str,
+) -> Option<Untrusted> {
     let recorded = |kind, path: &Path| match ledger.get(kind, part.first, part.rows) {
         None => Some(Untrusted::Unrecorded),
         Some(digest) => digest.check(path),
     };
     if let Some(reason) = recorded("cases", &part.cases) {
+        return Some(reason);
+    }
+    if let Some(reason) = other_campaign(&part.cases, campaign_hash) {
         return Some(reason);
     }
     let ids = part.ids();
@@ -333,9 +345,21 @@ pub fn check_part(part: &Part, ledger: &Ledger, range: &Range<u64>) -> Option<Un
             path: series.clone(),
         });
     }
-    recorded("series", series).map(|reason| Untrusted::Series {
+    let reason = recorded("series", series).or_else(|| other_campaign(series, campaign_hash))?;
+    Some(Untrusted::Series {
         path: series.clone(),
         reason: Box::new(reason),
+    })
+}
+
+/// Why the Parquet file `path` is not of the campaign `campaign_hash` (`None`: its metadata
+/// says it is). A part with its ledger line copied from another run passes the checksum, not
+/// this.
+fn other_campaign(path: &Path, campaign_hash: &str) -> Option<Untrusted> {
+    let found = parquet_metadata_value(path, "campaign_hash").unwrap_or_default();
+    (found != campaign_hash).then(|| Untrusted::OtherCampaign {
+        found,
+        expected: campaign_hash.to_string(),
     })
 }
 

@@ -688,7 +688,12 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         .build()?;
     let metadata = provenance(c, pool.current_num_threads());
     let pool_cpu0_s = pool_cpu_s(&pool);
-    let (earlier, untrusted) = resume_parts(&parts_dir, series, &range, &dir.join(REJECTED_DIR))?;
+    let (earlier, untrusted) = resume_parts(
+        &parts_dir,
+        series,
+        (&range, &state.campaign_hash),
+        &dir.join(REJECTED_DIR),
+    )?;
     let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
     let todo = missing(range.clone(), &earlier);
 

@@ -650,6 +650,15 @@ pub fn case_schema(input_names: &[String]) -> PolarsResult<Schema> {
     Ok(case_frame(&[], input_names)?.schema().as_ref().clone())
 }
 
+/// The value of `key` in the key-value metadata of the Parquet file `path` (where tethermc
+/// writes its provenance), if the file has one.
+pub fn parquet_metadata_value(path: &Path, key: &str) -> Option<String> {
+    let mut reader = ParquetReader::new(File::open(path).ok()?);
+    let metadata = reader.get_metadata().ok()?;
+    let kv = metadata.key_value_metadata().as_ref()?;
+    kv.iter().find(|e| e.key == key)?.value.clone()
+}
+
 /// The schema of the `series` table.
 pub fn series_schema() -> PolarsResult<Schema> {
     Ok(SeriesColumns::default()
