@@ -1497,7 +1497,7 @@ fn readers_of_an_unfinished_run_leave_out_untrusted_parts() {
 /// A merge refuses a shard whose case table or kept series part changed after the shard
 /// finished, naming the file; restored, it merges.
 #[test]
-fn a_merge_refuses_a_shard_file_that_is_not_the_one_written() {
+fn a_merge_and_readers_refuse_tables_that_are_not_the_ones_written() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write(tmp.path(), "sharded.toml", SHARDED);
     let dir = tmp.path().join("sharded");
@@ -1520,10 +1520,56 @@ fn a_merge_refuses_a_shard_file_that_is_not_the_one_written() {
             text(&refused)
         );
         assert!(!dir.join("manifest.json").exists());
+        // Readers of the unmerged shards check the tables too (a series part by its size).
+        if target.ends_with("cases.parquet") {
+            assert_refused_to_readers(&dir, &target);
+        }
         std::fs::write(&target, original).unwrap();
     }
     let merged = on_dir("merge", &dir, &[]);
     assert!(merged.status.success(), "{}", text(&merged));
+    // The merged tables are checked against the merge's manifest: the case and summary tables
+    // by checksum, the series by size.
+    for (table, tamper) in [
+        ("cases.parquet", flip_bytes as fn(&Path)),
+        ("summary.parquet", flip_bytes),
+        ("series.parquet", |p: &Path| {
+            let bytes = std::fs::read(p).unwrap();
+            std::fs::write(p, &bytes[..bytes.len() - 1]).unwrap();
+        }),
+    ] {
+        let target = dir.join(table);
+        let original = std::fs::read(&target).unwrap();
+        tamper(&target);
+        assert_refused_to_readers(&dir, &target);
+        std::fs::write(&target, original).unwrap();
+    }
+    let query = on_dir("query", &dir, &["SELECT count(*) AS n FROM cases"]);
+    assert!(query.status.success(), "{}", text(&query));
+}
+
+/// `query` and `report` on `dir` fail (exit 1) naming `target` as not the file its run wrote.
+fn assert_refused_to_readers(dir: &Path, target: &Path) {
+    for (command, args) in [
+        ("query", vec!["SELECT count(*) AS n FROM cases"]),
+        ("report", vec![]),
+    ] {
+        let refused = on_dir(command, dir, &args);
+        assert_eq!(
+            refused.status.code(),
+            Some(1),
+            "{command}: {}",
+            text(&refused)
+        );
+        assert!(
+            text(&refused).contains(&format!(
+                "{}: is not the file its run wrote",
+                target.display()
+            )),
+            "{command}: {}",
+            text(&refused)
+        );
+    }
 }
 
 /// A resume stopped by Ctrl-C still names the parts it set aside: the next resume no longer

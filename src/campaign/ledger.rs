@@ -38,27 +38,36 @@ impl FileDigest {
     /// Why the file at `path` is not the one `self` describes (`None`: it is). The size is
     /// compared first, from the file system, so a truncated file is not read.
     pub fn check(&self, path: &Path) -> Option<Untrusted> {
-        let unreadable = |e: std::io::Error| Untrusted::Unreadable {
-            message: e.to_string(),
-        };
-        let bytes = match std::fs::metadata(path) {
-            Ok(m) => m.len(),
-            Err(e) => return Some(unreadable(e)),
-        };
-        if bytes != self.bytes {
-            return Some(Untrusted::Size {
-                bytes,
-                recorded: self.bytes,
-            });
+        if let Some(reason) = self.check_size(path) {
+            return Some(reason);
         }
         match FileDigest::of(path) {
-            Err(e) => Some(unreadable(e)),
+            Err(e) => Some(Untrusted::Unreadable {
+                message: e.to_string(),
+            }),
             Ok(found) if found.blake3 != self.blake3 => Some(Untrusted::Checksum {
                 found: found.blake3,
                 recorded: self.blake3.clone(),
             }),
             Ok(_) => None,
         }
+    }
+
+    /// Why the file at `path` has not the size `self` records (`None`: it has), from the file
+    /// system alone.
+    pub fn check_size(&self, path: &Path) -> Option<Untrusted> {
+        let bytes = match std::fs::metadata(path) {
+            Ok(m) => m.len(),
+            Err(e) => {
+                return Some(Untrusted::Unreadable {
+                    message: e.to_string(),
+                })
+            }
+        };
+        (bytes != self.bytes).then_some(Untrusted::Size {
+            bytes,
+            recorded: self.bytes,
+        })
     }
 }
 

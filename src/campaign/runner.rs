@@ -1081,8 +1081,9 @@ pub struct Manifest {
     pub rows_per_status: BTreeMap<String, u64>,
     /// The number of shards joined by `tethermc merge`, when it wrote this directory.
     pub merged_shards: Option<u64>,
-    /// The size and checksum of the files a merge reads, by path in the directory: its
-    /// `cases.parquet` and, in a shard, its kept series parts.
+    /// The size and checksum of the tables, by path in the directory: `cases.parquet` and, in
+    /// a shard, its kept series parts (which a merge checks), else `summary.parquet` and
+    /// `series.parquet` too (which readers check).
     #[serde(default)]
     pub files: BTreeMap<String, FileDigest>,
     #[serde(flatten)]
@@ -1151,6 +1152,9 @@ impl Finish<'_> {
                 }
                 if !self.shard_run {
                     write_summary(&cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
+                    for name in [SUMMARY_FILE, SERIES_FILE].iter().take(1 + series as usize) {
+                        files.insert(name.to_string(), digest(&dir.join(name))?);
+                    }
                 }
                 Ok((Counts::of(&cases_path)?, started.elapsed().as_secs_f64()))
             };

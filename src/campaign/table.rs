@@ -9,6 +9,7 @@
 //! `status`, `error` (String) and `wall_ms` (Float64). Metrics and flags are null for error
 //! rows; NaN is written as null.
 
+use super::ledger::FileDigest;
 use super::outdir::{read_lock, ReadLock, READ_LOCK_FILE};
 use super::query_check::{self, Refusal};
 use super::shard::{finished_shards, shards_in};
@@ -23,6 +24,7 @@ use polars_parquet::write::{
     CompressionOptions, Encoding, FileWriter, KeyValue, ParquetType,
     StatisticsOptions as ParquetStatistics, Version, WriteOptions,
 };
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -704,6 +706,7 @@ fn shard_files(dir: &Path) -> Result<(Vec<PathBuf>, Vec<PathBuf>), TableError> {
     for shard in shards_in(dir) {
         let shard_dir = shard.dir(dir);
         if finished.contains(&shard) {
+            check_recorded(&shard_dir, &[CASES_FILE])?;
             let file = shard_dir.join(CASES_FILE);
             if file.is_file() {
                 cases.push(file);
@@ -801,6 +804,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             what: "case table",
         });
     }
+    check_recorded(dir, &[CASES_FILE, SUMMARY_FILE])?;
     let (cases, schema) = scan(&single, false)?;
     let optional = |name: &str| -> Result<Option<LazyFrame>, TableError> {
         let file = dir.join(name);
@@ -818,6 +822,36 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         series: optional(SERIES_FILE)?,
         _held: held,
     })
+}
+
+/// Checks the files `full` of the finished run in `dir` against the sizes and checksums its
+/// manifest records, and every other recorded file by its size alone: the series, which may
+/// be gigabytes, would cost seconds a query. A manifest that records none (an earlier
+/// tethermc's) checks nothing.
+fn check_recorded(dir: &Path, full: &[&str]) -> Result<(), TableError> {
+    let manifest = std::fs::read(dir.join(super::parts::MANIFEST_FILE)).ok();
+    let files: BTreeMap<String, FileDigest> = manifest
+        .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok())
+        .and_then(|m| serde_json::from_value(m["files"].clone()).ok())
+        .unwrap_or_default();
+    for (name, recorded) in &files {
+        let path = dir.join(name);
+        let problem = if full.contains(&name.as_str()) {
+            recorded.check(&path)
+        } else {
+            recorded.check_size(&path)
+        };
+        if let Some(reason) = problem {
+            return Err(TableError::Corrupt {
+                path,
+                message: format!(
+                    "is not the file its run wrote ({reason}): run the campaign again, or \
+                     restore the file"
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Read locks on `dir` and on each of its shard directories ([`read_lock`]), taken in that
