@@ -1,8 +1,10 @@
 //! tethermc: dispersion campaigns for the three-mass tethered micro-g laboratory.
 //! [`physics`] is the model and its integrator (no I/O); [`trace`] writes a run's history;
-//! [`report`] turns campaigns and the nominal runs into figures and pages.
+//! [`report`] turns campaigns and the nominal runs into figures and pages; `suggest` guesses
+//! what a mistyped name means.
 
 pub mod campaign;
 pub mod physics;
 pub mod report;
+mod suggest;
 pub mod trace;

@@ -987,9 +987,9 @@ fn pick_key(rng: &mut ChaCha8Rng) -> &'static str {
     keys[rng.random_range(0..keys.len())]
 }
 
-/// The example in the module doc of `src/campaign/spec.rs`.
+/// The example in the module doc of `src/campaign/spec/mod.rs`.
 fn doc_example() -> String {
-    let lines: Vec<&str> = include_str!("../src/campaign/spec.rs")
+    let lines: Vec<&str> = include_str!("../src/campaign/spec/mod.rs")
         .lines()
         .skip_while(|l| l.trim() != "//! ```toml")
         .skip(1)
@@ -1658,4 +1658,47 @@ fn problem_fields(e: &CampaignError) -> Vec<String> {
             other => panic!("expected Invalid, got {other}"),
         })
         .collect()
+}
+
+/// The hash decides whether a run directory can be resumed and which shards belong together:
+/// a new version that hashed a campaign differently would take every existing run directory
+/// for another campaign's. These are the hashes tethermc 0.5.0 gives the shipped campaigns
+/// (computed with the code of commit 65b60d7, before `spec.rs` became `spec/`).
+#[test]
+fn the_hash_of_the_shipped_campaigns_is_that_of_0_5_0() {
+    for (name, hash) in [
+        ("deployment-dispersion", "1e799f8fd78fe6bc"),
+        ("quickstart", "35c1043fdbd168fe"),
+        ("slack-hunt", "071449a7f890b0f6"),
+        ("stationkeeping-noise", "eaa8cfda70065f9b"),
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("campaigns/{name}.toml"));
+        assert_eq!(Campaign::load(&path).unwrap().hash(), hash, "{name}");
+    }
+    // Every kind of setting the resolved file writes: flags in [set], a sensor with a
+    // distributed bias, trimmed lengths, a truncated normal and a fixed dispersion.
+    for (text, hash) in [
+        (
+            format!(
+                "{BASE}[set]\nea2_n = 60000\ndampers_on = false\nk_theta_per_rad = 0.5\n\
+                 [sensor]\nrate_hz = 2.5\ntheta_sd_deg = 0.01\ntheta_bias_deg = 0.003\n\
+                 eps_bias_m = {{ dist = \"lognormal\", median = 0.01, sigma = 0.5 }}\n\
+                 [integrator]\nmax_step_s = 50\n"
+            ),
+            "00f4c0b29b4245b1",
+        ),
+        (
+            format!(
+                "{BASE}[dispersions]\nm1_kg = {{ dist = \"truncated_normal\", mean = 1.0, \
+                 sd = 0.01, low = 0.9, high = 1.1, relative = true }}\n\
+                 theta_i_deg = {{ dist = \"fixed\", value = 31 }}\n\
+                 [stationkeeping_lengths]\nmode = \"trimmed\"\nmass_estimate_error = \
+                 {{ dist = \"uniform\", low = -0.01, high = 0.01 }}\n[traces]\nnominal = false\n\
+                 failed_max = 3\n[criteria]\nslack_grace_s = 100\n"
+            ),
+            "f1b5b38b2a18b47d",
+        ),
+    ] {
+        assert_eq!(parse(&text).hash(), hash, "{text}");
+    }
 }

@@ -6,6 +6,7 @@
 //! lengths, because the hardware was built for the design ("reality differs from the design").
 
 use super::constants::orbital_rate_rad_s;
+use crate::suggest::closest;
 use std::fmt;
 
 /// The two nominal scenarios of the paper.
@@ -443,41 +444,12 @@ pub fn unknown(name: &str) -> ParamError {
     }
 }
 
-/// The parameter a mistyped `name` most likely means: the only one it begins, case aside
-/// (`m3` for `m3_kg`, `K_theta` for `k_theta_per_rad`), or the nearest within a few edits
-/// (`m1kg` for `m1_kg`, `ea_kg` for `ea_n`); `None` when nothing is close (`mass1`).
+/// The parameter a mistyped `name` most likely means, by the rule of [`closest`].
+///
+/// `m3` gives `m3_kg`, `K_theta` gives `k_theta_per_rad`, `m1kg` gives `m1_kg`, `ea_kg`
+/// gives `ea_n`; `mass1` gives `None`.
 pub fn likely_meant(name: &str) -> Option<&'static str> {
     closest(name, PARAM_TABLE.iter().map(|s| s.name))
-}
-
-/// Which of `names` a mistyped `name` most likely means, by the rule of [`likely_meant`].
-pub fn closest<'a>(name: &str, names: impl Iterator<Item = &'a str> + Clone) -> Option<&'a str> {
-    let lower = name.to_ascii_lowercase();
-    let begun: Vec<&str> = names.clone().filter(|n| n.starts_with(&lower)).collect();
-    if !lower.is_empty() && begun.len() == 1 {
-        return Some(begun[0]);
-    }
-    names
-        .map(|n| (edit_distance(&lower, n), n))
-        .filter(|&(d, _)| d <= 2.max(lower.len() / 4))
-        .min()
-        .map(|(_, n)| n)
-}
-
-/// Levenshtein distance: single-character insertions, deletions and substitutions.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut diagonal = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substituted = diagonal + usize::from(ca != cb);
-            diagonal = row[j + 1];
-            row[j + 1] = substituted.min(row[j] + 1).min(diagonal + 1);
-        }
-    }
-    row[b.len()]
 }
 
 fn flag(v: f64) -> bool {
@@ -722,8 +694,6 @@ mod tests {
         ] {
             assert_eq!(likely_meant(typed), meant, "{typed}");
         }
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
-        assert_eq!(edit_distance("", "ab"), 2);
         let shown = unknown("m3").to_string();
         assert!(
             shown.starts_with(
