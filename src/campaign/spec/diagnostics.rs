@@ -53,7 +53,6 @@ impl CampaignError {
     }
 }
 
-
 /// The text being parsed and its name, for error positions.
 pub(super) struct Cx<'a> {
     pub(super) text: &'a str,
@@ -230,4 +229,3 @@ pub(super) fn dotted_key(key: &str) -> String {
         format!("{key:?}")
     }
 }
-

@@ -150,7 +150,6 @@ fn resolve_dispersion(
     Ok(dispersion)
 }
 
-
 /// A number or a distribution that must be absolute (nominal value 0): sensor biases and mass
 /// estimate errors.
 pub(super) fn absolute_dist(
@@ -269,7 +268,13 @@ fn dist_fields(raw: &RawDist) -> DistFields<'_> {
 }
 
 /// The name of `kind` in the file, its required fields and its optional ones.
-fn field_rules(kind: DistKind) -> (&'static str, &'static [&'static str], &'static [&'static str]) {
+fn field_rules(
+    kind: DistKind,
+) -> (
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static str],
+) {
     match kind {
         DistKind::Fixed => ("fixed", &["value"], &[]),
         DistKind::Uniform => ("uniform", &["low", "high"], &[]),

@@ -16,7 +16,7 @@ use std::fmt;
 
 /// The first line of the resolved campaign a run writes into its directory.
 ///
-/// A directory is known for a run's by it, see [`crate::campaign::outdir`].
+/// A directory is known for a run's by it, see `outdir.rs`.
 pub const RESOLVED_HEADER: &str =
     "# Resolved campaign: every default filled in, [set] holds every parameter.";
 
@@ -35,7 +35,7 @@ impl Value {
     fn number_or_dist(d: &Distribution) -> Value {
         match d {
             Distribution::Fixed { value } => Value::Real(*value),
-            other => Value::Dist(other.clone(), None),
+            other => Value::Dist(*other, None),
         }
     }
 }
@@ -161,7 +161,7 @@ impl Campaign {
     fn dispersion_settings(&self) -> Vec<(String, Value)> {
         self.dispersions
             .iter()
-            .map(|d| (d.name.clone(), Value::Dist(d.dist.clone(), Some(d.relative))))
+            .map(|d| (d.name.clone(), Value::Dist(d.dist, Some(d.relative))))
             .collect()
     }
 

@@ -1,6 +1,6 @@
 //! The campaign file as serde reads it: `deny_unknown_fields`, every value with its span.
 //!
-//! Nothing here is checked beyond its type; [`super::resolve`] validates.
+//! Nothing here is checked beyond its type; `resolve.rs` validates.
 
 use super::validated::Sampling;
 use crate::physics::params::Scenario;
@@ -176,4 +176,3 @@ pub(super) struct RawTraces {
     pub(super) worst: Option<Spanned<usize>>,
     pub(super) series_interval_s: Option<Spanned<f64>>,
 }
-

@@ -3,14 +3,22 @@
 //! Validation goes on past the first problem ([`Problems`]), so that a file with several
 //! mistakes is mended in one round.
 
+use super::diagnostics::dotted_key;
 use super::diagnostics::{CampaignError, Cx};
 use super::dispersions::{absolute_dist, resolve_dispersions, resolve_sk_lengths};
-use super::raw::{Number, IsBool, RawCampaign, RawCriteria, RawDistOrNumber, RawIntegrator, RawSensor, RawTraces};
-use super::rules::{known_param, opt, Problems, Rule, NON_NEGATIVE, POSITIVE, POSITIVE_OR_INF, RTOL};
-use super::validated::{cases_problem, Campaign, Criteria, SensorSpec, SkLengths, Sampling, TraceSpec, DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S, MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES};
-use super::diagnostics::dotted_key;
+use super::raw::{
+    IsBool, Number, RawCampaign, RawCriteria, RawDistOrNumber, RawIntegrator, RawSensor, RawTraces,
+};
+use super::rules::{
+    known_param, opt, Problems, Rule, NON_NEGATIVE, POSITIVE, POSITIVE_OR_INF, RTOL,
+};
+use super::validated::{
+    cases_problem, Campaign, Criteria, Sampling, SensorSpec, SkLengths, TraceSpec,
+    DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S, MAX_SERIES_SAMPLES,
+    MAX_TRACE_SAMPLES,
+};
 use crate::campaign::dist::{Dispersion, Distribution};
-use crate::physics::params::{Params, ParamSpec, Scenario};
+use crate::physics::params::{ParamSpec, Params, Scenario};
 use crate::physics::sim::SimOptions;
 use std::collections::BTreeMap;
 use toml::Spanned;
@@ -140,7 +148,6 @@ fn check_cases(cx: &Cx, cases: &Spanned<u64>, sampling: Sampling) -> Result<(), 
     }
 }
 
-
 /// The name becomes a directory: [A-Za-z0-9_-]+.
 fn resolve_name(cx: &Cx, name: &Spanned<String>) -> Result<String, CampaignError> {
     let n = name.get_ref();
@@ -230,7 +237,6 @@ fn resolve_set(
     Some(base)
 }
 
-
 /// `duration_s`, long enough for the scenario to play out: a deployment to finish its
 /// transition, a station-keeping run to fill its micro-g window.
 fn resolve_duration(
@@ -292,7 +298,6 @@ fn resolve_duration(
         }
     }
 }
-
 
 /// What a case writes must fit in memory and on disk: the run length and the sample counts of
 /// the series and the traces are bounded.
@@ -376,7 +381,6 @@ fn check_sensor_rate(
     }
     Ok(())
 }
-
 
 fn resolve_sensor(cx: &Cx, s: &RawSensor, p: &mut Problems) -> Option<SensorSpec> {
     let before = p.0.len();
@@ -470,4 +474,3 @@ fn resolve_traces(cx: &Cx, t: &RawTraces, p: &mut Problems) -> Option<TraceSpec>
     };
     p.unless_since(before, traces)
 }
-

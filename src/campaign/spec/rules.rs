@@ -41,7 +41,6 @@ impl Problems {
     }
 }
 
-
 /// A requirement on a number: a test and how it reads in an error message.
 #[derive(Clone, Copy)]
 pub(super) struct Rule {
@@ -69,7 +68,12 @@ pub(super) const RTOL: Rule = Rule {
 };
 
 /// `v` checked against `rule` (NaN never passes), else an error naming `path`.
-pub(super) fn check(cx: &Cx, v: &Spanned<f64>, path: &str, rule: Rule) -> Result<f64, CampaignError> {
+pub(super) fn check(
+    cx: &Cx,
+    v: &Spanned<f64>,
+    path: &str,
+    rule: Rule,
+) -> Result<f64, CampaignError> {
     let x = *v.get_ref();
     if x.is_nan() || !(rule.ok)(x) {
         let key = path.rsplit('.').next().unwrap_or(path);
@@ -95,7 +99,6 @@ pub(super) fn opt(
         None => Ok(default),
     }
 }
-
 
 fn unknown_parameter(name: &str) -> String {
     crate::physics::params::unknown(name).to_string()
@@ -124,4 +127,3 @@ pub(super) fn known_param(
     }
     Ok(spec)
 }
-

@@ -1,4 +1,4 @@
-//! The validated campaign: the types [`super::resolve`] builds and the rest of the crate reads,
+//! The validated campaign: the types `resolve.rs` builds and the rest of the crate reads,
 //! and the limits they keep to.
 
 use crate::campaign::dist::{Dispersion, Distribution};
@@ -38,7 +38,7 @@ impl Sampling {
     }
 }
 
-/// Noise and bias on what the control law measures (see [`crate::campaign::noise::NoisySensor`]).
+/// Noise and bias on what the control law measures (see `NoisySensor` in `noise.rs`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorSpec {
     pub rate_hz: f64,
@@ -88,7 +88,7 @@ pub enum SkLengths {
     Trimmed { mass_error: Distribution },
 }
 
-/// Failure thresholds (see [`crate::campaign::flags`]).
+/// Failure thresholds (see `flags.rs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Criteria {
     pub slack_grace_s: f64,
@@ -136,7 +136,6 @@ impl Default for TraceSpec {
     }
 }
 
-
 /// A validated campaign: everything resolved, every default filled in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Campaign {
@@ -160,7 +159,6 @@ pub struct Campaign {
     pub criteria: Criteria,
     pub traces: TraceSpec,
 }
-
 
 /// Most cases of a Latin hypercube: its permutations take 4 bytes per case and input.
 pub const LHS_MAX_CASES: u64 = 10_000_000;
@@ -207,4 +205,3 @@ pub(super) fn cases_problem(n: u64, sampling: Sampling) -> Option<String> {
 pub(super) fn find_spec(name: &str) -> Option<&'static ParamSpec> {
     Params::table().iter().find(|s| s.name == name)
 }
-
