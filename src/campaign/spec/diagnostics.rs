@@ -4,8 +4,9 @@
 use crate::suggest::closest;
 use std::ops::Range;
 
-/// A campaign file that cannot be used. `Invalid` reads
-/// `campaigns/x.toml:12:5: dispersions.m1_kg.sd: sd must be >= 0, got -1`.
+/// A campaign file that cannot be used.
+///
+/// `Invalid` reads `campaigns/x.toml:12:5: dispersions.m1_kg.sd: sd must be >= 0, got -1`.
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
     #[error("{origin}: cannot read the campaign file")]
@@ -195,8 +196,9 @@ fn find_path(table: &toml::de::DeTable<'_>, pos: usize, path: &mut Vec<String>) 
     false
 }
 
-/// Where the key at the dotted `path` (`dispersions.m1_kg`) is written in `text`: 1-based
-/// line and column, when the text parses and holds it.
+/// Where the key at the dotted `path` is written in `text`, as 1-based line and column.
+///
+/// `None` when the text does not parse or does not hold it. A path reads `dispersions.m1_kg`.
 pub(super) fn key_position(text: &str, path: &str) -> Option<(usize, usize)> {
     let root = toml::de::DeTable::parse(text).ok()?;
     let mut table = root.get_ref();
@@ -216,8 +218,10 @@ pub(super) fn key_position(text: &str, path: &str) -> Option<(usize, usize)> {
     None
 }
 
-/// A key as a part of a dotted field path: bare when TOML allows it (`m1_kg`), else quoted
-/// (`""`, `"a.b"`), so that a field is never empty and its dots always separate keys.
+/// A key as a part of a dotted field path: bare when TOML allows it, else quoted.
+///
+/// `m1_kg` stays bare; `""` and `"a.b"` are quoted. So a field is never empty and its dots
+/// always separate keys.
 pub(super) fn dotted_key(key: &str) -> String {
     let bare = !key.is_empty()
         && key

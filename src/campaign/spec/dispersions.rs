@@ -150,8 +150,9 @@ fn resolve_dispersion(
     Ok(dispersion)
 }
 
-/// A number or a distribution that must be absolute (nominal value 0): sensor biases and mass
-/// estimate errors.
+/// A number or a distribution that must be absolute, with a nominal value of 0.
+///
+/// The sensor biases and the mass estimate errors are such.
 pub(super) fn absolute_dist(
     cx: &Cx,
     v: &Spanned<RawDistOrNumber>,

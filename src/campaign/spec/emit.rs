@@ -40,8 +40,9 @@ impl Value {
     }
 }
 
-/// Shortest text that reads back to the same f64, in a form TOML accepts (`1e-9`, `20000.0`,
-/// `inf`).
+/// Shortest text that reads back to the same f64, in a form TOML accepts.
+///
+/// As `1e-9`, `20000.0`, `inf`.
 fn fmt_f64(v: f64) -> String {
     format!("{v:?}")
 }
@@ -165,8 +166,9 @@ impl Campaign {
             .collect()
     }
 
-    /// The resolved campaign as TOML, every default filled in and `[set]` holding every
-    /// parameter; [`Campaign::parse`] reads it back to an equal campaign.
+    /// The resolved campaign as TOML, every default filled in, `[set]` holding every parameter.
+    ///
+    /// [`Campaign::parse`] reads it back to an equal campaign.
     pub fn to_toml(&self) -> String {
         let mut s = format!("{RESOLVED_HEADER}\n");
         for (table, settings) in self.settings() {
@@ -205,8 +207,7 @@ impl Campaign {
         out
     }
 
-    /// The settings in which `self` differs from the campaign of `old`, one `key: old -> new`
-    /// each.
+    /// The settings in which `self` differs from the campaign of `old`, as `key: old -> new`.
     ///
     /// `old` is the resolved `campaign.toml` of an earlier run; it is parsed and compared
     /// setting by setting. Keys are dotted by table (`integrator.rtol`, `dispersions.m1_kg`),

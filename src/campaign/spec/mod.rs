@@ -86,7 +86,7 @@
 //! - `rules`: the problems found so far, the rules numbers obey, known parameter names;
 //! - `dispersions`: distributions resolved (`[dispersions]`, biases, mass estimate errors);
 //! - `resolve`: the whole file validated into a [`Campaign`];
-//! - `emit`: the resolved TOML written by serialising, its hash, what changed since a run;
+//! - `emit`: the resolved TOML written from one list of settings, its hash, what changed;
 //! - this file: the API the rest of the crate uses.
 
 mod diagnostics;
@@ -128,9 +128,10 @@ impl Campaign {
         resolve::parse(text, origin)
     }
 
-    /// The campaign with `cases` cases instead of its own number (`tethermc run --cases`):
-    /// under Monte Carlo sampling its cases are the first `cases` of this one, case for case
-    /// (case i depends on the seed and i only); a Latin hypercube is drawn anew for `cases`.
+    /// The campaign with `cases` cases instead of its own number (`tethermc run --cases`).
+    ///
+    /// Under Monte Carlo sampling its cases are the first `cases` of this one, case for case:
+    /// case i depends on the seed and i only. A Latin hypercube is drawn anew for `cases`.
     pub fn with_cases(mut self, cases: u64) -> Result<Campaign, String> {
         match cases_problem(cases, self.sampling) {
             Some(problem) => Err(problem),
@@ -151,9 +152,11 @@ impl Campaign {
         }
     }
 
-    /// What in the campaign looks like a mistake without being an error, one line per
-    /// dispersion: a parameter the scenario does not read, or an absolute dispersion whose
-    /// values look like factors or fractions of the nominal (`relative = true` forgotten).
+    /// What in the campaign looks like a mistake without being an error, one line each.
+    ///
+    /// A dispersion may disperse a parameter the scenario does not read. An absolute one may
+    /// have values that look like factors or fractions of the nominal: `relative = true`
+    /// forgotten.
     pub fn warnings(&self) -> Vec<String> {
         let mut out = Vec::new();
         for d in &self.dispersions {
@@ -192,8 +195,9 @@ impl Campaign {
         out
     }
 
-    /// [`Campaign::warnings`] located in the campaign's `text` (read from `origin`), as
-    /// errors are: `origin:line:column: field: message`, in the order of the file.
+    /// [`Campaign::warnings`] located in the campaign's `text`, read from `origin`.
+    ///
+    /// They read as errors do, `origin:line:column: field: message`, in the order of the file.
     pub fn warnings_at(&self, origin: &str, text: &str) -> Vec<String> {
         let mut located: Vec<(Option<(usize, usize)>, String)> = self
             .warnings()
@@ -213,9 +217,11 @@ impl Campaign {
         located.into_iter().map(|(_, line)| line).collect()
     }
 
-    /// Names of the sampled input columns: the dispersed parameters (by name), then the sensor
-    /// biases when a sensor is configured, then the mass estimate errors and the resulting
-    /// `l_sk2_m` when the lengths are trimmed (`l_sk2_m` cannot then be dispersed itself).
+    /// Names of the sampled input columns.
+    ///
+    /// First the dispersed parameters, by name. Then the sensor biases when a sensor is
+    /// configured. Then, when the lengths are trimmed, the mass estimate errors and the
+    /// resulting `l_sk2_m`, which cannot then be dispersed itself.
     pub fn input_names(&self) -> Vec<String> {
         let mut names: Vec<String> = self.dispersions.iter().map(|d| d.name.clone()).collect();
         if self.sensor.is_some() {
@@ -227,10 +233,11 @@ impl Campaign {
         names
     }
 
-    /// The parameters `[set]` moved away from the design: (parameter, its value here, its
-    /// design value), in the order of `tethermc params` (names that set several parameters at
-    /// once, like `ea_n`, appear as the parameters they set). A parameter also dispersed
-    /// varies from this value ([`Campaign::varies`]).
+    /// The parameters `[set]` moved away from the design: (parameter, value here, design value).
+    ///
+    /// They come in the order of `tethermc params`. A name that sets several parameters at
+    /// once, like `ea_n`, appears as the parameters it sets. A parameter also dispersed varies
+    /// from this value, see [`Campaign::varies`].
     pub fn set_values(&self) -> Vec<(&'static ParamSpec, f64, f64)> {
         let design = Params::nominal(self.scenario);
         Params::table()
@@ -241,9 +248,10 @@ impl Campaign {
             .collect()
     }
 
-    /// How the parameter `spec` varies from case to case, if it does: dispersed (by its name
-    /// or by a name that sets it) relative to its base value or in place of it, or (`l_sk2_m`)
-    /// trimmed to the estimated masses.
+    /// How the parameter `spec` varies from case to case, if it does.
+    ///
+    /// A dispersion of it, or of a name that sets it, scales its base value or replaces it.
+    /// `l_sk2_m` may instead be trimmed to the estimated masses.
     pub fn varies(&self, spec: &ParamSpec) -> Option<&'static str> {
         let sets_it = |d: &&Dispersion| {
             find_spec(&d.name).is_some_and(|s| s.name == spec.name || s.overlaps(spec))

@@ -199,8 +199,9 @@ fn resolve_integrator(
     p.unless_since(before, o)
 }
 
-/// The base parameters: the scenario's nominal with `[set]` applied, each value in its range
-/// and the whole consistent.
+/// The base parameters: the scenario's nominal with `[set]` applied.
+///
+/// Each value must be in its range and the whole consistent.
 fn resolve_set(
     cx: &Cx,
     raw: Option<&Spanned<BTreeMap<Spanned<String>, Spanned<Number>>>>,
@@ -237,8 +238,10 @@ fn resolve_set(
     Some(base)
 }
 
-/// `duration_s`, long enough for the scenario to play out: a deployment to finish its
-/// transition, a station-keeping run to fill its micro-g window.
+/// `duration_s`, long enough for the scenario to play out.
+///
+/// A deployment must finish its transition; a station-keeping run must fill its micro-g
+/// window.
 fn resolve_duration(
     cx: &Cx,
     raw: &RawCampaign,
@@ -299,8 +302,9 @@ fn resolve_duration(
     }
 }
 
-/// What a case writes must fit in memory and on disk: the run length and the sample counts of
-/// the series and the traces are bounded.
+/// What a case writes must fit in memory and on disk.
+///
+/// The run length and the sample counts of the series and the traces are bounded.
 fn check_output_sizes(
     cx: &Cx,
     raw: &RawCampaign,
@@ -350,8 +354,10 @@ fn check_output_sizes(
     Ok(())
 }
 
-/// A noisy sensor restarts the integrator at every sample, and a restart costs at least one
-/// step of 12 RHS evaluations: its samples must fit the per-case budget.
+/// A noisy sensor's samples must fit the per-case budget of RHS evaluations.
+///
+/// It restarts the integrator at every sample, and a restart costs at least one step of 12
+/// RHS evaluations.
 fn check_sensor_rate(
     cx: &Cx,
     raw: &RawCampaign,

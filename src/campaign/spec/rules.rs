@@ -7,9 +7,11 @@ use crate::physics::params::{shown, ParamSpec};
 use crate::physics::sim::MIN_RTOL;
 use toml::Spanned;
 
-/// The problems found so far: validation goes on past the first, so that a file with several
-/// mistakes is mended in one round. Sections that need another one resolved (the dispersions
-/// need `[set]`) are checked only when it was.
+/// The problems found so far.
+///
+/// Validation goes on past the first, so that a file with several mistakes is mended in one
+/// round. A section that needs another one resolved is checked only when it was: the
+/// dispersions need `[set]`.
 #[derive(Default)]
 pub(super) struct Problems(pub(super) Vec<CampaignError>);
 
@@ -19,8 +21,9 @@ impl Problems {
         r.map_err(|e| self.0.push(e)).ok()
     }
 
-    /// The value, or `fallback` with the error kept (so that the rest of a section is
-    /// checked too).
+    /// The value, or `fallback` with the error kept.
+    ///
+    /// So the rest of a section is checked too.
     pub(super) fn or<T>(&mut self, r: Result<T, CampaignError>, fallback: T) -> T {
         self.take(r).unwrap_or(fallback)
     }
@@ -104,8 +107,9 @@ fn unknown_parameter(name: &str) -> String {
     crate::physics::params::unknown(name).to_string()
 }
 
-/// A `[set]` or `[dispersions]` key: a `Params::table()` name that does not overlap one
-/// already `seen` (`ea_n` with `ea1_n`).
+/// A `[set]` or `[dispersions]` key: a `Params::table()` name.
+///
+/// It may not overlap one already `seen`, as `ea_n` overlaps `ea1_n`.
 pub(super) fn known_param(
     cx: &Cx,
     key: &Spanned<String>,

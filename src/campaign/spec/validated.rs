@@ -5,8 +5,9 @@ use crate::campaign::dist::{Dispersion, Distribution};
 use crate::physics::params::{ParamSpec, Params, Scenario};
 use serde::Deserialize;
 
-/// After the deceleration starts, a deployment needs about this long before the Eq. 42 trigger
-/// (the paper's transition starts near 5,500 s, t_E = 4,478 s).
+/// After the deceleration starts, a deployment needs about this long before the Eq. 42 trigger.
+///
+/// The paper's transition starts near 5,500 s, t_E = 4,478 s.
 pub const DEPLOYMENT_TRIGGER_MARGIN_S: f64 = 1_000.0;
 
 /// How the cases' inputs are drawn.
@@ -72,8 +73,10 @@ impl SensorSpec {
         ]
     }
 
-    /// Any white noise: every sample draws a new error (and restarts the integrator); without
-    /// it the first sample, the biases alone, is held for ever.
+    /// Any white noise.
+    ///
+    /// With it every sample draws a new error and restarts the integrator. Without it the
+    /// first sample, the biases alone, is held for ever.
     pub fn is_noisy(&self) -> bool {
         self.theta_sd_deg > 0.0 || self.eps_sd_m > 0.0 || self.length_sd_m > 0.0
     }
@@ -176,12 +179,14 @@ pub const SENSOR_BIAS_NAMES: [&str; 3] = [
 /// Input column names of the mass estimate errors of trimmed station-keeping lengths (drawn).
 pub const MASS_ERROR_NAMES: [&str; 2] = ["m1_estimate_error", "m3_estimate_error"];
 
-/// Input column names of trimmed station-keeping lengths: the two mass estimate errors, then
-/// the resulting l_sk2 (derived).
+/// Input column names of trimmed station-keeping lengths.
+///
+/// The two mass estimate errors, drawn, then the resulting l_sk2, derived.
 pub const TRIMMED_NAMES: [&str; 3] = [MASS_ERROR_NAMES[0], MASS_ERROR_NAMES[1], "l_sk2_m"];
 
-/// The longest run a case may be (about 116 days): beyond it the per-case budgets, not the
-/// physics, would end every case.
+/// The longest run a case may be, about 116 days.
+///
+/// Beyond it the per-case budgets, not the physics, would end every case.
 pub const MAX_DURATION_S: f64 = 1e7;
 /// At most this many `series.parquet` rows per case (duration_s / series_interval_s).
 pub const MAX_SERIES_SAMPLES: f64 = 1e5;
