@@ -11,7 +11,7 @@ use tethermc::physics::recorder::{MemoryRecorder, Recorder, Sample};
 use tethermc::physics::scenario::{
     line_configuration, orbit_centre_offset_m, place, station_keeping_equilibrium, InitialCondition,
 };
-use tethermc::physics::sim::{simulate, simulate_from, PerfectSensor, SimOptions, Unwatched};
+use tethermc::physics::sim::{simulate, Initial, PerfectSensor, SimOptions, Simulation, Unwatched};
 
 /// Reels locked at the station-keeping lengths, dampers as given.
 fn fixed_mode(slack: [bool; 2]) -> Mode {
@@ -36,15 +36,22 @@ fn run_fixed(
     o: &SimOptions,
     rec: &mut dyn Recorder,
 ) -> State {
-    let model = Model::new(p);
     let ic = InitialCondition {
         t_s: 0.0,
         y,
         mode: fixed_mode(slack),
     };
-    simulate_from(p, &model, ic, o, &mut PerfectSensor, rec, &Unwatched)
-        .unwrap()
-        .final_state
+    Simulation {
+        params: p,
+        initial: Initial::Condition(ic),
+        options: *o,
+        sensor: &mut PerfectSensor,
+        recorder: rec,
+        watchdog: &Unwatched,
+    }
+    .run()
+    .unwrap()
+    .final_state
 }
 
 /// Clohessy-Wiltshire solution with x along-track and z toward nadir (radial r = -z).

@@ -27,8 +27,10 @@ use crate::physics::dynamics::Model;
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
-use crate::physics::scenario::{equilibrium_problem, initial_condition};
-use crate::physics::sim::{simulate_from, PerfectSensor, RunResult, Sensor, SimError, Watchdog};
+use crate::physics::scenario::equilibrium_problem;
+use crate::physics::sim::{
+    Initial, PerfectSensor, RunResult, Sensor, SimError, Simulation, Watchdog,
+};
 use crate::trace::{McapRecorder, RunInfo, Tee, TraceError, CASE_METADATA};
 use polars::prelude::*;
 use rayon::prelude::*;
@@ -377,8 +379,6 @@ pub fn simulate_case(
     let mut events = MemoryRecorder::events_only();
     let opts = c.sim_options();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        let model = Model::new(&ci.params);
-        let ic = initial_condition(&ci.params, c.scenario, &model);
         let mut perfect = PerfectSensor;
         let mut noisy = ci.sensor;
         let sensor: &mut dyn Sensor = match noisy.as_mut() {
@@ -386,7 +386,15 @@ pub fn simulate_case(
             None => &mut perfect,
         };
         let mut tee = Tee::new(vec![&mut events, rec]);
-        simulate_from(&ci.params, &model, ic, &opts, sensor, &mut tee, watch)
+        Simulation {
+            params: &ci.params,
+            initial: Initial::Scenario(c.scenario),
+            options: opts,
+            sensor,
+            recorder: &mut tee,
+            watchdog: watch,
+        }
+        .run()
     }));
     match outcome {
         Ok(Ok(result)) => {

@@ -1,0 +1,237 @@
+//! The run's mode and what watches it: the metrics, the settling criterion, the trace and the
+//! micro-g grid. Every mode change passes through here, so that each is reported as an event.
+
+use super::events::locate;
+use super::options::{SimError, ACCEL_SAMPLE_DT_S};
+use crate::physics::constants::{damper, pos_x, STATE_LEN};
+use crate::physics::control::Phase;
+use crate::physics::dynamics::{Mode, Model, TetherState};
+use crate::physics::geometry::{attitude, tether_rate_m_s, tether_vector, Attitude, State};
+use crate::physics::integrator::{Dop853, Stats};
+use crate::physics::metrics::{Metrics, MetricsAccumulator};
+use crate::physics::params::Params;
+use crate::physics::recorder::{Event, EventKind, Recorder, Sample};
+use crate::physics::scenario::station_keeping_equilibrium;
+
+/// Settling criterion: > 0 when any of |theta|, |eps|, |l1 - l1_eq|/l1_eq exceeds its tolerance.
+struct Settling {
+    theta_rad: f64,
+    eps_m: f64,
+    l1_eq_m: f64,
+    length_frac: f64,
+}
+
+impl Settling {
+    fn excess(&self, att: Attitude, l1: f64) -> f64 {
+        let a = att.theta_rad.abs() / self.theta_rad;
+        let b = att.eps_m.abs() / self.eps_m;
+        a.max(b).max(self.length_ratio(l1)) - 1.0
+    }
+
+    fn length_ratio(&self, l1: f64) -> f64 {
+        (l1 - self.l1_eq_m).abs() / (self.l1_eq_m * self.length_frac)
+    }
+
+    /// `excess > 0`, with the attitude (an arctangent) computed only when the length alone
+    /// does not decide.
+    fn exceeded(&self, att: impl FnOnce() -> Attitude, l1: f64) -> bool {
+        self.length_ratio(l1) > 1.0 || self.excess(att(), l1) > 0.0
+    }
+}
+
+/// A uniform grid of instants t0 + k dt.
+struct Grid {
+    t0: f64,
+    dt: f64,
+    k: u64,
+}
+
+impl Grid {
+    fn next(&self) -> f64 {
+        self.t0 + self.k as f64 * self.dt
+    }
+}
+
+fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) -> Sample {
+    let att = attitude(y);
+    let a = ts.accel_lab_g(model.mass_kg[1]);
+    Sample {
+        t_s: t,
+        phase: mode.control.phase,
+        theta_deg: att.theta_rad.to_degrees(),
+        eps_m: att.eps_m,
+        l_m: ts.l_m,
+        l_rate_m_s: [tether_rate_m_s(y, 0), tether_rate_m_s(y, 1)],
+        lc_m: ts.lc_m,
+        ld_m: [y[damper(0)], y[damper(1)]],
+        tension_n: ts.tension_n,
+        accel_lab_g: a,
+        accel_lab_abs_g: a[0].hypot(a[1]),
+        position_m: [
+            [y[pos_x(0)], y[pos_x(0) + 1]],
+            [y[pos_x(1)], y[pos_x(1) + 1]],
+            [y[pos_x(2)], y[pos_x(2) + 1]],
+        ],
+    }
+}
+
+/// The mode of a run and its observers.
+pub(super) struct Observer<'a> {
+    model: &'a Model,
+    pub(super) mode: Mode,
+    pub(super) acc: MetricsAccumulator,
+    settling: Settling,
+    rec: &'a mut dyn Recorder,
+    trace: Option<Grid>,
+    accel: Grid,
+}
+
+impl<'a> Observer<'a> {
+    /// The observers of a run from `t0_s` to `t_end_s` in mode `mode`, not yet started.
+    pub(super) fn new(
+        model: &'a Model,
+        p: &Params,
+        mode: Mode,
+        (t0_s, t_end_s): (f64, f64),
+        rec: &'a mut dyn Recorder,
+    ) -> Self {
+        let phase = mode.control.phase;
+        let theta_from = if phase == Phase::StationKeeping || phase == Phase::Fixed {
+            t0_s
+        } else {
+            f64::INFINITY
+        };
+        let trace = rec.sample_interval_s().map(|dt| Grid { t0: t0_s, dt, k: 0 });
+        Observer {
+            model,
+            mode,
+            acc: MetricsAccumulator::new(theta_from),
+            settling: Settling {
+                theta_rad: p.settle_theta_deg.to_radians(),
+                eps_m: p.settle_eps_m,
+                l1_eq_m: station_keeping_equilibrium(p).l_m[0],
+                length_frac: p.settle_length_frac,
+            },
+            rec,
+            trace,
+            accel: Grid {
+                t0: (t_end_s - p.accel_window_s).max(t0_s),
+                dt: ACCEL_SAMPLE_DT_S,
+                k: 0,
+            },
+        }
+    }
+
+    /// The start is a point of its own: samples and observes (t0, y0), whose tether state is
+    /// `ts0`.
+    pub(super) fn observe_start(&mut self, t0: f64, y0: &State, ts0: &TetherState) {
+        if let Some(grid) = self.trace.as_mut() {
+            self.rec
+                .sample(&sample_of(self.model, &self.mode, t0, y0, ts0));
+            grid.k = 1;
+        }
+        self.acc
+            .observe(t0, ts0.tension_n, || attitude(y0).theta_rad.to_degrees());
+        let exceeding0 = self.settling.exceeded(|| attitude(y0), ts0.l_m[0]);
+        self.acc.settle(t0, exceeding0, None);
+    }
+
+    /// The metrics of a run that ended at (t, y).
+    pub(super) fn finish(self, t: f64, y: &State, stats: Stats) -> Metrics {
+        let att = attitude(y);
+        self.acc
+            .finish(t, att.theta_rad.to_degrees(), att.eps_m, stats)
+    }
+
+    fn emit(&mut self, kind: EventKind, t_s: f64) {
+        let e = Event { t_s, kind };
+        self.acc.event(&e);
+        self.rec.event(&e);
+    }
+
+    pub(super) fn set_phase(&mut self, to: Phase, t_s: f64) {
+        let from = self.mode.control.phase;
+        self.mode.control.phase = to;
+        self.emit(EventKind::PhaseChange { from, to }, t_s);
+    }
+
+    /// After a discontinuity of the commanded lengths, brings the slack flags in line with the
+    /// sign of the stretch; true when a tether takes up tension again.
+    pub(super) fn resync_slack(&mut self, t: f64, y: &State) -> bool {
+        let ts = self.model.tethers(&self.mode, t, y);
+        let mut tightened = false;
+        for i in 0..2 {
+            let slack_now = ts.stretch_m[i] <= 0.0;
+            if slack_now != self.mode.slack[i] {
+                self.toggle_slack(i, t);
+                tightened |= !slack_now;
+            }
+        }
+        tightened
+    }
+
+    pub(super) fn toggle_slack(&mut self, i: usize, t: f64) {
+        self.mode.slack[i] = !self.mode.slack[i];
+        let tether = i as u8 + 1;
+        let kind = if self.mode.slack[i] {
+            EventKind::SlackOnset { tether }
+        } else {
+            EventKind::SlackEnd { tether }
+        };
+        self.emit(kind, t);
+    }
+
+    /// Feeds the samples due in (ta, t_hit] and the point t_hit itself.
+    pub(super) fn observe_step<F>(
+        &mut self,
+        ig: &mut Dop853<STATE_LEN>,
+        f: &mut F,
+        t_hit: f64,
+        y_hit: &State,
+        ts: &TetherState,
+    ) -> Result<(), SimError>
+    where
+        F: FnMut(f64, &State, &mut State) -> TetherState,
+    {
+        if let Some(mut grid) = self.trace.take() {
+            while grid.next() <= t_hit {
+                let t = grid.next();
+                let y = ig.dense(f, t);
+                let ts = self.model.tethers(&self.mode, t, &y);
+                self.rec
+                    .sample(&sample_of(self.model, &self.mode, t, &y, &ts));
+                grid.k += 1;
+            }
+            self.trace = Some(grid);
+        }
+        while self.accel.next() <= t_hit {
+            let t = self.accel.next();
+            let y = ig.dense(f, t);
+            let ts = self.model.tethers(&self.mode, t, &y);
+            let a = ts.accel_lab_g(self.model.mass_kg[1]);
+            self.acc.accel_sample((a[0] * a[0] + a[1] * a[1]).sqrt());
+            self.accel.k += 1;
+        }
+        let mut att_once = None;
+        let mut att = || *att_once.get_or_insert_with(|| attitude(y_hit));
+        self.acc
+            .observe(t_hit, ts.tension_n, || att().theta_rad.to_degrees());
+        let exceeding = self.settling.exceeded(att, ts.l_m[0]);
+        let crossing = if self.acc.is_exceeding() && !exceeding {
+            let settle = &self.settling;
+            let g = |_: f64, y: &State| settle.excess(attitude(y), tether_vector(y, 0).1);
+            Some(locate(ig, f, g, ig.t_prev(), t_hit))
+        } else {
+            None
+        };
+        self.acc.settle(t_hit, exceeding, crossing);
+        if ts.lc_m.iter().any(|&l| l.is_nan() || l <= 0.0) {
+            return Err(SimError::Unphysical(format!(
+                "commanded lengths {:?} m are not positive at t = {t_hit:.3} s",
+                ts.lc_m
+            )));
+        }
+        Ok(())
+    }
+}
+

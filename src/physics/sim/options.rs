@@ -1,0 +1,157 @@
+//! What a run is given and what it gives back: the inputs, the integration settings and the
+//! tolerances that follow from them, the errors and the outcome.
+
+use crate::physics::constants::{damper, pos_x, vel_x, STATE_LEN};
+use crate::physics::dynamics::{Mode, Model};
+use crate::physics::geometry::{attitude, State};
+use crate::physics::integrator::{IntegratorError, Tolerances};
+use crate::physics::metrics::Metrics;
+use crate::physics::params::{shown, ParamError, Params, Scenario};
+use crate::physics::recorder::Recorder;
+use crate::physics::scenario::InitialCondition;
+
+use super::hooks::{Sensor, Watchdog};
+
+/// The smallest relative tolerance, SciPy's floor of 100 machine epsilons (2.2e-14) rounded
+/// up to a number one can write: below it the error estimate of a step is rounding, steps are
+/// rejected down to nothing, and every case would end on its budget.
+pub const MIN_RTOL: f64 = 2.5e-14;
+
+/// Integration settings of one run.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SimOptions {
+    pub duration_s: f64,
+    /// Relative tolerance; absolute tolerances follow MODEL.md's convention (see [`tolerances`]).
+    pub rtol: f64,
+    pub max_step_s: f64,
+    /// Budget of right-hand-side evaluations; a run that needs more is an error.
+    pub max_rhs_evals: u64,
+}
+
+/// Event times are located to this bracket width on the dense output.
+pub const EVENT_TIME_TOL_S: f64 = 1e-7;
+/// Residual micro-g is sampled on a grid of this spacing inside the final window.
+pub const ACCEL_SAMPLE_DT_S: f64 = 2.0;
+
+impl SimOptions {
+    /// Checks the options before anything is run or written.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |what: String| Err(SimError::Options(what));
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return bad(format!(
+                "duration {} s must be positive and finite",
+                self.duration_s
+            ));
+        }
+        if !(MIN_RTOL..1.0).contains(&self.rtol) {
+            return bad(format!(
+                "rtol = {} must be in [{}, 1) (below about 100 machine epsilons the error \
+                 estimate is rounding noise and the step shrinks to nothing)",
+                shown(self.rtol),
+                shown(MIN_RTOL)
+            ));
+        }
+        if self.max_step_s.is_nan() || self.max_step_s <= 0.0 {
+            return bad(format!("max step = {} s must be positive", self.max_step_s));
+        }
+        Ok(())
+    }
+
+    pub fn for_scenario(scenario: Scenario) -> Self {
+        SimOptions {
+            duration_s: scenario.nominal_duration_s(),
+            rtol: 1e-9,
+            max_step_s: f64::INFINITY,
+            max_rhs_evals: 5_000_000,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    /// The integrator gave up; `state` says where the system was (a tumbled system, or a
+    /// tether far longer than commanded, is not a numerical accident).
+    #[error("{error}; there {state}")]
+    Integrator {
+        error: IntegratorError,
+        state: String,
+    },
+    #[error("budget of {budget} right-hand-side evaluations exhausted at t = {t_s:.3} s")]
+    Budget { budget: u64, t_s: f64 },
+    #[error("stopped at t = {t_s:.3} s: {reason}")]
+    Stopped { reason: String, t_s: f64 },
+    #[error("unphysical state: {0}")]
+    Unphysical(String),
+    #[error("invalid option: {0}")]
+    Options(String),
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    pub metrics: Metrics,
+    pub final_t_s: f64,
+    pub final_state: State,
+    pub final_mode: Mode,
+}
+
+/// The integrator's error `e` with the state it stopped at (t, y): theta, eps and each
+/// tether's length against its commanded length.
+pub(super) fn failed_at(e: IntegratorError, model: &Model, mode: &Mode, t: f64, y: &State) -> SimError {
+    let att = attitude(y);
+    let ts = model.tethers(mode, t, y);
+    SimError::Integrator {
+        error: e,
+        state: format!(
+            "theta = {:.2} deg, eps = {:.3} m, tether lengths {:.1} and {:.1} m for {:.1} and \
+             {:.1} m commanded",
+            att.theta_rad.to_degrees(),
+            att.eps_m,
+            ts.l_m[0],
+            ts.l_m[1],
+            ts.lc_m[0],
+            ts.lc_m[1]
+        ),
+    }
+}
+
+/// Absolute tolerances per MODEL.md: positions rtol L, velocities rtol L Omega, damper lengths
+/// 0.01 rtol L, with L the shortest commanded length at the start.
+pub fn tolerances(rtol: f64, l_short_m: f64, omega_rad_s: f64) -> Tolerances<STATE_LEN> {
+    let mut atol = [0.0; STATE_LEN];
+    for i in 0..3 {
+        for c in 0..2 {
+            atol[pos_x(i) + c] = rtol * l_short_m;
+            atol[vel_x(i) + c] = rtol * l_short_m * omega_rad_s;
+        }
+    }
+    atol[damper(0)] = 0.01 * rtol * l_short_m;
+    atol[damper(1)] = 0.01 * rtol * l_short_m;
+    Tolerances { rtol, atol }
+}
+
+
+/// Where a run starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Initial {
+    /// The initial condition of a scenario, built from the run's parameters.
+    Scenario(Scenario),
+    /// An explicit state, mode and time; the slack flags are set from the stretches.
+    Condition(InitialCondition),
+}
+
+/// Everything one run needs. [`Simulation::run`] builds the model from `params`, once per run,
+/// so the model and the parameters cannot disagree.
+pub struct Simulation<'a> {
+    pub params: &'a Params,
+    pub initial: Initial,
+    pub options: SimOptions,
+    /// Where the sensor errors the controller sees come from.
+    pub sensor: &'a mut dyn Sensor,
+    /// Receives the trace samples and the events.
+    pub recorder: &'a mut dyn Recorder,
+    /// Asked now and then whether to go on.
+    pub watchdog: &'a dyn Watchdog,
+}
