@@ -194,7 +194,9 @@ where
 }
 
 /// The earliest state event inside the last step of `ig`, whose end state is `ts_b`: a slack
-/// onset or end of either tether, or the transition trigger in deceleration.
+/// onset or end of either tether, or the transition trigger in deceleration. Inlined into the
+/// step, as it was written there.
+#[inline]
 pub(super) fn first_crossing<F>(
     ig: &mut Dop853<STATE_LEN>,
     f: &mut F,

@@ -1,0 +1,221 @@
+//! Every parameter of the model in one typed struct, with the paper's values as defaults.
+//!
+//! Design values that the paper derives (damper tuning, Eqs. 38-39; `l_sk2` from
+//! `m1 l_sk1 = m3 l_sk2`) are computed in [`Params::nominal`], never typed in. Once built, each
+//! field is independent: changing a mass does not retune the dampers or the station-keeping
+//! lengths, because the hardware was built for the design ("reality differs from the design").
+
+use super::constants::orbital_rate_rad_s;
+use std::fmt;
+
+/// The two nominal scenarios of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    /// Fig. 5: deployment from 20 m / 200 m through phases I, II, III to station-keeping.
+    Deployment,
+    /// Fig. 4: station-keeping at the natural lengths, theta_I = 1 deg, eps_I = 0.1 m.
+    Stationkeeping,
+}
+
+impl Scenario {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Deployment => "deployment",
+            Scenario::Stationkeeping => "stationkeeping",
+        }
+    }
+
+    /// The run length the paper shows (Fig. 4: 14,000 s; Fig. 5: 20,000 s).
+    pub fn nominal_duration_s(self) -> f64 {
+        match self {
+            Scenario::Deployment => 20_000.0,
+            Scenario::Stationkeeping => 14_000.0,
+        }
+    }
+
+    /// Whether a run of this scenario reads the parameter `name`: the deployment's own
+    /// (phases I-III, Eqs. 40-44, and its start) mean nothing to station-keeping, the
+    /// unmatched start nothing to the deployment.
+    pub fn uses(self, name: &str) -> bool {
+        match self {
+            Scenario::Deployment => name != "unmatched_start",
+            Scenario::Stationkeeping => !DEPLOYMENT_ONLY.contains(&name),
+        }
+    }
+}
+
+/// The parameters only the deployment reads ([`Scenario::uses`]).
+pub(super) const DEPLOYMENT_ONLY: [&str; 9] = [
+    "theta_c_deg",
+    "l_e1_m",
+    "sigma_m",
+    "transition_s",
+    "l_i1_m",
+    "l_i2_m",
+    "reel_speed_factor",
+    "reel_speed_factor1",
+    "reel_speed_factor2",
+];
+
+impl std::str::FromStr for Scenario {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "deployment" => Ok(Scenario::Deployment),
+            "stationkeeping" => Ok(Scenario::Stationkeeping),
+            other => Err(format!(
+                "unknown scenario '{other}': expected 'deployment' or 'stationkeeping'"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for Scenario {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// All parameters of a run. SI units, named in the field.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Params {
+    /// Space Station, the lower (Earth-side) mass.
+    pub m1_kg: f64,
+    /// g-laboratory.
+    pub m2_kg: f64,
+    /// End platform, the upper mass.
+    pub m3_kg: f64,
+    /// Axial stiffness E A of tether 1 (Eq. 27).
+    pub ea1_n: f64,
+    /// Axial stiffness E A of tether 2.
+    pub ea2_n: f64,
+    /// Altitude of the circular orbit of the C.M.
+    pub altitude_m: f64,
+    /// Station-keeping natural length of tether 1 (l_sk1).
+    pub l_sk1_m: f64,
+    /// Station-keeping natural length of tether 2 (l_sk2 = l_sk1 m1/m3 by design).
+    pub l_sk2_m: f64,
+    /// Longitudinal damper springs k_i (Eq. 39: EA/l_sk_i).
+    pub damper_k1_n_per_m: f64,
+    pub damper_k2_n_per_m: f64,
+    /// Longitudinal damper dashpots b_i (Eq. 39, with the m3 misprint corrected).
+    pub damper_b1_n_s_per_m: f64,
+    pub damper_b2_n_s_per_m: f64,
+    /// With dampers off the damper lengths stay zero (tether and reel only).
+    pub dampers_on: bool,
+    /// Libration/lateral gain K_theta of Eq. 37, per radian.
+    pub k_theta_per_rad: f64,
+    /// Deployment angle theta_c (Eq. 40).
+    pub theta_c_deg: f64,
+    /// Tether-1 length at the end of phase I (Eq. 44).
+    pub l_e1_m: f64,
+    /// Overshoot sigma of the deceleration target, l_f1 = l_sk1 + sigma (Eq. 44).
+    pub sigma_m: f64,
+    /// Duration Delta T of the transition (Eq. 43).
+    pub transition_s: f64,
+    /// Initial commanded lengths of the deployment (paper: 20 m, 200 m).
+    pub l_i1_m: f64,
+    pub l_i2_m: f64,
+    /// Initial libration angle theta_I.
+    pub theta_i_deg: f64,
+    /// Initial lateral displacement eps_I of m2 along x_B.
+    pub eps_i_m: f64,
+    /// Initial separation rate of each tether as a fraction of the design rate alpha l_I.
+    pub reel_speed_factor1: f64,
+    pub reel_speed_factor2: f64,
+    /// Station-keeping only: start from the equilibrium at the natural lengths, so that the
+    /// law steps both reels at t = 0 (MODEL.md, "unmatched start").
+    pub unmatched_start: bool,
+    /// Settling tolerances (MODEL.md, "Settling").
+    pub settle_theta_deg: f64,
+    pub settle_eps_m: f64,
+    pub settle_length_frac: f64,
+    /// Window at the end of the run over which residual micro-g is measured.
+    pub accel_window_s: f64,
+}
+
+/// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
+pub const DAMPER_XI: f64 = 0.9;
+
+impl Params {
+    /// The paper's values for `scenario`, with derived design values computed.
+    pub fn nominal(scenario: Scenario) -> Self {
+        let m1_kg = 90_600.0;
+        let m3_kg = 9_060.0;
+        let ea_n: f64 = 61_645.0;
+        let l_sk1_m = 909.0;
+        let l_sk2_m = l_sk1_m * m1_kg / m3_kg;
+        // Eq. 38: both tethers share one longitudinal frequency when m1 l_sk1 = m3 l_sk2.
+        let omega_l = (ea_n / (l_sk1_m * m1_kg)).sqrt();
+        let (theta_i_deg, eps_i_m) = match scenario {
+            Scenario::Deployment => (30.0, 0.05),
+            Scenario::Stationkeeping => (1.0, 0.10),
+        };
+        Params {
+            m1_kg,
+            m2_kg: 5_000.0,
+            m3_kg,
+            ea1_n: ea_n,
+            ea2_n: ea_n,
+            altitude_m: 500e3,
+            l_sk1_m,
+            l_sk2_m,
+            damper_k1_n_per_m: ea_n / l_sk1_m,
+            damper_k2_n_per_m: ea_n / l_sk2_m,
+            damper_b1_n_s_per_m: 2.0 * DAMPER_XI * omega_l * m1_kg,
+            damper_b2_n_s_per_m: 2.0 * DAMPER_XI * omega_l * m3_kg,
+            dampers_on: true,
+            k_theta_per_rad: 0.55,
+            theta_c_deg: 30.0,
+            l_e1_m: 500.0,
+            sigma_m: 100.0,
+            transition_s: 2_000.0,
+            l_i1_m: 20.0,
+            l_i2_m: 200.0,
+            theta_i_deg,
+            eps_i_m,
+            reel_speed_factor1: 1.0,
+            reel_speed_factor2: 1.0,
+            unmatched_start: false,
+            settle_theta_deg: 0.5,
+            settle_eps_m: 0.01,
+            settle_length_frac: 0.01,
+            accel_window_s: 1_000.0,
+        }
+    }
+
+    /// Orbital rate Omega, rad/s.
+    pub fn omega_rad_s(&self) -> f64 {
+        orbital_rate_rad_s(self.altitude_m)
+    }
+
+    pub fn total_mass_kg(&self) -> f64 {
+        self.m1_kg + self.m2_kg + self.m3_kg
+    }
+
+    /// Longitudinal frequency of tether 1 at the station-keeping length, Eq. 38.
+    pub fn omega_l_rad_s(&self) -> f64 {
+        (self.ea1_n / (self.l_sk1_m * self.m1_kg)).sqrt()
+    }
+
+    /// Exponential deployment rate alpha = (3/4) Omega sin(2 theta_c), Eq. 40.
+    pub fn alpha_per_s(&self) -> f64 {
+        0.75 * self.omega_rad_s() * (2.0 * self.theta_c_deg.to_radians()).sin()
+    }
+
+    /// Final length of the deceleration, l_f1 = l_sk1 + sigma (Eq. 44).
+    pub fn l_f1_m(&self) -> f64 {
+        self.l_sk1_m + self.sigma_m
+    }
+
+    /// Deceleration rate beta = alpha / (l_f1/l_E1 - 1), Eq. 41 with l_E1 for l_T1.
+    pub fn beta_per_s(&self) -> f64 {
+        self.alpha_per_s() / (self.l_f1_m() / self.l_e1_m - 1.0)
+    }
+
+    /// End of phase I, t_E = ln(l_E1/l_I1)/alpha.
+    pub fn decel_start_s(&self) -> f64 {
+        (self.l_e1_m / self.l_i1_m).ln() / self.alpha_per_s()
+    }
+}
