@@ -23,7 +23,6 @@ use super::table::{
 };
 use super::usage::{peak_rss_mib, pool_cpu_s, thread_cpu_s, Start};
 use super::{CaseRow, Flags, Status};
-use crate::physics::dynamics::Model;
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
