@@ -210,12 +210,9 @@ where
     let (ta, tb) = (ig.t_prev(), ig.t());
     let mut first: Option<(f64, Crossing)> = None;
     let abs_b = ts_b.stretch_m.map(f64::abs);
-    let abs_a = dips.start_m.unwrap_or_else(|| {
-        model
-            .tethers(mode, ta, ig.y_prev())
-            .stretch_m
-            .map(f64::abs)
-    });
+    let abs_a = dips
+        .start_m
+        .unwrap_or_else(|| model.tethers(mode, ta, ig.y_prev()).stretch_m.map(f64::abs));
     let suspect = dips.suspect(abs_a, abs_b);
     let stretch = |i: usize| move |t: f64, y: &State| event_stretch(&model.tethers(mode, t, y), i);
     for (i, suspect) in suspect.into_iter().enumerate() {

@@ -44,4 +44,3 @@ impl Watchdog for Unwatched {
 
 /// Steps between two [`Watchdog::check`]s (a nominal deployment takes about 2,000).
 pub const WATCH_EVERY_STEPS: u32 = 64;
-

@@ -14,7 +14,7 @@ mod stepper;
 
 pub use hooks::{PerfectSensor, Sensor, Unwatched, Watchdog, WATCH_EVERY_STEPS};
 pub use options::{
-    tolerances, RunResult, SimError, SimOptions, Initial, Simulation, ACCEL_SAMPLE_DT_S,
+    tolerances, Initial, RunResult, SimError, SimOptions, Simulation, ACCEL_SAMPLE_DT_S,
     EVENT_TIME_TOL_S, MIN_RTOL,
 };
 

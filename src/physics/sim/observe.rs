@@ -101,7 +101,9 @@ impl<'a> Observer<'a> {
         } else {
             f64::INFINITY
         };
-        let trace = rec.sample_interval_s().map(|dt| Grid { t0: t0_s, dt, k: 0 });
+        let trace = rec
+            .sample_interval_s()
+            .map(|dt| Grid { t0: t0_s, dt, k: 0 });
         Observer {
             model,
             mode,
@@ -234,4 +236,3 @@ impl<'a> Observer<'a> {
         Ok(())
     }
 }
-

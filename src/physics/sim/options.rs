@@ -99,7 +99,13 @@ pub struct RunResult {
 
 /// The integrator's error `e` with the state it stopped at (t, y): theta, eps and each
 /// tether's length against its commanded length.
-pub(super) fn failed_at(e: IntegratorError, model: &Model, mode: &Mode, t: f64, y: &State) -> SimError {
+pub(super) fn failed_at(
+    e: IntegratorError,
+    model: &Model,
+    mode: &Mode,
+    t: f64,
+    y: &State,
+) -> SimError {
     let att = attitude(y);
     let ts = model.tethers(mode, t, y);
     SimError::Integrator {
@@ -131,7 +137,6 @@ pub fn tolerances(rtol: f64, l_short_m: f64, omega_rad_s: f64) -> Tolerances<STA
     atol[damper(1)] = 0.01 * rtol * l_short_m;
     Tolerances { rtol, atol }
 }
-
 
 /// Where a run starts.
 #[derive(Debug, Clone, PartialEq)]

@@ -54,7 +54,11 @@ type Point<'p> = (f64, &'p State, &'p TetherState);
 
 impl<'a> Stepper<'a> {
     /// Starts `sim` from `ic` with `model`, which is built from `sim.params`.
-    pub(super) fn start<'s: 'a>(model: &'a Model, ic: InitialCondition, sim: Simulation<'s>) -> Self {
+    pub(super) fn start<'s: 'a>(
+        model: &'a Model,
+        ic: InitialCondition,
+        sim: Simulation<'s>,
+    ) -> Self {
         let opts = sim.options;
         let t0 = ic.t_s;
         let t_end_s = t0 + opts.duration_s;
@@ -105,7 +109,10 @@ impl<'a> Stepper<'a> {
     pub(super) fn step(&mut self) -> Result<(), SimError> {
         self.check_budgets()?;
         let phase_end_s = self.phase_end_s();
-        let t_stop = self.t_end_s.min(phase_end_s).min(self.sensor.next_update_s());
+        let t_stop = self
+            .t_end_s
+            .min(phase_end_s)
+            .min(self.sensor.next_update_s());
         let (model, mode) = (self.model, self.obs.mode);
         let mut f = rhs_for(model, mode);
         // The tether state at the step's end comes with it (the last stage, first same as last).
