@@ -196,8 +196,8 @@ where
 /// The earliest state event inside the last step of `ig`, whose end state is `ts_b`: a slack
 /// onset or end of either tether, or the transition trigger in deceleration.
 ///
-/// Inlined into the step: as a call of its own it made a nominal deployment 2.8 % more
-/// instructions (callgrind), inlined 0.6 %.
+/// Inlined into the step: as a call of its own, a nominal deployment took 2.8 % more
+/// instructions than before the split (callgrind); inlined, 0.6 %.
 #[inline]
 pub(super) fn first_crossing<F>(
     ig: &mut Dop853<STATE_LEN>,
