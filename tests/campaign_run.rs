@@ -408,6 +408,13 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
         tethermc::campaign::table::FileRole::Table,
     )
     .unwrap();
+    // Its manifest then records no checksums (as an earlier tethermc's), or readers would
+    // refuse the changed table before replay compares it.
+    let manifest_path = tmp.path().join("manifest.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest_path).unwrap()).unwrap();
+    manifest.as_object_mut().unwrap().remove("files");
+    std::fs::write(&manifest_path, manifest.to_string()).unwrap();
     let r = tethermc::campaign::replay::replay(tmp.path(), 5, None, false).unwrap();
     let columns: Vec<&str> = r.differences.iter().map(|d| d.column.as_str()).collect();
     assert_eq!(columns, ["tension_max_1_n"]);

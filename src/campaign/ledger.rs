@@ -76,9 +76,9 @@ impl FileDigest {
 pub enum Untrusted {
     #[error("the ledger has no line for it (it was not written there by this run)")]
     Unrecorded,
-    #[error("it holds {bytes} bytes, the ledger records {recorded}")]
+    #[error("it holds {bytes} bytes, {recorded} were recorded")]
     Size { bytes: u64, recorded: u64 },
-    #[error("its BLAKE3 checksum is {found}, the ledger records {recorded}")]
+    #[error("its BLAKE3 checksum is {found}, {recorded} was recorded")]
     Checksum { found: String, recorded: String },
     #[error("its case ids are not {expected:?} once each, in order ({found})")]
     CaseIds { expected: Range<u64>, found: String },
