@@ -1414,6 +1414,41 @@ fn foreign_parts_and_a_damaged_ledger_cost_only_what_they_touch() {
     assert!(!unreadable.join("parts-rejected").exists());
 }
 
+/// A merge after a shard was stopped names that shard to run or continue: it holds every
+/// shard's lock itself, so none is "being written".
+#[test]
+fn a_merge_after_a_stopped_shard_says_to_run_it_not_that_it_is_running() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let dir = tmp.path().join("stopped");
+    let mut child = spawn_run(
+        &file,
+        &dir,
+        &["--shard", "1/2", "--threads=1", "--part-cases=100"],
+    );
+    let shard = dir.join("shards/1-of-2");
+    let started = Instant::now();
+    while case_parts(&shard).is_empty() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the shard ended before a part"
+        );
+        assert!(started.elapsed() < Duration::from_secs(120), "no part");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let merge = on_dir("merge", &dir, &[]);
+    assert_eq!(merge.status.code(), Some(2), "{}", text(&merge));
+    assert!(!text(&merge).contains("being written"), "{}", text(&merge));
+    assert!(
+        text(&merge).contains("2 of 2 shards missing or unfinished"),
+        "{}",
+        text(&merge)
+    );
+    assert!(text(&merge).contains("shards 0-1 of 2"), "{}", text(&merge));
+}
+
 /// Part files whose run state is gone are refused, resume or not, and left as they are: a
 /// fresh start deleted them, and nothing says which run they belong to.
 #[test]

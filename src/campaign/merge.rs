@@ -49,12 +49,12 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         )));
     }
     let mut manifests = Vec::new();
-    let mut unfinished = 0;
+    let mut unfinished = Vec::new();
     for index in 0..count {
         let shard = Shard { index, count };
         let path = shard.dir(dir).join(MANIFEST_FILE);
         if !path.is_file() {
-            unfinished += 1;
+            unfinished.push(index);
             continue;
         }
         let manifest: Manifest = read_json(&path).map_err(fail)?;
@@ -64,12 +64,14 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         }
         manifests.push((shard, manifest));
     }
-    if unfinished > 0 {
+    if !unfinished.is_empty() {
         // The hint names them, as ranges of indices: a thousand shards make one short line.
+        // The merge holds every shard's lock, so none of them is being written: each is to
+        // run or continue.
         return Err(fail(format!(
-            "{unfinished} of {count} shards missing or unfinished (no manifest.json): {}, then \
-             merge",
-            super::outdir::unfinished_shards_hint(dir, count)
+            "{} of {count} shards missing or unfinished (no manifest.json): {}, then merge",
+            unfinished.len(),
+            super::outdir::shards_hint(dir, count, &unfinished)
         )));
     }
     Ok(manifests)
