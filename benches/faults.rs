@@ -14,7 +14,7 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::sync_channel;
 use std::time::Instant;
-use tethermc::campaign::merge::merge;
+use tethermc::campaign::merge;
 use tethermc::campaign::runner::{
     run_campaign, run_case, CaseWatch, RunSettings, CHUNK_CASES, PART_MAX_CASES, PART_MAX_S,
     WRITER_QUEUE_CHUNKS,
@@ -22,9 +22,9 @@ use tethermc::campaign::runner::{
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::shard::Shard;
 use tethermc::campaign::spec::Campaign;
-use tethermc::campaign::table::{
-    series_schema, write_summary, CaseTableWriter, FileRole, FrameWriter, SeriesColumns,
-};
+use tethermc::campaign::store::parquet::{CaseTableWriter, FileRole, FrameWriter};
+use tethermc::campaign::store::schema::{series_schema, SeriesColumns};
+use tethermc::campaign::store::summary::write_summary;
 use tethermc::campaign::CaseRow;
 use tethermc::physics::recorder::{MemoryRecorder, Sample};
 

@@ -16,11 +16,9 @@ const MAX_FN_LINES: usize = 80;
 
 /// The violations `src/` still has, as [`violations`] words them.
 const KNOWN: &[&str] = &[
-    "cycle: campaign/outdir.rs campaign/parts.rs campaign/shard.rs campaign/table.rs",
     "cycle: trace/csv.rs trace/mcap.rs trace/mod.rs",
     "long file: campaign/runner.rs",
     "long file: campaign/spec.rs",
-    "long file: campaign/table.rs",
     "long file: physics/integrator.rs",
     "long file: physics/params.rs",
     "long file: physics/sim.rs",

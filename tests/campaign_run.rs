@@ -4,10 +4,10 @@
 mod python_env;
 
 use std::path::Path;
+use tethermc::campaign::query;
 use tethermc::campaign::runner::{run_campaign, run_case, RunSettings};
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::Campaign;
-use tethermc::campaign::table::query;
 use tethermc::campaign::Status;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::{MemoryRecorder, NullRecorder};
@@ -61,7 +61,7 @@ fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFram
     };
     let r = run_campaign(c, &settings).unwrap();
     assert_eq!(r.cases, c.cases);
-    let df = tethermc::campaign::table::query(dir, "SELECT * FROM cases ORDER BY case_id").unwrap();
+    let df = tethermc::campaign::query(dir, "SELECT * FROM cases ORDER BY case_id").unwrap();
     df.drop("wall_ms").unwrap()
 }
 
@@ -228,7 +228,7 @@ fn slack_hunt_finds_slack_and_the_nominal_deployment_has_none() {
 
 #[test]
 fn the_traced_failures_are_the_worst_ones() {
-    use tethermc::campaign::runner::{failures_worst_first, SLACK_TIME_COLUMN};
+    use tethermc::campaign::{failures_worst_first, SLACK_TIME_COLUMN};
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/slack-hunt.toml");
     let mut c = Campaign::load(&path).unwrap();
     c.cases = 40;
@@ -237,7 +237,7 @@ fn the_traced_failures_are_the_worst_ones() {
     c.traces.nominal = false;
     let tmp = tempfile::tempdir().unwrap();
     run_in(tmp.path(), &c, 2);
-    let tables = tethermc::campaign::table::open_tables(tmp.path()).unwrap();
+    let tables = tethermc::campaign::open_tables(tmp.path()).unwrap();
     let worst = failures_worst_first(tables.cases).collect().unwrap();
     assert!(worst.height() > 3, "slack-hunt fails more than the cap");
     // All fail by slack alone here, so the order is the slack time, longest first.
@@ -395,17 +395,17 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     // A stored value one part in 1e15 off is caught.
     use polars::prelude::*;
     let cases = tmp.path().join("cases.parquet");
-    let mut df = tethermc::campaign::table::query(tmp.path(), "SELECT * FROM cases").unwrap();
+    let mut df = tethermc::campaign::query(tmp.path(), "SELECT * FROM cases").unwrap();
     df = df
         .lazy()
         .with_column(col("tension_max_1_n") * lit(1.0 + 1e-15))
         .collect()
         .unwrap();
-    tethermc::campaign::table::write_parquet(
+    tethermc::campaign::store::parquet::write_parquet(
         &df,
         &cases,
         &[],
-        tethermc::campaign::table::FileRole::Table,
+        tethermc::campaign::store::parquet::FileRole::Table,
     )
     .unwrap();
     let r = tethermc::campaign::replay::replay(tmp.path(), 5, None, false).unwrap();
@@ -441,7 +441,7 @@ fn diverging_and_impossible_cases_are_error_and_rejected_rows_and_the_campaign_g
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let df = tethermc::campaign::table::query(
+    let df = tethermc::campaign::query(
         &dir,
         "SELECT case_id, m2_kg, status, error FROM cases ORDER BY case_id",
     )

@@ -9,7 +9,7 @@ use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-use tethermc::campaign::table::query;
+use tethermc::campaign::query;
 
 fn tethermc() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tethermc"))

@@ -10,7 +10,7 @@
 use polars::prelude::*;
 use std::path::Path;
 use std::process::Command;
-use tethermc::campaign::table::query;
+use tethermc::campaign::query;
 
 /// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
 const PINNED: [(&str, &str); 3] = [

@@ -8,10 +8,11 @@ use polars::prelude::*;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use tethermc::campaign::table::{
-    self, case_frame, open_tables, wilson_interval, CaseTableWriter, CASES_FILE, SUMMARY_FILE,
-};
-use tethermc::campaign::{CaseRow, Flags, Status};
+use tethermc::campaign::layout::{CASES_FILE, SUMMARY_FILE};
+use tethermc::campaign::store::parquet::CaseTableWriter;
+use tethermc::campaign::store::schema::case_frame;
+use tethermc::campaign::store::summary::{self, wilson_interval};
+use tethermc::campaign::{open_tables, query, CaseRow, Flags, Status};
 use tethermc::physics::metrics::Metrics;
 
 const INPUTS: [&str; 2] = ["m1_kg", "reel_speed_m_s"];
@@ -105,7 +106,7 @@ fn campaign_dir() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let rows = rows();
     write_cases(&dir.path().join(CASES_FILE), &rows);
-    table::write_summary(
+    summary::write_summary(
         &dir.path().join(CASES_FILE),
         &dir.path().join(SUMMARY_FILE),
         &metadata(),
@@ -346,7 +347,7 @@ fn a_campaign_of_errors_has_a_summary_without_statistics() {
     let (cases, summary) = (dir.path().join(CASES_FILE), dir.path().join(SUMMARY_FILE));
     let errors: Vec<CaseRow> = rows().into_iter().filter(|r| r.metrics.is_none()).collect();
     write_cases(&cases, &errors);
-    let s = table::write_summary(&cases, &summary, &metadata()).unwrap();
+    let s = summary::write_summary(&cases, &summary, &metadata()).unwrap();
     let metric_rows = s
         .clone()
         .lazy()
@@ -362,7 +363,7 @@ fn a_campaign_of_errors_has_a_summary_without_statistics() {
         metric_rows.column("p50").unwrap().null_count(),
         Metrics::NAMES.len()
     );
-    let failed = table::query(
+    let failed = query(
         dir.path(),
         "SELECT count, failures, probability, wilson_low FROM summary WHERE name = 'failed'",
     )
@@ -390,9 +391,9 @@ fn single_count(df: &DataFrame) -> u64 {
 #[test]
 fn sql_counts_failures_and_joins_the_summary() {
     let dir = campaign_dir();
-    let failed = table::query(dir.path(), "SELECT count(*) FROM cases WHERE failed").unwrap();
+    let failed = query(dir.path(), "SELECT count(*) FROM cases WHERE failed").unwrap();
     assert_eq!(single_count(&failed), 3);
-    let above_mean = table::query(
+    let above_mean = query(
         dir.path(),
         "SELECT c.case_id FROM cases c CROSS JOIN (SELECT mean FROM summary \
          WHERE kind = 'metric' AND name = 'residual_accel_rms_g') s \
@@ -413,10 +414,10 @@ fn sql_counts_failures_and_joins_the_summary() {
         let sql = format!(
             "SELECT case_id FROM cases WHERE residual_accel_rms_g > {threshold} ORDER BY case_id"
         );
-        let above = table::query(dir.path(), &sql).unwrap();
+        let above = query(dir.path(), &sql).unwrap();
         assert!(above.equals(&above_mean), "{threshold}: {above}");
     }
-    let flags = table::query(
+    let flags = query(
         dir.path(),
         "SELECT name, failures FROM summary WHERE kind = 'flag' AND failures > 0 ORDER BY name",
     )
@@ -427,7 +428,7 @@ fn sql_counts_failures_and_joins_the_summary() {
 #[test]
 fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
     let dir = campaign_dir();
-    let err = table::query(dir.path(), "SELEC nothing").unwrap_err();
+    let err = query(dir.path(), "SELEC nothing").unwrap_err();
     assert!(err.is_bad_input());
     assert!(err.to_string().contains("SELEC nothing"), "{err}");
 
@@ -450,13 +451,13 @@ fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
             "compare with a CROSS JOIN of the subquery instead",
         ),
     ] {
-        let err = table::query(dir.path(), sql).unwrap_err();
+        let err = query(dir.path(), sql).unwrap_err();
         assert!(err.is_bad_input(), "{err}");
         assert!(err.to_string().contains(hint), "{sql}: {err}");
     }
 
     let missing = dir.path().join("nope");
-    let err = table::query(&missing, "SELECT 1").unwrap_err();
+    let err = query(&missing, "SELECT 1").unwrap_err();
     assert!(err.is_bad_input());
     assert!(
         err.to_string().contains(&missing.display().to_string()),
@@ -464,12 +465,12 @@ fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
     );
 
     std::fs::remove_file(dir.path().join(SUMMARY_FILE)).unwrap();
-    let err = table::query(dir.path(), "SELECT * FROM summary").unwrap_err();
+    let err = query(dir.path(), "SELECT * FROM summary").unwrap_err();
     assert!(
         err.to_string().contains("summary.parquet does not exist"),
         "{err}"
     );
-    assert!(table::query(dir.path(), "SELECT * FROM cases").is_ok());
+    assert!(query(dir.path(), "SELECT * FROM cases").is_ok());
 }
 
 #[test]
@@ -655,7 +656,7 @@ fn query_prints_a_table_csv_and_json_or_writes_parquet() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let picked = read(&file);
     assert_eq!(picked.shape(), (2, 5));
-    let expected = table::query(dir.path(), sql).unwrap();
+    let expected = query(dir.path(), sql).unwrap();
     assert!(picked.equals_missing(&expected));
 }
 

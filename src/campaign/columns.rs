@@ -216,8 +216,8 @@ pub fn column_docs() -> Vec<ColumnDoc> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::table::{case_schema, series_schema};
-    use crate::campaign::Flags;
+    use crate::campaign::case::Flags;
+    use crate::campaign::store::schema::{case_schema, series_schema};
     use crate::physics::metrics::Metrics;
 
     fn documented(table: &str) -> Vec<&'static str> {

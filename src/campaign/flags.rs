@@ -1,8 +1,8 @@
 //! Failure flags of one case, from its metrics and its event list, with the thresholds of the
 //! campaign's `[criteria]`.
 
+use super::case::Flags;
 use super::spec::Criteria;
-use super::Flags;
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::{Event, EventKind};
 

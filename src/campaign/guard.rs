@@ -6,11 +6,11 @@
 //! Files are compared by identity (device and inode, links followed), not by how their paths
 //! are spelled: a symbolic link to `DIR/cases.parquet`, or `DIR/./cases.parquet`, is that table.
 
-use super::outdir::{is_run_dir, LOCK_FILE, READ_LOCK_FILE};
-use super::parts::{MANIFEST_FILE, PARTS_DIR, REJECTED_DIR};
-use super::runner::REPORT_FILE;
-use super::shard::SHARDS_DIR;
-use super::table::{CAMPAIGN_FILE, CASES_FILE, SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE};
+use super::inspect::is_run_dir;
+use super::layout::{
+    CAMPAIGN_FILE, CASES_FILE, LOCK_FILE, MANIFEST_FILE, PARTS_DIR, READ_LOCK_FILE, REJECTED_DIR,
+    REPORT_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, SUMMARY_FILE,
+};
 use crate::trace::{CSV_HEADER, RUN_METADATA};
 use std::io::Read;
 use std::os::unix::fs::MetadataExt;

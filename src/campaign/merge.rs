@@ -3,13 +3,19 @@
 //! the campaign writes, after checking that every shard is complete and that together they
 //! hold every case exactly once.
 
-use super::parts::{kept_series_parts, parquet_rows, UntrustedPart};
-use super::runner::{
-    clear_outputs, read_json, Finish, Manifest, RunError, RunReport, MANIFEST_FILE, REPORT_FILE,
+use super::error::{polars_at, RunError, TableError};
+use super::inspect::{unfinished_progress, unfinished_shards_hint};
+use super::layout::{
+    CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, REPORT_FILE, SHARDS_DIR, SHARD_SERIES_DIR,
 };
-use super::shard::{finished_shards, shards_in, Shard, SHARDS_DIR};
+use super::lock::{lock, lock_shards};
+use super::manifest::{Manifest, RunReport, RunState};
+use super::outdir::{resume_command, run_command};
+use super::runner::{clear_outputs, provenance, Finish};
+use super::shard::{shards_in, Shard};
 use super::spec::Campaign;
-use super::table::{scan, TableError, CAMPAIGN_FILE, CASES_FILE, SHARD_SERIES_DIR};
+use super::store::parquet::{parquet_rows, scan};
+use super::store::parts::kept_series_parts;
 use super::usage::Start;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
@@ -28,16 +34,16 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
             "a finished run of the whole campaign, not shards: nothing to merge (its tables \
              are complete)"
                 .to_string()
-        } else if let Some((done, total)) = super::parts::unfinished_progress(dir) {
+        } else if let Some((done, total)) = unfinished_progress(dir) {
             format!(
                 "an unfinished run of the whole campaign ({done} of {total} cases done), not \
                  shards: nothing to merge; continue it with `{}`",
-                super::outdir::resume_command(dir, None)
+                resume_command(dir, None)
             )
         } else {
             format!(
                 "no shards in {SHARDS_DIR}/ (run `{}` for each I)",
-                super::outdir::run_command("CAMPAIGN.toml", dir, Some("I/N"), false)
+                run_command("CAMPAIGN.toml", dir, Some("I/N"), false)
             )
         }));
     };
@@ -52,13 +58,12 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
     let mut unfinished = 0;
     for index in 0..count {
         let shard = Shard { index, count };
-        let path = shard.dir(dir).join(MANIFEST_FILE);
-        if !path.is_file() {
+        if !shard.dir(dir).join(MANIFEST_FILE).is_file() {
             unfinished += 1;
             continue;
         }
-        let manifest: Manifest = read_json(&path).map_err(fail)?;
-        let here = super::parts::RunState::of(c, shard);
+        let manifest = Manifest::read(&shard.dir(dir)).map_err(fail)?;
+        let here = RunState::of(c, shard);
         if let Some(reason) = manifest.state.mismatch(&here) {
             return Err(fail(format!("shard {}: {reason}", shard.dir_name())));
         }
@@ -69,7 +74,7 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
         return Err(fail(format!(
             "{unfinished} of {count} shards missing or unfinished (no manifest.json): {}, then \
              merge",
-            super::outdir::unfinished_shards_hint(dir, count)
+            unfinished_shards_hint(dir, count)
         )));
     }
     Ok(manifests)
@@ -130,10 +135,7 @@ fn check_case_ids(dir: &Path, c: &Campaign, files: &[PathBuf]) -> Result<(), Run
         message,
     };
     let glob = dir.join(SHARDS_DIR).join("*").join(CASES_FILE);
-    let polars_at = |source| TableError::Polars {
-        path: glob.clone(),
-        source,
-    };
+    let polars_at = |source| polars_at(&glob)(source);
     let mut rows = 0;
     for (file, shard) in files.iter().zip(0..) {
         let expect = Shard {
@@ -198,8 +200,8 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         }));
     }
     // The directory and every shard's, so that no run writes a shard while it is read.
-    let _lock = super::runner::lock(dir)?;
-    let _shard_locks = super::runner::lock_shards(dir)?;
+    let _lock = lock(dir)?;
+    let _shard_locks = lock_shards(dir)?;
     let campaign_file = dir.join(CAMPAIGN_FILE);
     let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
         dir: dir.to_path_buf(),
@@ -229,7 +231,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     // an unsharded run would) and a report of the shards, which does not describe the
     // merged tables.
     let others_in_traces = clear_outputs(dir, &[], &[REPORT_FILE])?;
-    let mut metadata = super::runner::provenance(&c, pool.current_num_threads());
+    let mut metadata = provenance(&c, pool.current_num_threads());
     metadata.push(("merged_shards".into(), shards.len().to_string()));
     Finish {
         c: &c,
@@ -251,94 +253,6 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         others_in_traces,
         ..report
     })
-}
-
-/// `(cases done, cases to do)` when `manifest` is that of an unfinished run
-/// ([`manifest_json`]).
-pub fn partial_run(manifest: &serde_json::Value) -> Option<(u64, u64)> {
-    Some((
-        manifest["cases_done"].as_u64()?,
-        manifest["cases_total"].as_u64()?,
-    ))
-}
-
-/// The cases that the unfinished shards of a sharded run hold so far ([`manifest_json`]).
-pub fn cases_in_unfinished_shards(manifest: &serde_json::Value) -> u64 {
-    manifest["cases_in_unfinished_shards"].as_u64().unwrap_or(0)
-}
-
-/// `(finished, count)` of the shards when `manifest` (of [`manifest_json`]) is that of a
-/// sharded run, not merged, whose shards have not all finished.
-pub fn partial_shards(manifest: &serde_json::Value) -> Option<(u64, u64)> {
-    let done = manifest["shards_finished"].as_u64()?;
-    let count = manifest["shards"].as_u64()?;
-    (done < count).then_some((done, count))
-}
-
-/// The manifest of a campaign directory: its own when it ran whole or was merged; while its
-/// run is unfinished, one that says how far it got (no wall time or threads yet); else one
-/// made from its shards (the finished ones' wall time summed, the version and threads of the
-/// first, and the cases the unfinished ones hold so far), for reports on a sharded directory
-/// before the merge. `None` when there is none of them.
-pub fn manifest_json(dir: &Path) -> Option<serde_json::Value> {
-    let own = dir.join(MANIFEST_FILE);
-    if own.is_file() {
-        return read_json(&own).ok();
-    }
-    if let Some(run) = super::parts::unfinished_run(dir) {
-        // The run's own figures come with its manifest; until then, how far it got.
-        return Some(serde_json::json!({
-            "tethermc_version": run.state.tethermc_version,
-            "threads": null,
-            "wall_s": null,
-            "cases_done": run.done,
-            "cases_total": run.total(),
-            "untrusted_parts": untrusted_json(&run.untrusted),
-        }));
-    }
-    let manifests: Vec<Manifest> = finished_shards(dir)
-        .iter()
-        .filter_map(|s| read_json(&s.dir(dir).join(MANIFEST_FILE)).ok())
-        .collect();
-    let unfinished = super::shard::unfinished_shard_runs(dir);
-    let begun: u64 = unfinished.iter().map(|(_, run)| run.done).sum();
-    let (version, count) = match (manifests.first(), unfinished.first()) {
-        (Some(m), _) => (m.state.tethermc_version.clone(), m.state.shard.count),
-        (None, Some((s, run))) if begun > 0 => (run.state.tethermc_version.clone(), s.count),
-        _ => return None,
-    };
-    let wall_s: f64 = manifests.iter().map(|m| m.report.wall_s).sum();
-    Some(serde_json::json!({
-        "tethermc_version": version,
-        "threads": manifests.first().map(|m| m.report.threads),
-        "wall_s": (!manifests.is_empty()).then_some(wall_s),
-        "shards_finished": manifests.len(),
-        "shards": count,
-        "cases_in_unfinished_shards": begun,
-        "untrusted_parts": untrusted_json(
-            &unfinished.iter().flat_map(|(_, run)| run.untrusted.clone()).collect::<Vec<_>>()
-        ),
-    }))
-}
-
-/// `[{"path": ..., "reason": ...}]` of the parts an unfinished run leaves out.
-fn untrusted_json(parts: &[UntrustedPart]) -> serde_json::Value {
-    parts
-        .iter()
-        .map(|u| serde_json::json!({"path": u.path, "reason": u.reason.to_string()}))
-        .collect()
-}
-
-/// `(path, reason)` of each part file that the tables of an unfinished run (or shard) leave
-/// out because it fails its checks ([`manifest_json`]).
-pub fn untrusted_parts(manifest: &serde_json::Value) -> Vec<(String, String)> {
-    let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().to_string();
-    manifest["untrusted_parts"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .map(|u| (text(&u["path"]), text(&u["reason"])))
-        .collect()
 }
 
 /// An error's message followed by those of its causes, as `anyhow` prints them with `{:#}`.

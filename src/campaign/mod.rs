@@ -1,152 +1,47 @@
 //! Dispersion campaigns: a campaign file ([`spec`]) says what to perturb and how
 //! ([`dist`], [`sampling`], [`noise`]); [`runner`] runs the cases in parallel, or one
-//! [`shard`] of them, and streams one row per case into crash-safe part files ([`parts`]) that
-//! become the Parquet tables ([`table`]), which queries read ([`query_check`]); [`merge`] joins
-//! the shards; [`flags`] turns each case's metrics into failure flags; [`replay`] re-runs one
-//! case; [`guard`] checks a file the user names before it is written. Depends on
-//! [`crate::physics`], never the reverse.
+//! [`shard`] of them, and streams one row per case ([`case`]) into crash-safe part files that
+//! become the Parquet tables ([`store`]), which queries read ([`query`], [`query_check`]);
+//! [`merge`] joins the shards; [`flags`] turns each case's metrics into failure flags;
+//! [`replay`] re-runs one case; [`guard`] checks a file the user names before it is written.
+//! Depends on [`crate::physics`], never the reverse.
+//!
+//! The storage layer runs one way, bottom to top: [`layout`] (every name in a run directory and
+//! the one atomic write), [`outdir`] (the commands messages suggest), [`error`], [`lock`],
+//! [`manifest`] (the typed run state and manifest), [`store`] (schemas, Parquet, part files,
+//! the summary), [`inspect`] (what a directory holds), then [`query`], [`runner`] and
+//! [`merge`]. This file only declares the modules and re-exports what the rest of the crate
+//! uses, so no module here depends on it.
 
+pub mod case;
 pub mod columns;
 pub mod dist;
+pub mod error;
 pub mod flags;
 pub mod guard;
-pub mod ledger;
+pub mod inspect;
+pub mod layout;
+pub mod lock;
+pub mod manifest;
 pub mod merge;
 pub mod noise;
 pub mod outdir;
-pub mod parts;
+pub mod query;
 pub mod query_check;
 pub mod replay;
 pub mod runner;
 pub mod sampling;
 pub mod shard;
 pub mod spec;
-pub mod table;
+pub mod store;
 pub mod usage;
 
-use crate::physics::metrics::Metrics;
-
-/// How a case ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    /// The simulation ran to the end; metrics and flags are set.
-    Ok,
-    /// It diverged, produced NaN or panicked; `error` says why.
-    Error,
-    /// It exhausted its budget of RHS evaluations or wall-clock seconds; `error` says which.
-    Timeout,
-    /// Its sampled inputs are physically impossible (a non-positive mass or length, tethers too
-    /// long for the orbit, no equilibrium, ...), so it was not run; `error` says why.
-    Rejected,
-}
-
-impl Status {
-    /// Every status, in the order of the summary's rows.
-    pub const ALL: [Status; 4] = [Status::Ok, Status::Error, Status::Timeout, Status::Rejected];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Error => "error",
-            Status::Timeout => "timeout",
-            Status::Rejected => "rejected",
-        }
-    }
-}
-
-/// Failure flags of one case (thresholds from the campaign's `[criteria]`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub struct Flags {
-    pub flag_slack: bool,
-    pub flag_overtension: bool,
-    pub flag_libration: bool,
-    pub flag_unsettled: bool,
-    pub flag_microg: bool,
-}
-
-impl Flags {
-    /// Column names, in order; `failed` follows them in the tables.
-    pub const NAMES: [&'static str; 5] = [
-        "flag_slack",
-        "flag_overtension",
-        "flag_libration",
-        "flag_unsettled",
-        "flag_microg",
-    ];
-
-    pub fn values(&self) -> [bool; 5] {
-        [
-            self.flag_slack,
-            self.flag_overtension,
-            self.flag_libration,
-            self.flag_unsettled,
-            self.flag_microg,
-        ]
-    }
-
-    /// The names of the flags raised, without their `flag_` ("slack, microg"), or "none".
-    pub fn raised(&self) -> String {
-        let names: Vec<&str> = Flags::NAMES
-            .iter()
-            .zip(self.values())
-            .filter(|(_, on)| *on)
-            .map(|(n, _)| n.trim_start_matches("flag_"))
-            .collect();
-        if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(", ")
-        }
-    }
-
-    /// Any flag raised.
-    pub fn failed(&self) -> bool {
-        self.values().iter().any(|&f| f)
-    }
-}
-
-/// One row of `cases.parquet`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CaseRow {
-    pub case_id: u64,
-    /// Sampled inputs, in the order of `Campaign::input_names()`.
-    pub inputs: Vec<f64>,
-    /// `None` when the case errored.
-    pub metrics: Option<Metrics>,
-    pub flags: Flags,
-    pub status: Status,
-    pub error: Option<String>,
-    /// Wall time of the case (the only column that differs between identical runs).
-    pub wall_ms: f64,
-}
-
-impl CaseRow {
-    /// Failed: any flag raised, or the case did not run to the end.
-    pub fn failed(&self) -> bool {
-        self.status != Status::Ok || self.flags.failed()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn raised_flags_read_by_name() {
-        let none = Flags {
-            flag_slack: false,
-            flag_overtension: false,
-            flag_libration: false,
-            flag_unsettled: false,
-            flag_microg: false,
-        };
-        assert_eq!(none.raised(), "none");
-        let two = Flags {
-            flag_slack: true,
-            flag_microg: true,
-            ..none
-        };
-        assert_eq!(two.raised(), "slack, microg");
-    }
-}
+pub use self::case::{CaseRow, Flags, Status};
+pub use self::error::{RunError, TableError};
+pub use self::inspect::RunRecord;
+pub use self::manifest::{Manifest, RunReport, RunState};
+pub use self::merge::merge;
+pub use self::query::{
+    failed_expr, failures_worst_first, open_tables, query, Tables, SLACK_TIME_COLUMN,
+};
+pub use self::shard::Shard;

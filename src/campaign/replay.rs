@@ -1,13 +1,18 @@
 //! Re-runs one case of a finished campaign from its stored `campaign.toml` and checks that the
 //! new row equals the stored one, column by column, bit for bit (all but `wall_ms`).
 
+use super::case::CaseRow;
+use super::error::{RunError, TableError};
 use super::guard::{Output, OutputError, OutputKind};
-use super::runner::{mkdir, run_case, trace_case, trace_path, CaseWatch, RunError};
+use super::inspect::unfinished_run;
+use super::layout::{trace_path, CAMPAIGN_FILE, MANIFEST_FILE};
+use super::outdir::{rerun_command, resume_command};
+use super::query::query;
+use super::runner::{mkdir, run_case, trace_case, CaseWatch};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
-use super::table::{case_frame, query, TableError, CAMPAIGN_FILE};
-use super::CaseRow;
+use super::store::schema::case_frame;
 use crate::physics::recorder::NullRecorder;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -32,7 +37,7 @@ pub enum ReplayError {
         "case {case_id} is not in the tables of {} yet: it belongs to shard {shard}, which has \
          not finished there (`{}`)",
         dir.display(),
-        super::outdir::resume_command(dir, Some(&shard.to_string()))
+        resume_command(dir, Some(&shard.to_string()))
     )]
     ShardNotRun {
         case_id: u64,
@@ -43,7 +48,7 @@ pub enum ReplayError {
         "case {case_id} is not done yet: {} holds an unfinished run ({done} of {total} cases \
          done); continue it with `{}`",
         dir.display(),
-        super::outdir::rerun_command(dir, true)
+        rerun_command(dir, true)
     )]
     NotRunYet {
         case_id: u64,
@@ -93,7 +98,7 @@ pub struct Replay {
 /// Where a replayed case's trace goes by default: `dir`, or before a merge the shard of `dir`
 /// that holds the case (a merge rewrites `dir/traces/`; it leaves the shards' as they are).
 fn trace_home(dir: &Path, cases: u64, case_id: u64) -> PathBuf {
-    let merged = dir.join(super::parts::MANIFEST_FILE).is_file();
+    let merged = dir.join(MANIFEST_FILE).is_file();
     let shard = shards_in(dir)
         .into_iter()
         .find(|s| s.cases(cases).contains(&case_id));
@@ -127,7 +132,7 @@ pub fn replay(
     if stored.height() != 1 {
         // Not done yet by the unfinished run of this directory (a shard's: if it is one of
         // its cases).
-        let unfinished = super::parts::unfinished_run(dir).filter(|run| {
+        let unfinished = unfinished_run(dir).filter(|run| {
             let range = run.state.shard.cases(run.state.campaign_cases);
             range.contains(&case_id)
         });

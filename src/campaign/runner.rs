@@ -1,5 +1,5 @@
 //! Runs a campaign: cases in parallel on a rayon pool, rows streamed by a writer thread into
-//! crash-safe part files ([`super::parts`]), then joined in case order into the tables, with
+//! crash-safe part files ([`super::store::parts`]), then joined in case order into the tables, with
 //! the summary, the traces of the nominal, failed and worst cases and a manifest.
 //!
 //! Case i depends on (campaign, i) alone (see [`super::sampling`]), so the rows are the same
@@ -7,29 +7,35 @@
 //! case exactly. (The one exception is a case that hits its wall-clock budget, which depends
 //! on the machine by nature.)
 
+use super::case::{CaseRow, Flags, Status};
+use super::error::{polars_at, RunError, TableError};
 use super::flags::evaluate;
-use super::ledger::FileDigest;
-pub use super::parts::MANIFEST_FILE;
-use super::parts::{
-    concat, keep_series_parts, missing, resume_parts, scan_parts, temp_path, PartWriter, RunState,
-    UntrustedPart, PARTS_DIR, REJECTED_DIR, STATE_FILE,
+use super::inspect::foreign_entry;
+use super::layout::{
+    is_trace_name, nominal_trace_path, trace_path, write_atomic, write_text, CAMPAIGN_FILE,
+    CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE, SERIES_FILE, SHARDS_DIR,
+    SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE, TRACES_DIR,
 };
+use super::lock::{lock, lock_shards, take_switch_over};
+use super::manifest::{listed_traces, Manifest, RunReport, RunState};
+use super::query::failed_expr;
+use super::query::failures_worst_first;
 use super::sampling::{nominal_inputs, CaseInputs, Sampler};
-use super::shard::{shards_in, Shard, SHARDS_DIR};
+use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, SensorSpec};
-use super::table::{
-    case_schema, scan, series_schema, write_summary, TableError, CAMPAIGN_FILE, CASES_FILE,
-    SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE,
-};
+use super::store::ledger::{FileDigest, UntrustedPart};
+use super::store::parquet::{concat, scan};
+use super::store::parts::{keep_series_parts, missing, resume_parts, scan_parts, PartWriter};
+use super::store::schema::{case_schema, series_schema};
+use super::store::summary::write_summary;
 use super::usage::{peak_rss_mib, pool_cpu_s, thread_cpu_s, Start};
-use super::{CaseRow, Flags, Status};
 use crate::physics::dynamics::Model;
 use crate::physics::metrics::Metrics;
 use crate::physics::params::Params;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
 use crate::physics::scenario::{equilibrium_problem, initial_condition};
 use crate::physics::sim::{simulate_from, PerfectSensor, RunResult, Sensor, SimError, Watchdog};
-use crate::trace::{McapRecorder, RunInfo, Tee, TraceError, CASE_METADATA};
+use crate::trace::{McapRecorder, RunInfo, Tee, CASE_METADATA};
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::cell::Cell;
@@ -56,89 +62,6 @@ pub const WRITER_QUEUE_CHUNKS: usize = 3;
 pub const PART_MAX_CASES: usize = CHUNK_CASES as usize;
 /// ... or this many seconds, whichever comes first.
 pub const PART_MAX_S: f64 = 10.0;
-/// The report `tethermc report` writes into a run directory; a fresh run removes it.
-pub const REPORT_FILE: &str = "report.html";
-/// The directory of a run's traces.
-pub const TRACES_DIR: &str = "traces";
-
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    #[error("cannot create output directory {path}")]
-    OutputDir {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Table(#[from] TableError),
-    #[error("trace {path}")]
-    Trace { path: PathBuf, source: TraceError },
-    #[error("writing {path}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("thread pool: {0}")]
-    Pool(#[from] rayon::ThreadPoolBuildError),
-    #[error(
-        "{} holds an interrupted run ({done} of {total} cases done): continue it with \
-         --resume, or delete {}/{PARTS_DIR} to start over", dir.display(), dir.display()
-    )]
-    Unfinished { dir: PathBuf, done: u64, total: u64 },
-    #[error("cannot resume the run in {}: {reason}", dir.display())]
-    CannotResume { dir: PathBuf, reason: String },
-    #[error(
-        "{} holds an interrupted run of something else ({reason}): delete {}/{PARTS_DIR} to \
-         start over, or choose another --out", dir.display(), dir.display()
-    )]
-    Occupied { dir: PathBuf, reason: String },
-    #[error(
-        "interrupted: {done} of {total} cases are safe in {}; continue with the same command \
-         (with --resume)", dir.display()
-    )]
-    Interrupted {
-        dir: PathBuf,
-        done: u64,
-        total: u64,
-        /// The parts this resume set aside before it was stopped.
-        untrusted: Vec<UntrustedPart>,
-    },
-    #[error("{}: {message}", dir.display())]
-    Shards { dir: PathBuf, message: String },
-    #[error(
-        "{} holds {files} part files but no run state ({PARTS_DIR}/{STATE_FILE}): which run they \
-         belong to is unknown, so they are neither continued nor deleted; move or delete {} to \
-         start over", dir.display(), dir.join(PARTS_DIR).display()
-    )]
-    Stateless { dir: PathBuf, files: usize },
-    #[error(
-        "{} is being written by another tethermc process{} right now: wait for it to finish \
-         (a run stopped with Ctrl-C continues with --resume)", dir.display(),
-        if pid.is_empty() { String::new() } else { format!(" (pid {pid})") }
-    )]
-    Busy { dir: PathBuf, pid: String },
-    #[error(
-        "{} is not empty and holds no tethermc run (it has {example}): a run writes there, and \
-         clears what an earlier run left (traces/, cases.parquet, ...); choose a new or empty \
-         directory for --out", dir.display()
-    )]
-    Foreign { dir: PathBuf, example: String },
-}
-
-impl RunError {
-    /// The error is in what the user asked for (resume the wrong run, merge what is not
-    /// there), not in carrying it out.
-    pub fn is_bad_input(&self) -> bool {
-        match self {
-            RunError::Unfinished { .. }
-            | RunError::CannotResume { .. }
-            | RunError::Occupied { .. } => true,
-            RunError::Shards { .. } | RunError::Foreign { .. } | RunError::Stateless { .. } => true,
-            RunError::Table(t) => t.is_bad_input(),
-            _ => false,
-        }
-    }
-}
-
 /// Where and how to run.
 #[derive(Debug, Clone)]
 pub struct RunSettings {
@@ -179,62 +102,6 @@ impl RunSettings {
             Some(s) => s.dir(&self.out_dir),
             None => self.out_dir.clone(),
         }
-    }
-}
-
-/// What a finished run directory reports (also stored in its `manifest.json`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RunReport {
-    pub out_dir: PathBuf,
-    /// Rows in the directory's tables (a shard: its cases).
-    pub cases: u64,
-    pub ok: u64,
-    pub errors: u64,
-    pub timeouts: u64,
-    pub rejected: u64,
-    /// Any flag raised or status not ok.
-    pub failed: u64,
-    /// Rows kept from an earlier, interrupted run of the same campaign (`--resume`).
-    pub resumed: u64,
-    pub threads: usize,
-    pub wall_s: f64,
-    /// Wall seconds in which writing held the run up: the main pass waiting for the writer,
-    /// then joining the parts into the tables and the summary. The series join and the summary
-    /// run beside the traced re-runs, so part of this overlaps `traces_s`.
-    pub writing_s: f64,
-    /// Wall seconds spent re-running the traced cases (a fixed cost: at most `failed_max + 2
-    /// worst + 1` runs, whatever the number of cases), beside the series join and summary.
-    pub traces_s: f64,
-    /// CPU seconds of the whole process during the run, every thread counted.
-    #[serde(default)]
-    pub cpu_s: f64,
-    /// CPU seconds the worker threads spent on the cases (sampling, simulating, building rows).
-    #[serde(default)]
-    pub simulation_cpu_s: f64,
-    /// CPU seconds of the traced re-runs (simulation and MCAP writing).
-    #[serde(default)]
-    pub traces_cpu_s: f64,
-    /// CPU seconds of everything else: writing parts and tables (polars' threads included),
-    /// the summary, setup. `cpu_s - simulation_cpu_s - traces_cpu_s`.
-    #[serde(default)]
-    pub writing_cpu_s: f64,
-    pub traces: Vec<PathBuf>,
-    /// What `traces/` holds that tethermc did not write (names, a directory's with a trailing
-    /// `/`), left in place when the run cleared the earlier traces. Not in the manifest.
-    #[serde(skip)]
-    pub others_in_traces: Vec<String>,
-    /// Part files of the interrupted run that failed their checks on `--resume`: moved aside,
-    /// their cases run again.
-    #[serde(default)]
-    pub untrusted_parts: Vec<UntrustedPart>,
-    /// Peak resident memory of the process so far, in MiB (Linux `VmHWM`; `None` elsewhere).
-    pub peak_rss_mib: Option<f64>,
-}
-
-impl RunReport {
-    /// Rows whose status is not ok.
-    pub fn not_ok(&self) -> u64 {
-        self.errors + self.timeouts + self.rejected
     }
 }
 
@@ -416,11 +283,6 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// Trace file of case `case_id` inside a campaign directory.
-pub fn trace_path(dir: &Path, case_id: u64) -> PathBuf {
-    dir.join("traces").join(format!("case-{case_id:06}.mcap"))
-}
-
 /// The trace of case `case_id` in a campaign directory or, before a merge, in one of its
 /// shards; `None` when there is none.
 pub fn find_trace(dir: &Path, case_id: u64) -> Option<PathBuf> {
@@ -455,21 +317,19 @@ pub fn traced<T>(
         params,
         options: &options,
     };
-    // Written under a temporary name and renamed when complete: a trace cut short (a kill, a
-    // full disk) never stands under its final name.
-    let tmp = temp_path(path);
-    let mut rec = McapRecorder::create(&tmp, 1.0 / c.traces.rate_hz, &info).map_err(err)?;
-    let (out, metrics) = run(&mut rec);
-    rec.add_metadata(CASE_METADATA, case(&out));
-    if let Err(e) = rec.finish(metrics.as_ref()) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(e));
-    }
-    std::fs::rename(&tmp, path).map_err(|source| RunError::Io {
+    // Written atomically: a trace cut short (a kill, a full disk) never stands under its
+    // final name.
+    let write = |tmp: &Path| {
+        let mut rec = McapRecorder::create(tmp, 1.0 / c.traces.rate_hz, &info).map_err(err)?;
+        let (out, metrics) = run(&mut rec);
+        rec.add_metadata(CASE_METADATA, case(&out));
+        rec.finish(metrics.as_ref()).map_err(err)?;
+        Ok(out)
+    };
+    write_atomic(path, write, |source| RunError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    Ok(out)
+    })
 }
 
 /// Re-runs case `case_id` (None: the nominal case) with its trace at `path`; the row when it
@@ -612,7 +472,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
             path: path.to_path_buf(),
         }));
     }
-    if let Some(example) = super::outdir::foreign_entry(top) {
+    if let Some(example) = foreign_entry(top) {
         return Err(RunError::Foreign {
             dir: top.to_path_buf(),
             example,
@@ -650,7 +510,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
             dir: dir.clone(),
             reason,
         };
-        let old: RunState = read_json(&state_path).map_err(cannot)?;
+        let old = RunState::read(&parts_dir).map_err(cannot)?;
         if let Some(reason) = old.mismatch(&state) {
             let reason = with_changes(reason, &old, &state, c, &dir);
             return Err(if settings.resume {
@@ -679,7 +539,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
         refuse_stateless_parts(&dir)?;
         others_in_traces = start_fresh(&dir, &state)?;
     }
-    write_atomic(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
+    write_file(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
     // A report made while the run was unfinished shows part of it: gone when it goes on.
     remove_if_there(&dir.join(REPORT_FILE))?;
 
@@ -799,22 +659,6 @@ pub(crate) fn mkdir(path: &Path) -> Result<(), RunError> {
     })
 }
 
-/// Writes `text` to `path` through a temporary file, so that readers see all of it or none.
-fn write_atomic(path: &Path, text: &str) -> Result<(), RunError> {
-    let tmp = temp_path(path);
-    let io = |source| RunError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
-}
-
-pub(crate) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
 /// The campaign file that the shards of a campaign directory share; the shards of one
 /// directory must all run the same campaign.
 fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
@@ -838,13 +682,15 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
         });
     }
     // Shards may start at once: each writes its own temporary, and all write the same text.
-    let tmp = temp_path(&path);
-    let io = |source| RunError::Io {
-        path: path.clone(),
+    write_file(&path, &c.to_toml())
+}
+
+/// [`write_text`] of `text` to `path`, an I/O error naming it.
+fn write_file(path: &Path, text: &str) -> Result<(), RunError> {
+    write_text(path, text).map_err(|source| RunError::Io {
+        path: path.to_path_buf(),
         source,
-    };
-    std::fs::write(&tmp, c.to_toml()).map_err(io)?;
-    std::fs::rename(&tmp, &path).map_err(io)
+    })
 }
 
 /// The report of a finished run of the same campaign in `dir`, if there is one.
@@ -857,7 +703,7 @@ fn finished_run(c: &Campaign, dir: &Path, state: &RunState) -> Result<Option<Run
         dir: dir.to_path_buf(),
         reason,
     };
-    let manifest: Manifest = read_json(&path).map_err(cannot)?;
+    let manifest = Manifest::read(dir).map_err(cannot)?;
     match manifest.state.mismatch(state) {
         Some(reason) => {
             let reason = with_changes(reason, &manifest.state, state, c, dir);
@@ -899,29 +745,6 @@ fn listed_changes(changes: &[String]) -> String {
     format!("; what changed: {list}")
 }
 
-/// The lock on `dir` for this process's run or merge (`None` where the file system cannot
-/// lock), or why it cannot be had.
-pub(crate) fn lock(dir: &Path) -> Result<Option<super::outdir::DirLock>, RunError> {
-    use super::outdir::{lock_dir, Locked};
-    match lock_dir(dir) {
-        Ok(Locked::Held(lock)) => Ok(Some(lock)),
-        Ok(Locked::Unsupported) => Ok(None),
-        Ok(Locked::Busy { pid }) => Err(RunError::Busy {
-            dir: dir.to_path_buf(),
-            pid,
-        }),
-        Err(source) => Err(RunError::Io {
-            path: dir.join(super::outdir::LOCK_FILE),
-            source,
-        }),
-    }
-}
-
-/// The locks on every shard directory of `top` ([`lock`]), in shard order.
-pub(crate) fn lock_shards(top: &Path) -> Result<Vec<Option<super::outdir::DirLock>>, RunError> {
-    shards_in(top).iter().map(|s| lock(&s.dir(top))).collect()
-}
-
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
 /// old results) and records which run the new parts belong to; returns what `traces/` keeps
 /// ([`clear_outputs`]). The manifest goes first, so that the old run no longer passes for
@@ -929,7 +752,7 @@ pub(crate) fn lock_shards(top: &Path) -> Result<Vec<Option<super::outdir::DirLoc
 /// `traces/`) keeps them.
 fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
     // Readers see the earlier run or the new one begun, never a half-cleared directory.
-    let _switch = switch_over(dir)?;
+    let _switch = take_switch_over(dir)?;
     // The shards of an earlier sharded run too: a whole run replaces it (a shard directory
     // has none).
     let kept = clear_outputs(
@@ -939,8 +762,10 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
     )?;
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;
-    let json = serde_json::to_string_pretty(state).expect("the run state serialises") + "\n";
-    write_atomic(&parts.join(STATE_FILE), &json)?;
+    state.write(&parts).map_err(|source| RunError::Io {
+        path: parts.join(STATE_FILE),
+        source,
+    })?;
     Ok(kept)
 }
 
@@ -986,7 +811,10 @@ pub(crate) fn clear_outputs(
     files: &[&str],
 ) -> Result<Vec<String>, RunError> {
     let remove_file = |name: &str| remove_if_there(&dir.join(name));
-    let listed = listed_traces(dir);
+    let listed: Vec<std::ffi::OsString> = listed_traces(dir)
+        .iter()
+        .filter_map(|p| Some(p.file_name()?.to_owned()))
+        .collect();
     remove_file(MANIFEST_FILE)?;
     let kept = clear_traces(&dir.join(TRACES_DIR), &listed)?;
     for sub in subdirs {
@@ -997,17 +825,6 @@ pub(crate) fn clear_outputs(
     }
     files.iter().try_for_each(|name| remove_file(name))?;
     Ok(kept)
-}
-
-/// The file names of the traces that the manifest of `dir` lists; none without a readable
-/// manifest.
-fn listed_traces(dir: &Path) -> Vec<std::ffi::OsString> {
-    let manifest: serde_json::Value = read_json(&dir.join(MANIFEST_FILE)).unwrap_or_default();
-    let paths = manifest["traces"].as_array().cloned().unwrap_or_default();
-    paths
-        .iter()
-        .filter_map(|p| Some(Path::new(p.as_str()?).file_name()?.to_owned()))
-        .collect()
 }
 
 /// Removes from the directory `traces` the files tethermc wrote there: those `listed` by
@@ -1047,43 +864,6 @@ fn clear_traces(traces: &Path, listed: &[std::ffi::OsString]) -> Result<Vec<Stri
     Ok(kept)
 }
 
-/// A name tethermc gives its traces: `nominal.mcap`, `case-NNNNNN.mcap`, or the `.PID.tmp`
-/// temporary of one ([`temp_path`]). The name suffices: a trace cut short by a kill is not a
-/// valid MCAP file, and must go as well.
-fn is_trace_name(name: &str) -> bool {
-    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    let Some((stem, rest)) = name.split_once(".mcap") else {
-        return false;
-    };
-    let case = stem
-        .strip_prefix("case-")
-        .is_some_and(|id| id.len() >= 6 && digits(id));
-    let temporary = rest
-        .strip_prefix('.')
-        .and_then(|r| r.strip_suffix(".tmp"))
-        .is_some_and(digits);
-    (stem == "nominal" || case) && (rest.is_empty() || temporary)
-}
-
-/// `manifest.json`: which run, and what it reported. Written last: a run directory with a
-/// manifest is complete.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct Manifest {
-    #[serde(flatten)]
-    pub state: RunState,
-    pub scenario: String,
-    pub seed: u64,
-    pub rows_per_status: BTreeMap<String, u64>,
-    /// The number of shards joined by `tethermc merge`, when it wrote this directory.
-    pub merged_shards: Option<u64>,
-    /// The size and checksum of the files a merge reads, by path in the directory: its
-    /// `cases.parquet` and, in a shard, its kept series parts.
-    #[serde(default)]
-    pub files: BTreeMap<String, FileDigest>,
-    #[serde(flatten)]
-    pub report: RunReport,
-}
-
 /// Joins the parts (or shards) of a run into the final tables of `dir`, then the summary,
 /// the traces and the manifest, which is written last.
 pub(crate) struct Finish<'a> {
@@ -1115,9 +895,8 @@ impl Finish<'_> {
     ) -> Result<RunReport, RunError> {
         let (c, dir) = (self.c, self.dir);
         let joining = Instant::now();
-        let polars_at = |path: PathBuf| move |source| TableError::Polars { path, source };
         let cases_path = dir.join(CASES_FILE);
-        let schema = case_schema(&c.input_names()).map_err(polars_at(cases_path.clone()))?;
+        let schema = case_schema(&c.input_names()).map_err(polars_at(&cases_path))?;
         concat(case_files, &cases_path, &schema, self.metadata)?;
         let mut files = BTreeMap::from([(CASES_FILE.to_string(), digest(&cases_path)?)]);
         let chosen = chosen_traces(c, &cases_path)?;
@@ -1127,7 +906,7 @@ impl Finish<'_> {
         let (joined, traced) = std::thread::scope(|scope| {
             let traced = scope.spawn(|| {
                 let started = Instant::now();
-                mkdir(&dir.join("traces"))?;
+                mkdir(&dir.join(TRACES_DIR))?;
                 let (traces, cpu_s) = write_traces(c, &chosen, dir, self.pool)?;
                 Ok::<_, RunError>((traces, started.elapsed().as_secs_f64(), cpu_s))
             });
@@ -1141,7 +920,7 @@ impl Finish<'_> {
                     }
                 } else if series {
                     let path = dir.join(SERIES_FILE);
-                    let schema = series_schema().map_err(polars_at(path.clone()))?;
+                    let schema = series_schema().map_err(polars_at(&path))?;
                     concat(series_files, &path, &schema, self.metadata)?;
                 }
                 if !self.shard_run {
@@ -1195,12 +974,14 @@ impl Finish<'_> {
             files,
             report: report.clone(),
         };
-        let json = serde_json::to_string_pretty(&manifest).expect("the manifest serialises");
         // Readers see the unfinished run or the finished one: none reads the parts while they
         // go, and a report made while the run went on (it shows part of it) is gone.
-        let _switch = switch_over(dir)?;
+        let _switch = take_switch_over(dir)?;
         remove_if_there(&dir.join(REPORT_FILE))?;
-        write_atomic(&dir.join(MANIFEST_FILE), &(json + "\n"))?;
+        manifest.write(dir).map_err(|source| RunError::Io {
+            path: dir.join(MANIFEST_FILE),
+            source,
+        })?;
         if let Some(parts) = self.parts_dir {
             std::fs::remove_dir_all(parts).map_err(|source| RunError::Io {
                 path: parts.to_path_buf(),
@@ -1230,10 +1011,7 @@ struct Counts {
 impl Counts {
     fn of(cases: &Path) -> Result<Counts, TableError> {
         let (lf, _) = scan(cases, false)?;
-        let polars_at = |source| TableError::Polars {
-            path: cases.to_path_buf(),
-            source,
-        };
+        let polars_at = |source| polars_at(cases)(source);
         let mut exprs = vec![len().alias("rows"), failed_expr().sum().alias("failed")];
         for s in Status::ALL {
             exprs.push(col("status").eq(lit(s.name())).sum().alias(s.name()));
@@ -1258,58 +1036,12 @@ impl Counts {
     }
 }
 
-/// A row failed: a flag raised, or a status other than ok.
-pub fn failed_expr() -> Expr {
-    col("status")
-        .neq(lit(Status::Ok.name()))
-        .or(col("failed").fill_null(lit(false)))
-}
-
-/// Both tethers' slack time (null for a case that did not run), a column that
-/// [`failures_worst_first`] adds.
-pub const SLACK_TIME_COLUMN: &str = "slack_time_s";
-
-/// The failed cases of a `cases` table (status not ok, or a flag raised), worst first: the
-/// rows that did not run, then the most flags raised, then the longest slack (both tethers,
-/// in the column [`SLACK_TIME_COLUMN`]), then the largest `residual_accel_rms_g` (nulls
-/// last), then the lowest case id. `tethermc failures` lists them in this order and the
-/// campaign traces the first `failed_max` of them.
-pub fn failures_worst_first(cases: LazyFrame) -> LazyFrame {
-    let flags_raised = Flags::NAMES
-        .iter()
-        .map(|f| col(*f).fill_null(lit(false)).cast(DataType::UInt32))
-        .reduce(|a, b| a + b)
-        .expect("there are flags");
-    // Null for the rows that did not run, as their metrics are.
-    let slack_time = when(col("status").eq(lit(Status::Ok.name())))
-        .then(col("slack_time_1_s").fill_null(lit(0.0)) + col("slack_time_2_s").fill_null(lit(0.0)))
-        .otherwise(lit(NULL));
-    cases
-        .filter(failed_expr())
-        .with_column(slack_time.alias(SLACK_TIME_COLUMN))
-        .sort_by_exprs(
-            [
-                col("status").neq(lit(Status::Ok.name())),
-                flags_raised,
-                col(SLACK_TIME_COLUMN),
-                col("residual_accel_rms_g"),
-                col("case_id"),
-            ],
-            SortMultipleOptions::default()
-                .with_order_descending_multi([true, true, true, true, false])
-                .with_nulls_last(true),
-        )
-}
-
 /// The cases worth a trace, read off the finished `cases` table: the first `failed_max`
 /// failed cases worst first ([`failures_worst_first`]), and the `worst` highest by residual
 /// micro-g and by settling time (never settled counts as infinite; ties: lower case id first).
 fn chosen_traces(c: &Campaign, cases: &Path) -> Result<Vec<u64>, TableError> {
     let (lf, _) = scan(cases, false)?;
-    let polars_at = |source| TableError::Polars {
-        path: cases.to_path_buf(),
-        source,
-    };
+    let polars_at = |source| polars_at(cases)(source);
     let ok = col("status").eq(lit(Status::Ok.name()));
     let worst = |key: Expr, n: usize| {
         lf.clone()
@@ -1351,7 +1083,7 @@ fn write_traces(
         .map(|&id| (trace_path(dir, id), Some(id)))
         .collect();
     if c.traces.nominal {
-        jobs.push((dir.join("traces").join("nominal.mcap"), None));
+        jobs.push((nominal_trace_path(dir), None));
     }
     // Each trace's CPU seconds on the worker that wrote it.
     let written: Vec<(PathBuf, f64)> = pool.install(|| {
@@ -1365,14 +1097,6 @@ fn write_traces(
     })?;
     let cpu_s = written.iter().map(|(_, s)| s).sum();
     Ok((written.into_iter().map(|(p, _)| p).collect(), cpu_s))
-}
-
-/// [`super::outdir::switch_over`] of `dir`, or why it cannot be had.
-fn switch_over(dir: &Path) -> Result<super::outdir::ReadLock, RunError> {
-    super::outdir::switch_over(dir).map_err(|source| RunError::Io {
-        path: dir.join(super::outdir::READ_LOCK_FILE),
-        source,
-    })
 }
 
 /// Key-value provenance stored in the Parquet files.
@@ -1420,33 +1144,4 @@ fn progress_bar(cases: u64, visible: bool) -> indicatif::ProgressBar {
         ),
     );
     bar
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn trace_names_are_those_tethermc_gives() {
-        for name in [
-            "nominal.mcap",
-            "case-000003.mcap",
-            "case-1234567.mcap",
-            "case-000003.mcap.4242.tmp",
-            "nominal.mcap.7.tmp",
-        ] {
-            assert!(is_trace_name(name), "{name}");
-        }
-        for name in [
-            "notes.txt",
-            "case-3.mcap",
-            "case-00000x.mcap",
-            "nominal.mcap.tmp",
-            "nominal.mcap.bak",
-            "mine.mcap",
-            "layout.json",
-        ] {
-            assert!(!is_trace_name(name), "{name}");
-        }
-    }
 }

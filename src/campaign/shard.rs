@@ -2,11 +2,9 @@
 //! campaign of C cases into `DIR/shards/I-of-N/`, so N processes on a scheduler together run
 //! every case exactly once, and [`super::merge`] joins their tables into what one run writes.
 
+use super::layout::{parse_shard_dir_name, shard_dir_name, SHARDS_DIR};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-
-/// Where the shards of a campaign directory live.
-pub const SHARDS_DIR: &str = "shards";
 
 /// Shard `index` of `count` (0 <= index < count).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -70,7 +68,7 @@ impl Shard {
 
     /// `I-of-N`: the shard's directory name.
     pub fn dir_name(&self) -> String {
-        format!("{}-of-{}", self.index, self.count)
+        shard_dir_name(self.index, self.count)
     }
 
     /// The shard's directory inside the campaign directory `dir`.
@@ -80,12 +78,8 @@ impl Shard {
 
     /// Reads a directory name written by [`Shard::dir_name`].
     pub fn from_dir_name(name: &str) -> Option<Shard> {
-        let (i, n) = name.split_once("-of-")?;
-        let shard = Shard {
-            index: i.parse().ok()?,
-            count: n.parse().ok()?,
-        };
-        (shard.index < shard.count && shard.dir_name() == name).then_some(shard)
+        let (index, count) = parse_shard_dir_name(name)?;
+        (index < count).then_some(Shard { index, count })
     }
 }
 
@@ -99,46 +93,6 @@ pub fn shards_in(dir: &Path) -> Vec<Shard> {
         .collect();
     shards.sort_by_key(|s| (s.count, s.index));
     shards
-}
-
-/// The shards of `dir` that finished, in the order of [`shards_in`]: each has its manifest,
-/// the manifest names the shard its directory does (a shard directory copied under another
-/// name does not count) and the campaign of `dir/campaign.toml` (a shard of another
-/// campaign does not either).
-pub fn finished_shards(dir: &Path) -> Vec<Shard> {
-    let campaign =
-        super::spec::Campaign::load(&dir.join(super::table::CAMPAIGN_FILE)).map(|c| c.hash());
-    shards_in(dir)
-        .into_iter()
-        .filter(|s| {
-            let manifest = std::fs::read(s.dir(dir).join(super::parts::MANIFEST_FILE))
-                .ok()
-                .and_then(|bytes| serde_json::from_slice::<serde_json::Value>(&bytes).ok());
-            manifest.is_some_and(|m| {
-                serde_json::from_value::<Shard>(m["shard"].clone()).ok() == Some(*s)
-                    && campaign
-                        .as_ref()
-                        .is_ok_and(|hash| m["campaign_hash"].as_str() == Some(hash.as_str()))
-            })
-        })
-        .collect()
-}
-
-/// The shards of `dir` that began but have not finished, with what they finished so far
-/// (their part files, read without touching anything), in the order of [`shards_in`]: only
-/// those of the campaign of `dir/campaign.toml`, each in its own directory.
-pub fn unfinished_shard_runs(dir: &Path) -> Vec<(Shard, super::parts::UnfinishedRun)> {
-    let Ok(campaign) = super::spec::Campaign::load(&dir.join(super::table::CAMPAIGN_FILE)) else {
-        return Vec::new();
-    };
-    let hash = campaign.hash();
-    shards_in(dir)
-        .into_iter()
-        .filter_map(|s| {
-            let run = super::parts::unfinished_run(&s.dir(dir))?;
-            (run.state.shard == s && run.state.campaign_hash == hash).then_some((s, run))
-        })
-        .collect()
 }
 
 #[cfg(test)]

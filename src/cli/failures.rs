@@ -1,7 +1,7 @@
 //! `tethermc failures`: the failed cases of a campaign (an error, or any flag raised), worst
 //! first, with their flags, the inputs that stand out and the trace path when one exists.
 //!
-//! Worst first as `campaign::runner::failures_worst_first` orders them (the order in which the
+//! Worst first as `campaign::failures_worst_first` orders them (the order in which the
 //! campaign chose the failures it traced): error rows, then the most flags raised, then the
 //! longest slack, then the largest `residual_accel_rms_g`, then the lowest case id.
 
@@ -9,9 +9,9 @@ use super::table;
 use polars::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use tethermc::campaign::runner::{failed_expr, failures_worst_first, find_trace};
-use tethermc::campaign::table::open_tables;
+use tethermc::campaign::runner::find_trace;
 use tethermc::campaign::Flags;
+use tethermc::campaign::{failed_expr, failures_worst_first, open_tables};
 
 /// How many inputs a case shows as standing out.
 const STANDOUT_INPUTS: usize = 3;

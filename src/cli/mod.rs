@@ -14,8 +14,7 @@ mod table;
 
 use tethermc::campaign::guard::OutputError;
 use tethermc::campaign::replay::ReplayError;
-use tethermc::campaign::runner::RunError;
-use tethermc::campaign::table::TableError;
+use tethermc::campaign::{RunError, RunRecord, TableError};
 use tethermc::physics::params::ParamError;
 use tethermc::physics::sim::SimError;
 
@@ -83,18 +82,21 @@ pub fn refused_output(option: &str, err: OutputError) -> anyhow::Error {
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
 /// finished, or an unfinished run: its tables then hold only the finished cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
-    use tethermc::campaign::merge::{
-        cases_in_unfinished_shards, manifest_json, partial_run, partial_shards, untrusted_parts,
-    };
+    use tethermc::campaign::inspect::unfinished_shards_hint;
+    use tethermc::campaign::lock::writer_of;
     use tethermc::campaign::outdir;
-    let Some(manifest) = manifest_json(dir) else {
+    let Some(record) = RunRecord::of(dir) else {
         return;
     };
-    for (path, reason) in untrusted_parts(&manifest) {
-        eprintln!("warning: {path} is left out of the tables: {reason}");
+    for part in &record.untrusted {
+        eprintln!(
+            "warning: {} is left out of the tables: {}",
+            part.path.display(),
+            part.reason
+        );
     }
-    if let Some((done, count)) = partial_shards(&manifest) {
-        let begun = cases_in_unfinished_shards(&manifest);
+    if let Some((done, count)) = record.partial_shards() {
+        let begun = record.cases_in_unfinished_shards();
         let cases = if begun > 0 {
             format!("their cases and the {begun} the others have finished so far")
         } else {
@@ -104,10 +106,10 @@ pub fn warn_if_partial(dir: &std::path::Path) {
             "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
              hold {cases} ({})",
             dir.display(),
-            outdir::unfinished_shards_hint(dir, count)
+            unfinished_shards_hint(dir, count)
         );
-    } else if let Some((done, total)) = partial_run(&manifest).filter(|&(done, _)| done > 0) {
-        let going_on = match outdir::writer_of(dir) {
+    } else if let Some((done, total)) = record.partial_run().filter(|&(done, _)| done > 0) {
+        let going_on = match writer_of(dir) {
             Some(pid) if pid.is_empty() => "it is being written right now".to_string(),
             Some(pid) => format!("it is being written right now, by pid {pid}"),
             None => format!("continue it with `{}`", outdir::rerun_command(dir, true)),

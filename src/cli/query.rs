@@ -2,15 +2,15 @@
 //! kept), printed as a table, CSV or JSON, or written to a Parquet file.
 
 use super::UsageError;
-use anyhow::Context;
 use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, StringChunked};
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use tethermc::campaign::guard::{Output, OutputError, OutputKind};
-use tethermc::campaign::parts::temp_path;
-use tethermc::campaign::table;
+use tethermc::campaign::layout::{self, write_atomic};
+use tethermc::campaign::open_tables;
+use tethermc::campaign::store::parquet::{write_parquet, FileRole};
 
 #[derive(Debug, clap::Args)]
 pub struct QueryArgs {
@@ -63,7 +63,7 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
         .map(|out| checked_out(args, out))
         .transpose()?;
     let budget = (args.timeout_s > 0.0).then(|| Duration::from_secs_f64(args.timeout_s));
-    let df = table::open_tables(&args.dir)?.query_within(&args.sql, budget)?;
+    let df = open_tables(&args.dir)?.query_within(&args.sql, budget)?;
     if let (Some(out), Some(target)) = (&args.out, target) {
         let metadata = [
             ("tethermc_version", env!("CARGO_PKG_VERSION")),
@@ -73,17 +73,11 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
         .map(|(k, v)| (k.to_string(), v.to_string()));
         // Renamed into place when complete: a link to the file keeps pointing to it, and a
         // failed write leaves the earlier file as it was.
-        let tmp = temp_path(&target);
-        let written = table::write_parquet(&df, &tmp, &metadata, table::FileRole::Table)
-            .map_err(anyhow::Error::from)
-            .and_then(|()| {
-                std::fs::rename(&tmp, &target)
-                    .with_context(|| format!("cannot write {}", out.display()))
-            });
-        if written.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        written?;
+        write_atomic(
+            &target,
+            |tmp| write_parquet(&df, tmp, &metadata, FileRole::Table).map_err(anyhow::Error::from),
+            |e| anyhow::Error::from(e).context(format!("cannot write {}", out.display())),
+        )?;
         let rows = df.height();
         let noun = if rows == 1 { "row" } else { "rows" };
         eprintln!("{rows} {noun} written to {}", out.display());
@@ -154,7 +148,11 @@ fn checked_out(args: &QueryArgs, out: &Path) -> anyhow::Result<PathBuf> {
 }
 
 /// The tables of a campaign directory.
-const TABLES: [&str; 3] = [table::CASES_FILE, table::SUMMARY_FILE, table::SERIES_FILE];
+const TABLES: [&str; 3] = [
+    layout::CASES_FILE,
+    layout::SUMMARY_FILE,
+    layout::SERIES_FILE,
+];
 
 /// `df` for polars' table, each float cell as text on its own ([`terminal_float`]): polars
 /// formats a float column as a whole, six decimals (3.2e-6 as 0.000003) or, when one value

@@ -7,15 +7,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use tethermc::campaign::merge::merge;
+use tethermc::campaign::layout::{CAMPAIGN_FILE, MANIFEST_FILE, SERIES_FILE, TRACES_DIR};
 use tethermc::campaign::outdir;
-use tethermc::campaign::parts::UntrustedPart;
-use tethermc::campaign::runner::{
-    run_campaign, RunError, RunReport, RunSettings, PART_MAX_CASES, PART_MAX_S, TRACES_DIR,
-};
-use tethermc::campaign::shard::Shard;
+use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
 use tethermc::campaign::spec::{Campaign, Sampling};
-use tethermc::campaign::table::{CAMPAIGN_FILE, SERIES_FILE};
+use tethermc::campaign::store::ledger::UntrustedPart;
+use tethermc::campaign::{merge, RunError, RunReport, Shard};
 
 /// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_EXIT: u8 = 130;
@@ -170,9 +167,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let run_dir = settings.run_dir();
-    let finished = run_dir
-        .join(tethermc::campaign::runner::MANIFEST_FILE)
-        .is_file();
+    let finished = run_dir.join(MANIFEST_FILE).is_file();
     // A resume of a run that has finished has nothing to do: it reports the run as it was.
     let finished_before = args.resume && finished;
     if finished && !args.resume && args.shard.is_none() {

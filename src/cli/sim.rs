@@ -7,7 +7,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tethermc::campaign::guard::{Output, OutputKind};
-use tethermc::campaign::parts::temp_path;
+use tethermc::campaign::layout::temp_path;
 use tethermc::campaign::spec::MAX_TRACE_SAMPLES;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::{Params, Scenario};

@@ -11,11 +11,12 @@ use super::stats::{
     distance_from_median, histogram, ks_distance, mean, spearman, standardised_difference,
 };
 use crate::campaign::dist::Distribution;
-use crate::campaign::merge::manifest_json;
+use crate::campaign::layout::{write_atomic, CAMPAIGN_FILE};
+use crate::campaign::query::hold;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths, MASS_ERROR_NAMES};
-use crate::campaign::table::{hold, open_tables, TableError, Tables, CAMPAIGN_FILE};
+use crate::campaign::{open_tables, RunRecord, TableError, Tables};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::{Params, Range};
 use crate::physics::recorder::{MemoryRecorder, Sample};
@@ -24,7 +25,7 @@ use crate::trace::history_fields;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
 
-pub use crate::campaign::runner::REPORT_FILE;
+pub use crate::campaign::layout::REPORT_FILE;
 
 /// Sampling of the nominal rerun's history.
 pub const NOMINAL_INTERVAL_S: f64 = 10.0;
@@ -68,17 +69,11 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
     let path = dir.join(REPORT_FILE);
     // Through a temporary and a rename: two reports at once do not interleave, and a link
     // standing in the page's place is replaced, not followed to the file it names.
-    let tmp = crate::campaign::parts::temp_path(&path);
     let io = |source| ReportError::Io {
         path: path.clone(),
         source,
     };
-    std::fs::write(&tmp, html)
-        .and_then(|()| std::fs::rename(&tmp, &path))
-        .inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
-        })
-        .map_err(io)?;
+    write_atomic(&path, |tmp| std::fs::write(tmp, &html).map_err(io), io)?;
     Ok(path)
 }
 
@@ -100,8 +95,8 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
 }
 
 /// The directory's manifest, or before a merge the one made from its finished shards.
-fn read_manifest(dir: &Path) -> Result<serde_json::Value, ReportError> {
-    manifest_json(dir).ok_or_else(|| ReportError::Manifest {
+fn read_manifest(dir: &Path) -> Result<RunRecord, ReportError> {
+    RunRecord::of(dir).ok_or_else(|| ReportError::Manifest {
         path: dir.join("manifest.json"),
         message: "missing or unreadable (and no finished shards)".into(),
     })
@@ -387,15 +382,12 @@ fn input_label(name: &str) -> String {
 fn glance(
     page: &mut Page,
     c: &Campaign,
-    manifest: &serde_json::Value,
+    manifest: &RunRecord,
     tables: &Tables,
 ) -> Result<(), ReportError> {
     page.section("glance", "The campaign at a glance");
-    let field = |key: &str| match &manifest[key] {
-        serde_json::Value::Null => "—".to_string(),
-        serde_json::Value::Number(n) => n.as_f64().map_or(n.to_string(), number),
-        v => v.as_str().map_or(v.to_string(), str::to_string),
-    };
+    let figures = &manifest.figures;
+    let field = |value: Option<f64>| value.map_or("—".to_string(), number);
     let sensor = c.sensor.as_ref().map_or("perfect".to_string(), |s| {
         let noise: Vec<String> = s
             .noise_sds()
@@ -443,17 +435,20 @@ fn glance(
         ),
         ("sensors", sensor),
         ("station-keeping lengths", lengths.to_string()),
-        ("wall time (s)", field("wall_s")),
-        ("threads", field("threads")),
-        ("tethermc version", field("tethermc_version")),
+        ("wall time (s)", field(figures.wall_s)),
+        ("threads", field(figures.threads.map(|t| t as f64))),
+        (
+            "tethermc version",
+            figures.tethermc_version.clone().unwrap_or("—".to_string()),
+        ),
     ];
     let rows: Vec<Row> = rows
         .into_iter()
         .map(|(k, v)| Row::new(vec![k.to_string(), v]))
         .collect();
     page.table("campaign", &["", "value"], &rows);
-    if let Some((done, count)) = crate::campaign::merge::partial_shards(manifest) {
-        let begun = crate::campaign::merge::cases_in_unfinished_shards(manifest);
+    if let Some((done, count)) = manifest.partial_shards() {
+        let begun = manifest.cases_in_unfinished_shards();
         let others = if begun > 0 {
             format!(" and the {begun} the others have finished so far")
         } else {
@@ -464,7 +459,7 @@ fn glance(
              figure below holds only their cases{others}, not the {} of the campaign.",
             c.cases
         ));
-    } else if let Some((done, total)) = crate::campaign::merge::partial_run(manifest) {
+    } else if let Some((done, total)) = manifest.partial_run() {
         page.paragraph(&format!(
             "Partial: an unfinished run with {done} of its {total} cases done; every table and \
              figure below holds only those (the worst cases' traces come when it finishes)."

@@ -8,14 +8,12 @@
 //! untrusted ([`Untrusted`]). A torn last line is no line (its rename never came), and the
 //! next append starts a new line.
 
+use crate::campaign::layout::LEDGER_FILE;
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-
-/// The ledger inside the part directory.
-pub const LEDGER_FILE: &str = "ledger.jsonl";
 
 /// The size and BLAKE3 checksum of a file's bytes.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -155,6 +153,15 @@ pub fn append(
     text.push('\n');
     file.write_all(text.as_bytes())?;
     file.sync_data()
+}
+
+/// A part file that failed its checks ([`super::parts::check_part`]), and where it was moved (`None`: it
+/// was left in place, by a reader).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UntrustedPart {
+    pub path: PathBuf,
+    pub reason: Untrusted,
+    pub moved_to: Option<PathBuf>,
 }
 
 #[cfg(test)]

@@ -6,79 +6,23 @@
 //! footer is on disk: first `series-F-N.parquet`, then `cases-F-N.parquet` (cases F..F+N), so
 //! a part is complete exactly when its `cases-` file exists. Each rename is preceded by a line
 //! in the ledger ([`super::ledger`]) with the file's checksum. `parts/run.json` says which
-//! campaign, tool version and shard the parts belong to; [`resume_parts`] lists the parts of an
+//! campaign, tool version and shard the parts belong to ([`crate::campaign::manifest`]); [`resume_parts`] lists the parts of an
 //! interrupted run that pass their checks (removing the debris of an unfinished one and moving
-//! the untrusted aside), and [`concat`] streams them, in case order, into the final tables.
+//! the untrusted aside), and [`super::parquet::concat`] streams them, in case order, into the final tables.
 
-use super::ledger::{append, FileDigest, Ledger, Untrusted, LEDGER_FILE};
-use super::shard::Shard;
-use super::spec::Campaign;
-use super::table::{case_frame, write_parquet, FileRole, FrameWriter, SeriesColumns, TableError};
-use super::CaseRow;
+use super::ledger::{append, FileDigest, Ledger, Untrusted, UntrustedPart};
+use super::parquet::{write_parquet, FileRole};
+use super::schema::{case_frame, SeriesColumns};
+use crate::campaign::case::CaseRow;
+use crate::campaign::error::{io_at, polars_at, TableError};
+use crate::campaign::layout::{parse_part_name, part_name, write_temp, Written, LEDGER_FILE};
+use crate::campaign::spec::Campaign;
 use crate::physics::recorder::Sample;
 use polars::prelude::*;
 use std::fs::File;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// The part directory inside a run directory.
-pub const PARTS_DIR: &str = "parts";
-/// The run state inside the part directory.
-pub const STATE_FILE: &str = "run.json";
-/// The manifest of a finished run directory: written last, so its presence means complete.
-pub const MANIFEST_FILE: &str = "manifest.json";
-/// Where a resumed run moves the part files that fail their checks, beside `parts/`: they
-/// outlive the run, for the user to look at.
-pub const REJECTED_DIR: &str = "parts-rejected";
-/// Rows read at a time when parts are joined: bounds the memory of [`concat`].
-pub const CONCAT_SLICE_ROWS: usize = 16_384;
-
-/// Which run the parts of a directory belong to: `--resume` refuses to mix runs.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct RunState {
-    pub tethermc_version: String,
-    pub campaign: String,
-    pub campaign_hash: String,
-    /// Cases in the whole campaign (the shard runs a part of them).
-    pub campaign_cases: u64,
-    pub shard: Shard,
-}
-
-impl RunState {
-    pub fn of(c: &Campaign, shard: Shard) -> RunState {
-        RunState {
-            tethermc_version: env!("CARGO_PKG_VERSION").to_string(),
-            campaign: c.name.clone(),
-            campaign_hash: c.hash(),
-            campaign_cases: c.cases,
-            shard,
-        }
-    }
-
-    /// Why parts written under `self` cannot be continued by a run of `now` (`None`: they can).
-    pub fn mismatch(&self, now: &RunState) -> Option<String> {
-        if self.tethermc_version != now.tethermc_version {
-            Some(format!(
-                "it was started by tethermc {}, this is tethermc {}",
-                self.tethermc_version, now.tethermc_version
-            ))
-        } else if self.campaign_hash != now.campaign_hash {
-            Some(format!(
-                "it was started from another campaign (`{}`, resolved hash {}; the file now \
-                 gives `{}`, hash {})",
-                self.campaign, self.campaign_hash, now.campaign, now.campaign_hash
-            ))
-        } else if self.shard != now.shard {
-            Some(format!(
-                "it ran shard {} and this run asks for shard {}",
-                self.shard, now.shard
-            ))
-        } else {
-            None
-        }
-    }
-}
 
 /// One complete part: cases `first..first + rows`.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,77 +40,29 @@ impl Part {
     }
 }
 
-fn part_name(kind: &str, first: u64, rows: u64) -> String {
-    format!("{kind}-{first:012}-{rows:06}.parquet")
-}
-
-/// `(first, rows)` of a name written by [`part_name`].
-fn parse_part_name(name: &str, kind: &str) -> Option<(u64, u64)> {
-    let rest = name.strip_prefix(kind)?.strip_prefix('-')?;
-    let rest = rest.strip_suffix(".parquet")?;
-    let (first, rows) = rest.split_once('-')?;
-    let part = (first.parse().ok()?, rows.parse().ok()?);
-    (part_name(kind, part.0, part.1) == name).then_some(part)
-}
-
-/// What the unfinished run of a directory has finished: its complete parts, read without
-/// touching anything (a run may still be writing).
-pub struct UnfinishedRun {
-    pub state: RunState,
-    /// The complete case parts, in case order.
-    pub cases: Vec<PathBuf>,
-    /// The series parts of those cases that have one (the series part lands first).
-    pub series: Vec<PathBuf>,
-    /// Cases in those parts.
-    pub done: u64,
-    /// The parts left out because they fail their checks ([`check_part`]).
-    pub untrusted: Vec<UntrustedPart>,
-}
-
-impl UnfinishedRun {
-    /// Cases the run (or its shard) is to do.
-    pub fn total(&self) -> u64 {
-        let range = self.state.shard.cases(self.state.campaign_cases);
-        range.end - range.start
-    }
-}
-
-/// The unfinished run of `dir`, or `None` if `dir` holds none. A run is unfinished from its
-/// first part until its manifest is written: after its tables (while it writes the traces)
-/// too, so a run killed then is not taken for a finished one.
-pub fn unfinished_run(dir: &Path) -> Option<UnfinishedRun> {
-    if dir.join(MANIFEST_FILE).is_file() {
-        return None;
-    }
-    let parts_dir = dir.join(PARTS_DIR);
-    let text = std::fs::read_to_string(parts_dir.join(STATE_FILE)).ok()?;
-    let state: RunState = serde_json::from_str(&text).ok()?;
-    // The parts first, then the ledger: every part listed has its line by then.
-    let parts = list_parts(&parts_dir, has_series(&parts_dir)).ok()?.0;
-    let ledger = Ledger::read(&parts_dir);
-    let range = state.shard.cases(state.campaign_cases);
-    let mut run = UnfinishedRun {
-        state,
-        cases: Vec::new(),
-        series: Vec::new(),
-        done: 0,
-        untrusted: Vec::new(),
-    };
+/// The complete parts of `parts_dir` that pass their checks ([`check_part`]) for a run of the
+/// cases `range`, in case order, and those that fail, left in place; touches nothing (a run may
+/// still be writing). The parts are listed before the ledger is read: every part listed has
+/// its line by then.
+pub fn read_parts(
+    parts_dir: &Path,
+    range: &Range<u64>,
+) -> Result<(Vec<Part>, Vec<UntrustedPart>), TableError> {
+    let parts = list_parts(parts_dir, has_series(parts_dir))?.0;
+    let ledger = Ledger::read(parts_dir);
+    let mut trusted = Vec::new();
+    let mut untrusted = Vec::new();
     for part in parts {
-        match check_part(&part, &ledger, &range) {
-            None => {
-                run.done += part.rows;
-                run.cases.push(part.cases);
-                run.series.extend(part.series);
-            }
-            Some(reason) => run.untrusted.push(UntrustedPart {
+        match check_part(&part, &ledger, range) {
+            None => trusted.push(part),
+            Some(reason) => untrusted.push(UntrustedPart {
                 path: part.cases,
                 reason,
                 moved_to: None,
             }),
         }
     }
-    Some(run)
+    Ok((trusted, untrusted))
 }
 
 /// The parts of `parts_dir` have series parts: a reader, which has no campaign, tells from
@@ -178,28 +74,6 @@ fn has_series(parts_dir: &Path) -> bool {
             parse_part_name(&name.to_string_lossy(), "series").is_some()
         })
     })
-}
-
-/// How far the unfinished run of `dir` got: `(cases done, cases in the run)`, or `None` if
-/// `dir` holds no unfinished run ([`unfinished_run`]).
-pub fn unfinished_progress(dir: &Path) -> Option<(u64, u64)> {
-    unfinished_run(dir).map(|u| (u.done, u.total()))
-}
-
-fn io_at(path: &Path) -> impl FnOnce(std::io::Error) -> TableError + '_ {
-    move |source| TableError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// A part file that failed its checks ([`check_part`]), and where it was moved (`None`: it
-/// was left in place, by a reader).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct UntrustedPart {
-    pub path: PathBuf,
-    pub reason: Untrusted,
-    pub moved_to: Option<PathBuf>,
 }
 
 /// The complete parts in `parts_dir` (each case part with its series twin when `series`), in
@@ -425,18 +299,6 @@ pub fn missing(range: Range<u64>, parts: &[Part]) -> Vec<Range<u64>> {
     gaps
 }
 
-/// Rows in the footer of a Parquet file.
-pub fn parquet_rows(path: &Path) -> Result<u64, TableError> {
-    let file = File::open(path).map_err(io_at(path))?;
-    let rows = ParquetReader::new(file)
-        .num_rows()
-        .map_err(|source| TableError::Polars {
-            path: path.to_path_buf(),
-            source,
-        })?;
-    Ok(rows as u64)
-}
-
 /// Writes rows to part files as they come (in case order within a part).
 pub struct PartWriter {
     dir: PathBuf,
@@ -501,132 +363,40 @@ impl PartWriter {
             return Ok(());
         };
         let n = self.rows.len() as u64;
-        let polars_at = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| TableError::Polars { path, source }
-        };
         let mut landed = Vec::new();
         if self.series {
             let path = self.dir.join(part_name("series", first, n));
             let df = self.series_columns.take_frame().map_err(polars_at(&path))?;
-            landed.push(("series", df_to_temp(&df, &path, &self.metadata)?, path));
+            landed.push(("series", self.to_temp(&df, &path)?, path));
         }
         let path = self.dir.join(part_name("cases", first, n));
         let df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
-        landed.push(("cases", df_to_temp(&df, &path, &self.metadata)?, path));
+        landed.push(("cases", self.to_temp(&df, &path)?, path));
         let ledger = self.dir.join(LEDGER_FILE);
         // The ledger line before the rename: a file under a part's name always has its line,
         // so a reader never finds a live run's part unrecorded (a line whose rename never came
         // is harmless: no file answers to it, and a later line of the name wins).
-        for (kind, tmp, path) in landed {
-            let digest = FileDigest::of(&tmp).map_err(io_at(&tmp))?;
+        for (kind, written, path) in landed {
+            let tmp = written.temp();
+            let digest = FileDigest::of(tmp).map_err(io_at(tmp))?;
             append(&self.dir, kind, first, n, &digest).map_err(io_at(&ledger))?;
-            std::fs::rename(&tmp, &path).map_err(io_at(&path))?;
+            written.rename().map_err(io_at(&path))?;
         }
         self.written += n;
         self.rows.clear();
         Ok(())
     }
-}
 
-/// Writes `df` to its temporary ([`temp_path`]), removing it again when the write fails;
-/// returns the temporary.
-fn df_to_temp(
-    df: &DataFrame,
-    path: &Path,
-    metadata: &[(String, String)],
-) -> Result<PathBuf, TableError> {
-    let tmp = temp_path(path);
-    write_parquet(df, &tmp, metadata, FileRole::Part).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    Ok(tmp)
-}
-
-/// `path` + `.PID.tmp`: where a file is written before it is renamed into place. The pid
-/// keeps two processes that write one file (a replay beside the run that traces the same
-/// case) off each other's temporary.
-pub fn temp_path(path: &Path) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(format!(".{}.tmp", std::process::id()));
-    PathBuf::from(name)
-}
-
-/// Streams the Parquet files `inputs`, in order, into one file at `output` with `schema`
-/// (written to a temporary and renamed when complete); returns the rows written. The output
-/// has row groups of exactly [`CONCAT_SLICE_ROWS`] rows (the last one fewer), whatever the
-/// inputs, so the same rows give the same file, and the same summary statistics to the last
-/// bit, however the parts or shards fell; memory holds at most two such groups.
-pub fn concat(
-    inputs: &[PathBuf],
-    output: &Path,
-    schema: &Schema,
-    metadata: &[(String, String)],
-) -> Result<u64, TableError> {
-    let tmp = temp_path(output);
-    let write = || -> Result<u64, TableError> {
-        let mut writer = FrameWriter::create(&tmp, schema, metadata, FileRole::Table)?;
-        let polars_at = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| TableError::Polars { path, source }
-        };
-        let mut pending: Option<DataFrame> = None;
-        for input in inputs {
-            let total = parquet_rows(input)? as usize;
-            let mut offset = 0;
-            while offset < total {
-                let file = File::open(input).map_err(io_at(input))?;
-                let df = ParquetReader::new(file)
-                    .with_slice(Some((offset, CONCAT_SLICE_ROWS)))
-                    .finish()
-                    .map_err(polars_at(input))?;
-                offset += df.height().max(1);
-                let mut all = match pending.take() {
-                    Some(mut p) => {
-                        p.vstack_mut(&df).map_err(polars_at(input))?;
-                        p
-                    }
-                    None => df,
-                };
-                while all.height() >= CONCAT_SLICE_ROWS {
-                    let rest = all.slice(CONCAT_SLICE_ROWS as i64, usize::MAX);
-                    write_group(all.slice(0, CONCAT_SLICE_ROWS), &mut writer)?;
-                    all = rest;
-                }
-                pending = Some(all);
-            }
-        }
-        if let Some(rest) = pending {
-            write_group(rest, &mut writer)?;
-        }
-        writer.finish()
-    };
-    let rows = write().inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    std::fs::rename(&tmp, output).map_err(io_at(output))?;
-    Ok(rows)
-}
-
-/// Writes `df` as one row group.
-fn write_group(mut df: DataFrame, writer: &mut FrameWriter) -> Result<(), TableError> {
-    df.rechunk_mut();
-    writer.write(&df)
+    /// Writes `df` to the synced temporary of the part file `path`, not yet renamed.
+    fn to_temp(&self, df: &DataFrame, path: &Path) -> Result<Written, TableError> {
+        let write = |tmp: &Path| write_parquet(df, tmp, &self.metadata, FileRole::Part);
+        Ok(write_temp(path, write, |e| io_at(path)(e))?.0)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn part_names_round_trip() {
-        let name = part_name("cases", 1024, 512);
-        assert_eq!(name, "cases-000000001024-000512.parquet");
-        assert_eq!(parse_part_name(&name, "cases"), Some((1024, 512)));
-        assert_eq!(parse_part_name(&name, "series"), None);
-        assert_eq!(parse_part_name("cases-1024-512.parquet", "cases"), None);
-        assert_eq!(parse_part_name(&(name + ".tmp"), "cases"), None);
-    }
 
     #[test]
     fn missing_ranges_are_the_gaps_between_parts() {
