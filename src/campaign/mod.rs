@@ -13,20 +13,20 @@
 //! [`merge`]. This file only declares the modules and re-exports what the rest of the crate
 //! uses, so no module here depends on it.
 
-pub mod case;
+mod case;
 pub mod columns;
 pub mod dist;
-pub mod error;
+mod error;
 pub mod flags;
 pub mod guard;
-pub mod inspect;
+mod inspect;
 pub mod layout;
-pub mod lock;
-pub mod manifest;
+mod lock;
+mod manifest;
 pub mod merge;
 pub mod noise;
 pub mod outdir;
-pub mod query;
+mod query;
 pub mod query_check;
 pub mod replay;
 pub mod runner;
@@ -38,10 +38,13 @@ pub mod usage;
 
 pub use self::case::{CaseRow, Flags, Status};
 pub use self::error::{RunError, TableError};
-pub use self::inspect::RunRecord;
-pub use self::manifest::{Manifest, RunReport, RunState};
+pub use self::inspect::{unfinished_shards_hint, Progress, RunRecord};
+pub use self::lock::writer_of;
+pub use self::manifest::{Manifest, ManifestFigures, RunReport, RunState};
 pub use self::merge::merge;
 pub use self::query::{
     failed_expr, failures_worst_first, open_tables, query, Tables, SLACK_TIME_COLUMN,
 };
 pub use self::shard::Shard;
+
+pub(crate) use self::query::hold;

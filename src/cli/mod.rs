@@ -82,9 +82,7 @@ pub fn refused_output(option: &str, err: OutputError) -> anyhow::Error {
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
 /// finished, or an unfinished run: its tables then hold only the finished cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
-    use tethermc::campaign::inspect::unfinished_shards_hint;
-    use tethermc::campaign::lock::writer_of;
-    use tethermc::campaign::outdir;
+    use tethermc::campaign::{outdir, unfinished_shards_hint, writer_of};
     let Some(record) = RunRecord::of(dir) else {
         return;
     };

@@ -12,11 +12,10 @@ use super::stats::{
 };
 use crate::campaign::dist::Distribution;
 use crate::campaign::layout::{write_atomic, CAMPAIGN_FILE};
-use crate::campaign::query::hold;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, CampaignError, SkLengths, MASS_ERROR_NAMES};
-use crate::campaign::{open_tables, RunRecord, TableError, Tables};
+use crate::campaign::{hold, open_tables, RunRecord, TableError, Tables};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::{Params, Range};
 use crate::physics::recorder::{MemoryRecorder, Sample};
