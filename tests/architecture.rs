@@ -17,7 +17,6 @@ const MAX_FN_LINES: usize = 80;
 /// The violations `src/` still has, as [`violations`] words them.
 const KNOWN: &[&str] = &[
     "cycle: trace/csv.rs trace/mcap.rs trace/mod.rs",
-    "long file: campaign/runner.rs",
     "long file: campaign/spec.rs",
     "long file: physics/integrator.rs",
     "long file: physics/params.rs",
@@ -25,8 +24,7 @@ const KNOWN: &[&str] = &[
     "long file: report/campaign.rs",
     "long file: report/paper.rs",
     "long fn: campaign/replay.rs::replay",
-    "long fn: campaign/runner.rs::run_campaign",
-    "long fn: campaign/runner.rs::write",
+    "long fn: campaign/runner/mod.rs::run_campaign",
     "long fn: campaign/spec.rs::resolve",
     "long fn: campaign/spec.rs::resolve_dist",
     "long fn: cli/run.rs::run",

@@ -1,0 +1,483 @@
+//! Runs a campaign: cases in parallel on a rayon pool, rows streamed by a writer thread into
+//! crash-safe part files ([`super::store::parts`]), then joined in case order into the tables,
+//! with the summary, the traces of the nominal, failed and worst cases and a manifest
+//! ([`finish`]). One case is [`case`]; the traces are [`traces`]; what an earlier run left is
+//! cleared by [`clear`].
+//!
+//! Case i depends on (campaign, i) alone (see [`super::sampling`]), so the rows are the same
+//! at any thread count, in any shard, before or after a resume, and [`run_case`] re-runs any
+//! case exactly. (The one exception is a case that hits its wall-clock budget, which depends
+//! on the machine by nature.)
+
+mod case;
+mod clear;
+mod finish;
+mod traces;
+
+pub use self::case::{run_case, simulate_case, CaseFailure, CaseRun, CaseWatch};
+pub(crate) use self::clear::{clear_outputs, mkdir};
+pub(crate) use self::finish::Finish;
+pub use self::traces::{find_trace, trace_case, traced};
+
+use self::case::run_with_history;
+use self::clear::remove_if_there;
+use super::case::CaseRow;
+use super::error::{RunError, TableError};
+use super::inspect::foreign_entry;
+use super::layout::{
+    write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE,
+    SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE,
+};
+use super::lock::{lock, lock_shards, take_switch_over};
+use super::manifest::{Manifest, RunReport, RunState};
+use super::sampling::Sampler;
+use super::shard::{shards_in, Shard};
+use super::spec::Campaign;
+use super::store::parts::{missing, resume_parts, scan_parts, PartWriter};
+use super::usage::{pool_cpu_s, Start};
+use crate::physics::recorder::Sample;
+use rayon::prelude::*;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::sync_channel;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Cases per chunk: the unit of parallel work handed to the writer.
+pub const CHUNK_CASES: u64 = 512;
+/// Finished chunks that may wait for the writer while the pool runs the next: with one, the
+/// pool stood idle whenever the writer, sharing the two cores, fell a chunk behind (9.6 % of
+/// the wall time of 10,000 deployments on 2 threads, speed-up 1.82); with three, 4.0-4.9 %
+/// and 1.85-1.87, for at most three chunks more in memory (about 9 MB each with the
+/// deployments' 100-s series; the peak for 100,000 station-keeping cases stays 58-62 MiB).
+pub const WRITER_QUEUE_CHUNKS: usize = 3;
+/// A part file closes after this many cases (one chunk: small parts are written while the
+/// next chunk runs; a 4,096-case part stalls the pool while it is encoded, 7 % of the wall time
+/// in `benches/faults.rs` against 1.5 %) ...
+pub const PART_MAX_CASES: usize = CHUNK_CASES as usize;
+/// ... or this many seconds, whichever comes first.
+pub const PART_MAX_S: f64 = 10.0;
+/// Where and how to run.
+#[derive(Debug, Clone)]
+pub struct RunSettings {
+    /// The campaign directory (a shard runs in `out_dir/shards/I-of-N/`).
+    pub out_dir: PathBuf,
+    /// Worker threads; 0 lets rayon choose (one per core).
+    pub threads: usize,
+    pub progress: bool,
+    /// Run only this shard of the cases.
+    pub shard: Option<Shard>,
+    /// Continue the interrupted run in the directory (a fresh start when there is none).
+    pub resume: bool,
+    /// A part file closes after this many cases or seconds.
+    pub part_max_cases: usize,
+    pub part_max_s: f64,
+    /// Set (by a signal handler) to stop: running cases are abandoned, finished ones kept.
+    pub cancel: Arc<AtomicBool>,
+}
+
+impl RunSettings {
+    /// A whole run into `out_dir`, defaults otherwise.
+    pub fn new(out_dir: &Path) -> RunSettings {
+        RunSettings {
+            out_dir: out_dir.to_path_buf(),
+            threads: 0,
+            progress: false,
+            shard: None,
+            resume: false,
+            part_max_cases: PART_MAX_CASES,
+            part_max_s: PART_MAX_S,
+            cancel: Arc::new(AtomicBool::new(false)),
+        }
+    }
+
+    /// The directory this run writes: the campaign directory or the shard's.
+    pub fn run_dir(&self) -> PathBuf {
+        match self.shard {
+            Some(s) => s.dir(&self.out_dir),
+            None => self.out_dir.clone(),
+        }
+    }
+}
+
+/// Runs the campaign (or the shard of it that `settings` names) into its directory:
+/// continuing an interrupted run when `settings.resume`, refusing to mix runs otherwise.
+pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, RunError> {
+    let started = Start::now();
+    let shard = settings.shard.unwrap_or(Shard::WHOLE);
+    let top = &settings.out_dir;
+    let dir = settings.run_dir();
+    let range = shard.cases(c.cases);
+    let total = range.end - range.start;
+    let series = c.traces.series_interval_s > 0.0;
+    // A file where one of the run's directories must be (the one given, or its shards/ and
+    // shard directory) is the user's to fix, not a run that could not finish: said before
+    // anything is written.
+    let in_the_way = dir
+        .ancestors()
+        .take_while(|p| p.starts_with(top))
+        .find(|p| p.exists() && !p.is_dir());
+    if let Some(path) = in_the_way {
+        return Err(RunError::Table(TableError::NotADirectory {
+            path: path.to_path_buf(),
+        }));
+    }
+    if let Some(example) = foreign_entry(top) {
+        return Err(RunError::Foreign {
+            dir: top.to_path_buf(),
+            example,
+        });
+    }
+    mkdir(top)?;
+    if let Some(shard) = settings.shard {
+        shared_campaign_file(c, top)?;
+        if let Some(other) = shards_in(top).into_iter().find(|s| s.count != shard.count) {
+            return Err(RunError::Shards {
+                dir: top.to_path_buf(),
+                message: format!(
+                    "{SHARDS_DIR}/ holds another split, {}-way (shard {} and others); the \
+                     shards of one directory split it one way: remove {SHARDS_DIR}/ (after a \
+                     merge the directory's own tables stand without it) or choose another --out",
+                    other.count,
+                    other.dir_name()
+                ),
+            });
+        }
+    }
+    mkdir(&dir)?;
+    let _lock = lock(&dir)?;
+    // A whole run replaces the shards it finds: none may be being written.
+    let _shard_locks = match settings.shard {
+        Some(_) => Vec::new(),
+        None => lock_shards(top)?,
+    };
+    let state = RunState::of(c, shard);
+    let mut others_in_traces = Vec::new();
+    let parts_dir = dir.join(PARTS_DIR);
+    let state_path = parts_dir.join(STATE_FILE);
+    if state_path.is_file() {
+        let cannot = |reason| RunError::CannotResume {
+            dir: dir.clone(),
+            reason,
+        };
+        let old = RunState::read(&parts_dir).map_err(cannot)?;
+        if let Some(reason) = old.mismatch(&state) {
+            let reason = with_changes(reason, &old, &state, c, &dir);
+            return Err(if settings.resume {
+                cannot(reason)
+            } else {
+                RunError::Occupied {
+                    dir: dir.clone(),
+                    reason,
+                }
+            });
+        }
+        if !settings.resume {
+            let parts = scan_parts(&parts_dir, series)?;
+            return Err(RunError::Unfinished {
+                dir: dir.clone(),
+                done: parts.iter().map(|p| p.rows).sum(),
+                total,
+            });
+        }
+    } else {
+        if settings.resume {
+            if let Some(report) = finished_run(c, &dir, &state)? {
+                return Ok(report);
+            }
+        }
+        refuse_stateless_parts(&dir)?;
+        others_in_traces = start_fresh(&dir, &state)?;
+    }
+    write_file(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
+    // A report made while the run was unfinished shows part of it: gone when it goes on.
+    remove_if_there(&dir.join(REPORT_FILE))?;
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.threads)
+        .build()?;
+    let metadata = provenance(c, pool.current_num_threads());
+    let pool_cpu0_s = pool_cpu_s(&pool);
+    let (earlier, untrusted) = resume_parts(&parts_dir, series, &range, &dir.join(REJECTED_DIR))?;
+    let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
+    let todo = missing(range.clone(), &earlier);
+
+    let sampler = Sampler::new(c);
+    let progress = progress_bar(total, settings.progress);
+    progress.set_position(resumed);
+    let failures = AtomicU64::new(0);
+    let cancel = &*settings.cancel;
+    let mut waited_s = 0.0;
+    let mut writer = PartWriter::new(
+        &parts_dir,
+        c,
+        &metadata,
+        settings.part_max_cases,
+        Duration::try_from_secs_f64(settings.part_max_s).unwrap_or(Duration::MAX),
+    );
+    // The writer thread takes each chunk while the pool simulates the next one.
+    let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(WRITER_QUEUE_CHUNKS);
+    let written = std::thread::scope(|scope| -> Result<u64, RunError> {
+        let writing = scope.spawn(move || -> Result<u64, TableError> {
+            for chunk in receive {
+                for (row, history) in chunk {
+                    writer.push(row, &history)?;
+                }
+            }
+            writer.flush()?;
+            Ok(writer.written)
+        });
+        'chunks: for ids in todo.iter().flat_map(|gap| chunks(gap.clone())) {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
+            let done: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
+                ids.into_par_iter()
+                    .filter_map(|id| {
+                        let run = run_with_history(c, &sampler, id, cancel)?;
+                        if run.0.failed() {
+                            failures.fetch_add(1, Ordering::Relaxed);
+                        }
+                        progress.inc(1);
+                        Some(run)
+                    })
+                    .collect()
+            });
+            progress.set_message(format!("{} failing", failures.load(Ordering::Relaxed)));
+            let t = Instant::now();
+            if send.send(done).is_err() {
+                break 'chunks; // The writer stopped on an error, which join() reports.
+            }
+            waited_s += t.elapsed().as_secs_f64();
+        }
+        drop(send);
+        Ok(writing.join().expect("writer thread panicked")?)
+    })?;
+    progress.finish_and_clear();
+    let simulation_cpu_s = pool_cpu_s(&pool) - pool_cpu0_s;
+    // A signal that came once every case was in finds nothing to stop: the run finishes.
+    if cancel.load(Ordering::Relaxed) && resumed + written < total {
+        return Err(RunError::Interrupted {
+            dir: dir.clone(),
+            done: resumed + written,
+            total,
+            untrusted,
+        });
+    }
+
+    let parts = scan_parts(&parts_dir, series)?;
+    let left = missing(range, &parts);
+    if !left.is_empty() {
+        return Err(RunError::Io {
+            path: parts_dir,
+            source: std::io::Error::other(format!("cases {left:?} are missing from the parts")),
+        });
+    }
+    let case_files: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
+    let series_files: Vec<PathBuf> = parts.iter().filter_map(|p| p.series.clone()).collect();
+    let mut report = Finish {
+        c,
+        dir: &dir,
+        shard,
+        metadata: &metadata,
+        pool: &pool,
+        started,
+        simulation_cpu_s,
+        waited_s,
+        resumed,
+        untrusted: &untrusted,
+        merged_shards: None,
+        shard_run: settings.shard.is_some(),
+        parts_dir: Some(&parts_dir),
+    }
+    .write(&case_files, &series_files)?;
+    report.others_in_traces = others_in_traces;
+    Ok(report)
+}
+
+/// The ids of `gap` in chunks of at most [`CHUNK_CASES`].
+fn chunks(gap: Range<u64>) -> impl Iterator<Item = Range<u64>> {
+    let end = gap.end;
+    gap.step_by(CHUNK_CASES as usize)
+        .map(move |a| a..(a + CHUNK_CASES).min(end))
+}
+
+/// The campaign file that the shards of a campaign directory share; the shards of one
+/// directory must all run the same campaign.
+fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
+    let path = top.join(CAMPAIGN_FILE);
+    if path.is_file() {
+        let there = Campaign::load(&path).map(|o| o.hash());
+        if there.as_deref().ok() == Some(c.hash().as_str()) {
+            return Ok(());
+        }
+        let changes = std::fs::read_to_string(&path)
+            .map(|text| c.changes_since(&text))
+            .unwrap_or_default();
+        return Err(RunError::Shards {
+            dir: top.to_path_buf(),
+            message: format!(
+                "{} holds another campaign; the shards of one directory run one campaign \
+                 (choose another --out){}",
+                path.display(),
+                listed_changes(&changes)
+            ),
+        });
+    }
+    // Shards may start at once: each writes its own temporary, and all write the same text.
+    write_file(&path, &c.to_toml())
+}
+
+/// [`write_text`] of `text` to `path`, an I/O error naming it.
+fn write_file(path: &Path, text: &str) -> Result<(), RunError> {
+    write_text(path, text).map_err(|source| RunError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The report of a finished run of the same campaign in `dir`, if there is one.
+fn finished_run(c: &Campaign, dir: &Path, state: &RunState) -> Result<Option<RunReport>, RunError> {
+    let path = dir.join(MANIFEST_FILE);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let cannot = |reason| RunError::CannotResume {
+        dir: dir.to_path_buf(),
+        reason,
+    };
+    let manifest = Manifest::read(dir).map_err(cannot)?;
+    match manifest.state.mismatch(state) {
+        Some(reason) => {
+            let reason = with_changes(reason, &manifest.state, state, c, dir);
+            Err(cannot(format!("its finished run does not match: {reason}")))
+        }
+        None => Ok(Some(manifest.report)),
+    }
+}
+
+/// `reason` (why the run in `dir` cannot be continued), followed by the settings that changed
+/// when the campaigns differ and the earlier run's resolved `campaign.toml` is there to compare.
+fn with_changes(
+    reason: String,
+    old: &RunState,
+    now: &RunState,
+    c: &Campaign,
+    dir: &Path,
+) -> String {
+    if old.campaign_hash == now.campaign_hash {
+        return reason;
+    }
+    let Ok(text) = std::fs::read_to_string(dir.join(CAMPAIGN_FILE)) else {
+        return reason;
+    };
+    format!("{reason}{}", listed_changes(&c.changes_since(&text)))
+}
+
+/// "; what changed: a; b; ..." for [`Campaign::changes_since`], the first few of them; empty
+/// when there are none.
+fn listed_changes(changes: &[String]) -> String {
+    const SHOWN: usize = 8;
+    if changes.is_empty() {
+        return String::new();
+    }
+    let mut list = changes[..changes.len().min(SHOWN)].join("; ");
+    if changes.len() > SHOWN {
+        list += &format!("; and {} more", changes.len() - SHOWN);
+    }
+    format!("; what changed: {list}")
+}
+
+/// Clears the outputs of an earlier run in `dir` (its report too, which would describe the
+/// old results) and records which run the new parts belong to; returns what `traces/` keeps
+/// ([`clear_outputs`]). The manifest goes first, so that the old run no longer passes for
+/// complete, and the tables last: a directory that cannot be cleared (an unwritable
+/// `traces/`) keeps them.
+fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
+    // Readers see the earlier run or the new one begun, never a half-cleared directory.
+    let _switch = take_switch_over(dir)?;
+    // The shards of an earlier sharded run too: a whole run replaces it (a shard directory
+    // has none).
+    let kept = clear_outputs(
+        dir,
+        &[PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
+        &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE],
+    )?;
+    let parts = dir.join(PARTS_DIR);
+    mkdir(&parts)?;
+    state.write(&parts).map_err(|source| RunError::Io {
+        path: parts.join(STATE_FILE),
+        source,
+    })?;
+    Ok(kept)
+}
+
+/// Refuses a `dir` whose `parts/` holds part files (or their ledger) but no run state, unless
+/// the run there finished (its manifest is written before its parts are removed): without the
+/// state, nothing says which campaign, shard or version wrote them.
+fn refuse_stateless_parts(dir: &Path) -> Result<(), RunError> {
+    if dir.join(MANIFEST_FILE).is_file() {
+        return Ok(());
+    }
+    let files = std::fs::read_dir(dir.join(PARTS_DIR))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| !e.file_name().to_string_lossy().ends_with(".tmp"))
+        .count();
+    if files == 0 {
+        return Ok(());
+    }
+    Err(RunError::Stateless {
+        dir: dir.to_path_buf(),
+        files,
+    })
+}
+
+/// Key-value provenance stored in the Parquet files.
+pub(crate) fn provenance(c: &Campaign, threads: usize) -> Vec<(String, String)> {
+    let created = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    [
+        ("tethermc_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("campaign", c.name.clone()),
+        ("campaign_hash", c.hash()),
+        ("scenario", c.scenario.name().to_string()),
+        ("seed", c.seed.to_string()),
+        ("cases", c.cases.to_string()),
+        ("threads", threads.to_string()),
+        ("created_unix_s", created.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
+}
+
+fn progress_bar(cases: u64, visible: bool) -> indicatif::ProgressBar {
+    if !visible {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(cases);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} cases  {rate}  ETA {eta}  {msg}",
+        )
+        .expect("valid template")
+        // Cases per second to two or three figures ({per_sec} prints four decimals).
+        .with_key(
+            "rate",
+            |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let rate = state.per_sec();
+                let _ = if rate < 10.0 {
+                    write!(w, "{rate:.1}/s")
+                } else {
+                    write!(w, "{rate:.0}/s")
+                };
+            },
+        ),
+    );
+    bar
+}
