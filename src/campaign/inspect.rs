@@ -122,8 +122,9 @@ pub fn unfinished_shards_hint(top: &Path, count: u64) -> String {
 /// A run is recognised by what only tethermc writes ([`is_run_dir`]). Before any of it exists
 /// a directory may hold hidden files, the Slurm script's `slurm/`, logs (`*.log`, `*.out`: a
 /// redirected run, `nohup.out`, Slurm's `slurm-%j.out`), a volume's `lost+found`, and the
-/// temporaries of shards starting at the same moment (`campaign.toml.*.tmp`). The directory is listed once, so a shard that starts while
-/// another writes its first files sees either their temporaries or the finished ones.
+/// temporaries of shards starting at the same moment (`campaign.toml.*.tmp`). The directory is
+/// listed once, so a shard that starts while another writes its first files sees either their
+/// temporaries or the finished ones.
 pub fn foreign_entry(dir: &Path) -> Option<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .ok()?

@@ -155,8 +155,8 @@ pub fn append(
     file.sync_data()
 }
 
-/// A part file that failed its checks ([`super::parts::check_part`]), and where it was moved (`None`: it
-/// was left in place, by a reader).
+/// A part file that failed its checks ([`super::parts::check_part`]), and where it was moved.
+/// `moved_to` is `None` when a reader left it in place.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct UntrustedPart {
     pub path: PathBuf,

@@ -3,12 +3,13 @@
 //!
 //! Rows go to `RUN_DIR/parts/` in parts of contiguous case ids, closed after a bounded number of
 //! cases or seconds. A part is written under a temporary name (`*.tmp`) and renamed when its
-//! footer is on disk: first `series-F-N.parquet`, then `cases-F-N.parquet` (cases F..F+N), so
+//! footer is synced: first `series-F-N.parquet`, then `cases-F-N.parquet` (cases F..F+N), so
 //! a part is complete exactly when its `cases-` file exists. Each rename is preceded by a line
 //! in the ledger ([`super::ledger`]) with the file's checksum. `parts/run.json` says which
-//! campaign, tool version and shard the parts belong to ([`crate::campaign::manifest`]); [`resume_parts`] lists the parts of an
+//! campaign, tool version and shard the parts belong to. [`resume_parts`] lists the parts of an
 //! interrupted run that pass their checks (removing the debris of an unfinished one and moving
-//! the untrusted aside), and [`super::parquet::concat`] streams them, in case order, into the final tables.
+//! the untrusted aside); [`super::parquet::concat`] streams them, in case order, into the final
+//! tables.
 
 use super::ledger::{append, FileDigest, Ledger, Untrusted, UntrustedPart};
 use super::parquet::{write_parquet, FileRole};
