@@ -16,14 +16,10 @@ const MAX_FN_LINES: usize = 80;
 
 /// The violations `src/` still has, as [`violations`] words them.
 const KNOWN: &[&str] = &[
-    "cycle: campaign/outdir.rs campaign/parts.rs campaign/shard.rs campaign/table.rs",
     "cycle: trace/csv.rs trace/mcap.rs trace/mod.rs",
-    "long file: campaign/runner.rs",
-    "long file: campaign/table.rs",
     "long file: report/paper.rs",
     "long fn: campaign/replay.rs::replay",
-    "long fn: campaign/runner.rs::run_campaign",
-    "long fn: campaign/runner.rs::write",
+    "long fn: campaign/runner/mod.rs::run_campaign",
     "long fn: cli/run.rs::run",
     "long fn: cli/sim.rs::run",
     "long fn: report/paper.rs::claims",

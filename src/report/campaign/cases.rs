@@ -6,7 +6,7 @@ use super::page::floats;
 use crate::campaign::runner::simulate_case;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::Campaign;
-use crate::campaign::table::Tables;
+use crate::campaign::Tables;
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::{MemoryRecorder, Sample};
 use crate::physics::sim::Unwatched;

@@ -1,7 +1,7 @@
 //! What can stop a campaign report.
 
 use crate::campaign::spec::CampaignError;
-use crate::campaign::table::TableError;
+use crate::campaign::TableError;
 use crate::report::plot::PlotError;
 use polars::prelude::PolarsError;
 use std::path::PathBuf;

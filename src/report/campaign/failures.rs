@@ -3,7 +3,7 @@
 use super::error::ReportError;
 use super::page::{floats, query_table, show};
 use crate::campaign::spec::Campaign;
-use crate::campaign::table::Tables;
+use crate::campaign::Tables;
 use crate::report::html::Page;
 use crate::report::number;
 use crate::report::plot::{Axis, Figure, Shape, BLUE, DARK};

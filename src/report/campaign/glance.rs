@@ -6,7 +6,7 @@ use super::page::{input_label, query_table};
 use crate::campaign::dist::Distribution;
 use crate::campaign::sampling::nominal_inputs;
 use crate::campaign::spec::{Campaign, SkLengths, MASS_ERROR_NAMES};
-use crate::campaign::table::Tables;
+use crate::campaign::{RunRecord, Tables};
 use crate::physics::params::Range;
 use crate::report::html::{Page, Row};
 use crate::report::number;
@@ -19,7 +19,7 @@ pub const STATUS_SQL: &str = "SELECT name, count, probability FROM summary WHERE
 pub(super) fn glance(
     page: &mut Page,
     c: &Campaign,
-    manifest: &serde_json::Value,
+    manifest: &RunRecord,
     tables: &Tables,
 ) -> Result<(), ReportError> {
     page.section("glance", "The campaign at a glance");
@@ -32,12 +32,9 @@ pub(super) fn glance(
 }
 
 /// The campaign's settings and the run's figures from its manifest, a row each.
-fn campaign_rows(c: &Campaign, manifest: &serde_json::Value) -> Vec<Row> {
-    let field = |key: &str| match &manifest[key] {
-        serde_json::Value::Null => "—".to_string(),
-        serde_json::Value::Number(n) => n.as_f64().map_or(n.to_string(), number),
-        v => v.as_str().map_or(v.to_string(), str::to_string),
-    };
+fn campaign_rows(c: &Campaign, manifest: &RunRecord) -> Vec<Row> {
+    let figures = &manifest.figures;
+    let field = |value: Option<f64>| value.map_or("—".to_string(), number);
     let sensor = c.sensor.as_ref().map_or("perfect".to_string(), |s| {
         let noise: Vec<String> = s
             .noise_sds()
@@ -85,9 +82,12 @@ fn campaign_rows(c: &Campaign, manifest: &serde_json::Value) -> Vec<Row> {
         ),
         ("sensors", sensor),
         ("station-keeping lengths", lengths.to_string()),
-        ("wall time (s)", field("wall_s")),
-        ("threads", field("threads")),
-        ("tethermc version", field("tethermc_version")),
+        ("wall time (s)", field(figures.wall_s)),
+        ("threads", field(figures.threads.map(|t| t as f64))),
+        (
+            "tethermc version",
+            figures.tethermc_version.clone().unwrap_or("—".to_string()),
+        ),
     ];
     rows.into_iter()
         .map(|(k, v)| Row::new(vec![k.to_string(), v]))
@@ -96,9 +96,9 @@ fn campaign_rows(c: &Campaign, manifest: &serde_json::Value) -> Vec<Row> {
 
 /// Says when the tables hold only part of the campaign: a sharded run not all of whose shards
 /// finished, or an unfinished run.
-fn partial_note(page: &mut Page, c: &Campaign, manifest: &serde_json::Value) {
-    if let Some((done, count)) = crate::campaign::merge::partial_shards(manifest) {
-        let begun = crate::campaign::merge::cases_in_unfinished_shards(manifest);
+fn partial_note(page: &mut Page, c: &Campaign, manifest: &RunRecord) {
+    if let Some((done, count)) = manifest.partial_shards() {
+        let begun = manifest.cases_in_unfinished_shards();
         let others = if begun > 0 {
             format!(" and the {begun} the others have finished so far")
         } else {
@@ -109,7 +109,7 @@ fn partial_note(page: &mut Page, c: &Campaign, manifest: &serde_json::Value) {
              figure below holds only their cases{others}, not the {} of the campaign.",
             c.cases
         ));
-    } else if let Some((done, total)) = crate::campaign::merge::partial_run(manifest) {
+    } else if let Some((done, total)) = manifest.partial_run() {
         page.paragraph(&format!(
             "Partial: an unfinished run with {done} of its {total} cases done; every table and \
              figure below holds only those (the worst cases' traces come when it finishes)."

@@ -5,7 +5,7 @@ use super::cases::{Cases, NominalRun, NOMINAL_INTERVAL_S};
 use super::error::ReportError;
 use super::page::{floats, show};
 use crate::campaign::spec::Campaign;
-use crate::campaign::table::Tables;
+use crate::campaign::Tables;
 use crate::report::html::Page;
 use crate::report::number;
 use crate::report::plot::{Axis, Figure, Scale, Shape, BLUE, DARK, PALETTE, RED};

@@ -24,12 +24,12 @@ pub use self::failures::FLAG_SQL;
 pub use self::glance::STATUS_SQL;
 pub use self::histograms::HISTOGRAM_BINS;
 pub use self::histories::WORST_CASES;
-pub use crate::campaign::runner::REPORT_FILE;
+pub use crate::campaign::layout::REPORT_FILE;
 
 use self::cases::{Cases, NominalRun};
-use crate::campaign::merge::manifest_json;
+use crate::campaign::layout::{write_atomic, CAMPAIGN_FILE};
 use crate::campaign::spec::Campaign;
-use crate::campaign::table::{hold, open_tables, CAMPAIGN_FILE};
+use crate::campaign::{hold, open_tables, RunRecord};
 use crate::report::html::Page;
 use std::path::{Path, PathBuf};
 
@@ -42,17 +42,11 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
     let path = dir.join(REPORT_FILE);
     // Through a temporary and a rename: two reports at once do not interleave, and a link
     // standing in the page's place is replaced, not followed to the file it names.
-    let tmp = crate::campaign::parts::temp_path(&path);
     let io = |source| ReportError::Io {
         path: path.clone(),
         source,
     };
-    std::fs::write(&tmp, html)
-        .and_then(|()| std::fs::rename(&tmp, &path))
-        .inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
-        })
-        .map_err(io)?;
+    write_atomic(&path, |tmp| std::fs::write(tmp, &html).map_err(io), io)?;
     Ok(path)
 }
 
@@ -74,8 +68,8 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
 }
 
 /// The directory's manifest, or before a merge the one made from its finished shards.
-fn read_manifest(dir: &Path) -> Result<serde_json::Value, ReportError> {
-    manifest_json(dir).ok_or_else(|| ReportError::Manifest {
+fn read_manifest(dir: &Path) -> Result<RunRecord, ReportError> {
+    RunRecord::of(dir).ok_or_else(|| ReportError::Manifest {
         path: dir.join("manifest.json"),
         message: "missing or unreadable (and no finished shards)".into(),
     })

@@ -2,7 +2,7 @@
 //! figures into the page.
 
 use super::error::ReportError;
-use crate::campaign::table::Tables;
+use crate::campaign::Tables;
 use crate::physics::params::Params;
 use crate::report::html::{Page, Row};
 use crate::report::number;
