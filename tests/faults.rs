@@ -1414,6 +1414,30 @@ fn foreign_parts_and_a_damaged_ledger_cost_only_what_they_touch() {
     assert!(!unreadable.join("parts-rejected").exists());
 }
 
+/// A shard started while a whole run writes the campaign directory is refused (exit 4) with
+/// the run's pid, as the whole run refuses to start while a shard runs: one writer at a time.
+#[test]
+fn a_shard_waits_for_the_whole_run_of_its_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let dir = tmp.path().join("whole");
+    let mut child = start_and_wait_for_a_part(&file, &dir);
+    let shard = run(&file, &dir, &["--shard", "0/2"]);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the whole run ended first: nothing tested"
+    );
+    assert_eq!(shard.status.code(), Some(4), "{}", text(&shard));
+    assert!(
+        text(&shard).contains(&format!("(pid {})", child.id())),
+        "{}",
+        text(&shard)
+    );
+    assert!(!dir.join("shards").exists());
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
 /// A merge after a shard was stopped names that shard to run or continue: it holds every
 /// shard's lock itself, so none is "being written".
 #[test]

@@ -28,7 +28,7 @@ use super::layout::{
     write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE,
     SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE,
 };
-use super::lock::{lock, lock_shards, take_switch_over};
+use super::lock::{lock, lock_shards, take_switch_over, writer_of};
 use super::manifest::{Manifest, RunReport, RunState};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
@@ -131,6 +131,14 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
     }
     mkdir(top)?;
     if let Some(shard) = settings.shard {
+        // A whole run or a merge holds the campaign directory: it replaces or reads the
+        // shards, so none may start meanwhile (the whole run locks those it finds).
+        if let Some(pid) = writer_of(top) {
+            return Err(RunError::Busy {
+                dir: top.to_path_buf(),
+                pid,
+            });
+        }
         shared_campaign_file(c, top)?;
         if let Some(other) = shards_in(top).into_iter().find(|s| s.count != shard.count) {
             return Err(RunError::Shards {
