@@ -1585,6 +1585,19 @@ fn a_merge_and_readers_refuse_tables_that_are_not_the_ones_written() {
         }
         std::fs::write(&target, original).unwrap();
     }
+    // A shard's kept series gone: the shard is named to run again (exit 2), not a write error.
+    let kept = dir.join("shards/1-of-2/series");
+    let aside = dir.join("series-aside");
+    std::fs::rename(&kept, &aside).unwrap();
+    let refused = on_dir("merge", &dir, &[]);
+    assert_eq!(refused.status.code(), Some(2), "{}", text(&refused));
+    assert!(
+        text(&refused).contains(&format!("{} is missing", kept.display()))
+            && text(&refused).contains("run shard 1/2 again"),
+        "{}",
+        text(&refused)
+    );
+    std::fs::rename(&aside, &kept).unwrap();
     let merged = on_dir("merge", &dir, &[]);
     assert!(merged.status.success(), "{}", text(&merged));
     // The merged tables are checked against the merge's manifest: the case and summary tables

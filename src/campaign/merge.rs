@@ -103,8 +103,15 @@ fn check_shard_files(
                 shard_dir.join(MANIFEST_FILE).display()
             )));
         }
+        let kept_dir = shard_dir.join(SHARD_SERIES_DIR);
+        if series && !kept_dir.is_dir() {
+            return Err(fail(format!(
+                "{} is missing: the shard keeps its series parts there for the merge; {rerun}",
+                kept_dir.display()
+            )));
+        }
         let kept = if series {
-            kept_series_parts(&shard_dir.join(SHARD_SERIES_DIR))?
+            kept_series_parts(&kept_dir)?
         } else {
             Vec::new()
         };
