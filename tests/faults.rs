@@ -746,6 +746,10 @@ fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
     }
 
     std::fs::remove_file(out_dir.join("traces")).unwrap();
+    // What a writer killed before its rename leaves (no process has that pid): the finish
+    // removes it.
+    let orphan = out_dir.join("series.parquet.99999999.tmp");
+    std::fs::write(&orphan, "cut short").unwrap();
     // Resumed with the stop flag already set, as a signal after the last case leaves it: every
     // case is in, so there is nothing to stop and the run writes its tables and finishes.
     use tethermc::campaign::runner::{run_campaign, RunSettings};
@@ -757,6 +761,7 @@ fn a_run_cut_short_after_its_tables_is_not_taken_for_finished() {
     let c = tethermc::campaign::spec::Campaign::load(&file).unwrap();
     let report = run_campaign(&c, &settings).expect("a run with every case in finishes");
     assert_eq!((report.cases, report.resumed), (40, 40));
+    assert!(!orphan.exists(), "the temporary of a killed writer stays");
     let reference = tmp.path().join("reference");
     run_ok(&file, &reference, &[]);
     assert_same_tables(&reference, &out_dir);

@@ -108,6 +108,31 @@ pub fn temp_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
+/// The temporaries ([`temp_path`]) in `dir` and its `traces/` whose process has ended: what a
+/// writer killed before its rename left behind. One whose process still runs (a replay beside
+/// the run) is not listed.
+pub fn orphaned_temporaries(dir: &Path) -> Vec<PathBuf> {
+    let orphaned = |path: &PathBuf| {
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        let pid = name
+            .strip_suffix(".tmp")
+            .and_then(|rest| rest.rsplit_once('.'))
+            .and_then(|(_, pid)| pid.parse::<libc::pid_t>().ok());
+        // kill(pid, 0) fails with ESRCH only for a process that does not exist.
+        pid.is_some_and(|pid| {
+            pid > 0
+                && unsafe { libc::kill(pid, 0) } == -1
+                && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
+        })
+    };
+    [dir.to_path_buf(), dir.join(TRACES_DIR)]
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flat_map(|entries| entries.flatten().map(|e| e.path()))
+        .filter(|p| p.is_file() && orphaned(p))
+        .collect()
+}
+
 /// A file written under its temporary name and synced, not yet in place.
 #[must_use = "the file is in place only once renamed"]
 pub struct Written {
@@ -213,6 +238,27 @@ mod tests {
         ] {
             assert!(!is_trace_name(name), "{name}");
         }
+    }
+
+    #[test]
+    fn orphaned_temporaries_are_those_of_ended_processes() {
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::create_dir(tmp.path().join(TRACES_DIR)).unwrap();
+        // Above any pid_max Linux allows (4194304): no such process.
+        let dead = tmp.path().join("series.parquet.99999999.tmp");
+        let dead_trace = tmp
+            .path()
+            .join(TRACES_DIR)
+            .join("case-000001.mcap.99999999.tmp");
+        let alive = temp_path(&tmp.path().join(CASES_FILE));
+        for path in [&dead, &dead_trace, &alive] {
+            std::fs::write(path, "").unwrap();
+        }
+        std::fs::write(tmp.path().join("notes.tmp"), "").unwrap();
+        std::fs::write(tmp.path().join("x.1a.tmp"), "").unwrap();
+        let mut found = orphaned_temporaries(tmp.path());
+        found.sort();
+        assert_eq!(found, [dead, dead_trace]);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! tethermc wrote, then the tables and folders it names.
 
 use crate::campaign::error::RunError;
-use crate::campaign::layout::{is_trace_name, MANIFEST_FILE, TRACES_DIR};
+use crate::campaign::layout::{is_trace_name, orphaned_temporaries, MANIFEST_FILE, TRACES_DIR};
 use crate::campaign::manifest::listed_traces;
 use std::path::Path;
 
@@ -11,6 +11,14 @@ pub(crate) fn mkdir(path: &Path) -> Result<(), RunError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// Removes the temporaries an earlier writer of `dir` left when it was killed before its
+/// rename ([`orphaned_temporaries`]): a table's, the manifest's, a trace's.
+pub(crate) fn remove_orphaned_temporaries(dir: &Path) -> Result<(), RunError> {
+    orphaned_temporaries(dir)
+        .iter()
+        .try_for_each(|path| remove_if_there(path))
 }
 
 /// Removes the file `path` if there is one.

@@ -1,7 +1,7 @@
 //! The end of a run or a merge: the parts (or shards) joined into the tables, the summary, the
 //! traces and the manifest, which is written last.
 
-use super::clear::{mkdir, remove_if_there};
+use super::clear::{mkdir, remove_if_there, remove_orphaned_temporaries};
 use super::traces::{chosen_traces, write_traces};
 use crate::campaign::case::Status;
 use crate::campaign::error::{polars_at, RunError, TableError};
@@ -54,6 +54,7 @@ impl Finish<'_> {
         series_files: &[PathBuf],
     ) -> Result<RunReport, RunError> {
         let (c, dir) = (self.c, self.dir);
+        remove_orphaned_temporaries(dir)?;
         let joining = Instant::now();
         let cases_path = dir.join(CASES_FILE);
         let schema = case_schema(&c.input_names()).map_err(polars_at(&cases_path))?;
