@@ -379,7 +379,7 @@ fn sql_message(e: &PolarsError, sql: &str) -> String {
 
 /// `sql` with a point in the mantissa of every number written with an exponent but without
 /// one (`1e-8` becomes `1.0e-8`), which polars' SQL otherwise refuses to parse. Text in single
-/// quotes, names in double quotes, `--` comments and the digits inside names (`x1e5`) are
+/// quotes, names in double quotes, `--` and `/* */` comments and the digits inside names (`x1e5`) are
 /// left as they are.
 fn exponents_with_point(sql: &str) -> String {
     let b = sql.as_bytes();
@@ -401,6 +401,12 @@ fn exponents_with_point(sql: &str) -> String {
                 while i < b.len() && b[i] != b'\n' {
                     i += 1;
                 }
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                // To the end of the block comment (a quote inside opens no text).
+                i = sql[i + 2..]
+                    .find("*/")
+                    .map_or(b.len(), |end| i + 2 + end + 2);
             }
             c if c.is_ascii_digit() && (i == 0 || !word(b[i - 1])) => {
                 let digits_end = |mut j: usize| {
@@ -523,6 +529,8 @@ mod tests {
             ("1e", "1e"),
             ("1e8x", "1e8x"),
             ("'unclosed 1e5", "'unclosed 1e5"),
+            ("x /* don't 1e5 */ > 1e-8", "x /* don't 1e5 */ > 1.0e-8"),
+            ("x /* unclosed 1e5", "x /* unclosed 1e5"),
         ] {
             assert_eq!(exponents_with_point(sql), expected, "{sql}");
         }
