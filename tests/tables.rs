@@ -884,6 +884,14 @@ fn long_expressions_are_refused_before_they_crash_or_stall() {
         "{}",
         refusal(&out)
     );
+    // The message quotes the start of such a query, not all of it.
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.len() < 1000 && stderr.contains("... (65537 bytes in all)`"),
+        "{} bytes: {}",
+        stderr.len(),
+        &stderr[..stderr.len().min(600)]
+    );
 
     // Realistic queries pass: a 40-term chain, a 5000-value IN list, every column by name.
     let out = tethermc(&["query", &d, &chain(" AND ", 40), "--format", "csv"]);

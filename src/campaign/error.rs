@@ -52,17 +52,32 @@ pub enum TableError {
         dir.display()
     )]
     NoShardFinished { dir: PathBuf, hint: String },
-    #[error("SQL query `{sql}`: {message}")]
+    #[error("SQL query `{}`: {message}", quoted(sql))]
     Query {
         sql: String,
         /// What went wrong, in SQL's terms ([`sql_message`]), and why a table it names is
         /// missing.
         message: String,
     },
-    #[error("SQL query `{sql}`: {refusal}")]
+    #[error("SQL query `{}`: {refusal}", quoted(sql))]
     Refused { sql: String, refusal: Refusal },
-    #[error("SQL query `{sql}`: stopped after {seconds_s} s, its time budget")]
+    #[error(
+        "SQL query `{}`: stopped after {seconds_s} s, its time budget",
+        quoted(sql)
+    )]
     TimedOut { sql: String, seconds_s: f64 },
+}
+
+/// Longest query that a message repeats whole; a longer one is cut, with its length said.
+const QUOTED_SQL_CHARS: usize = 240;
+
+/// `sql` as a message repeats it: whole when short, else its start and its length (a refused
+/// 64-KiB query would otherwise fill the terminal).
+fn quoted(sql: &str) -> String {
+    match sql.char_indices().nth(QUOTED_SQL_CHARS) {
+        None => sql.to_string(),
+        Some((cut, _)) => format!("{} ... ({} bytes in all)", &sql[..cut], sql.len()),
+    }
 }
 
 impl TableError {
