@@ -1419,6 +1419,40 @@ fn foreign_parts_and_a_damaged_ledger_cost_only_what_they_touch() {
     assert!(!unreadable.join("parts-rejected").exists());
 }
 
+/// A reader of a run still writing its first part is told that it is being written, by
+/// whom, not to continue it with `--resume` (which the run's lock would refuse).
+#[test]
+fn a_reader_before_the_first_part_is_told_the_run_is_going_on() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write(tmp.path(), "long.toml", LONG);
+    let dir = tmp.path().join("first");
+    let mut child = spawn_run(
+        &file,
+        &dir,
+        &["--threads=1", "--part-cases=100000", "--part-seconds=1000"],
+    );
+    let started = Instant::now();
+    while !dir.join("parts/run.json").is_file() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        assert!(started.elapsed() < Duration::from_secs(60), "no run state");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let query = on_dir("query", &dir, &["SELECT count(*) AS n FROM cases"]);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run ended first: nothing tested"
+    );
+    assert_eq!(query.status.code(), Some(2), "{}", text(&query));
+    assert!(
+        text(&query).contains(&format!("being written right now by pid {}", child.id()))
+            && !text(&query).contains("--resume"),
+        "{}",
+        text(&query)
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
 /// A shard started while a whole run writes the campaign directory is refused (exit 4) with
 /// the run's pid, as the whole run refuses to start while a shard runs: one writer at a time.
 #[test]

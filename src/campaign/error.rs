@@ -27,12 +27,25 @@ pub enum TableError {
     #[error("{}: {message}", path.display())]
     Corrupt { path: PathBuf, message: String },
     #[error(
-        "{} holds an unfinished run that has no case done yet (of {total}): nothing to read; \
-         continue it with `{}` (its campaign as resolved, or the file it was started from)",
+        "{} holds an unfinished run that has no case done yet (of {total}): nothing to read; {}",
         dir.display(),
-        rerun_command(dir, true)
+        match writer {
+            Some(pid) => format!(
+                "it is being written right now{}, and its cases come with its first part",
+                if pid.is_empty() { String::new() } else { format!(" by pid {pid}") }
+            ),
+            None => format!(
+                "continue it with `{}` (its campaign as resolved, or the file it was started from)",
+                rerun_command(dir, true)
+            ),
+        }
     )]
-    Unfinished { dir: PathBuf, total: u64 },
+    Unfinished {
+        dir: PathBuf,
+        total: u64,
+        /// The pid of the process writing it right now (empty when unrecorded), if any.
+        writer: Option<String>,
+    },
     #[error(
         "{} holds a merge that did not finish (tables, but no manifest.json): run `{}` again",
         dir.display(),

@@ -95,6 +95,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
             return Err(TableError::Unfinished {
                 dir: dir.to_path_buf(),
                 total: run.total(),
+                writer: writer_of(dir),
             });
         }
         return computed_tables(dir, &run.cases, &run.series, held);
