@@ -18,8 +18,6 @@ const MAX_FN_LINES: usize = 80;
 const KNOWN: &[&str] = &[
     "cycle: trace/csv.rs trace/mcap.rs trace/mod.rs",
     "long file: report/paper.rs",
-    "long fn: campaign/replay.rs::replay",
-    "long fn: campaign/runner/mod.rs::run_campaign",
     "long fn: cli/run.rs::run",
     "long fn: cli/sim.rs::run",
     "long fn: report/paper.rs::claims",

@@ -14,6 +14,7 @@ use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
 use super::store::schema::case_frame;
 use crate::physics::recorder::NullRecorder;
+use polars::prelude::DataFrame;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -130,70 +131,97 @@ pub fn replay(
         &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
     )?;
     if stored.height() != 1 {
-        // Not done yet by the unfinished run of this directory (a shard's: if it is one of
-        // its cases).
-        let unfinished = unfinished_run(dir).filter(|run| {
-            let range = run.state.shard.cases(run.state.campaign_cases);
-            range.contains(&case_id)
-        });
-        if let Some(run) = unfinished {
-            return Err(ReplayError::NotRunYet {
-                case_id,
-                done: run.done,
-                total: run.total(),
-                dir: dir.to_path_buf(),
-            });
-        }
-        // Before a merge the tables are those of the finished shards.
-        let split = shards_in(dir).first().map(|s| s.count);
-        if let Some(count) = split {
-            let shard = (0..count)
-                .map(|index| Shard { index, count })
-                .find(|s| s.cases(c.cases).contains(&case_id))
-                .expect("the shards of a split tile the campaign");
-            return Err(ReplayError::ShardNotRun {
-                case_id,
-                shard,
-                dir: dir.to_path_buf(),
-            });
-        }
-        return Err(ReplayError::NoSuchCase {
-            case_id,
-            cases: c.cases,
-            dir: dir.to_path_buf(),
-        });
+        return Err(not_in_tables(dir, &c, case_id));
     }
-    let sampler = Sampler::new(&c);
-    let (row, trace) = if sampler.case(case_id).is_err() {
+    let (row, trace) = rerun(dir, &c, case_id, (trace, force))?;
+    let fresh = case_frame(std::slice::from_ref(&row), &c.input_names())?;
+    let (compared, differences) = compare(&stored, &fresh)?;
+    Ok(Replay {
+        row,
+        compared,
+        differences,
+        trace,
+    })
+}
+
+/// Why case `case_id` of `c`, within its range, is not in the tables of `dir`: an unfinished
+/// run has not done it, its shard has not finished, or it is not there at all.
+fn not_in_tables(dir: &Path, c: &Campaign, case_id: u64) -> ReplayError {
+    // Not done yet by the unfinished run of this directory (a shard's: if it is one of
+    // its cases).
+    let unfinished = unfinished_run(dir).filter(|run| {
+        let range = run.state.shard.cases(run.state.campaign_cases);
+        range.contains(&case_id)
+    });
+    if let Some(run) = unfinished {
+        return ReplayError::NotRunYet {
+            case_id,
+            done: run.done,
+            total: run.total(),
+            dir: dir.to_path_buf(),
+        };
+    }
+    // Before a merge the tables are those of the finished shards.
+    let split = shards_in(dir).first().map(|s| s.count);
+    if let Some(count) = split {
+        let shard = (0..count)
+            .map(|index| Shard { index, count })
+            .find(|s| s.cases(c.cases).contains(&case_id))
+            .expect("the shards of a split tile the campaign");
+        return ReplayError::ShardNotRun {
+            case_id,
+            shard,
+            dir: dir.to_path_buf(),
+        };
+    }
+    ReplayError::NoSuchCase {
+        case_id,
+        cases: c.cases,
+        dir: dir.to_path_buf(),
+    }
+}
+
+/// Runs case `case_id` of `c` again: its row, and the trace written (`trace` as given, with
+/// `force`, or its default home in `dir`); no trace for a case rejected before it ran.
+fn rerun(
+    dir: &Path,
+    c: &Campaign,
+    case_id: u64,
+    (trace, force): (Option<&Path>, bool),
+) -> Result<(CaseRow, Option<PathBuf>), ReplayError> {
+    let sampler = Sampler::new(c);
+    if sampler.case(case_id).is_err() {
         // Rejected before it ran: its row again, and nothing to trace.
         let never = AtomicBool::new(false);
         let watch = CaseWatch::start(c.max_case_wall_s, &never);
-        let run = run_case(&c, &sampler, case_id, &mut NullRecorder, &watch);
-        (run.row, None)
-    } else {
-        let own = trace_path(&trace_home(dir, c.cases, case_id), case_id);
-        // Written where the links lead; reported as given.
-        let (shown, target) = match trace {
-            Some(path) => {
-                let output = Output {
-                    path,
-                    kind: OutputKind::Trace,
-                    force,
-                    owned: Some(&own),
-                    source: Some(dir),
-                };
-                (path.to_path_buf(), output.check()?)
-            }
-            None => (own.clone(), own),
-        };
-        if let Some(parent) = target.parent() {
-            mkdir(parent)?;
+        let run = run_case(c, &sampler, case_id, &mut NullRecorder, &watch);
+        return Ok((run.row, None));
+    }
+    let own = trace_path(&trace_home(dir, c.cases, case_id), case_id);
+    // Written where the links lead; reported as given.
+    let (shown, target) = match trace {
+        Some(path) => {
+            let output = Output {
+                path,
+                kind: OutputKind::Trace,
+                force,
+                owned: Some(&own),
+                source: Some(dir),
+            };
+            (path.to_path_buf(), output.check()?)
         }
-        let row =
-            trace_case(&c, &sampler, Some(case_id), &target)?.expect("a campaign case has a row");
-        (row, Some(shown))
+        None => (own.clone(), own),
     };
-    let fresh = case_frame(std::slice::from_ref(&row), &c.input_names())?;
+    if let Some(parent) = target.parent() {
+        mkdir(parent)?;
+    }
+    let row = trace_case(c, &sampler, Some(case_id), &target)?.expect("a campaign case has a row");
+    Ok((row, Some(shown)))
+}
+
+/// The columns compared (all of `stored`'s but `wall_ms`) and those whose one value differs
+/// between `stored` and `fresh`, bit for bit.
+fn compare(stored: &DataFrame, fresh: &DataFrame) -> Result<(usize, Vec<Difference>), ReplayError> {
     let mut differences = Vec::new();
     let mut compared = 0;
     for column in stored.columns() {
@@ -214,10 +242,5 @@ pub fn replay(
             });
         }
     }
-    Ok(Replay {
-        row,
-        compared,
-        differences,
-        trace,
-    })
+    Ok((compared, differences))
 }

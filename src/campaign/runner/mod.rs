@@ -28,11 +28,12 @@ use super::layout::{
     write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE,
     SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE,
 };
-use super::lock::{lock, lock_shards, take_switch_over, writer_of};
+use super::lock::{lock, lock_shards, take_switch_over, writer_of, DirLock};
 use super::manifest::{Manifest, RunReport, RunState};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
 use super::spec::Campaign;
+use super::store::ledger::UntrustedPart;
 use super::store::parts::{missing, resume_parts, scan_parts, PartWriter};
 use super::usage::{pool_cpu_s, Start};
 use crate::physics::recorder::Sample;
@@ -103,34 +104,122 @@ impl RunSettings {
 
 /// Runs the campaign (or the shard of it that `settings` names) into its directory:
 /// continuing an interrupted run when `settings.resume`, refusing to mix runs otherwise.
+/// The steps: [`Run::preflight`], [`Run::resume`], [`Run::execute`], [`Run::finish`].
 pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, RunError> {
     let started = Start::now();
-    let shard = settings.shard.unwrap_or(Shard::WHOLE);
-    let top = &settings.out_dir;
-    let dir = settings.run_dir();
-    let range = shard.cases(c.cases);
-    let total = range.end - range.start;
-    let series = c.traces.series_interval_s > 0.0;
-    // A file where one of the run's directories must be (the one given, or its shards/ and
-    // shard directory) is the user's to fix, not a run that could not finish: said before
-    // anything is written.
-    let in_the_way = dir
-        .ancestors()
-        .take_while(|p| p.starts_with(top))
-        .find(|p| p.exists() && !p.is_dir());
-    if let Some(path) = in_the_way {
-        return Err(RunError::Table(TableError::NotADirectory {
-            path: path.to_path_buf(),
-        }));
+    let run = Run::new(c, settings);
+    let _locks = run.preflight()?;
+    let others_in_traces = match run.resume()? {
+        Earlier::Finished(report) => return Ok(*report),
+        Earlier::Continued(others_in_traces) => others_in_traces,
+    };
+    let done = run.execute()?;
+    let mut report = run.finish(started, &done)?;
+    report.others_in_traces = others_in_traces;
+    Ok(report)
+}
+
+/// What the steps of [`run_campaign`] share: the campaign, where it runs and which cases.
+struct Run<'a> {
+    c: &'a Campaign,
+    settings: &'a RunSettings,
+    shard: Shard,
+    /// The campaign directory and the one this run writes (a shard's, or the same).
+    top: &'a Path,
+    dir: PathBuf,
+    parts_dir: PathBuf,
+    range: Range<u64>,
+    total: u64,
+    series: bool,
+    state: RunState,
+}
+
+/// The locks a run holds until it ends: those of the shards a whole run replaces, and its
+/// directory's (released in that order).
+struct Locks {
+    _shards: Vec<Option<DirLock>>,
+    _dir: Option<DirLock>,
+}
+
+/// What [`Run::resume`] found.
+enum Earlier {
+    /// The same run finished there: its report.
+    Finished(Box<RunReport>),
+    /// The run goes on (or starts afresh); what `traces/` kept ([`clear_outputs`]).
+    Continued(Vec<String>),
+}
+
+/// What [`Run::execute`] leaves for [`Run::finish`].
+struct Executed {
+    pool: rayon::ThreadPool,
+    metadata: Vec<(String, String)>,
+    simulation_cpu_s: f64,
+    waited_s: f64,
+    resumed: u64,
+    untrusted: Vec<UntrustedPart>,
+}
+
+impl<'a> Run<'a> {
+    fn new(c: &'a Campaign, settings: &'a RunSettings) -> Run<'a> {
+        let shard = settings.shard.unwrap_or(Shard::WHOLE);
+        let dir = settings.run_dir();
+        let range = shard.cases(c.cases);
+        Run {
+            c,
+            settings,
+            shard,
+            top: &settings.out_dir,
+            parts_dir: dir.join(PARTS_DIR),
+            dir,
+            total: range.end - range.start,
+            range,
+            series: c.traces.series_interval_s > 0.0,
+            state: RunState::of(c, shard),
+        }
     }
-    if let Some(example) = foreign_entry(top) {
-        return Err(RunError::Foreign {
-            dir: top.to_path_buf(),
-            example,
-        });
+
+    /// Checks what is in the way before anything is written, then makes the directories and
+    /// takes the locks.
+    fn preflight(&self) -> Result<Locks, RunError> {
+        let (top, dir) = (self.top, &self.dir);
+        // A file where one of the run's directories must be (the one given, or its shards/ and
+        // shard directory) is the user's to fix, not a run that could not finish: said before
+        // anything is written.
+        let in_the_way = dir
+            .ancestors()
+            .take_while(|p| p.starts_with(top))
+            .find(|p| p.exists() && !p.is_dir());
+        if let Some(path) = in_the_way {
+            return Err(RunError::Table(TableError::NotADirectory {
+                path: path.to_path_buf(),
+            }));
+        }
+        if let Some(example) = foreign_entry(top) {
+            return Err(RunError::Foreign {
+                dir: top.to_path_buf(),
+                example,
+            });
+        }
+        mkdir(top)?;
+        if let Some(shard) = self.settings.shard {
+            self.shard_preflight(shard)?;
+        }
+        mkdir(dir)?;
+        let lock = lock(dir)?;
+        // A whole run replaces the shards it finds: none may be being written.
+        let shard_locks = match self.settings.shard {
+            Some(_) => Vec::new(),
+            None => lock_shards(top)?,
+        };
+        Ok(Locks {
+            _shards: shard_locks,
+            _dir: lock,
+        })
     }
-    mkdir(top)?;
-    if let Some(shard) = settings.shard {
+
+    /// The checks of a shard run on the campaign directory it shares.
+    fn shard_preflight(&self, shard: Shard) -> Result<(), RunError> {
+        let top = self.top;
         // A whole run or a merge holds the campaign directory: it replaces or reads the
         // shards, so none may start meanwhile (the whole run locks those it finds).
         if let Some(pid) = writer_of(top) {
@@ -139,7 +228,7 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
                 pid,
             });
         }
-        shared_campaign_file(c, top)?;
+        shared_campaign_file(self.c, top)?;
         if let Some(other) = shards_in(top).into_iter().find(|s| s.count != shard.count) {
             return Err(RunError::Shards {
                 dir: top.to_path_buf(),
@@ -152,161 +241,187 @@ pub fn run_campaign(c: &Campaign, settings: &RunSettings) -> Result<RunReport, R
                 ),
             });
         }
+        Ok(())
     }
-    mkdir(&dir)?;
-    let _lock = lock(&dir)?;
-    // A whole run replaces the shards it finds: none may be being written.
-    let _shard_locks = match settings.shard {
-        Some(_) => Vec::new(),
-        None => lock_shards(top)?,
-    };
-    let state = RunState::of(c, shard);
-    let mut others_in_traces = Vec::new();
-    let parts_dir = dir.join(PARTS_DIR);
-    let state_path = parts_dir.join(STATE_FILE);
-    if state_path.is_file() {
-        let cannot = |reason| RunError::CannotResume {
-            dir: dir.clone(),
-            reason,
-        };
-        let old = RunState::read(&parts_dir).map_err(cannot)?;
-        if let Some(reason) = old.mismatch(&state) {
-            let reason = with_changes(reason, &old, &state, c, &dir);
-            return Err(if settings.resume {
-                cannot(reason)
-            } else {
-                RunError::Occupied {
-                    dir: dir.clone(),
-                    reason,
-                }
-            });
-        }
-        if !settings.resume {
-            let parts = scan_parts(&parts_dir, series)?;
-            return Err(RunError::Unfinished {
+
+    /// Takes up what an earlier run left: continues it, reports it finished, refuses it, or
+    /// clears it for a fresh start; then records the campaign run.
+    fn resume(&self) -> Result<Earlier, RunError> {
+        let (c, dir, state) = (self.c, &self.dir, &self.state);
+        let resume = self.settings.resume;
+        let mut others_in_traces = Vec::new();
+        if self.parts_dir.join(STATE_FILE).is_file() {
+            let cannot = |reason| RunError::CannotResume {
                 dir: dir.clone(),
-                done: parts.iter().map(|p| p.rows).sum(),
-                total,
-            });
-        }
-    } else {
-        if settings.resume {
-            if let Some(report) = finished_run(c, &dir, &state)? {
-                return Ok(report);
+                reason,
+            };
+            let old = RunState::read(&self.parts_dir).map_err(cannot)?;
+            if let Some(reason) = old.mismatch(state) {
+                let reason = with_changes(reason, &old, state, c, dir);
+                return Err(if resume {
+                    cannot(reason)
+                } else {
+                    RunError::Occupied {
+                        dir: dir.clone(),
+                        reason,
+                    }
+                });
             }
-        }
-        refuse_stateless_parts(&dir)?;
-        others_in_traces = start_fresh(&dir, &state)?;
-    }
-    write_file(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
-    // A report made while the run was unfinished shows part of it: gone when it goes on.
-    remove_if_there(&dir.join(REPORT_FILE))?;
-
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(settings.threads)
-        .build()?;
-    let metadata = provenance(c, pool.current_num_threads());
-    let pool_cpu0_s = pool_cpu_s(&pool);
-    let (earlier, untrusted) = resume_parts(
-        &parts_dir,
-        series,
-        (&range, &state.campaign_hash),
-        &dir.join(REJECTED_DIR),
-    )?;
-    let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
-    let todo = missing(range.clone(), &earlier);
-
-    let sampler = Sampler::new(c);
-    let progress = progress_bar(total, settings.progress);
-    progress.set_position(resumed);
-    let failures = AtomicU64::new(0);
-    let cancel = &*settings.cancel;
-    let mut waited_s = 0.0;
-    let mut writer = PartWriter::new(
-        &parts_dir,
-        c,
-        &metadata,
-        settings.part_max_cases,
-        Duration::try_from_secs_f64(settings.part_max_s).unwrap_or(Duration::MAX),
-    );
-    // The writer thread takes each chunk while the pool simulates the next one.
-    let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(WRITER_QUEUE_CHUNKS);
-    let written = std::thread::scope(|scope| -> Result<u64, RunError> {
-        let writing = scope.spawn(move || -> Result<u64, TableError> {
-            for chunk in receive {
-                for (row, history) in chunk {
-                    writer.push(row, &history)?;
+            if !resume {
+                let parts = scan_parts(&self.parts_dir, self.series)?;
+                return Err(RunError::Unfinished {
+                    dir: dir.clone(),
+                    done: parts.iter().map(|p| p.rows).sum(),
+                    total: self.total,
+                });
+            }
+        } else {
+            if resume {
+                if let Some(report) = finished_run(c, dir, state)? {
+                    return Ok(Earlier::Finished(Box::new(report)));
                 }
             }
-            writer.flush()?;
-            Ok(writer.written)
-        });
-        'chunks: for ids in todo.iter().flat_map(|gap| chunks(gap.clone())) {
-            if cancel.load(Ordering::Relaxed) {
-                break;
-            }
-            let done: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
-                ids.into_par_iter()
-                    .filter_map(|id| {
-                        let run = run_with_history(c, &sampler, id, cancel)?;
-                        if run.0.failed() {
-                            failures.fetch_add(1, Ordering::Relaxed);
-                        }
-                        progress.inc(1);
-                        Some(run)
-                    })
-                    .collect()
-            });
-            progress.set_message(format!("{} failing", failures.load(Ordering::Relaxed)));
-            let t = Instant::now();
-            if send.send(done).is_err() {
-                break 'chunks; // The writer stopped on an error, which join() reports.
-            }
-            waited_s += t.elapsed().as_secs_f64();
+            refuse_stateless_parts(dir)?;
+            others_in_traces = start_fresh(dir, state)?;
         }
-        drop(send);
-        Ok(writing.join().expect("writer thread panicked")?)
-    })?;
-    progress.finish_and_clear();
-    let simulation_cpu_s = pool_cpu_s(&pool) - pool_cpu0_s;
-    // A signal that came once every case was in finds nothing to stop: the run finishes.
-    if cancel.load(Ordering::Relaxed) && resumed + written < total {
-        return Err(RunError::Interrupted {
-            dir: dir.clone(),
-            done: resumed + written,
-            total,
-            untrusted,
-        });
+        write_file(&dir.join(CAMPAIGN_FILE), &c.to_toml())?;
+        // A report made while the run was unfinished shows part of it: gone when it goes on.
+        remove_if_there(&dir.join(REPORT_FILE))?;
+        Ok(Earlier::Continued(others_in_traces))
     }
 
-    let parts = scan_parts(&parts_dir, series)?;
-    let left = missing(range, &parts);
-    if !left.is_empty() {
-        return Err(RunError::Io {
-            path: parts_dir,
-            source: std::io::Error::other(format!("cases {left:?} are missing from the parts")),
-        });
+    /// Runs the cases the earlier parts do not hold on the pool, the writer thread streaming
+    /// their rows into part files; an interrupted run stops here.
+    fn execute(&self) -> Result<Executed, RunError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.settings.threads)
+            .build()?;
+        let metadata = provenance(self.c, pool.current_num_threads());
+        let pool_cpu0_s = pool_cpu_s(&pool);
+        let (earlier, untrusted) = resume_parts(
+            &self.parts_dir,
+            self.series,
+            (&self.range, &self.state.campaign_hash),
+            &self.dir.join(REJECTED_DIR),
+        )?;
+        let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
+        let todo = missing(self.range.clone(), &earlier);
+        let (written, waited_s) = self.simulate(&pool, &todo, resumed, &metadata)?;
+        let simulation_cpu_s = pool_cpu_s(&pool) - pool_cpu0_s;
+        // A signal that came once every case was in finds nothing to stop: the run finishes.
+        if self.settings.cancel.load(Ordering::Relaxed) && resumed + written < self.total {
+            return Err(RunError::Interrupted {
+                dir: self.dir.clone(),
+                done: resumed + written,
+                total: self.total,
+                untrusted,
+            });
+        }
+        Ok(Executed {
+            pool,
+            metadata,
+            simulation_cpu_s,
+            waited_s,
+            resumed,
+            untrusted,
+        })
     }
-    let case_files: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
-    let series_files: Vec<PathBuf> = parts.iter().filter_map(|p| p.series.clone()).collect();
-    let mut report = Finish {
-        c,
-        dir: &dir,
-        shard,
-        metadata: &metadata,
-        pool: &pool,
-        started,
-        simulation_cpu_s,
-        waited_s,
-        resumed,
-        untrusted: &untrusted,
-        merged_shards: None,
-        shard_run: settings.shard.is_some(),
-        parts_dir: Some(&parts_dir),
+
+    /// Simulates the cases of `todo` chunk by chunk on `pool` while the writer thread takes
+    /// each finished chunk; the cases written and the seconds the pool waited for the writer.
+    fn simulate(
+        &self,
+        pool: &rayon::ThreadPool,
+        todo: &[Range<u64>],
+        resumed: u64,
+        metadata: &[(String, String)],
+    ) -> Result<(u64, f64), RunError> {
+        let (c, settings) = (self.c, self.settings);
+        let sampler = Sampler::new(c);
+        let progress = progress_bar(self.total, settings.progress);
+        progress.set_position(resumed);
+        let failures = AtomicU64::new(0);
+        let cancel = &*settings.cancel;
+        let mut waited_s = 0.0;
+        let mut writer = PartWriter::new(
+            &self.parts_dir,
+            c,
+            metadata,
+            settings.part_max_cases,
+            Duration::try_from_secs_f64(settings.part_max_s).unwrap_or(Duration::MAX),
+        );
+        // The writer thread takes each chunk while the pool simulates the next one.
+        let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(WRITER_QUEUE_CHUNKS);
+        let written = std::thread::scope(|scope| -> Result<u64, RunError> {
+            let writing = scope.spawn(move || -> Result<u64, TableError> {
+                for chunk in receive {
+                    for (row, history) in chunk {
+                        writer.push(row, &history)?;
+                    }
+                }
+                writer.flush()?;
+                Ok(writer.written)
+            });
+            'chunks: for ids in todo.iter().flat_map(|gap| chunks(gap.clone())) {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                let done: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
+                    ids.into_par_iter()
+                        .filter_map(|id| {
+                            let run = run_with_history(c, &sampler, id, cancel)?;
+                            if run.0.failed() {
+                                failures.fetch_add(1, Ordering::Relaxed);
+                            }
+                            progress.inc(1);
+                            Some(run)
+                        })
+                        .collect()
+                });
+                progress.set_message(format!("{} failing", failures.load(Ordering::Relaxed)));
+                let t = Instant::now();
+                if send.send(done).is_err() {
+                    break 'chunks; // The writer stopped on an error, which join() reports.
+                }
+                waited_s += t.elapsed().as_secs_f64();
+            }
+            drop(send);
+            Ok(writing.join().expect("writer thread panicked")?)
+        })?;
+        progress.finish_and_clear();
+        Ok((written, waited_s))
     }
-    .write(&case_files, &series_files)?;
-    report.others_in_traces = others_in_traces;
-    Ok(report)
+
+    /// Checks that the parts hold every case and joins them into the tables, the summary, the
+    /// traces and the manifest ([`Finish`]).
+    fn finish(&self, started: Start, done: &Executed) -> Result<RunReport, RunError> {
+        let parts = scan_parts(&self.parts_dir, self.series)?;
+        let left = missing(self.range.clone(), &parts);
+        if !left.is_empty() {
+            return Err(RunError::Io {
+                path: self.parts_dir.clone(),
+                source: std::io::Error::other(format!("cases {left:?} are missing from the parts")),
+            });
+        }
+        let case_files: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
+        let series_files: Vec<PathBuf> = parts.iter().filter_map(|p| p.series.clone()).collect();
+        Finish {
+            c: self.c,
+            dir: &self.dir,
+            shard: self.shard,
+            metadata: &done.metadata,
+            pool: &done.pool,
+            started,
+            simulation_cpu_s: done.simulation_cpu_s,
+            waited_s: done.waited_s,
+            resumed: done.resumed,
+            untrusted: &done.untrusted,
+            merged_shards: None,
+            shard_run: self.settings.shard.is_some(),
+            parts_dir: Some(&self.parts_dir),
+        }
+        .write(&case_files, &series_files)
+    }
 }
 
 /// The ids of `gap` in chunks of at most [`CHUNK_CASES`].
