@@ -16,14 +16,10 @@ const MAX_FN_LINES: usize = 80;
 
 /// The violations `src/` still has, as [`violations`] words them.
 const KNOWN: &[&str] = &[
-    "cycle: trace/csv.rs trace/mcap.rs trace/mod.rs",
-    "long file: report/paper.rs",
     "long fn: campaign/replay.rs::replay",
     "long fn: campaign/runner/mod.rs::run_campaign",
     "long fn: cli/run.rs::run",
     "long fn: cli/sim.rs::run",
-    "long fn: report/paper.rs::claims",
-    "long fn: report/plot.rs::draw_layer",
 ];
 
 /// One source file: its path under `src/`, its crate (`lib` or `bin`) and module path.

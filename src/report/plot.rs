@@ -369,80 +369,38 @@ impl Figure {
         root.present().map_err(err)
     }
 
-    fn draw_layer(
+    fn draw_layer<'b>(
         &self,
-        chart: &mut Chart,
+        chart: &mut Chart<'_, 'b>,
         layer: &Layer,
         x_range: &Range<f64>,
         y_range: &Range<f64>,
     ) -> Result<(), String> {
-        let err = |e: DrawingAreaErrorKind<_>| e.to_string();
-        let (fx, fy) = (|v| self.x.scale.forward(v), |v| self.y.scale.forward(v));
         let color = layer.color;
-        let line = color.stroke_width(2);
-        let point =
-            |x: f64, y: f64| Some((fx(x), fy(y))).filter(|p| p.0.is_finite() && p.1.is_finite());
-        let mut elements: Vec<DynElement<BitMapBackend, (f64, f64)>> = Vec::new();
-        match &layer.shape {
-            Shape::Line(points) => {
-                // Runs of drawable points, each its own polyline.
-                let mut run: Vec<(f64, f64)> = Vec::new();
-                for p in points.iter().map(|&(x, y)| point(x, y)).chain([None]) {
-                    match p {
-                        Some(p) => run.push(p),
-                        None if !run.is_empty() => elements
-                            .push(PathElement::new(std::mem::take(&mut run), line).into_dyn()),
-                        None => {}
-                    }
-                }
-            }
-            Shape::Points(points) => {
-                for p in points.iter().filter_map(|&(x, y)| point(x, y)) {
-                    elements.push(Circle::new(p, 3, color.filled()).into_dyn());
-                }
-            }
-            Shape::Band(band) => {
-                let upper = band.iter().filter_map(|&(x, _, hi)| point(x, hi));
-                let lower: Vec<_> = band.iter().filter_map(|&(x, lo, _)| point(x, lo)).collect();
-                let outline: Vec<_> = upper.chain(lower.into_iter().rev()).collect();
-                elements.push(Polygon::new(outline, color.mix(0.25).filled()).into_dyn());
-            }
-            Shape::Bars(bars) => {
-                let base = fy(0.0).max(y_range.start);
-                for &(x0, x1, h) in bars {
-                    let corners = [(fx(x0), fy(h)), (fx(x1), base)];
-                    if corners.iter().all(|c| c.0.is_finite() && c.1.is_finite()) {
-                        elements.push(Rectangle::new(corners, color.mix(0.8).filled()).into_dyn());
-                        elements.push(Rectangle::new(corners, WHITE.stroke_width(1)).into_dyn());
-                    }
-                }
-            }
-            Shape::ErrorBars(bars) => {
-                let cap = 0.01 * (x_range.end - x_range.start);
-                for &(x, lo, hi) in bars {
-                    if let (Some(a), Some(b)) = (point(x, lo), point(x, hi)) {
-                        for path in [
-                            vec![a, b],
-                            vec![(a.0 - cap, a.1), (a.0 + cap, a.1)],
-                            vec![(b.0 - cap, b.1), (b.0 + cap, b.1)],
-                        ] {
-                            elements.push(PathElement::new(path, line).into_dyn());
-                        }
-                    }
-                }
-            }
+        let elements: Elements<'b> = match &layer.shape {
+            Shape::Line(points) => self.line(points, color),
+            Shape::Points(points) => self.points(points, color),
+            Shape::Band(band) => self.band(band, color),
+            Shape::Bars(bars) => self.bars(bars, color, y_range),
+            Shape::ErrorBars(bars) => self.error_bars(bars, color, x_range),
             Shape::VLine(x) => {
-                let x = fx(*x);
-                let path = vec![(x, y_range.start), (x, y_range.end)];
-                elements.push(PathElement::new(path, line).into_dyn());
+                let x = self.x.scale.forward(*x);
+                vec![
+                    PathElement::new(vec![(x, y_range.start), (x, y_range.end)], stroke(color))
+                        .into_dyn(),
+                ]
             }
             Shape::HLine(y) => {
-                let y = fy(*y);
-                let path = vec![(x_range.start, y), (x_range.end, y)];
-                elements.push(PathElement::new(path, line).into_dyn());
+                let y = self.y.scale.forward(*y);
+                vec![
+                    PathElement::new(vec![(x_range.start, y), (x_range.end, y)], stroke(color))
+                        .into_dyn(),
+                ]
             }
-        }
-        let series = chart.draw_series(elements).map_err(err)?;
+        };
+        let series = chart
+            .draw_series(elements)
+            .map_err(|e: DrawingAreaErrorKind<_>| e.to_string())?;
         if let Some(label) = &layer.label {
             series.label(label.as_str()).legend(move |(x, y)| {
                 Rectangle::new([(x, y - 5), (x + 16, y + 5)], color.filled())
@@ -450,6 +408,97 @@ impl Figure {
         }
         Ok(())
     }
+
+    /// A data point on the plotters axes, or `None` where a scale cannot place it.
+    fn point(&self, x: f64, y: f64) -> Option<(f64, f64)> {
+        Some((self.x.scale.forward(x), self.y.scale.forward(y)))
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+    }
+
+    /// Runs of drawable points, each its own polyline.
+    fn line<'b>(&self, points: &[(f64, f64)], color: RGBColor) -> Elements<'b> {
+        let mut elements = Elements::new();
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        for p in points.iter().map(|&(x, y)| self.point(x, y)).chain([None]) {
+            match p {
+                Some(p) => run.push(p),
+                None if !run.is_empty() => elements
+                    .push(PathElement::new(std::mem::take(&mut run), stroke(color)).into_dyn()),
+                None => {}
+            }
+        }
+        elements
+    }
+
+    fn points<'b>(&self, points: &[(f64, f64)], color: RGBColor) -> Elements<'b> {
+        points
+            .iter()
+            .filter_map(|&(x, y)| self.point(x, y))
+            .map(|p| Circle::new(p, 3, color.filled()).into_dyn())
+            .collect()
+    }
+
+    /// One polygon: the upper edge left to right, then the lower edge back.
+    fn band<'b>(&self, band: &[(f64, f64, f64)], color: RGBColor) -> Elements<'b> {
+        let upper = band.iter().filter_map(|&(x, _, hi)| self.point(x, hi));
+        let lower: Vec<_> = band
+            .iter()
+            .filter_map(|&(x, lo, _)| self.point(x, lo))
+            .collect();
+        let outline: Vec<_> = upper.chain(lower.into_iter().rev()).collect();
+        vec![Polygon::new(outline, color.mix(0.25).filled()).into_dyn()]
+    }
+
+    /// Each bar filled, then outlined in white; from zero, or the bottom of the plot.
+    fn bars<'b>(
+        &self,
+        bars: &[(f64, f64, f64)],
+        color: RGBColor,
+        y_range: &Range<f64>,
+    ) -> Elements<'b> {
+        let (fx, fy) = (|v| self.x.scale.forward(v), |v| self.y.scale.forward(v));
+        let base = fy(0.0).max(y_range.start);
+        let mut elements = Elements::new();
+        for &(x0, x1, h) in bars {
+            let corners = [(fx(x0), fy(h)), (fx(x1), base)];
+            if corners.iter().all(|c| c.0.is_finite() && c.1.is_finite()) {
+                elements.push(Rectangle::new(corners, color.mix(0.8).filled()).into_dyn());
+                elements.push(Rectangle::new(corners, WHITE.stroke_width(1)).into_dyn());
+            }
+        }
+        elements
+    }
+
+    /// Each bar a vertical segment with a cap at both ends, 1 % of the x range wide.
+    fn error_bars<'b>(
+        &self,
+        bars: &[(f64, f64, f64)],
+        color: RGBColor,
+        x_range: &Range<f64>,
+    ) -> Elements<'b> {
+        let cap = 0.01 * (x_range.end - x_range.start);
+        let mut elements = Elements::new();
+        for &(x, lo, hi) in bars {
+            if let (Some(a), Some(b)) = (self.point(x, lo), self.point(x, hi)) {
+                for path in [
+                    vec![a, b],
+                    vec![(a.0 - cap, a.1), (a.0 + cap, a.1)],
+                    vec![(b.0 - cap, b.1), (b.0 + cap, b.1)],
+                ] {
+                    elements.push(PathElement::new(path, stroke(color)).into_dyn());
+                }
+            }
+        }
+        elements
+    }
+}
+
+/// The elements of one layer, in plotters' coordinates, drawn as one series.
+type Elements<'b> = Vec<DynElement<'static, BitMapBackend<'b>, (f64, f64)>>;
+
+/// The stroke of lines and error bars.
+fn stroke(color: RGBColor) -> ShapeStyle {
+    color.stroke_width(2)
 }
 
 #[cfg(test)]

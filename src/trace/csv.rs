@@ -1,6 +1,6 @@
 //! The sampled history as a CSV table, one row per sample, floats at full precision.
 
-use super::TraceError;
+use super::error::TraceError;
 use crate::physics::recorder::{Recorder, Sample};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -156,11 +156,6 @@ mod tests {
         let err = rec.finish().err().expect("an error");
         assert!(err.to_string().contains("disk full"), "{err}");
     }
-}
-
-#[cfg(test)]
-mod header_tests {
-    use super::*;
 
     #[test]
     fn header_lists_the_history_fields_then_phase() {

@@ -2,7 +2,8 @@
 //! by `jsonschema` schemas, zstd-compressed chunks, a summary section, and metadata records
 //! with everything needed to re-run the case.
 
-use super::{state_field_names, state_fields, TraceError};
+use super::error::TraceError;
+use super::state::{state_field_names, state_fields};
 use crate::physics::metrics::Metrics;
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::{Event, EventKind, Recorder, Sample};

@@ -1,0 +1,58 @@
+//! A recorder that sends one run to several.
+
+use crate::physics::recorder::{Event, Recorder, Sample};
+
+/// Sends every sample and event of a run to several recorders. The run samples at the shortest
+/// of their intervals and every recorder gets every sample, so give them one interval.
+pub struct Tee<'a> {
+    sinks: Vec<&'a mut dyn Recorder>,
+}
+
+impl<'a> Tee<'a> {
+    pub fn new(sinks: Vec<&'a mut dyn Recorder>) -> Self {
+        Tee { sinks }
+    }
+}
+
+impl Recorder for Tee<'_> {
+    fn sample_interval_s(&self) -> Option<f64> {
+        self.sinks
+            .iter()
+            .filter_map(|r| r.sample_interval_s())
+            .reduce(f64::min)
+    }
+    fn sample(&mut self, sample: &Sample) {
+        for r in &mut self.sinks {
+            r.sample(sample);
+        }
+    }
+    fn event(&mut self, event: &Event) {
+        for r in &mut self.sinks {
+            r.event(event);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::recorder::MemoryRecorder;
+
+    #[test]
+    fn tee_samples_at_the_shortest_interval_and_feeds_everyone() {
+        let (mut a, mut b, mut c) = (
+            MemoryRecorder::every(2.0),
+            MemoryRecorder::every(0.5),
+            MemoryRecorder::events_only(),
+        );
+        let mut tee = Tee::new(vec![&mut a, &mut b, &mut c]);
+        assert_eq!(tee.sample_interval_s(), Some(0.5));
+        let e = Event {
+            t_s: 1.0,
+            kind: crate::physics::recorder::EventKind::SlackOnset { tether: 1 },
+        };
+        tee.event(&e);
+        assert_eq!((a.events.len(), b.events.len(), c.events.len()), (1, 1, 1));
+        assert_eq!(Tee::new(vec![]).sample_interval_s(), None);
+    }
+}
