@@ -107,65 +107,11 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// Exit code 0 when every case ran, 1 when some did not (rows with status error, timeout or
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
-    let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
-    let text = std::fs::read_to_string(&args.campaign).unwrap_or_default();
-    for warning in campaign.warnings_at(&args.campaign.display().to_string(), &text) {
-        eprintln!("warning: {warning}");
-    }
-    let campaign = match args.cases {
-        Some(n) => {
-            if campaign.sampling == Sampling::LatinHypercube && n != campaign.cases {
-                eprintln!(
-                    "note: --cases {n} draws a new Latin hypercube of {n} cases: they are not \
-                     the first {n} of the file's {}",
-                    campaign.cases
-                );
-            }
-            campaign
-                .with_cases(n)
-                .map_err(|problem| UsageError::Option(format!("--cases {n}: {problem}")))?
-        }
-        None => campaign,
-    };
-    if args.part_cases == 0 {
-        return Err(
-            UsageError::Option("--part-cases 0: a part holds at least 1 case".into()).into(),
-        );
-    }
-    if args.part_seconds.is_nan() || args.part_seconds <= 0.0 {
-        return Err(UsageError::Option(format!(
-            "--part-seconds {} must be positive",
-            args.part_seconds
-        ))
-        .into());
-    }
-    let out_dir = args.out.clone().unwrap_or_else(|| {
-        // Not the full campaign's directory, which a run of fewer cases would replace.
-        let name = match args.cases {
-            Some(n) => format!("{}-{n}-cases", campaign.name),
-            None => campaign.name.clone(),
-        };
-        PathBuf::from("reports").join(name)
-    });
-    let settings = RunSettings {
-        threads: args.threads.unwrap_or(0),
-        progress: !args.quiet,
-        shard: args.shard,
-        resume: args.resume,
-        part_max_cases: args.part_cases,
-        part_max_s: args.part_seconds,
-        cancel: stop_on_signals()?,
-        ..RunSettings::new(&out_dir)
-    };
-    if let Some(shard) = args.shard {
-        if shard.cases(campaign.cases).is_empty() {
-            eprintln!(
-                "note: shard {shard} holds none of the {} cases (more shards than cases); it \
-                 finishes empty",
-                campaign.cases
-            );
-        }
-    }
+    let campaign = load_campaign(args)?;
+    check_parts(args)?;
+    let out_dir = out_dir(args, &campaign);
+    let settings = settings(args, &out_dir)?;
+    note_empty_shard(args, &campaign);
     let run_dir = settings.run_dir();
     let finished = run_dir.join(MANIFEST_FILE).is_file();
     // A resume of a run that has finished has nothing to do: it reports the run as it was.
@@ -201,31 +147,117 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         );
     }
     if !args.quiet {
-        let ran = report.cases - report.resumed;
-        let cases = counted(report.cases, &format!("{} case", campaign.scenario));
-        // After a resume the time and the rate are this run's: of the cases it ran.
-        let which = if report.resumed > 0 {
-            format!(
-                "{ran} of {cases} run ({} kept from the interrupted run)",
-                report.resumed
-            )
-        } else {
-            cases
-        };
-        println!(
-            "{what}: {which} in {:.2} s on {}{}",
-            report.wall_s,
-            counted(report.threads as u64, "thread"),
-            // A resume that found every case done ran none: no rate to speak of.
-            if ran > 0 {
-                format!(" ({:.0} cases/s)", ran as f64 / report.wall_s)
-            } else {
-                String::new()
-            },
-        );
-        print_outcome(&report, &out_dir, args.shard.is_some());
+        print_summary(&report, &campaign, &what, &out_dir, args.shard.is_some());
     }
     Ok(exit_code(&report))
+}
+
+/// The campaign file with `--cases` applied; its warnings and a note on a new hypercube go to
+/// stderr.
+fn load_campaign(args: &RunArgs) -> anyhow::Result<Campaign> {
+    let campaign = Campaign::load(&args.campaign).map_err(UsageError::Campaign)?;
+    let text = std::fs::read_to_string(&args.campaign).unwrap_or_default();
+    for warning in campaign.warnings_at(&args.campaign.display().to_string(), &text) {
+        eprintln!("warning: {warning}");
+    }
+    match args.cases {
+        Some(n) => {
+            if campaign.sampling == Sampling::LatinHypercube && n != campaign.cases {
+                eprintln!(
+                    "note: --cases {n} draws a new Latin hypercube of {n} cases: they are not \
+                     the first {n} of the file's {}",
+                    campaign.cases
+                );
+            }
+            campaign
+                .with_cases(n)
+                .map_err(|problem| UsageError::Option(format!("--cases {n}: {problem}")).into())
+        }
+        None => Ok(campaign),
+    }
+}
+
+/// `--part-cases` and `--part-seconds` as a part can hold them.
+fn check_parts(args: &RunArgs) -> anyhow::Result<()> {
+    if args.part_cases == 0 {
+        return Err(
+            UsageError::Option("--part-cases 0: a part holds at least 1 case".into()).into(),
+        );
+    }
+    if args.part_seconds.is_nan() || args.part_seconds <= 0.0 {
+        return Err(UsageError::Option(format!(
+            "--part-seconds {} must be positive",
+            args.part_seconds
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// `--out`, or a directory under reports/ named after the campaign and `--cases`.
+fn out_dir(args: &RunArgs, campaign: &Campaign) -> PathBuf {
+    args.out.clone().unwrap_or_else(|| {
+        // Not the full campaign's directory, which a run of fewer cases would replace.
+        let name = match args.cases {
+            Some(n) => format!("{}-{n}-cases", campaign.name),
+            None => campaign.name.clone(),
+        };
+        PathBuf::from("reports").join(name)
+    })
+}
+
+/// The run's settings from the options; a signal stops it.
+fn settings(args: &RunArgs, out_dir: &Path) -> anyhow::Result<RunSettings> {
+    Ok(RunSettings {
+        threads: args.threads.unwrap_or(0),
+        progress: !args.quiet,
+        shard: args.shard,
+        resume: args.resume,
+        part_max_cases: args.part_cases,
+        part_max_s: args.part_seconds,
+        cancel: stop_on_signals()?,
+        ..RunSettings::new(out_dir)
+    })
+}
+
+/// A note when `--shard` holds none of the cases.
+fn note_empty_shard(args: &RunArgs, campaign: &Campaign) {
+    if let Some(shard) = args.shard {
+        if shard.cases(campaign.cases).is_empty() {
+            eprintln!(
+                "note: shard {shard} holds none of the {} cases (more shards than cases); it \
+                 finishes empty",
+                campaign.cases
+            );
+        }
+    }
+}
+
+/// The line that says what ran, in how long and how fast, then the outcome.
+fn print_summary(report: &RunReport, campaign: &Campaign, what: &str, out_dir: &Path, shard: bool) {
+    let ran = report.cases - report.resumed;
+    let cases = counted(report.cases, &format!("{} case", campaign.scenario));
+    // After a resume the time and the rate are this run's: of the cases it ran.
+    let which = if report.resumed > 0 {
+        format!(
+            "{ran} of {cases} run ({} kept from the interrupted run)",
+            report.resumed
+        )
+    } else {
+        cases
+    };
+    println!(
+        "{what}: {which} in {:.2} s on {}{}",
+        report.wall_s,
+        counted(report.threads as u64, "thread"),
+        // A resume that found every case done ran none: no rate to speak of.
+        if ran > 0 {
+            format!(" ({:.0} cases/s)", ran as f64 / report.wall_s)
+        } else {
+            String::new()
+        },
+    );
+    print_outcome(report, out_dir, shard);
 }
 
 /// Says on stderr which parts a resume set aside, why, and where they went.
