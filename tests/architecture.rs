@@ -18,7 +18,6 @@ const MAX_FN_LINES: usize = 80;
 const KNOWN: &[&str] = &[
     "long fn: campaign/replay.rs::replay",
     "long fn: campaign/runner/mod.rs::run_campaign",
-    "long fn: cli/sim.rs::run",
 ];
 
 /// One source file: its path under `src/`, its crate (`lib` or `bin`) and module path.

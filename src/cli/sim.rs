@@ -12,7 +12,7 @@ use tethermc::campaign::spec::MAX_TRACE_SAMPLES;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
-use tethermc::physics::sim::{simulate, SimError, SimOptions};
+use tethermc::physics::sim::{simulate, RunResult, SimError, SimOptions};
 use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
 
 #[derive(Debug, clap::Args)]
@@ -158,62 +158,17 @@ fn options(args: &SimArgs) -> SimOptions {
 pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     let scenario = args.scenario;
     let params = resolve_params(scenario, &args.set)?;
-    for a in &args.set {
-        if !scenario.uses(&a.name) {
-            eprintln!(
-                "warning: --set {a}: the {} scenario does not use {}",
-                scenario.name(),
-                a.name
-            );
-        }
-    }
+    warn_of_unused_sets(args);
     let opts = options(args);
-    if opts.duration_s < params.accel_window_s {
-        eprintln!(
-            "note: the run ({} s) is shorter than accel_window_s ({} s): the residual \
-             acceleration figures cover the whole run",
-            opts.duration_s, params.accel_window_s
-        );
-    }
+    note_short_run(&params, &opts);
     let info = RunInfo {
         scenario,
         params: &params,
         options: &opts,
     };
+    check_trace_size(args, &opts)?;
     let interval_s = 1.0 / args.trace_rate_hz;
-    let samples = opts.duration_s * args.trace_rate_hz;
-    if (args.trace.is_some() || args.csv.is_some()) && samples > MAX_TRACE_SAMPLES {
-        return Err(UsageError::Option(format!(
-            "--trace-rate-hz {:?} over {:?} s is {samples:.3e} samples; at most \
-             {MAX_TRACE_SAMPLES:.0} (--trace-rate-hz <= {} for this run)",
-            args.trace_rate_hz,
-            opts.duration_s,
-            MAX_TRACE_SAMPLES / opts.duration_s
-        ))
-        .into());
-    }
-    let trace = out_file(
-        args.trace.as_deref(),
-        "--trace",
-        OutputKind::Trace,
-        args.force,
-    )?;
-    let csv = out_file(
-        args.csv.as_deref(),
-        "--csv",
-        OutputKind::CsvHistory,
-        args.force,
-    )?;
-    if let (Some(t), Some(c)) = (&trace, &csv) {
-        if t.target == c.target {
-            return Err(UsageError::Option(format!(
-                "--trace {} and --csv {} name one file; give each its own",
-                t.given.display(),
-                c.given.display()
-            ))
-            .into());
-        }
-    }
+    let (trace, csv) = out_files(args)?;
     let mut mcap = opened(trace, |p| McapRecorder::create(p, interval_s, &info))?;
     let mut csv = opened(csv, |p| CsvRecorder::create(p, interval_s)).inspect_err(|_| {
         if let Some((f, _)) = &mcap {
@@ -222,16 +177,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
     })?;
 
     let started = Instant::now();
-    let result = {
-        let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
-        if let Some((_, r)) = mcap.as_mut() {
-            sinks.push(r);
-        }
-        if let Some((_, r)) = csv.as_mut() {
-            sinks.push(r);
-        }
-        simulate(&params, scenario, &opts, &mut Tee::new(sinks))
-    };
+    let result = simulate_into(&params, scenario, &opts, &mut mcap, &mut csv);
     let wall_s = started.elapsed().as_secs_f64();
 
     // The files are closed even when the run failed: a partial history shows where it broke.
@@ -255,6 +201,92 @@ pub fn run(args: &SimArgs) -> anyhow::Result<()> {
         print!("{}", metrics_table(&result.metrics));
     }
     Ok(())
+}
+
+/// A warning for each `--set` the scenario does not use.
+fn warn_of_unused_sets(args: &SimArgs) {
+    let scenario = args.scenario;
+    for a in &args.set {
+        if !scenario.uses(&a.name) {
+            eprintln!(
+                "warning: --set {a}: the {} scenario does not use {}",
+                scenario.name(),
+                a.name
+            );
+        }
+    }
+}
+
+/// A note when the run is shorter than the window of the residual acceleration figures.
+fn note_short_run(params: &Params, opts: &SimOptions) {
+    if opts.duration_s < params.accel_window_s {
+        eprintln!(
+            "note: the run ({} s) is shorter than accel_window_s ({} s): the residual \
+             acceleration figures cover the whole run",
+            opts.duration_s, params.accel_window_s
+        );
+    }
+}
+
+/// Refuses a trace or CSV history of more than [`MAX_TRACE_SAMPLES`] samples.
+fn check_trace_size(args: &SimArgs, opts: &SimOptions) -> anyhow::Result<()> {
+    let samples = opts.duration_s * args.trace_rate_hz;
+    if (args.trace.is_some() || args.csv.is_some()) && samples > MAX_TRACE_SAMPLES {
+        return Err(UsageError::Option(format!(
+            "--trace-rate-hz {:?} over {:?} s is {samples:.3e} samples; at most \
+             {MAX_TRACE_SAMPLES:.0} (--trace-rate-hz <= {} for this run)",
+            args.trace_rate_hz,
+            opts.duration_s,
+            MAX_TRACE_SAMPLES / opts.duration_s
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// The `--trace` and `--csv` files, refused when they are one file.
+fn out_files(args: &SimArgs) -> anyhow::Result<(Option<OutFile<'_>>, Option<OutFile<'_>>)> {
+    let trace = out_file(
+        args.trace.as_deref(),
+        "--trace",
+        OutputKind::Trace,
+        args.force,
+    )?;
+    let csv = out_file(
+        args.csv.as_deref(),
+        "--csv",
+        OutputKind::CsvHistory,
+        args.force,
+    )?;
+    if let (Some(t), Some(c)) = (&trace, &csv) {
+        if t.target == c.target {
+            return Err(UsageError::Option(format!(
+                "--trace {} and --csv {} name one file; give each its own",
+                t.given.display(),
+                c.given.display()
+            ))
+            .into());
+        }
+    }
+    Ok((trace, csv))
+}
+
+/// The run, recorded into the trace and the CSV history that are open.
+fn simulate_into(
+    params: &Params,
+    scenario: Scenario,
+    opts: &SimOptions,
+    mcap: &mut Option<(OutFile, McapRecorder)>,
+    csv: &mut Option<(OutFile, CsvRecorder)>,
+) -> Result<RunResult, SimError> {
+    let mut sinks: Vec<&mut dyn Recorder> = Vec::new();
+    if let Some((_, r)) = mcap {
+        sinks.push(r);
+    }
+    if let Some((_, r)) = csv {
+        sinks.push(r);
+    }
+    simulate(params, scenario, opts, &mut Tee::new(sinks))
 }
 
 /// An output file of the run: the path as given, for messages, and the file it names
