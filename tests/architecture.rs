@@ -15,14 +15,7 @@ const MAX_FILE_LINES: usize = 700;
 const MAX_FN_LINES: usize = 80;
 
 /// The violations `src/` still has, as [`violations`] words them.
-const KNOWN: &[&str] = &[
-    "cycle: trace/csv.rs trace/mcap.rs trace/mod.rs",
-    "long file: report/paper.rs",
-    "long fn: cli/run.rs::run",
-    "long fn: cli/sim.rs::run",
-    "long fn: report/paper.rs::claims",
-    "long fn: report/plot.rs::draw_layer",
-];
+const KNOWN: &[&str] = &[];
 
 /// One source file: its path under `src/`, its crate (`lib` or `bin`) and module path.
 struct Source {
@@ -142,22 +135,28 @@ fn ident(c: u8) -> bool {
     c.is_ascii_alphanumeric() || c == b'_'
 }
 
-/// `code` without its `#[cfg(test)] mod tests { ... }` (blanked, lines kept).
+/// `code` without its `#[cfg(test)]` items (blanked, lines kept): test modules may use what
+/// they test from anywhere.
 fn cut_tests(code: &str) -> String {
-    let Some(at) = code.find("#[cfg(test)]") else {
-        return code.to_string();
-    };
-    let Some(open) = code[at..].find('{').map(|o| at + o) else {
-        return code.to_string();
-    };
-    let end = matching(code, open).map_or(code.len(), |e| e + 1);
-    let mut out = code[..at].to_string();
-    out.extend(
-        code[at..end]
+    let mut out = code.to_string();
+    let mut from = 0;
+    while let Some(at) = out[from..].find("#[cfg(test)]").map(|a| from + a) {
+        let open = out[at..].find('{').map(|o| at + o);
+        let semi = out[at..].find(';').map(|o| at + o);
+        // An item without a body (`#[cfg(test)] use ...;`) ends at its semicolon.
+        let end = match (open, semi) {
+            (_, Some(semi)) if open.is_none_or(|open| semi < open) => semi + 1,
+            (Some(open), _) => matching(&out, open).map_or(out.len(), |e| e + 1),
+            _ => break,
+        };
+        let blank: String = out[at..end]
             .chars()
-            .map(|c| if c == '\n' { '\n' } else { ' ' }),
-    );
-    out + &code[end..]
+            .map(|c| if c == '\n' { '\n' } else { ' ' })
+            .collect();
+        out.replace_range(at..end, &blank);
+        from = end;
+    }
+    out
 }
 
 /// The index of the `}` that closes the `{` at `open`.
@@ -439,7 +438,7 @@ fn the_checks_see_what_they_check() {
         "a.rs",
         "lib",
         &["a"],
-        &format!("use super::b::{{B, c::C}};\n// use crate::z;\nfn long() {{\n{body}}}\nfn short() {{}}\n#[cfg(test)]\nmod tests {{ use crate::c; }}\n"),
+        &format!("use super::b::{{B, c::C}};\n// use crate::z;\nfn long() {{\n{body}}}\nfn short() {{}}\n#[cfg(test)]\nmod tests {{ use crate::c; }}\n#[cfg(test)]\nuse crate::c::X;\nfn after() {{}}\n#[cfg(test)]\nmod more {{ use crate::c; }}\n"),
     );
     let b = make(
         "b.rs",
