@@ -1,5 +1,5 @@
-//! The `tethermc` command line. Each subcommand lives in `src/cli/`; this file only turns the
-//! outcome into an exit code.
+//! The `tethermc` command line. Each subcommand lives in `src/cli/`; this file only prints the
+//! error, with its hint, and exits with the code [`cli::exit::exit_code`] gives it.
 
 mod cli;
 
@@ -17,7 +17,7 @@ fn main() -> ExitCode {
             return ExitCode::from(err.exit_code() as u8);
         }
     };
-    tethermc::campaign::outdir::set_program(invoked_as());
+    cli::hints::set_program(invoked_as());
     let campaign_job = matches!(args.command, Command::Run(_) | Command::Merge(_));
     if !campaign_job {
         quit_when_the_reader_does();
@@ -25,15 +25,9 @@ fn main() -> ExitCode {
     match run(args.command) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("error: {err:#}");
-            let code = cli::exit_code(&err);
-            // A run or merge that could not finish (a full disk, an unwritable directory) must
-            // not look like one whose cases partly errored (exit 1, a complete result).
-            ExitCode::from(if campaign_job && code == 1 {
-                cli::run::INCOMPLETE_EXIT
-            } else {
-                code
-            })
+            let hint = cli::hints::hint(&err).unwrap_or_default();
+            eprintln!("error: {err:#}{hint}");
+            ExitCode::from(cli::exit::exit_code(&err, campaign_job))
         }
     }
 }

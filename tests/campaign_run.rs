@@ -8,7 +8,7 @@ use tethermc::campaign::query;
 use tethermc::campaign::runner::{run_campaign, run_case, RunSettings};
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::Campaign;
-use tethermc::campaign::Status;
+use tethermc::campaign::{ErrorKind, Status};
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::{MemoryRecorder, NullRecorder};
 use tethermc::physics::sim::{simulate, SimOptions, Unwatched};
@@ -383,7 +383,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     }
     let err = tethermc::campaign::replay::replay(tmp.path(), 99, None, false).unwrap_err();
     assert!(err.to_string().contains("case 99"), "{err}");
-    assert!(err.is_bad_input(), "{err}");
+    assert_eq!(err.kind(), ErrorKind::BadInput, "{err}");
     let out = tethermc(&["replay", &tmp.path().display().to_string(), "--case", "99"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");

@@ -12,7 +12,7 @@ use tethermc::campaign::layout::{CASES_FILE, SUMMARY_FILE};
 use tethermc::campaign::store::parquet::CaseTableWriter;
 use tethermc::campaign::store::schema::case_frame;
 use tethermc::campaign::store::summary::{self, wilson_interval};
-use tethermc::campaign::{open_tables, query, CaseRow, Flags, Status};
+use tethermc::campaign::{open_tables, query, CaseRow, ErrorKind, Flags, Status};
 use tethermc::physics::metrics::Metrics;
 
 const INPUTS: [&str; 2] = ["m1_kg", "reel_speed_m_s"];
@@ -429,7 +429,7 @@ fn sql_counts_failures_and_joins_the_summary() {
 fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
     let dir = campaign_dir();
     let err = query(dir.path(), "SELEC nothing").unwrap_err();
-    assert!(err.is_bad_input());
+    assert_eq!(err.kind(), ErrorKind::BadInput);
     assert!(err.to_string().contains("SELEC nothing"), "{err}");
 
     // What polars' SQL does not do says what does instead.
@@ -452,13 +452,13 @@ fn bad_queries_and_missing_tables_are_bad_input_naming_what() {
         ),
     ] {
         let err = query(dir.path(), sql).unwrap_err();
-        assert!(err.is_bad_input(), "{err}");
+        assert_eq!(err.kind(), ErrorKind::BadInput, "{err}");
         assert!(err.to_string().contains(hint), "{sql}: {err}");
     }
 
     let missing = dir.path().join("nope");
     let err = query(&missing, "SELECT 1").unwrap_err();
-    assert!(err.is_bad_input());
+    assert_eq!(err.kind(), ErrorKind::BadInput);
     assert!(
         err.to_string().contains(&missing.display().to_string()),
         "{err}"

@@ -1,13 +1,20 @@
 //! The errors of the campaign layer: [`TableError`] for reading and writing the tables,
-//! [`RunError`] for runs and merges. Each says what went wrong and where; the underlying error
-//! is the `source`, which `{:#}` prints after the message.
+//! [`RunError`] for runs and merges, [`ShardsError`] for the shards of a directory. Each holds
+//! what went wrong and where, as data; the underlying error is the `source`, which `{:#}`
+//! prints after the message. Each has a [`kind`](TableError::kind), which the command line
+//! turns into an exit code; the commands that would help are its to suggest, not theirs.
 
-use super::layout::{PARTS_DIR, STATE_FILE};
-use super::outdir::{merge_command, rerun_command};
+use super::layout::{CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, SHARDS_DIR, STATE_FILE};
+use super::manifest::{JsonError, Mismatch};
 use super::query_check::Refusal;
+use super::shard::{index_ranges, Shard};
+use super::spec::CampaignError;
+use super::store::ledger::Untrusted;
 use super::store::ledger::UntrustedPart;
+pub use crate::error_kind::ErrorKind;
 use crate::trace::TraceError;
 use polars::prelude::PolarsError;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// What went wrong with a table, and where.
@@ -27,17 +34,14 @@ pub enum TableError {
     #[error("{}: {message}", path.display())]
     Corrupt { path: PathBuf, message: String },
     #[error(
-        "{} holds an unfinished run that has no case done yet (of {total}): nothing to read; {}",
+        "{} holds an unfinished run that has no case done yet (of {total}): nothing to read{}",
         dir.display(),
         match writer {
             Some(pid) => format!(
-                "it is being written right now{}, and its cases come with its first part",
+                "; it is being written right now{}, and its cases come with its first part",
                 if pid.is_empty() { String::new() } else { format!(" by pid {pid}") }
             ),
-            None => format!(
-                "continue it with `{}` (its campaign as resolved, or the file it was started from)",
-                rerun_command(dir, true)
-            ),
+            None => String::new(),
         }
     )]
     Unfinished {
@@ -47,24 +51,22 @@ pub enum TableError {
         writer: Option<String>,
     },
     #[error(
-        "{} holds a merge that did not finish (tables, but no manifest.json): run `{}` again",
-        dir.display(),
-        merge_command(dir)
+        "{} holds a merge that did not finish (tables, but no manifest.json)",
+        dir.display()
     )]
     UnfinishedMerge { dir: PathBuf },
     #[error(
         "{} holds tables but no manifest.json, which a run writes last: a later run began to \
-         replace them and stopped (or is replacing them now); run the campaign into it again \
-         (`{}`)",
-        dir.display(),
-        rerun_command(dir, false)
+         replace them and stopped (or is replacing them now)",
+        dir.display()
     )]
     NoManifest { dir: PathBuf },
     #[error(
-        "{} is a sharded run none of whose shards has finished, so it has no tables yet: {hint}",
-        dir.display()
+        "{} is a sharded run none of whose shards has finished, so it has no tables yet{}",
+        dir.display(),
+        shards.facts().map_or(String::new(), |f| format!(": {f}"))
     )]
-    NoShardFinished { dir: PathBuf, hint: String },
+    NoShardFinished { dir: PathBuf, shards: ShardsLeft },
     #[error("SQL query `{}`: {message}", quoted(sql))]
     Query {
         sql: String,
@@ -94,20 +96,55 @@ fn quoted(sql: &str) -> String {
 }
 
 impl TableError {
-    /// The error is in what the user asked for (a missing directory or table, a bad query),
-    /// not in carrying it out.
-    pub fn is_bad_input(&self) -> bool {
-        matches!(
-            self,
+    /// Bad input when the error is in what the user asked for (a missing directory or table,
+    /// a bad query), failed when carrying it out went wrong.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
             TableError::NotFound { .. }
-                | TableError::NotADirectory { .. }
-                | TableError::Unfinished { .. }
-                | TableError::UnfinishedMerge { .. }
-                | TableError::NoManifest { .. }
-                | TableError::NoShardFinished { .. }
-                | TableError::Query { .. }
-                | TableError::Refused { .. }
-        )
+            | TableError::NotADirectory { .. }
+            | TableError::Unfinished { .. }
+            | TableError::UnfinishedMerge { .. }
+            | TableError::NoManifest { .. }
+            | TableError::NoShardFinished { .. }
+            | TableError::Query { .. }
+            | TableError::Refused { .. } => ErrorKind::BadInput,
+            TableError::Io { .. }
+            | TableError::Polars { .. }
+            | TableError::Corrupt { .. }
+            | TableError::TimedOut { .. } => ErrorKind::Failed,
+        }
+    }
+}
+
+/// The shards of an N-way split that have not finished: those being written now, and those
+/// left to run or continue.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShardsLeft {
+    /// The campaign directory they split.
+    pub top: PathBuf,
+    pub count: u64,
+    pub running: Vec<u64>,
+    pub left: Vec<u64>,
+}
+
+impl ShardsLeft {
+    /// What is known of them without a command to suggest: which are being written, or, when
+    /// none is and none is left, that their tables do not read as this campaign's.
+    pub fn facts(&self) -> Option<String> {
+        let count = self.count;
+        match (self.running.as_slice(), self.left.is_empty()) {
+            ([], true) => Some(format!(
+                "every shard of {count} has its manifest, but their tables cannot be read as \
+                 this campaign's (does {} still hold the campaign they ran?)",
+                self.top.join(CAMPAIGN_FILE).display()
+            )),
+            ([], false) => None,
+            ([one], _) => Some(format!("shard {one} of {count} is being written now")),
+            (running, _) => Some(format!(
+                "shards {} of {count} are being written now",
+                index_ranges(running)
+            )),
+        }
     }
 }
 
@@ -147,20 +184,24 @@ pub enum RunError {
     #[error("thread pool: {0}")]
     Pool(#[from] rayon::ThreadPoolBuildError),
     #[error(
-        "{} holds an interrupted run ({done} of {total} cases done): continue it with \
-         --resume, or delete {}/{PARTS_DIR} to start over", dir.display(), dir.display()
+        "{} holds an interrupted run ({done} of {total} cases done)",
+        dir.display()
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
     #[error("cannot resume the run in {}: {reason}", dir.display())]
-    CannotResume { dir: PathBuf, reason: String },
+    CannotResume { dir: PathBuf, reason: ResumeRefusal },
     #[error(
-        "{} holds an interrupted run of something else ({reason}): delete {}/{PARTS_DIR} to \
-         start over, or choose another --out", dir.display(), dir.display()
+        "{} holds an interrupted run of something else ({reason}{changes})",
+        dir.display()
     )]
-    Occupied { dir: PathBuf, reason: String },
+    Occupied {
+        dir: PathBuf,
+        reason: Mismatch,
+        changes: Changes,
+    },
     #[error(
-        "interrupted: {done} of {total} cases are safe in {}; continue with the same command \
-         (with --resume)", dir.display()
+        "interrupted: {done} of {total} cases are safe in {}",
+        dir.display()
     )]
     Interrupted {
         dir: PathBuf,
@@ -169,8 +210,11 @@ pub enum RunError {
         /// The parts this resume set aside before it was stopped.
         untrusted: Vec<UntrustedPart>,
     },
-    #[error("{}: {message}", dir.display())]
-    Shards { dir: PathBuf, message: String },
+    #[error("{}: {error}", dir.display())]
+    Shards { dir: PathBuf, error: ShardsError },
+    /// The campaign file of a directory to merge does not load.
+    #[error("{}", dir.display())]
+    ShardsCampaign { dir: PathBuf, source: CampaignError },
     #[error(
         "{} holds {files} part files but no run state ({PARTS_DIR}/{STATE_FILE}): which run they \
          belong to is unknown, so they are neither continued nor deleted; move or delete {} to \
@@ -178,30 +222,157 @@ pub enum RunError {
     )]
     Stateless { dir: PathBuf, files: usize },
     #[error(
-        "{} is being written by another tethermc process{} right now: wait for it to finish \
-         (a run stopped with Ctrl-C continues with --resume)", dir.display(),
+        "{} is being written by another tethermc process{} right now", dir.display(),
         if pid.is_empty() { String::new() } else { format!(" (pid {pid})") }
     )]
     Busy { dir: PathBuf, pid: String },
     #[error(
         "{} is not empty and holds no tethermc run (it has {example}): a run writes there, and \
-         clears what an earlier run left (traces/, cases.parquet, ...); choose a new or empty \
-         directory for --out", dir.display()
+         clears what an earlier run left (traces/, cases.parquet, ...)", dir.display()
     )]
     Foreign { dir: PathBuf, example: String },
 }
 
 impl RunError {
-    /// The error is in what the user asked for (resume the wrong run, merge what is not
-    /// there), not in carrying it out.
-    pub fn is_bad_input(&self) -> bool {
+    /// Bad input when the user asked for the wrong thing (resume the wrong run, merge what is
+    /// not there), busy when another process writes the directory, incomplete when the run or
+    /// merge could not finish, interrupted when a signal stopped it.
+    pub fn kind(&self) -> ErrorKind {
         match self {
             RunError::Unfinished { .. }
             | RunError::CannotResume { .. }
-            | RunError::Occupied { .. } => true,
-            RunError::Shards { .. } | RunError::Foreign { .. } | RunError::Stateless { .. } => true,
-            RunError::Table(t) => t.is_bad_input(),
-            _ => false,
+            | RunError::Occupied { .. }
+            | RunError::Shards { .. }
+            | RunError::ShardsCampaign { .. }
+            | RunError::Foreign { .. }
+            | RunError::Stateless { .. } => ErrorKind::BadInput,
+            RunError::Busy { .. } => ErrorKind::Busy,
+            RunError::Interrupted { .. } => ErrorKind::Interrupted,
+            RunError::Table(t) if t.kind() == ErrorKind::BadInput => ErrorKind::BadInput,
+            RunError::Table(_)
+            | RunError::OutputDir { .. }
+            | RunError::Trace { .. }
+            | RunError::Io { .. }
+            | RunError::Pool(_) => ErrorKind::Incomplete,
         }
     }
+}
+
+/// Why a run cannot be resumed.
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeRefusal {
+    /// Its run state or manifest does not read.
+    #[error(transparent)]
+    Unreadable(#[from] JsonError),
+    /// Its parts are another run's.
+    #[error("{mismatch}{changes}")]
+    Parts {
+        mismatch: Mismatch,
+        changes: Changes,
+    },
+    /// The run there finished, and is another run.
+    #[error("its finished run does not match: {mismatch}{changes}")]
+    Finished {
+        mismatch: Mismatch,
+        changes: Changes,
+    },
+}
+
+/// The settings that changed between two campaigns ([`super::spec::Campaign::changes_since`]),
+/// shown as "; what changed: a; b; ..." (the first few), or nothing when there are none.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Changes(pub Vec<String>);
+
+impl std::fmt::Display for Changes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const SHOWN: usize = 8;
+        let changes = &self.0;
+        if changes.is_empty() {
+            return Ok(());
+        }
+        write!(
+            f,
+            "; what changed: {}",
+            changes[..changes.len().min(SHOWN)].join("; ")
+        )?;
+        if changes.len() > SHOWN {
+            write!(f, "; and {} more", changes.len() - SHOWN)?;
+        }
+        Ok(())
+    }
+}
+
+/// Why the shards of a directory cannot be merged, or run there.
+#[derive(Debug, thiserror::Error)]
+pub enum ShardsError {
+    #[error(
+        "a finished run of the whole campaign, not shards: nothing to merge (its tables are \
+         complete)"
+    )]
+    WholeRunFinished,
+    #[error(
+        "an unfinished run of the whole campaign ({done} of {total} cases done), not shards: \
+         nothing to merge"
+    )]
+    WholeRunUnfinished { done: u64, total: u64 },
+    #[error("no shards in {SHARDS_DIR}/")]
+    NoShards,
+    #[error(
+        "shards of two splits: {} and {} (keep one split; remove the other from {SHARDS_DIR}/)",
+        a.dir_name(), b.dir_name()
+    )]
+    TwoSplits { a: Shard, b: Shard },
+    #[error(
+        "{} of {count} shards missing or unfinished (no {MANIFEST_FILE})",
+        missing.len()
+    )]
+    Unfinished { count: u64, missing: Vec<u64> },
+    #[error(transparent)]
+    Manifest(JsonError),
+    #[error("shard {}: {reason}", shard.dir_name())]
+    Mismatch { shard: Shard, reason: Mismatch },
+    /// `path` is the shard's manifest.
+    #[error(
+        "{} records no checksum of its {CASES_FILE} (an earlier tethermc wrote it)",
+        path.display()
+    )]
+    Unrecorded { path: PathBuf, shard: Shard },
+    #[error(
+        "{} is missing: the shard keeps its series parts there for the merge",
+        path.display()
+    )]
+    KeptSeriesMissing { path: PathBuf, shard: Shard },
+    #[error("{} is not among the files its shard recorded", path.display())]
+    UnrecordedKeptPart { path: PathBuf, shard: Shard },
+    #[error("{} is not the file its shard wrote ({reason})", path.display())]
+    Changed {
+        path: PathBuf,
+        reason: Untrusted,
+        shard: Shard,
+    },
+    /// A shard's table does not hold the cases `expect` once each.
+    #[error(
+        "{} holds {rows} rows ({unique} distinct case ids, span {span:?}); shard {} of {} must \
+         hold cases {expect:?} once each", file.display(), shard.index, shard.count
+    )]
+    CaseIds {
+        file: PathBuf,
+        rows: u64,
+        unique: u64,
+        span: Option<(u64, u64)>,
+        shard: Shard,
+        expect: Range<u64>,
+    },
+    #[error("the shards hold {rows} cases, the campaign has {cases}")]
+    CaseCount { rows: u64, cases: u64 },
+    #[error(
+        "{SHARDS_DIR}/ holds another split, {}-way (shard {} and others); the shards of one \
+         directory split it one way", example.count, example.dir_name()
+    )]
+    AnotherSplit { example: Shard },
+    #[error(
+        "{} holds another campaign; the shards of one directory run one campaign{changes}",
+        path.display()
+    )]
+    AnotherCampaign { path: PathBuf, changes: Changes },
 }

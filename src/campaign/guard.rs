@@ -12,6 +12,7 @@ use super::layout::{
     REPORT_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, SUMMARY_FILE,
 };
 use super::store::parquet::parquet_metadata_value;
+use crate::error_kind::ErrorKind;
 use crate::trace::{CSV_HEADER, RUN_METADATA};
 use std::io::Read;
 use std::os::unix::fs::MetadataExt;
@@ -85,9 +86,12 @@ pub enum OutputError {
 }
 
 impl OutputError {
-    /// The path refused is the user's to change (an unreadable one is not).
-    pub fn is_bad_input(&self) -> bool {
-        !matches!(self, OutputError::Io { .. })
+    /// Bad input: the path refused is the user's to change; failed when it cannot be checked.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            OutputError::InCampaign { .. } | OutputError::NotOurs { .. } => ErrorKind::BadInput,
+            OutputError::Io { .. } => ErrorKind::Failed,
+        }
     }
 }
 

@@ -2,10 +2,10 @@
 //! (finished or not), or someone else's files. Read without touching anything: a run may still
 //! be writing.
 
+use super::error::ShardsLeft;
 use super::layout::{CAMPAIGN_FILE, MANIFEST_FILE, PARTS_DIR, STATE_FILE};
 use super::lock::writer_of;
 use super::manifest::{names_a_version, Manifest, ManifestFigures, RunState, ShardOf};
-use super::outdir::{index_ranges, shards_hint};
 use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, RESOLVED_HEADER};
 use super::store::ledger::UntrustedPart;
@@ -93,25 +93,18 @@ pub fn unfinished_shard_runs(dir: &Path) -> Vec<(Shard, UnfinishedRun)> {
         .collect()
 }
 
-/// [`shards_hint`] for the shards of `top`'s N-way split that have not finished, but for
-/// those being written right now, which are said to be.
-pub fn unfinished_shards_hint(top: &Path, count: u64) -> String {
+/// The shards of `top`'s N-way split that have not finished: those being written right now,
+/// and those left to run or continue.
+pub fn unfinished_shards(top: &Path, count: u64) -> ShardsLeft {
     let finished = finished_shards(top);
     let (running, left): (Vec<u64>, Vec<u64>) = (0..count)
         .filter(|&index| !finished.contains(&Shard { index, count }))
         .partition(|&index| writer_of(&Shard { index, count }.dir(top)).is_some());
-    let writing = match running.as_slice() {
-        [] => return shards_hint(top, count, &left),
-        [one] => format!("shard {one} of {count} is being written now"),
-        _ => format!(
-            "shards {} of {count} are being written now",
-            index_ranges(&running)
-        ),
-    };
-    if left.is_empty() {
-        writing
-    } else {
-        format!("{writing}; {}", shards_hint(top, count, &left))
+    ShardsLeft {
+        top: top.to_path_buf(),
+        count,
+        running,
+        left,
     }
 }
 

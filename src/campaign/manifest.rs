@@ -32,30 +32,29 @@ impl RunState {
     }
 
     /// Why parts written under `self` cannot be continued by a run of `now` (`None`: they can).
-    pub fn mismatch(&self, now: &RunState) -> Option<String> {
+    pub fn mismatch(&self, now: &RunState) -> Option<Mismatch> {
         if self.tethermc_version != now.tethermc_version {
-            Some(format!(
-                "it was started by tethermc {}, this is tethermc {}",
-                self.tethermc_version, now.tethermc_version
-            ))
+            Some(Mismatch::Version {
+                then: self.tethermc_version.clone(),
+                now: now.tethermc_version.clone(),
+            })
         } else if self.campaign_hash != now.campaign_hash {
-            Some(format!(
-                "it was started from another campaign (`{}`, resolved hash {}; the file now \
-                 gives `{}`, hash {})",
-                self.campaign, self.campaign_hash, now.campaign, now.campaign_hash
-            ))
+            Some(Mismatch::Campaign {
+                then: (self.campaign.clone(), self.campaign_hash.clone()),
+                now: (now.campaign.clone(), now.campaign_hash.clone()),
+            })
         } else if self.shard != now.shard {
-            Some(format!(
-                "it ran shard {} and this run asks for shard {}",
-                self.shard, now.shard
-            ))
+            Some(Mismatch::Shard {
+                then: self.shard,
+                now: now.shard,
+            })
         } else {
             None
         }
     }
 
     /// The run state in the part directory `parts_dir`.
-    pub fn read(parts_dir: &Path) -> Result<RunState, String> {
+    pub fn read(parts_dir: &Path) -> Result<RunState, JsonError> {
         read_json(&parts_dir.join(STATE_FILE))
     }
 
@@ -144,7 +143,7 @@ pub struct Manifest {
 
 impl Manifest {
     /// The manifest of `dir`.
-    pub fn read(dir: &Path) -> Result<Manifest, String> {
+    pub fn read(dir: &Path) -> Result<Manifest, JsonError> {
         read_json(&dir.join(MANIFEST_FILE))
     }
 
@@ -219,7 +218,48 @@ pub fn recorded_files(dir: &Path) -> BTreeMap<String, FileDigest> {
     recorded.map(|r| r.files).unwrap_or_default()
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+/// Why the run state or a manifest cannot be read: the file, and the reading or parsing error.
+///
+/// The error is part of the message, not its `source`: it is one line inside another error's.
+#[derive(Debug, thiserror::Error)]
+pub enum JsonError {
+    #[error("{}: {error}", path.display())]
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    #[error("{}: {error}", path.display())]
+    Parse {
+        path: PathBuf,
+        error: serde_json::Error,
+    },
+}
+
+/// Why parts or a manifest written by one run cannot be taken up by another.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Mismatch {
+    #[error("it was started by tethermc {then}, this is tethermc {now}")]
+    Version { then: String, now: String },
+    /// `(name, resolved hash)` of the campaign then and now.
+    #[error(
+        "it was started from another campaign (`{}`, resolved hash {}; the file now gives `{}`, \
+         hash {})", then.0, then.1, now.0, now.1
+    )]
+    Campaign {
+        then: (String, String),
+        now: (String, String),
+    },
+    #[error("it ran shard {then} and this run asks for shard {now}")]
+    Shard { then: Shard, now: Shard },
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, JsonError> {
+    let text = std::fs::read_to_string(path).map_err(|error| JsonError::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    serde_json::from_str(&text).map_err(|error| JsonError::Parse {
+        path: path.to_path_buf(),
+        error,
+    })
 }

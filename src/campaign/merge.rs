@@ -3,14 +3,13 @@
 //! the campaign writes, after checking that every shard is complete and that together they
 //! hold every case exactly once.
 
-use super::error::{polars_at, RunError, TableError};
+use super::error::{polars_at, RunError, ShardsError, TableError};
 use super::inspect::unfinished_progress;
 use super::layout::{
     CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, REPORT_FILE, SHARDS_DIR, SHARD_SERIES_DIR,
 };
 use super::lock::{lock, lock_shards};
 use super::manifest::{Manifest, RunReport, RunState};
-use super::outdir::{resume_command, run_command, shards_hint};
 use super::runner::{clear_outputs, provenance, Finish};
 use super::shard::{shards_in, Shard};
 use super::spec::Campaign;
@@ -23,36 +22,23 @@ use std::path::{Path, PathBuf};
 /// The finished manifests of the shards of `dir`, in shard order, after checking that they
 /// are the N shards of one split of the campaign `c`, all complete.
 pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)>, RunError> {
-    let fail = |message: String| RunError::Shards {
-        dir: dir.to_path_buf(),
-        message,
-    };
+    let fail = |error| shards_error(dir, error);
     let shards = shards_in(dir);
     let Some(count) = shards.first().map(|s| s.count) else {
         // Not sharded: a whole run, finished or not, has nothing to merge.
         return Err(fail(if dir.join(MANIFEST_FILE).is_file() {
-            "a finished run of the whole campaign, not shards: nothing to merge (its tables \
-             are complete)"
-                .to_string()
+            ShardsError::WholeRunFinished
         } else if let Some((done, total)) = unfinished_progress(dir) {
-            format!(
-                "an unfinished run of the whole campaign ({done} of {total} cases done), not \
-                 shards: nothing to merge; continue it with `{}`",
-                resume_command(dir, None)
-            )
+            ShardsError::WholeRunUnfinished { done, total }
         } else {
-            format!(
-                "no shards in {SHARDS_DIR}/ (run `{}` for each I)",
-                run_command("CAMPAIGN.toml", dir, Some("I/N"), false)
-            )
+            ShardsError::NoShards
         }));
     };
     if let Some(other) = shards.iter().find(|s| s.count != count) {
-        return Err(fail(format!(
-            "shards of two splits: {} and {} (keep one split; remove the other from {SHARDS_DIR}/)",
-            shards[0].dir_name(),
-            other.dir_name()
-        )));
+        return Err(fail(ShardsError::TwoSplits {
+            a: shards[0],
+            b: *other,
+        }));
     }
     let mut manifests = Vec::new();
     let mut unfinished = Vec::new();
@@ -62,24 +48,31 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
             unfinished.push(index);
             continue;
         }
-        let manifest = Manifest::read(&shard.dir(dir)).map_err(fail)?;
+        let manifest =
+            Manifest::read(&shard.dir(dir)).map_err(|e| fail(ShardsError::Manifest(e)))?;
         let here = RunState::of(c, shard);
         if let Some(reason) = manifest.state.mismatch(&here) {
-            return Err(fail(format!("shard {}: {reason}", shard.dir_name())));
+            return Err(fail(ShardsError::Mismatch { shard, reason }));
         }
         manifests.push((shard, manifest));
     }
     if !unfinished.is_empty() {
-        // The hint names them, as ranges of indices: a thousand shards make one short line.
         // The merge holds every shard's lock, so none of them is being written: each is to
         // run or continue.
-        return Err(fail(format!(
-            "{} of {count} shards missing or unfinished (no manifest.json): {}, then merge",
-            unfinished.len(),
-            shards_hint(dir, count, &unfinished)
-        )));
+        return Err(fail(ShardsError::Unfinished {
+            count,
+            missing: unfinished,
+        }));
     }
     Ok(manifests)
+}
+
+/// `error` about the shards of `dir`.
+fn shards_error(dir: &Path, error: ShardsError) -> RunError {
+    RunError::Shards {
+        dir: dir.to_path_buf(),
+        error,
+    }
 }
 
 /// Checks that the files the merge reads from each shard (its `cases.parquet`, and its kept
@@ -90,25 +83,21 @@ fn check_shard_files(
     shards: &[(Shard, Manifest)],
     series: bool,
 ) -> Result<(), RunError> {
-    let fail = |message: String| RunError::Shards {
-        dir: dir.to_path_buf(),
-        message,
-    };
-    for (shard, manifest) in shards {
+    let fail = |error| shards_error(dir, error);
+    for &(shard, ref manifest) in shards {
         let shard_dir = shard.dir(dir);
-        let rerun = format!("run shard {shard} again (or restore the file)");
         if !manifest.files.contains_key(CASES_FILE) {
-            return Err(fail(format!(
-                "{} records no checksum of its {CASES_FILE} (an earlier tethermc wrote it): {rerun}",
-                shard_dir.join(MANIFEST_FILE).display()
-            )));
+            return Err(fail(ShardsError::Unrecorded {
+                path: shard_dir.join(MANIFEST_FILE),
+                shard,
+            }));
         }
         let kept_dir = shard_dir.join(SHARD_SERIES_DIR);
         if series && !kept_dir.is_dir() {
-            return Err(fail(format!(
-                "{} is missing: the shard keeps its series parts there for the merge; {rerun}",
-                kept_dir.display()
-            )));
+            return Err(fail(ShardsError::KeptSeriesMissing {
+                path: kept_dir,
+                shard,
+            }));
         }
         let kept = if series {
             kept_series_parts(&kept_dir)?
@@ -118,19 +107,17 @@ fn check_shard_files(
         for path in kept {
             let name = path.strip_prefix(&shard_dir).unwrap_or(&path);
             if !manifest.files.contains_key(&*name.to_string_lossy()) {
-                return Err(fail(format!(
-                    "{} is not among the files its shard recorded: remove it or {rerun}",
-                    path.display()
-                )));
+                return Err(fail(ShardsError::UnrecordedKeptPart { path, shard }));
             }
         }
         for (name, digest) in &manifest.files {
             let path = shard_dir.join(name);
             if let Some(reason) = digest.check(&path) {
-                return Err(fail(format!(
-                    "{} is not the file its shard wrote ({reason}): {rerun}",
-                    path.display()
-                )));
+                return Err(fail(ShardsError::Changed {
+                    path,
+                    reason,
+                    shard,
+                }));
             }
         }
     }
@@ -139,19 +126,16 @@ fn check_shard_files(
 
 /// Checks that the shard tables hold every case id of the campaign exactly once.
 fn check_case_ids(dir: &Path, c: &Campaign, files: &[PathBuf]) -> Result<(), RunError> {
-    let fail = |message: String| RunError::Shards {
-        dir: dir.to_path_buf(),
-        message,
-    };
+    let fail = |error| shards_error(dir, error);
     let glob = dir.join(SHARDS_DIR).join("*").join(CASES_FILE);
     let polars_at = |source| polars_at(&glob)(source);
     let mut rows = 0;
     for (file, shard) in files.iter().zip(0..) {
-        let expect = Shard {
+        let shard = Shard {
             index: shard,
             count: files.len() as u64,
-        }
-        .cases(c.cases);
+        };
+        let expect = shard.cases(c.cases);
         let (lf, _) = scan(file, false)?;
         let df = lf
             .select([
@@ -178,20 +162,22 @@ fn check_case_ids(dir: &Path, c: &Campaign, files: &[PathBuf]) -> Result<(), Run
             _ => None,
         };
         if n != expect.end - expect.start || unique != n || got != wanted {
-            return Err(fail(format!(
-                "{} holds {n} rows ({unique} distinct case ids, span {got:?}); shard {shard} of \
-                 {} must hold cases {expect:?} once each",
-                file.display(),
-                files.len()
-            )));
+            return Err(fail(ShardsError::CaseIds {
+                file: file.clone(),
+                rows: n,
+                unique,
+                span: got,
+                shard,
+                expect,
+            }));
         }
         rows += n;
     }
     if rows != c.cases {
-        return Err(fail(format!(
-            "the shards hold {rows} cases, the campaign has {}",
-            c.cases
-        )));
+        return Err(fail(ShardsError::CaseCount {
+            rows,
+            cases: c.cases,
+        }));
     }
     Ok(())
 }
@@ -212,9 +198,9 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
     let _lock = lock(dir)?;
     let _shard_locks = lock_shards(dir)?;
     let campaign_file = dir.join(CAMPAIGN_FILE);
-    let c = Campaign::load(&campaign_file).map_err(|e| RunError::Shards {
+    let c = Campaign::load(&campaign_file).map_err(|source| RunError::ShardsCampaign {
         dir: dir.to_path_buf(),
-        message: with_causes(&e),
+        source,
     })?;
     let shards = complete_shards(dir, &c)?;
     let case_files: Vec<PathBuf> = shards
@@ -262,16 +248,4 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         others_in_traces,
         ..report
     })
-}
-
-/// An error's message followed by those of its causes, as `anyhow` prints them with `{:#}`.
-fn with_causes(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        text.push_str(": ");
-        text.push_str(&c.to_string());
-        cause = c.source();
-    }
-    text
 }

@@ -7,7 +7,7 @@
 //! Depends on [`crate::physics`], never the reverse.
 //!
 //! The storage layer runs one way, bottom to top: [`layout`] (every name in a run directory and
-//! the one atomic write), [`outdir`] (the commands messages suggest), [`error`], [`lock`],
+//! the one atomic write), [`error`] (what went wrong, as data, and its kind), [`lock`],
 //! [`manifest`] (the typed run state and manifest), [`store`] (schemas, Parquet, part files,
 //! the summary), [`inspect`] (what a directory holds), then [`query`], [`runner`] and
 //! [`merge`]. This file only declares the modules and re-exports what the rest of the crate
@@ -25,7 +25,6 @@ mod lock;
 mod manifest;
 pub mod merge;
 pub mod noise;
-pub mod outdir;
 mod query;
 pub mod query_check;
 pub mod replay;
@@ -37,10 +36,12 @@ pub mod store;
 pub mod usage;
 
 pub use self::case::{CaseRow, Flags, Status};
-pub use self::error::{RunError, TableError};
-pub use self::inspect::{unfinished_shards_hint, Progress, RunRecord};
+pub use self::error::{
+    Changes, ErrorKind, ResumeRefusal, RunError, ShardsError, ShardsLeft, TableError,
+};
+pub use self::inspect::{unfinished_shards, Progress, RunRecord};
 pub use self::lock::writer_of;
-pub use self::manifest::{Manifest, ManifestFigures, RunReport, RunState};
+pub use self::manifest::{JsonError, Manifest, ManifestFigures, Mismatch, RunReport, RunState};
 pub use self::merge::merge;
 pub use self::query::{
     failed_expr, failures_worst_first, open_tables, query, Tables, SLACK_TIME_COLUMN,

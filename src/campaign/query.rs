@@ -5,9 +5,7 @@
 
 use super::case::{Flags, Status};
 use super::error::{io_at, polars_at, TableError};
-use super::inspect::{
-    finished_shards, unfinished_run, unfinished_shard_runs, unfinished_shards_hint,
-};
+use super::inspect::{finished_shards, unfinished_run, unfinished_shard_runs, unfinished_shards};
 use super::layout::{
     CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, READ_LOCK_FILE, SERIES_FILE, SHARD_SERIES_DIR,
     SUMMARY_FILE,
@@ -127,7 +125,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         if let Some(count) = shards_in(dir).first().map(|s| s.count) {
             return Err(TableError::NoShardFinished {
                 dir: dir.to_path_buf(),
-                hint: unfinished_shards_hint(dir, count),
+                shards: unfinished_shards(dir, count),
             });
         }
         return Err(TableError::NotFound {

@@ -2,11 +2,10 @@
 //! new row equals the stored one, column by column, bit for bit (all but `wall_ms`).
 
 use super::case::CaseRow;
-use super::error::{RunError, TableError};
+use super::error::{ErrorKind, RunError, TableError};
 use super::guard::{Output, OutputError, OutputKind};
 use super::inspect::unfinished_run;
 use super::layout::{trace_path, CAMPAIGN_FILE, MANIFEST_FILE};
-use super::outdir::{rerun_command, resume_command};
 use super::query::query;
 use super::runner::{mkdir, run_case, trace_case, CaseWatch};
 use super::sampling::Sampler;
@@ -36,9 +35,8 @@ pub enum ReplayError {
     },
     #[error(
         "case {case_id} is not in the tables of {} yet: it belongs to shard {shard}, which has \
-         not finished there (`{}`)",
-        dir.display(),
-        resume_command(dir, Some(&shard.to_string()))
+         not finished there",
+        dir.display()
     )]
     ShardNotRun {
         case_id: u64,
@@ -47,9 +45,8 @@ pub enum ReplayError {
     },
     #[error(
         "case {case_id} is not done yet: {} holds an unfinished run ({done} of {total} cases \
-         done); continue it with `{}`",
-        dir.display(),
-        rerun_command(dir, true)
+         done)",
+        dir.display()
     )]
     NotRunYet {
         case_id: u64,
@@ -62,18 +59,22 @@ pub enum ReplayError {
 }
 
 impl ReplayError {
-    /// The directory or the case asked for does not hold what replay needs: the command's
-    /// input is wrong, not the work.
-    pub fn is_bad_input(&self) -> bool {
+    /// Bad input when the directory or the case asked for does not hold what replay needs;
+    /// failed when the work went wrong. A replay that could not write its trace failed: it is
+    /// not a run left to finish.
+    pub fn kind(&self) -> ErrorKind {
         match self {
             ReplayError::Campaign(_)
             | ReplayError::NoSuchCase { .. }
             | ReplayError::NotRunYet { .. }
-            | ReplayError::ShardNotRun { .. } => true,
-            ReplayError::Table(t) => t.is_bad_input(),
-            ReplayError::Run(r) => r.is_bad_input(),
-            ReplayError::Output(o) => o.is_bad_input(),
-            ReplayError::Frame(_) => false,
+            | ReplayError::ShardNotRun { .. } => ErrorKind::BadInput,
+            ReplayError::Table(t) => t.kind(),
+            ReplayError::Run(r) => match r.kind() {
+                ErrorKind::Incomplete => ErrorKind::Failed,
+                kind => kind,
+            },
+            ReplayError::Output(o) => o.kind(),
+            ReplayError::Frame(_) => ErrorKind::Failed,
         }
     }
 }

@@ -95,6 +95,35 @@ pub fn shards_in(dir: &Path) -> Vec<Shard> {
     shards
 }
 
+/// The shard of `dir` when it is a shard directory `TOP/shards/I-of-N/`, with TOP.
+pub fn as_shard_dir(dir: &Path) -> Option<(&Path, Shard)> {
+    let shard = Shard::from_dir_name(&dir.file_name()?.to_string_lossy())?;
+    let shards = dir.parent()?;
+    (shards.file_name()? == SHARDS_DIR).then_some((shards.parent()?, shard))
+}
+
+/// Sorted indices as ranges: "0-3, 5, 7-9".
+pub fn index_ranges(indices: &[u64]) -> String {
+    let mut ranges: Vec<(u64, u64)> = Vec::new();
+    for &i in indices {
+        match ranges.last_mut() {
+            Some((_, end)) if *end + 1 == i => *end = i,
+            _ => ranges.push((i, i)),
+        }
+    }
+    let shown: Vec<String> = ranges
+        .iter()
+        .map(|&(a, b)| {
+            if a == b {
+                a.to_string()
+            } else {
+                format!("{a}-{b}")
+            }
+        })
+        .collect();
+    shown.join(", ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,5 +155,24 @@ mod tests {
         for bad in ["3", "8/8", "1/0", "-1/4", "a/4", "1/ 4x"] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn indices_read_as_ranges() {
+        assert_eq!(index_ranges(&[0, 1, 2, 3, 5, 7, 8, 9]), "0-3, 5, 7-9");
+        assert_eq!(index_ranges(&[4]), "4");
+        let many: Vec<u64> = (0..998).chain([999]).collect();
+        assert_eq!(index_ranges(&many), "0-997, 999");
+    }
+
+    #[test]
+    fn a_shard_directory_names_its_campaign_directory() {
+        let (top, shard) = as_shard_dir(Path::new("/r/c/shards/2-of-4")).unwrap();
+        assert_eq!(
+            (top, shard),
+            (Path::new("/r/c"), Shard { index: 2, count: 4 })
+        );
+        assert!(as_shard_dir(Path::new("/r/c/other/2-of-4")).is_none());
+        assert!(as_shard_dir(Path::new("/r/c")).is_none());
     }
 }

@@ -1,8 +1,11 @@
 //! Argument definitions and the subcommands of the `tethermc` binary. The library does the
-//! work; these modules parse, validate and print.
+//! work; these modules parse, validate and print, suggest what to do next ([`hints`]) and
+//! decide the exit code ([`exit`]).
 
 pub mod columns;
+pub mod exit;
 pub mod failures;
+pub mod hints;
 pub mod paper;
 pub mod params;
 pub mod query;
@@ -13,10 +16,8 @@ pub mod sim;
 mod table;
 
 use tethermc::campaign::guard::OutputError;
-use tethermc::campaign::replay::ReplayError;
-use tethermc::campaign::{RunError, RunRecord, TableError};
+use tethermc::campaign::RunRecord;
 use tethermc::physics::params::ParamError;
-use tethermc::physics::sim::SimError;
 
 /// Dispersion campaigns for the three-mass tethered micro-g laboratory.
 #[derive(Debug, clap::Parser)]
@@ -82,7 +83,7 @@ pub fn refused_output(option: &str, err: OutputError) -> anyhow::Error {
 /// Says on stderr when `dir` is a sharded run, not merged, whose shards have not all
 /// finished, or an unfinished run: its tables then hold only the finished cases.
 pub fn warn_if_partial(dir: &std::path::Path) {
-    use tethermc::campaign::{outdir, unfinished_shards_hint, writer_of};
+    use tethermc::campaign::{unfinished_shards, writer_of};
     let Some(record) = RunRecord::of(dir) else {
         return;
     };
@@ -104,54 +105,18 @@ pub fn warn_if_partial(dir: &std::path::Path) {
             "warning: {} is a sharded run with {done} of {count} shards finished: the tables \
              hold {cases} ({})",
             dir.display(),
-            unfinished_shards_hint(dir, count)
+            hints::shards_left(&unfinished_shards(dir, count))
         );
     } else if let Some((done, total)) = record.partial_run().filter(|&(done, _)| done > 0) {
         let going_on = match writer_of(dir) {
             Some(pid) if pid.is_empty() => "it is being written right now".to_string(),
             Some(pid) => format!("it is being written right now, by pid {pid}"),
-            None => format!("continue it with `{}`", outdir::rerun_command(dir, true)),
+            None => hints::continue_run(dir),
         };
         eprintln!(
             "warning: {} holds an unfinished run ({done} of {total} cases done): the tables hold \
              only those cases, and its traces come when it finishes ({going_on})",
             dir.display(),
         );
-    }
-}
-
-/// 2 when the error is in what the user asked for, 1 when doing it failed, 4 when another
-/// process writes the directory.
-pub fn exit_code(err: &anyhow::Error) -> u8 {
-    // Another process writes the directory: worth a retry later, unlike bad input.
-    let busy = err.chain().any(|cause| {
-        matches!(
-            cause.downcast_ref::<RunError>(),
-            Some(RunError::Busy { .. })
-        )
-    });
-    if busy {
-        return run::BUSY_EXIT;
-    }
-    let bad_input = err.chain().any(|cause| {
-        cause.is::<UsageError>()
-            || cause
-                .downcast_ref::<TableError>()
-                .is_some_and(TableError::is_bad_input)
-            || cause
-                .downcast_ref::<RunError>()
-                .is_some_and(RunError::is_bad_input)
-            || cause
-                .downcast_ref::<ReplayError>()
-                .is_some_and(ReplayError::is_bad_input)
-            || matches!(
-                cause.downcast_ref::<SimError>(),
-                Some(SimError::Params(_) | SimError::Options(_))
-            )
-    });
-    if bad_input {
-        2
-    } else {
-        1
     }
 }

@@ -1,6 +1,8 @@
 //! `tethermc run`: a campaign file in, Parquet tables, traces and a manifest out; and
 //! `tethermc merge`, which joins the shards of a campaign directory.
 
+use super::exit::{FAILED_EXIT, INTERRUPTED_EXIT};
+use super::hints::{self, CONTINUE};
 use super::UsageError;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -8,20 +10,10 @@ use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use tethermc::campaign::layout::{CAMPAIGN_FILE, MANIFEST_FILE, SERIES_FILE, TRACES_DIR};
-use tethermc::campaign::outdir;
 use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
 use tethermc::campaign::spec::{Campaign, Sampling};
 use tethermc::campaign::store::ledger::UntrustedPart;
 use tethermc::campaign::{merge, RunError, RunReport, Shard};
-
-/// Exit code of a run stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
-pub const INTERRUPTED_EXIT: u8 = 130;
-/// Exit code of a `run` or `merge` that could not finish (I/O: a full disk, an unwritable or
-/// missing directory); the cases finished are kept in their parts.
-pub const INCOMPLETE_EXIT: u8 = 3;
-/// Exit code of a `run` or `merge` refused because another process writes its directory now
-/// (a scheduler may retry it later; bad input, 2, it should not).
-pub const BUSY_EXIT: u8 = 4;
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -83,10 +75,11 @@ fn thread_count(arg: &str) -> Result<usize, String> {
 /// run cleanly; a second one ends the process at once, saying so and how to go on.
 fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
-    let message = b"\nstopped at once by a second signal: the finished cases are kept; continue \
-                    with the same command (with --resume)\n";
+    let message =
+        format!("\nstopped at once by a second signal: the finished cases are kept{CONTINUE}\n");
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let stopping = Arc::clone(&flag);
+        let message = message.clone().into_bytes();
         // Runs before the flag is set below, so it finds the flag set from the second signal.
         // SAFETY: the action loads an atomic, writes and exits: async-signal-safe calls only.
         unsafe {
@@ -130,7 +123,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
                 return Err(e).with_context(|| format!("{what} into {}", out_dir.display()));
             };
             warn_untrusted(untrusted);
-            eprintln!("{e}");
+            eprintln!("{e}{CONTINUE}");
             return Ok(ExitCode::from(INTERRUPTED_EXIT));
         }
     };
@@ -339,11 +332,11 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
     if shard {
         println!(
             "  when every shard has run: {}",
-            outdir::merge_command(out_dir)
+            hints::merge_command(out_dir)
         );
     } else {
         // One command a line, so that the lines paste into a shell as they are.
-        let me = outdir::program();
+        let me = hints::program();
         println!("  next:");
         println!("    {me} failures {dir}");
         println!("    {me} report {dir}");
@@ -355,7 +348,7 @@ fn exit_code(report: &RunReport) -> ExitCode {
     if report.not_ok() == 0 {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(1)
+        ExitCode::from(FAILED_EXIT)
     }
 }
 

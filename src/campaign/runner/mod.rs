@@ -22,7 +22,7 @@ pub use self::traces::{find_trace, trace_case, traced};
 use self::case::run_with_history;
 use self::clear::remove_if_there;
 use super::case::CaseRow;
-use super::error::{RunError, TableError};
+use super::error::{Changes, ResumeRefusal, RunError, ShardsError, TableError};
 use super::inspect::foreign_entry;
 use super::layout::{
     write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE,
@@ -232,13 +232,7 @@ impl<'a> Run<'a> {
         if let Some(other) = shards_in(top).into_iter().find(|s| s.count != shard.count) {
             return Err(RunError::Shards {
                 dir: top.to_path_buf(),
-                message: format!(
-                    "{SHARDS_DIR}/ holds another split, {}-way (shard {} and others); the \
-                     shards of one directory split it one way: remove {SHARDS_DIR}/ (after a \
-                     merge the directory's own tables stand without it) or choose another --out",
-                    other.count,
-                    other.dir_name()
-                ),
+                error: ShardsError::AnotherSplit { example: other },
             });
         }
         Ok(())
@@ -255,15 +249,16 @@ impl<'a> Run<'a> {
                 dir: dir.clone(),
                 reason,
             };
-            let old = RunState::read(&self.parts_dir).map_err(cannot)?;
-            if let Some(reason) = old.mismatch(state) {
-                let reason = with_changes(reason, &old, state, c, dir);
+            let old = RunState::read(&self.parts_dir).map_err(|e| cannot(e.into()))?;
+            if let Some(mismatch) = old.mismatch(state) {
+                let changes = changes(&old, state, c, dir);
                 return Err(if resume {
-                    cannot(reason)
+                    cannot(ResumeRefusal::Parts { mismatch, changes })
                 } else {
                     RunError::Occupied {
                         dir: dir.clone(),
-                        reason,
+                        reason: mismatch,
+                        changes,
                     }
                 });
             }
@@ -445,12 +440,10 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
             .unwrap_or_default();
         return Err(RunError::Shards {
             dir: top.to_path_buf(),
-            message: format!(
-                "{} holds another campaign; the shards of one directory run one campaign \
-                 (choose another --out){}",
-                path.display(),
-                listed_changes(&changes)
-            ),
+            error: ShardsError::AnotherCampaign {
+                path,
+                changes: Changes(changes),
+            },
         });
     }
     // Shards may start at once: each writes its own temporary, and all write the same text.
@@ -475,46 +468,26 @@ fn finished_run(c: &Campaign, dir: &Path, state: &RunState) -> Result<Option<Run
         dir: dir.to_path_buf(),
         reason,
     };
-    let manifest = Manifest::read(dir).map_err(cannot)?;
+    let manifest = Manifest::read(dir).map_err(|e| cannot(e.into()))?;
     match manifest.state.mismatch(state) {
-        Some(reason) => {
-            let reason = with_changes(reason, &manifest.state, state, c, dir);
-            Err(cannot(format!("its finished run does not match: {reason}")))
+        Some(mismatch) => {
+            let changes = changes(&manifest.state, state, c, dir);
+            Err(cannot(ResumeRefusal::Finished { mismatch, changes }))
         }
         None => Ok(Some(manifest.report)),
     }
 }
 
-/// `reason` (why the run in `dir` cannot be continued), followed by the settings that changed
-/// when the campaigns differ and the earlier run's resolved `campaign.toml` is there to compare.
-fn with_changes(
-    reason: String,
-    old: &RunState,
-    now: &RunState,
-    c: &Campaign,
-    dir: &Path,
-) -> String {
+/// The settings that changed since the run in `dir`, when the campaigns differ and the earlier
+/// run's resolved `campaign.toml` is there to compare.
+fn changes(old: &RunState, now: &RunState, c: &Campaign, dir: &Path) -> Changes {
     if old.campaign_hash == now.campaign_hash {
-        return reason;
+        return Changes::default();
     }
     let Ok(text) = std::fs::read_to_string(dir.join(CAMPAIGN_FILE)) else {
-        return reason;
+        return Changes::default();
     };
-    format!("{reason}{}", listed_changes(&c.changes_since(&text)))
-}
-
-/// "; what changed: a; b; ..." for [`Campaign::changes_since`], the first few of them; empty
-/// when there are none.
-fn listed_changes(changes: &[String]) -> String {
-    const SHOWN: usize = 8;
-    if changes.is_empty() {
-        return String::new();
-    }
-    let mut list = changes[..changes.len().min(SHOWN)].join("; ");
-    if changes.len() > SHOWN {
-        list += &format!("; and {} more", changes.len() - SHOWN);
-    }
-    format!("; what changed: {list}")
+    Changes(c.changes_since(&text))
 }
 
 /// Clears the outputs of an earlier run in `dir` (its report too, which would describe the

@@ -228,10 +228,11 @@ impl<'a> Observer<'a> {
         };
         self.acc.settle(t_hit, exceeding, crossing);
         if ts.lc_m.iter().any(|&l| l.is_nan() || l <= 0.0) {
-            return Err(SimError::Unphysical(format!(
-                "commanded lengths {:?} m are not positive at t = {t_hit:.3} s",
-                ts.lc_m
-            )));
+            return Err(SimError::Unphysical {
+                quantity: "commanded lengths",
+                values_m: ts.lc_m.to_vec(),
+                t_s: t_hit,
+            });
         }
         Ok(())
     }

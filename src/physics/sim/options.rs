@@ -1,6 +1,7 @@
 //! What a run is given and what it gives back: the inputs, the integration settings and the
 //! tolerances that follow from them, the errors and the outcome.
 
+use crate::error_kind::ErrorKind;
 use crate::physics::constants::{damper, pos_x, vel_x, STATE_LEN};
 use crate::physics::dynamics::{Mode, Model};
 use crate::physics::geometry::{attitude, State};
@@ -82,10 +83,28 @@ pub enum SimError {
     Budget { budget: u64, t_s: f64 },
     #[error("stopped at t = {t_s:.3} s: {reason}")]
     Stopped { reason: String, t_s: f64 },
-    #[error("unphysical state: {0}")]
-    Unphysical(String),
+    /// A commanded quantity left its physical range: its name, its values, when.
+    #[error("unphysical state: {quantity} {values_m:?} m are not positive at t = {t_s:.3} s")]
+    Unphysical {
+        quantity: &'static str,
+        values_m: Vec<f64>,
+        t_s: f64,
+    },
     #[error("invalid option: {0}")]
     Options(String),
+}
+
+impl SimError {
+    /// Bad input for parameters and options the user gave; failed for a run that went wrong.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            SimError::Params(_) | SimError::Options(_) => ErrorKind::BadInput,
+            SimError::Integrator { .. }
+            | SimError::Budget { .. }
+            | SimError::Stopped { .. }
+            | SimError::Unphysical { .. } => ErrorKind::Failed,
+        }
+    }
 }
 
 /// The outcome of a run.
