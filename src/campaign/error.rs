@@ -2,15 +2,14 @@
 //! [`RunError`] for runs and merges, [`ShardsError`] for the shards of a directory. Each holds
 //! what went wrong and where, as data; the underlying error is the `source`, which `{:#}`
 //! prints after the message. Each has a [`kind`](TableError::kind), which the command line
-//! turns into an exit code; the commands that would help are its to suggest, not theirs.
+//! turns into an exit code. The command line also adds the commands that would help.
 
 use super::layout::{CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, SHARDS_DIR, STATE_FILE};
 use super::manifest::{JsonError, Mismatch};
 use super::query_check::Refusal;
 use super::shard::{index_ranges, Shard};
 use super::spec::CampaignError;
-use super::store::ledger::Untrusted;
-use super::store::ledger::UntrustedPart;
+use super::store::ledger::{Untrusted, UntrustedPart};
 pub use crate::error_kind::ErrorKind;
 use crate::trace::TraceError;
 use polars::prelude::PolarsError;
@@ -189,14 +188,17 @@ pub enum RunError {
     )]
     Unfinished { dir: PathBuf, done: u64, total: u64 },
     #[error("cannot resume the run in {}: {reason}", dir.display())]
-    CannotResume { dir: PathBuf, reason: ResumeRefusal },
+    CannotResume {
+        dir: PathBuf,
+        reason: Box<ResumeRefusal>,
+    },
     #[error(
         "{} holds an interrupted run of something else ({reason}{changes})",
         dir.display()
     )]
     Occupied {
         dir: PathBuf,
-        reason: Mismatch,
+        reason: Box<Mismatch>,
         changes: Changes,
     },
     #[error(
@@ -211,7 +213,10 @@ pub enum RunError {
         untrusted: Vec<UntrustedPart>,
     },
     #[error("{}: {error}", dir.display())]
-    Shards { dir: PathBuf, error: ShardsError },
+    Shards {
+        dir: PathBuf,
+        error: Box<ShardsError>,
+    },
     /// The campaign file of a directory to merge does not load.
     #[error("{}", dir.display())]
     ShardsCampaign { dir: PathBuf, source: CampaignError },

@@ -71,7 +71,7 @@ pub fn complete_shards(dir: &Path, c: &Campaign) -> Result<Vec<(Shard, Manifest)
 fn shards_error(dir: &Path, error: ShardsError) -> RunError {
     RunError::Shards {
         dir: dir.to_path_buf(),
-        error,
+        error: Box::new(error),
     }
 }
 

@@ -228,10 +228,10 @@ mod tests {
         );
         let shards = RunError::Shards {
             dir: PathBuf::from("/r/c"),
-            error: ShardsError::Unfinished {
+            error: Box::new(ShardsError::Unfinished {
                 count: 4,
                 missing: vec![0, 1, 3],
-            },
+            }),
         };
         let err = anyhow::Error::new(shards);
         assert_eq!(

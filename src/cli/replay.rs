@@ -66,5 +66,5 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             d.column, d.stored, d.replayed
         );
     }
-    Ok(ExitCode::from(1))
+    Ok(ExitCode::from(super::exit::FAILED_EXIT))
 }

@@ -1,7 +1,7 @@
 //! `tethermc run`: a campaign file in, Parquet tables, traces and a manifest out; and
 //! `tethermc merge`, which joins the shards of a campaign directory.
 
-use super::exit::{FAILED_EXIT, INTERRUPTED_EXIT};
+use super::exit::{self, FAILED_EXIT};
 use super::hints::{self, CONTINUE};
 use super::UsageError;
 use anyhow::Context;
@@ -13,7 +13,7 @@ use tethermc::campaign::layout::{CAMPAIGN_FILE, MANIFEST_FILE, SERIES_FILE, TRAC
 use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
 use tethermc::campaign::spec::{Campaign, Sampling};
 use tethermc::campaign::store::ledger::UntrustedPart;
-use tethermc::campaign::{merge, RunError, RunReport, Shard};
+use tethermc::campaign::{merge, ErrorKind, RunError, RunReport, Shard};
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
@@ -77,6 +77,7 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
     let message =
         format!("\nstopped at once by a second signal: the finished cases are kept{CONTINUE}\n");
+    let code = i32::from(exit::code(ErrorKind::Interrupted));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         let stopping = Arc::clone(&flag);
         let message = message.clone().into_bytes();
@@ -86,7 +87,7 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
             signal_hook::low_level::register(signal, move || {
                 if stopping.load(std::sync::atomic::Ordering::SeqCst) {
                     libc::write(2, message.as_ptr().cast(), message.len());
-                    libc::_exit(i32::from(INTERRUPTED_EXIT));
+                    libc::_exit(code);
                 }
             })
         }
@@ -124,7 +125,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             };
             warn_untrusted(untrusted);
             eprintln!("{e}{CONTINUE}");
-            return Ok(ExitCode::from(INTERRUPTED_EXIT));
+            return Ok(ExitCode::from(exit::code(e.kind())));
         }
     };
     warn_of_others_in_traces(&report);

@@ -232,7 +232,7 @@ impl<'a> Run<'a> {
         if let Some(other) = shards_in(top).into_iter().find(|s| s.count != shard.count) {
             return Err(RunError::Shards {
                 dir: top.to_path_buf(),
-                error: ShardsError::AnotherSplit { example: other },
+                error: Box::new(ShardsError::AnotherSplit { example: other }),
             });
         }
         Ok(())
@@ -247,7 +247,7 @@ impl<'a> Run<'a> {
         if self.parts_dir.join(STATE_FILE).is_file() {
             let cannot = |reason| RunError::CannotResume {
                 dir: dir.clone(),
-                reason,
+                reason: Box::new(reason),
             };
             let old = RunState::read(&self.parts_dir).map_err(|e| cannot(e.into()))?;
             if let Some(mismatch) = old.mismatch(state) {
@@ -257,7 +257,7 @@ impl<'a> Run<'a> {
                 } else {
                     RunError::Occupied {
                         dir: dir.clone(),
-                        reason: mismatch,
+                        reason: Box::new(mismatch),
                         changes,
                     }
                 });
@@ -440,10 +440,10 @@ fn shared_campaign_file(c: &Campaign, top: &Path) -> Result<(), RunError> {
             .unwrap_or_default();
         return Err(RunError::Shards {
             dir: top.to_path_buf(),
-            error: ShardsError::AnotherCampaign {
+            error: Box::new(ShardsError::AnotherCampaign {
                 path,
                 changes: Changes(changes),
-            },
+            }),
         });
     }
     // Shards may start at once: each writes its own temporary, and all write the same text.
@@ -466,7 +466,7 @@ fn finished_run(c: &Campaign, dir: &Path, state: &RunState) -> Result<Option<Run
     }
     let cannot = |reason| RunError::CannotResume {
         dir: dir.to_path_buf(),
-        reason,
+        reason: Box::new(reason),
     };
     let manifest = Manifest::read(dir).map_err(|e| cannot(e.into()))?;
     match manifest.state.mismatch(state) {

@@ -16,7 +16,7 @@ use std::fmt;
 
 /// The first line of the resolved campaign a run writes into its directory.
 ///
-/// A directory is known for a run's by it, see `outdir.rs`.
+/// A directory is known for a run's by it, see `inspect.rs`.
 pub const RESOLVED_HEADER: &str =
     "# Resolved campaign: every default filled in, [set] holds every parameter.";
 
