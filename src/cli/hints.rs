@@ -244,6 +244,35 @@ mod tests {
     }
 
     #[test]
+    fn shards_being_written_come_before_the_command_for_the_others() {
+        let shards = ShardsLeft {
+            top: PathBuf::from("/r/c"),
+            count: 4,
+            running: vec![1],
+            left: vec![0, 2, 3],
+        };
+        assert_eq!(
+            shards_left(&shards),
+            "shard 1 of 4 is being written now; run or continue shards 0, 2-3 of 4 with \
+             `tethermc run /r/c/campaign.toml --out /r/c --shard I/4 --resume`"
+        );
+        let err = anyhow::Error::new(TableError::NoShardFinished {
+            dir: PathBuf::from("/r/c"),
+            shards: ShardsLeft {
+                running: Vec::new(),
+                left: vec![2],
+                ..shards
+            },
+        });
+        assert_eq!(
+            format!("{err:#}{}", hint(&err).unwrap()),
+            "/r/c is a sharded run none of whose shards has finished, so it has no tables yet: \
+             run or continue shard 2 of 4 with `tethermc run /r/c/campaign.toml --out /r/c \
+             --shard 2/4 --resume`"
+        );
+    }
+
+    #[test]
     fn a_shard_directory_is_run_again_as_its_shard() {
         assert_eq!(
             rerun_command(Path::new("/r/c/shards/2-of-4"), true),
