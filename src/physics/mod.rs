@@ -1,8 +1,10 @@
 //! The physics core: model 2 of the paper, its control laws, an event-aware integrator and the
 //! per-run metrics. No I/O and no global state; results leave through [`recorder::Recorder`].
 
+pub mod atmosphere;
 pub mod constants;
 pub mod control;
+pub mod drag;
 pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
