@@ -4,6 +4,7 @@
 pub mod atmosphere;
 pub mod constants;
 pub mod control;
+pub mod disturbance;
 pub mod drag;
 pub mod dynamics;
 pub mod geometry;
