@@ -1,9 +1,13 @@
 //! Model 2 of the paper: Hill's equations for three point masses joined by two elastic,
 //! massless tethers, each in series with a spring-dashpot damper (Eqs. 21-23, 27-29).
+//!
+//! With `exact_gravity` the masses feel inverse-square gravity instead, in the frame of a
+//! Keplerian reference orbit ([`super::orbit`]); the tethers and dampers are the same.
 
 use super::constants::{damper, pos_x, vel_x, G0_M_S2};
 use super::control::{ControlLaw, ControlState};
 use super::geometry::{tether_rate_m_s, tether_vector, State};
+use super::orbit::Orbit;
 use super::params::Params;
 
 /// The step of the backward difference that gives the rate of the commanded lengths.
@@ -48,6 +52,46 @@ impl TetherState {
     }
 }
 
+/// The gravity the masses feel.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Gravity {
+    /// Hill's equations (Eq. 21): the potential to second order about a circular orbit.
+    Hill,
+    /// Inverse-square gravity, exact, in the frame of this reference orbit.
+    Exact(Orbit),
+}
+
+impl Gravity {
+    /// The gravity model `p` asks for: the reference orbit has semi-major axis R_E +
+    /// altitude, eccentricity and initial true anomaly as given.
+    pub fn of(p: &Params) -> Self {
+        if p.exact_gravity {
+            let nu0 = p.true_anomaly_i_deg.to_radians();
+            Gravity::Exact(Orbit::new(p.orbit_radius_m(), p.eccentricity, nu0))
+        } else {
+            Gravity::Hill
+        }
+    }
+}
+
+/// The force of the tethers on mass i: +T_i e_i from tether i, -T_(i-1) e_(i-1) from the one
+/// below (Eq. 28).
+#[inline(always)]
+fn tether_force_n(ts: &TetherState, i: usize) -> (f64, f64) {
+    let f = ts.force_per_m;
+    let mut fx = 0.0;
+    let mut fz = 0.0;
+    if i < 2 {
+        fx += f[i] * ts.d_m[i][0];
+        fz += f[i] * ts.d_m[i][1];
+    }
+    if i > 0 {
+        fx -= f[i - 1] * ts.d_m[i - 1][0];
+        fz -= f[i - 1] * ts.d_m[i - 1][1];
+    }
+    (fx, fz)
+}
+
 /// The right-hand side of model 2 with its constants computed once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -59,6 +103,7 @@ pub struct Model {
     inv_damper_b: [f64; 2],
     pub dampers_on: bool,
     pub law: ControlLaw,
+    pub gravity: Gravity,
 }
 
 impl Model {
@@ -73,6 +118,7 @@ impl Model {
             inv_damper_b: [1.0 / p.damper_b1_n_s_per_m, 1.0 / p.damper_b2_n_s_per_m],
             dampers_on: p.dampers_on,
             law: ControlLaw::new(p),
+            gravity: Gravity::of(p),
         }
     }
 
@@ -106,32 +152,45 @@ impl Model {
     #[inline(always)]
     pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
         let ts = self.tethers(mode, t, y);
-        // Force per unit length along each tether, pulling mass i toward mass i+1.
-        let f = ts.force_per_m;
-        let w = self.omega_rad_s;
-        let w2_3 = 3.0 * w * w;
-        for i in 0..3 {
-            let mut fx = 0.0;
-            let mut fz = 0.0;
-            if i < 2 {
-                fx += f[i] * ts.d_m[i][0];
-                fz += f[i] * ts.d_m[i][1];
-            }
-            if i > 0 {
-                fx -= f[i - 1] * ts.d_m[i - 1][0];
-                fz -= f[i - 1] * ts.d_m[i - 1][1];
-            }
-            let (px, vx) = (pos_x(i), vel_x(i));
-            dy[px] = y[vx];
-            dy[px + 1] = y[vx + 1];
-            // Hill's equations (Eq. 21).
-            dy[vx] = 2.0 * w * y[vx + 1] + fx * self.inv_mass[i];
-            dy[vx + 1] = w2_3 * y[px + 1] - 2.0 * w * y[vx] + fz * self.inv_mass[i];
+        match &self.gravity {
+            Gravity::Hill => self.hill_rates(&ts, y, dy),
+            Gravity::Exact(orbit) => self.exact_rates(orbit, &ts, t, y, dy),
         }
         for i in 0..2 {
             dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
         }
         ts
+    }
+
+    /// Position and velocity rates of the masses under Hill's equations (Eq. 21).
+    #[inline(always)]
+    fn hill_rates(&self, ts: &TetherState, y: &State, dy: &mut State) {
+        let w = self.omega_rad_s;
+        let w2_3 = 3.0 * w * w;
+        for i in 0..3 {
+            let (fx, fz) = tether_force_n(ts, i);
+            let (px, vx) = (pos_x(i), vel_x(i));
+            dy[px] = y[vx];
+            dy[px + 1] = y[vx + 1];
+            dy[vx] = 2.0 * w * y[vx + 1] + fx * self.inv_mass[i];
+            dy[vx + 1] = w2_3 * y[px + 1] - 2.0 * w * y[vx] + fz * self.inv_mass[i];
+        }
+    }
+
+    /// Position and velocity rates of the masses under exact gravity in the frame of `orbit`
+    /// at time `t` ([`super::orbit::OrbitPoint::accel`]).
+    #[inline(always)]
+    fn exact_rates(&self, orbit: &Orbit, ts: &TetherState, t: f64, y: &State, dy: &mut State) {
+        let at = orbit.at(t);
+        for i in 0..3 {
+            let (fx, fz) = tether_force_n(ts, i);
+            let (px, vx) = (pos_x(i), vel_x(i));
+            dy[px] = y[vx];
+            dy[px + 1] = y[vx + 1];
+            let a = at.accel(y[px], y[px + 1], y[vx], y[vx + 1]);
+            dy[vx] = a[0] + fx * self.inv_mass[i];
+            dy[vx + 1] = a[1] + fz * self.inv_mass[i];
+        }
     }
 
     /// An upper bound on the fastest rate |lambda| of the linearised dynamics, for commanded
@@ -187,15 +246,20 @@ impl Model {
         })
     }
 
-    /// The Jacobi integral of Hill's problem plus the elastic energy of the taut tethers
-    /// (MODEL.md, "Checks"); conserved with dampers off and fixed lengths.
+    /// The Jacobi integral plus the elastic energy of the taut tethers (MODEL.md, "Checks");
+    /// conserved with dampers off and fixed lengths on a circular orbit. Under exact gravity
+    /// its potential is that of [`super::orbit::OrbitPoint::potential_j_per_kg`].
     pub fn jacobi_j(&self, mode: &Mode, t: f64, y: &State) -> f64 {
         let w = self.omega_rad_s;
         let mut e = 0.0;
         for i in 0..3 {
             let (px, vx) = (pos_x(i), vel_x(i));
             let v2 = y[vx] * y[vx] + y[vx + 1] * y[vx + 1];
-            e += self.mass_kg[i] * (0.5 * v2 - 1.5 * w * w * y[px + 1] * y[px + 1]);
+            let potential = match &self.gravity {
+                Gravity::Hill => -1.5 * w * w * y[px + 1] * y[px + 1],
+                Gravity::Exact(orbit) => orbit.at(t).potential_j_per_kg(y[px], y[px + 1]),
+            };
+            e += self.mass_kg[i] * (0.5 * v2 + potential);
         }
         let ts = self.tethers(mode, t, y);
         for i in 0..2 {

@@ -9,6 +9,7 @@ pub mod integrator;
 pub mod metrics;
 pub mod model1;
 mod nominal;
+pub mod orbit;
 pub mod params;
 pub mod recorder;
 pub mod scenario;

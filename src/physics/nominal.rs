@@ -5,7 +5,7 @@
 //! field is independent: changing a mass does not retune the dampers or the station-keeping
 //! lengths, because the hardware was built for the design ("reality differs from the design").
 
-use super::constants::orbital_rate_rad_s;
+use super::constants::{orbital_rate_rad_s, R_EARTH_M};
 use std::fmt;
 
 /// The two nominal scenarios of the paper.
@@ -133,7 +133,18 @@ pub struct Params {
     pub settle_length_frac: f64,
     /// Window at the end of the run over which residual micro-g is measured.
     pub accel_window_s: f64,
+    /// Gravity: Hill's equations (false, the paper) or exact inverse-square gravity in the
+    /// frame of a Keplerian reference orbit (MODEL.md, "Exact gravity and the reference orbit").
+    pub exact_gravity: bool,
+    /// Eccentricity of the reference orbit, whose semi-major axis is R_E + altitude.
+    pub eccentricity: f64,
+    /// True anomaly of the reference orbit at t = 0.
+    pub true_anomaly_i_deg: f64,
 }
+
+/// The parameters of the environment, 0 by default: a resolved campaign writes them only when
+/// they are set, so that the campaigns written before them keep their hashes.
+pub const ENVIRONMENT: [&str; 3] = ["exact_gravity", "eccentricity", "true_anomaly_i_deg"];
 
 /// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
 pub const DAMPER_XI: f64 = 0.9;
@@ -182,10 +193,18 @@ impl Params {
             settle_eps_m: 0.01,
             settle_length_frac: 0.01,
             accel_window_s: 1_000.0,
+            exact_gravity: false,
+            eccentricity: 0.0,
+            true_anomaly_i_deg: 0.0,
         }
     }
 
-    /// Orbital rate Omega, rad/s.
+    /// Radius of the circular orbit, or semi-major axis of the elliptic one, R_E + altitude.
+    pub fn orbit_radius_m(&self) -> f64 {
+        R_EARTH_M + self.altitude_m
+    }
+
+    /// Orbital rate Omega, rad/s (the mean motion of an elliptic orbit).
     pub fn omega_rad_s(&self) -> f64 {
         orbital_rate_rad_s(self.altitude_m)
     }

@@ -1,7 +1,7 @@
 //! Every parameter by name: the table of units, meanings and physical ranges, reading and
 //! setting by name, the checks between parameters, and the errors they give.
 
-pub use super::nominal::{Params, Scenario, DAMPER_XI};
+pub use super::nominal::{Params, Scenario, DAMPER_XI, ENVIRONMENT};
 use crate::suggest::closest;
 
 impl Params {
@@ -56,7 +56,7 @@ impl Params {
                 self.l_e1_m
             ));
         }
-        let orbit_radius_m = super::constants::R_EARTH_M + self.altitude_m;
+        let orbit_radius_m = self.orbit_radius_m();
         let longest_m =
             self.l_sk1_m + self.l_sk2_m + self.sigma_m * (1.0 + self.l_sk2_m / self.l_sk1_m);
         if longest_m >= 0.1 * orbit_radius_m {
@@ -64,7 +64,29 @@ impl Params {
                 "tethers of {longest_m:.0} m are too long for Hill's equations at an orbit radius of {orbit_radius_m:.0} m"
             ));
         }
-        Ok(())
+        self.orbit_problem().map_or(Ok(()), invalid)
+    }
+
+    /// Why the reference orbit cannot be flown: an eccentric orbit under Hill's equations
+    /// (their linearised elliptic form, Tschauner-Hempel, is not implemented), or a perigee
+    /// below the Earth's surface.
+    fn orbit_problem(&self) -> Option<String> {
+        let e = self.eccentricity;
+        if e > 0.0 && !self.exact_gravity {
+            return Some(format!(
+                "eccentricity = {e} needs exact_gravity = 1: Hill's equations hold on a circular \
+                 orbit only (their elliptic form, Tschauner-Hempel, is not implemented)"
+            ));
+        }
+        let a = self.orbit_radius_m();
+        let perigee_m = a * (1.0 - e);
+        if perigee_m <= super::constants::R_EARTH_M {
+            return Some(format!(
+                "eccentricity = {e} puts the perigee at {perigee_m:.0} m from the Earth's centre, \
+                 below its surface (semi-major axis {a:.0} m from altitude_m)"
+            ));
+        }
+        None
     }
 }
 
@@ -311,7 +333,23 @@ static PARAM_TABLE: &[ParamSpec] = &[
         altitude_m,
         "m",
         Range::Positive,
-        "altitude of the circular orbit"
+        "altitude of the circular orbit (elliptic: semi-major axis - R_E)"
+    ),
+    flag_param!(
+        exact_gravity,
+        "gravity: 0 Hill's equations (the paper), 1 exact inverse-square in the reference orbit's frame"
+    ),
+    param!(
+        eccentricity,
+        "-",
+        Range::NonNegative,
+        "eccentricity of the reference orbit (> 0 needs exact_gravity)"
+    ),
+    param!(
+        true_anomaly_i_deg,
+        "deg",
+        Range::Finite,
+        "true anomaly of the reference orbit at t = 0"
     ),
     param!(
         l_sk1_m,

@@ -1,9 +1,9 @@
 //! Initial states of the nominal scenarios (MODEL.md, "Nominal scenarios") and the equilibria
 //! they are built from.
 
-use super::constants::{damper, pos_x, vel_x, R_EARTH_M, STATE_LEN};
+use super::constants::{damper, pos_x, vel_x, STATE_LEN};
 use super::control::{ControlState, Phase};
-use super::dynamics::{Mode, Model};
+use super::dynamics::{Gravity, Mode, Model};
 use super::geometry::{tether_vector, State};
 use super::params::{Params, Scenario};
 
@@ -15,15 +15,67 @@ pub struct LineConfiguration {
     pub l_m: [f64; 2],
     pub tension_n: [f64; 2],
     pub damper_m: [f64; 2],
+    /// Where the C.M. sits on the frame's z axis: 0 under Hill's equations; under exact
+    /// gravity the line sits so that its orbit centre (Eq. 1) is the frame's origin.
+    pub cm_z_m: f64,
 }
 
 /// Most fixed-point passes of [`line_configuration`].
 const LINE_PASSES: usize = 10_000;
 
+/// Most Newton passes on the offset of the exact equilibrium; it converges in 3 or 4.
+const OFFSET_PASSES: usize = 50;
+
 /// The configuration in which tensions balance `gain * m_outer * s_outer` on the end masses
 /// (gain = 3 Omega^2 for the static equilibrium, 3 Omega^2 cos^2 theta_c - alpha^2 for the
 /// steady deployment), with stretch T l_c/EA and damper length T/k (Eqs. 27, 29).
 pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineConfiguration {
+    let m = [p.m1_kg, p.m2_kg, p.m3_kg];
+    settle_line(p, lc_m, |s_m| {
+        let tension_n = [gain_per_s2 * m[0] * s_m[0], -gain_per_s2 * m[2] * s_m[2]];
+        (tension_n, 0.0)
+    })
+}
+
+/// The static radial equilibrium for commanded lengths `lc_m` under the gravity of `p`:
+/// [`line_configuration`] at 3 Omega^2 under Hill's equations; under exact gravity the line's
+/// offset c from the origin solves sum m_i f(c + s_i) = 0 (Newton), f the in-frame field of
+/// the circular orbit of radius a, and T_1 = m1 f(z_1), T_2 = -m3 f(z_3), so that every mass
+/// is in balance. The frame's origin is then the orbit centre (Eq. 1).
+pub fn static_configuration(p: &Params, lc_m: [f64; 2]) -> LineConfiguration {
+    let w = p.omega_rad_s();
+    let Gravity::Exact(orbit) = Gravity::of(p) else {
+        return line_configuration(p, lc_m, 3.0 * w * w);
+    };
+    let at = orbit.circular();
+    let m = [p.m1_kg, p.m2_kg, p.m3_kg];
+    let f = |z: f64| at.accel(0.0, z, 0.0, 0.0)[1];
+    settle_line(p, lc_m, |s_m| {
+        let mut c = 0.0;
+        for _ in 0..OFFSET_PASSES {
+            let (mut sum, mut slope) = (0.0, 0.0);
+            for i in 0..3 {
+                sum += m[i] * f(c + s_m[i]);
+                slope += m[i] * at.radial_stiffness_per_s2(c + s_m[i]);
+            }
+            let step = sum / slope;
+            c -= step;
+            if step.abs() <= 1e-15 * (s_m[0] - s_m[2]) {
+                break;
+            }
+        }
+        ([m[0] * f(c + s_m[0]), -m[2] * f(c + s_m[2])], c)
+    })
+}
+
+/// The fixed point of tensions and lengths: lengths from the tensions (stretch T l_c/EA,
+/// damper T/k), positions from the lengths with the C.M. at s = 0, tensions and the C.M.'s z
+/// from `tensions` of the positions.
+fn settle_line(
+    p: &Params,
+    lc_m: [f64; 2],
+    tensions: impl Fn(&[f64; 3]) -> ([f64; 2], f64),
+) -> LineConfiguration {
     let m = [p.m1_kg, p.m2_kg, p.m3_kg];
     let m_tot = p.total_mass_kg();
     let ea = [p.ea1_n, p.ea2_n];
@@ -34,6 +86,7 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
         l_m: lc_m,
         tension_n,
         damper_m: [0.0; 2],
+        cm_z_m: 0.0,
     };
     // Fixed point: it contracts by ~T/EA per pass (~1e-2 at nominal values); it stops when a
     // pass changes nothing.
@@ -50,7 +103,8 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
         }
         let s1 = (m[1] * l_m[0] + m[2] * (l_m[0] + l_m[1])) / m_tot;
         let s_m = [s1, s1 - l_m[0], s1 - l_m[0] - l_m[1]];
-        tension_n = [gain_per_s2 * m[0] * s_m[0], -gain_per_s2 * m[2] * s_m[2]];
+        let cm_z_m;
+        (tension_n, cm_z_m) = tensions(&s_m);
         if l_m == cfg.l_m && tension_n == cfg.tension_n {
             break;
         }
@@ -59,6 +113,7 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
             l_m,
             tension_n,
             damper_m,
+            cm_z_m,
         };
     }
     cfg
@@ -69,12 +124,13 @@ pub fn line_configuration(p: &Params, lc_m: [f64; 2], gain_per_s2: f64) -> LineC
 /// for the gravity-gradient tension (T l_c / EA ~ l_c: the fixed point of
 /// [`line_configuration`] does not settle).
 pub fn equilibrium_problem(p: &Params, scenario: Scenario) -> Option<String> {
-    let w = p.omega_rad_s();
-    let (gain, lc_m) = match scenario {
-        Scenario::Stationkeeping => (3.0 * w * w, [p.l_sk1_m, p.l_sk2_m]),
-        Scenario::Deployment => (deployment_gain_per_s2(p), [p.l_i1_m, p.l_i2_m]),
+    let (cfg, lc_m) = match scenario {
+        Scenario::Stationkeeping => (station_keeping_equilibrium(p), [p.l_sk1_m, p.l_sk2_m]),
+        Scenario::Deployment => {
+            let lc_m = [p.l_i1_m, p.l_i2_m];
+            (line_configuration(p, lc_m, deployment_gain_per_s2(p)), lc_m)
+        }
     };
-    let cfg = line_configuration(p, lc_m, gain);
     let ea = [p.ea1_n, p.ea2_n];
     let k = [p.damper_k1_n_per_m, p.damper_k2_n_per_m];
     for i in 0..2 {
@@ -109,8 +165,9 @@ fn deployment_gain_per_s2(p: &Params) -> f64 {
 }
 
 /// Places a line configuration at angle `theta_rad` and moves m2 across it by `eps_m` along
-/// x_B, the end masses the other way so the C.M. stays at the origin (Eq. 8: x_B2 = (1 - R2)
-/// eps, x_B1 = x_B3 = -R2 eps). Velocities are zero.
+/// x_B, the end masses the other way so the C.M. stays put (Eq. 8: x_B2 = (1 - R2) eps, x_B1 =
+/// x_B3 = -R2 eps). The C.M. is at (0, cm_z_m): the origin under Hill's equations. Velocities
+/// are zero.
 pub fn place(p: &Params, cfg: &LineConfiguration, theta_rad: f64, eps_m: f64) -> State {
     let (sin, cos) = theta_rad.sin_cos();
     let z_b = [sin, cos];
@@ -121,6 +178,11 @@ pub fn place(p: &Params, cfg: &LineConfiguration, theta_rad: f64, eps_m: f64) ->
     for i in 0..3 {
         for c in 0..2 {
             y[pos_x(i) + c] = cfg.s_m[i] * z_b[c] + lateral[i] * x_b[c];
+        }
+    }
+    if cfg.cm_z_m != 0.0 {
+        for i in 0..3 {
+            y[pos_x(i) + 1] += cfg.cm_z_m;
         }
     }
     y[damper(0)] = cfg.damper_m[0];
@@ -136,11 +198,11 @@ pub struct InitialCondition {
     pub mode: Mode,
 }
 
-/// The station-keeping equilibrium at the natural lengths l_sk at theta = 0 (MODEL.md: l_1 =
-/// 918.01 m, T = 305.65 N at nominal values). Settling is measured against its l_1.
+/// The station-keeping equilibrium at the natural lengths l_sk at theta = 0 for the gravity
+/// of `p` (MODEL.md: l_1 = 918.01 m, T = 305.65 N at nominal values). Settling is measured
+/// against its l_1.
 pub fn station_keeping_equilibrium(p: &Params) -> LineConfiguration {
-    let w = p.omega_rad_s();
-    line_configuration(p, [p.l_sk1_m, p.l_sk2_m], 3.0 * w * w)
+    static_configuration(p, [p.l_sk1_m, p.l_sk2_m])
 }
 
 /// The initial condition of `scenario` for parameters `p`.
@@ -165,14 +227,13 @@ fn start(model: &Model, phase: Phase, y: State) -> InitialCondition {
 /// theta_I, m2 moved by eps_I; all velocities zero. With `unmatched_start` the equilibrium is
 /// that of the natural lengths, so the reels step at t = 0.
 fn station_keeping_start(p: &Params, model: &Model) -> InitialCondition {
-    let w = p.omega_rad_s();
     let theta = p.theta_i_deg.to_radians();
     let control = ControlState::new(Phase::StationKeeping);
     let mut lc_m = [p.l_sk1_m, p.l_sk2_m];
     let mut y = [0.0; STATE_LEN];
     let passes = if p.unmatched_start { 1 } else { 12 };
     for _ in 0..passes {
-        let cfg = line_configuration(p, lc_m, 3.0 * w * w);
+        let cfg = static_configuration(p, lc_m);
         y = place(p, &cfg, theta, p.eps_i_m);
         let l_m = [tether_vector(&y, 0).1, tether_vector(&y, 1).1];
         lc_m = model.law.commanded(&control, 0.0, &y, l_m);
@@ -203,13 +264,29 @@ fn deployment_start(p: &Params, model: &Model) -> InitialCondition {
         y[vel_x(i)] += da[i] * z_b[0];
         y[vel_x(i) + 1] += da[i] * z_b[1];
     }
+    if let Gravity::Exact(_) = model.gravity {
+        put_orbit_centre_at_origin(p, &mut y);
+    }
     start(model, Phase::Acceleration, y)
 }
 
-/// Distance of the orbit centre (Eq. 1, inverse-square gravity) from the C.M., positive toward
-/// the Earth, for masses at the positions of state `y` on an orbit of radius a.
+/// Moves the masses along z, velocities unchanged, until the orbit centre (Eq. 1) of their
+/// positions is the frame's origin: the frame's reference orbit then passes through it.
+fn put_orbit_centre_at_origin(p: &Params, y: &mut State) {
+    // Each pass leaves ~offset x l/a: three reach rounding.
+    for _ in 0..3 {
+        let offset_m = orbit_centre_offset_m(p, y);
+        for i in 0..3 {
+            y[pos_x(i) + 1] -= offset_m;
+        }
+    }
+}
+
+/// Distance of the orbit centre (Eq. 1, inverse-square gravity) from the origin, positive
+/// toward the Earth, for masses at the positions of state `y` with the origin on a circle of
+/// radius a; with the C.M. at the origin, the C.M.-to-orbit-centre offset.
 pub fn orbit_centre_offset_m(p: &Params, y: &State) -> f64 {
-    let a = R_EARTH_M + p.altitude_m;
+    let a = p.orbit_radius_m();
     let m = [p.m1_kg, p.m2_kg, p.m3_kg];
     let (mut num, mut den) = (0.0, 0.0);
     for (i, mi) in m.iter().enumerate() {

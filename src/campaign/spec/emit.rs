@@ -10,7 +10,7 @@
 use super::resolve;
 use super::validated::{Campaign, SkLengths};
 use crate::campaign::dist::Distribution;
-use crate::physics::params::{Params, Range as ParamRange};
+use crate::physics::params::{Params, Range as ParamRange, ENVIRONMENT};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
@@ -144,10 +144,14 @@ impl Campaign {
     }
 
     /// Every parameter but the aliases, in the order of `tethermc params`; flags as booleans.
+    ///
+    /// The environment's parameters only when they are set away from 0, so that a campaign
+    /// written before they existed keeps its text and its hash.
     fn set(&self) -> Vec<(String, Value)> {
         Params::table()
             .iter()
             .filter(|spec| !spec.is_alias())
+            .filter(|spec| !ENVIRONMENT.contains(&spec.name) || (spec.get)(&self.base) != 0.0)
             .map(|spec| {
                 let v = (spec.get)(&self.base);
                 let value = match spec.range {

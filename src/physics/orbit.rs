@@ -1,0 +1,275 @@
+//! The Keplerian reference orbit that carries the frame of exact gravity, and the in-frame
+//! gravity field (MODEL.md, "Exact gravity and the reference orbit").
+//!
+//! Kepler's equation is solved by Newton's method at each instant asked for, never
+//! integrated, so the frame cannot drift with the integrator's error. A circular orbit takes
+//! a fast path: constant radius, constant rate, and no Kepler solve at all.
+
+use super::constants::MU_EARTH_M3_S2;
+use std::f64::consts::{PI, TAU};
+
+/// Most Newton passes on Kepler's equation; from E = M + e sin M, e < 0.1 needs 3 or 4.
+const KEPLER_MAX_PASSES: usize = 50;
+
+/// A Keplerian orbit: semi-major axis a, eccentricity e, true anomaly nu_0 at t = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Orbit {
+    pub a_m: f64,
+    pub e: f64,
+    /// Mean motion n = sqrt(mu/a^3): Omega of MODEL.md on a circular orbit.
+    pub n_rad_s: f64,
+    /// Mean anomaly at t = 0.
+    m0_rad: f64,
+    /// sqrt(1 - e^2).
+    b: f64,
+    /// sqrt(mu a), so that h = sqrt(mu a) b and r' = sqrt(mu a) e sin E / r.
+    sqrt_mu_a: f64,
+}
+
+/// Where the reference orbit is at one instant, and the rates the frame's equations need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitPoint {
+    /// Radius r0.
+    pub r_m: f64,
+    /// r0'.
+    pub r_rate_m_s: f64,
+    /// nu' = h / r0^2, the frame's rotation rate.
+    pub nu_rate_rad_s: f64,
+    /// nu'' = -2 r0' nu' / r0 (h is constant).
+    pub nu_accel_rad_s2: f64,
+    /// mu / r0^3.
+    pub tidal_per_s2: f64,
+    /// nu'^2 - mu/r0^3 = (mu/r0^3) e cos nu: zero on a circular orbit, exactly.
+    pub excess_per_s2: f64,
+}
+
+impl Orbit {
+    /// The orbit of semi-major axis `a_m`, eccentricity `e` (0 <= e < 1), true anomaly
+    /// `nu0_rad` at t = 0.
+    pub fn new(a_m: f64, e: f64, nu0_rad: f64) -> Self {
+        let b = (1.0 - e * e).sqrt();
+        let (sin_nu, cos_nu) = nu0_rad.sin_cos();
+        let e0 = (b * sin_nu).atan2(e + cos_nu);
+        Orbit {
+            a_m,
+            e,
+            n_rad_s: (MU_EARTH_M3_S2 / (a_m * a_m * a_m)).sqrt(),
+            m0_rad: e0 - e * e0.sin(),
+            b,
+            sqrt_mu_a: (MU_EARTH_M3_S2 * a_m).sqrt(),
+        }
+    }
+
+    /// The eccentric anomaly E at time `t_s`: E - e sin E = M0 + n t, by Newton's method.
+    pub fn eccentric_anomaly_rad(&self, t_s: f64) -> f64 {
+        let m = self.m0_rad + self.n_rad_s * t_s;
+        // M in [-pi, pi): the start E = M + e sin M is then within e^2 of the root.
+        let m = m - TAU * ((m + PI) / TAU).floor();
+        let mut ecc = m + self.e * m.sin();
+        for _ in 0..KEPLER_MAX_PASSES {
+            let (s, c) = ecc.sin_cos();
+            let step = (ecc - self.e * s - m) / (1.0 - self.e * c);
+            ecc -= step;
+            if step.abs() <= 1e-15 * (1.0 + ecc.abs()) {
+                break;
+            }
+        }
+        ecc
+    }
+
+    /// The true anomaly nu at time `t_s`, in (-pi, pi].
+    pub fn true_anomaly_rad(&self, t_s: f64) -> f64 {
+        if self.e == 0.0 {
+            let nu = self.m0_rad + self.n_rad_s * t_s;
+            return nu - TAU * ((nu + PI) / TAU).floor();
+        }
+        let (s, c) = self.eccentric_anomaly_rad(t_s).sin_cos();
+        (self.b * s).atan2(c - self.e)
+    }
+
+    /// The reference orbit at time `t_s`.
+    #[inline]
+    pub fn at(&self, t_s: f64) -> OrbitPoint {
+        if self.e == 0.0 {
+            return self.circular();
+        }
+        let (s, c) = self.eccentric_anomaly_rad(t_s).sin_cos();
+        let r = self.a_m * (1.0 - self.e * c);
+        let r_rate = self.sqrt_mu_a * self.e * s / r;
+        let nu_rate = self.sqrt_mu_a * self.b / (r * r);
+        let tidal = MU_EARTH_M3_S2 / (r * r * r);
+        OrbitPoint {
+            r_m: r,
+            r_rate_m_s: r_rate,
+            nu_rate_rad_s: nu_rate,
+            nu_accel_rad_s2: -2.0 * r_rate * nu_rate / r,
+            tidal_per_s2: tidal,
+            // e cos nu = e (cos E - e) / (1 - e cos E) = (a/r) e (cos E - e).
+            excess_per_s2: tidal * (self.a_m / r) * self.e * (c - self.e),
+        }
+    }
+
+    /// The circular orbit of radius a: what [`Orbit::at`] gives for e = 0, at any time.
+    pub fn circular(&self) -> OrbitPoint {
+        let n = self.n_rad_s;
+        OrbitPoint {
+            r_m: self.a_m,
+            r_rate_m_s: 0.0,
+            nu_rate_rad_s: n,
+            nu_accel_rad_s2: 0.0,
+            tidal_per_s2: n * n,
+            excess_per_s2: 0.0,
+        }
+    }
+
+    /// The orbital period 2 pi / n.
+    pub fn period_s(&self) -> f64 {
+        TAU / self.n_rad_s
+    }
+}
+
+/// (1 + q)^(-3/2) - 1 with q = (x^2 + z^2 - 2 r0 z)/r0^2, so that R^2 = r0^2 (1 + q).
+///
+/// Written as expm1(-1.5 ln_1p(q)): it keeps its relative precision when q is 1e-3 and the
+/// two terms of mu (r0 - z)/R^3 - mu/r0^2 cancel to that level.
+#[inline(always)]
+fn inverse_cube_excess(r0_m: f64, x_m: f64, z_m: f64) -> f64 {
+    let q = (x_m * x_m + z_m * (z_m - 2.0 * r0_m)) / (r0_m * r0_m);
+    (-1.5 * q.ln_1p()).exp_m1()
+}
+
+impl OrbitPoint {
+    /// The acceleration in the frame of a mass at (x, z) moving at (x', z'), before tensions:
+    ///   x'' = 2 nu' z' + nu'' z + (nu'^2 - mu/r0^3) x - (mu/r0^3) g x,
+    ///   z'' = -2 nu' x' - nu'' x + (nu'^2 - mu/r0^3) z + (mu/r0^3) g (r0 - z),
+    /// g = (1 + q)^(-3/2) - 1. This is nu'^2 x - mu x/R^3 and nu'^2 z + mu (r0 - z)/R^3 - mu/r0^2
+    /// without the cancellation of the two large terms.
+    #[inline(always)]
+    pub fn accel(&self, x_m: f64, z_m: f64, vx_m_s: f64, vz_m_s: f64) -> [f64; 2] {
+        let g = self.tidal_per_s2 * inverse_cube_excess(self.r_m, x_m, z_m);
+        let (w, dw, ex) = (self.nu_rate_rad_s, self.nu_accel_rad_s2, self.excess_per_s2);
+        [
+            2.0 * w * vz_m_s + dw * z_m + ex * x_m - g * x_m,
+            -2.0 * w * vx_m_s - dw * x_m + ex * z_m + g * (self.r_m - z_m),
+        ]
+    }
+
+    /// d/dz of the z acceleration of a mass at rest at (0, z) on a circular orbit:
+    /// W^2 (2 (r0/(r0 - z))^3 + 1) (Newton's derivative for the equilibrium's offset).
+    pub fn radial_stiffness_per_s2(&self, z_m: f64) -> f64 {
+        let k = self.r_m / (self.r_m - z_m);
+        self.tidal_per_s2 * (2.0 * k * k * k + 1.0)
+    }
+
+    /// The potential per unit mass of a circular orbit's frame, less its value at the origin:
+    /// -W^2 (x^2 + z^2)/2 + (mu/r0^2) z - (mu/R - mu/r0), with mu/R - mu/r0 =
+    /// (mu/r0) expm1(-ln_1p(q)/2). The Jacobi integral adds v^2/2 to it.
+    pub fn potential_j_per_kg(&self, x_m: f64, z_m: f64) -> f64 {
+        let r0 = self.r_m;
+        let q = (x_m * x_m + z_m * (z_m - 2.0 * r0)) / (r0 * r0);
+        let w2 = self.nu_rate_rad_s * self.nu_rate_rad_s;
+        let mu_over_r0 = self.tidal_per_s2 * r0 * r0;
+        -0.5 * w2 * (x_m * x_m + z_m * z_m)
+            + mu_over_r0 * (z_m / r0 - (-0.5 * q.ln_1p()).exp_m1())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const A_M: f64 = 6_878_137.0;
+
+    #[test]
+    fn kepler_solution_matches_the_closed_forms() {
+        let e = 0.05;
+        let o = Orbit::new(A_M, e, 0.0);
+        let period = TAU * (A_M.powi(3) / MU_EARTH_M3_S2).sqrt();
+        assert!((o.period_s() - period).abs() < 1e-9 * period);
+        // Perigee at t = 0 and after one period, apogee after half of one.
+        for (t, r) in [(0.0, A_M * (1.0 - e)), (0.5 * period, A_M * (1.0 + e))] {
+            let pt = o.at(t);
+            assert!((pt.r_m - r).abs() < 1e-6, "{t}: {} vs {r}", pt.r_m);
+            assert!(pt.r_rate_m_s.abs() < 1e-9);
+        }
+        assert!((o.at(period).r_m - A_M * (1.0 - e)).abs() < 1e-6);
+        let h = (MU_EARTH_M3_S2 * A_M * (1.0 - e * e)).sqrt();
+        let energy = -MU_EARTH_M3_S2 / (2.0 * A_M);
+        for k in 0..40 {
+            let t = 0.037 * k as f64 * period;
+            let pt = o.at(t);
+            // h = r^2 nu', energy v^2/2 - mu/r with v^2 = r'^2 + (r nu')^2.
+            assert!((pt.r_m * pt.r_m * pt.nu_rate_rad_s / h - 1.0).abs() < 1e-14);
+            let v2 = pt.r_rate_m_s.powi(2) + (pt.r_m * pt.nu_rate_rad_s).powi(2);
+            let got = 0.5 * v2 - MU_EARTH_M3_S2 / pt.r_m;
+            assert!((got / energy - 1.0).abs() < 1e-13, "{k}: {got} vs {energy}");
+            // r = p / (1 + e cos nu), and the excess is (mu/r^3) e cos nu.
+            let nu = o.true_anomaly_rad(t);
+            let p = A_M * (1.0 - e * e);
+            assert!((pt.r_m - p / (1.0 + e * nu.cos())).abs() < 1e-7);
+            let excess = pt.tidal_per_s2 * e * nu.cos();
+            assert!((pt.excess_per_s2 - excess).abs() < 1e-12 * pt.tidal_per_s2);
+            let dw = pt.nu_rate_rad_s.powi(2) - pt.tidal_per_s2;
+            assert!((pt.excess_per_s2 - dw).abs() < 1e-12 * pt.tidal_per_s2);
+        }
+    }
+
+    #[test]
+    fn the_rates_are_the_derivatives_of_the_orbit() {
+        let o = Orbit::new(A_M, 0.05, 1.0);
+        let h = 1e-2;
+        for t in [0.0, 700.0, 3000.0, 11_000.0] {
+            let (a, b, c) = (o.at(t - h), o.at(t), o.at(t + h));
+            let dr = (c.r_m - a.r_m) / (2.0 * h);
+            assert!((dr - b.r_rate_m_s).abs() < 1e-6, "{dr} vs {}", b.r_rate_m_s);
+            let dw = (c.nu_rate_rad_s - a.nu_rate_rad_s) / (2.0 * h);
+            assert!((dw - b.nu_accel_rad_s2).abs() < 1e-6 * b.nu_accel_rad_s2.abs().max(1e-12));
+            let mut dnu = o.true_anomaly_rad(t + h) - o.true_anomaly_rad(t - h);
+            dnu -= TAU * (dnu / TAU).round();
+            assert!((dnu / (2.0 * h) / b.nu_rate_rad_s - 1.0).abs() < 1e-8);
+        }
+        // The initial true anomaly is nu_0.
+        assert!((o.true_anomaly_rad(0.0) - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn a_circular_orbit_is_the_fast_path() {
+        let o = Orbit::new(A_M, 0.0, 0.3);
+        let pt = o.at(1234.5);
+        assert_eq!(pt, o.circular());
+        assert_eq!(pt.excess_per_s2, 0.0);
+        let nu = o.true_anomaly_rad(1000.0);
+        assert!((nu - (0.3 + o.n_rad_s * 1000.0)).abs() < 1e-14);
+        // Near-circular orbits join the fast path continuously.
+        let near = Orbit::new(A_M, 1e-12, 0.3).at(1234.5);
+        assert!((near.r_m - pt.r_m).abs() < 1e-4);
+        assert!((near.nu_rate_rad_s / pt.nu_rate_rad_s - 1.0).abs() < 1e-11);
+    }
+
+    #[test]
+    fn the_field_is_inverse_square_gravity_in_the_frame() {
+        // Against the direct difference mu (r0 - z)/R^3 - mu/r0^2, in extended arithmetic by
+        // splitting: the direct form is good to ~1e-9 of its size here.
+        let o = Orbit::new(A_M, 0.0, 0.0).circular();
+        let mu = MU_EARTH_M3_S2;
+        for (x, z) in [(0.0, 918.0), (30.0, -9000.0), (-2000.0, 500.0)] {
+            let big_r = ((A_M - z).powi(2) + x * x).sqrt();
+            let w2 = o.nu_rate_rad_s.powi(2);
+            let direct = [
+                w2 * x - mu * x / big_r.powi(3),
+                w2 * z + mu * (A_M - z) / big_r.powi(3) - mu / (A_M * A_M),
+            ];
+            let got = o.accel(x, z, 0.0, 0.0);
+            for c in 0..2 {
+                assert!(
+                    (got[c] - direct[c]).abs() < 1e-8 * direct[c].abs().max(1e-9),
+                    "{x} {z} {c}: {} vs {}",
+                    got[c],
+                    direct[c]
+                );
+            }
+            // To first order, Hill's: x'' = 0, z'' = 3 W^2 z.
+            assert!((got[1] / (3.0 * w2 * z) - 1.0).abs() < 3e-3);
+        }
+    }
+}
