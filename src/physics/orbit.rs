@@ -169,8 +169,7 @@ impl OrbitPoint {
         let q = (x_m * x_m + z_m * (z_m - 2.0 * r0)) / (r0 * r0);
         let w2 = self.nu_rate_rad_s * self.nu_rate_rad_s;
         let mu_over_r0 = self.tidal_per_s2 * r0 * r0;
-        -0.5 * w2 * (x_m * x_m + z_m * z_m)
-            + mu_over_r0 * (z_m / r0 - (-0.5 * q.ln_1p()).exp_m1())
+        -0.5 * w2 * (x_m * x_m + z_m * z_m) + mu_over_r0 * (z_m / r0 - (-0.5 * q.ln_1p()).exp_m1())
     }
 }
 
