@@ -1,14 +1,51 @@
-//! Single-thread cost of the nominal runs at rtol 1e-9, tracing off (events and metrics on).
-//! Prints figures; asserts nothing about time. Run with `cargo bench --bench sim`.
+//! Single-thread cost of the nominal runs at rtol 1e-9, tracing off (events and metrics on),
+//! under each gravity model: Hill's equations (the paper), exact gravity on a circular
+//! reference orbit, and on an elliptic one (which solves Kepler's equation at each
+//! evaluation). Prints figures; asserts nothing about time. Run with `cargo bench --bench sim`.
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use tethermc::campaign::usage::thread_cpu_s;
+use tethermc::physics::dynamics::Model;
 use tethermc::physics::integrator::fused_available;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::NullRecorder;
+use tethermc::physics::scenario::initial_condition;
 use tethermc::physics::sim::{simulate, SimOptions};
+
+/// The gravity models measured: name, exact_gravity, eccentricity.
+const GRAVITY: [(&str, bool, f64); 3] = [
+    ("hill", false, 0.0),
+    ("exact", true, 0.0),
+    ("exact e=0.001", true, 0.001),
+];
+
+/// The best of five batches of `reps` calls of `f`, in thread CPU seconds per call.
+fn best_cpu_s(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let cpu = thread_cpu_s();
+        for _ in 0..reps {
+            f();
+        }
+        best = best.min((thread_cpu_s() - cpu) / reps as f64);
+    }
+    best
+}
+
+/// CPU time of one right-hand-side evaluation alone, at the scenario's initial state.
+fn ns_per_rhs(p: &Params, scenario: Scenario) -> f64 {
+    let model = Model::new(p);
+    let ic = initial_condition(p, scenario, &model);
+    let mut dy = ic.y;
+    let mut t = 0.0;
+    let reps = 200_000;
+    1e9 * best_cpu_s(reps, || {
+        t += 1e-3;
+        black_box(model.rhs(&ic.mode, black_box(t), black_box(&ic.y), &mut dy));
+    })
+}
 
 fn main() {
     let path = if fused_available() {
@@ -18,36 +55,55 @@ fn main() {
     };
     println!("integrator arithmetic: {path}");
     println!(
-        "{:<16} {:>10} {:>9} {:>9} {:>12} {:>12} {:>12}",
-        "scenario", "rhs_evals", "accepted", "rejected", "ns/rhs_eval", "ms/run_cpu", "ms/run_wall"
+        "{:<16} {:<14} {:>10} {:>9} {:>9} {:>8} {:>12} {:>12} {:>12}",
+        "scenario",
+        "gravity",
+        "rhs_evals",
+        "accepted",
+        "rejected",
+        "ns/rhs",
+        "ns/rhs_eval",
+        "ms/run_cpu",
+        "ms/run_wall"
     );
     for scenario in [Scenario::Deployment, Scenario::Stationkeeping] {
-        let p = Params::nominal(scenario);
-        let opts = SimOptions::for_scenario(scenario);
-        let first = simulate(&p, scenario, &opts, &mut NullRecorder).expect("nominal run");
-        // Batches of about 0.2 s; the best of five, in thread CPU time and in wall time.
-        let once = Instant::now();
-        simulate(&p, scenario, &opts, &mut NullRecorder).unwrap();
-        let reps = ((0.2 / once.elapsed().as_secs_f64()) as usize).max(5);
-        let (mut best_cpu, mut best_wall) = (f64::INFINITY, f64::INFINITY);
-        for _ in 0..5 {
-            let (wall, cpu) = (Instant::now(), thread_cpu_s());
-            for _ in 0..reps {
-                black_box(simulate(black_box(&p), scenario, &opts, &mut NullRecorder).unwrap());
-            }
-            best_cpu = best_cpu.min((thread_cpu_s() - cpu) / reps as f64);
-            best_wall = best_wall.min(wall.elapsed().as_secs_f64() / reps as f64);
+        for (gravity, exact_gravity, eccentricity) in GRAVITY {
+            let mut p = Params::nominal(scenario);
+            p.exact_gravity = exact_gravity;
+            p.eccentricity = eccentricity;
+            run_row(&p, scenario, gravity);
         }
-        let m = &first.metrics;
-        println!(
-            "{:<16} {:>10} {:>9} {:>9} {:>12.1} {:>12.3} {:>12.3}",
-            scenario.name(),
-            m.rhs_evals,
-            m.steps,
-            m.rejected_steps,
-            best_cpu * 1e9 / m.rhs_evals as f64,
-            best_cpu * 1e3,
-            best_wall * 1e3
-        );
     }
+    println!("ns/rhs: one evaluation alone; ns/rhs_eval: a run's CPU time over its evaluations");
+}
+
+/// One line of the table: the run's statistics and its cost, batches of about 0.2 s.
+fn run_row(p: &Params, scenario: Scenario, gravity: &str) {
+    let opts = SimOptions::for_scenario(scenario);
+    let first = simulate(p, scenario, &opts, &mut NullRecorder).expect("nominal run");
+    let once = Instant::now();
+    simulate(p, scenario, &opts, &mut NullRecorder).unwrap();
+    let reps = ((0.2 / once.elapsed().as_secs_f64()) as usize).max(5);
+    let (mut best_cpu, mut best_wall) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..5 {
+        let (wall, cpu) = (Instant::now(), thread_cpu_s());
+        for _ in 0..reps {
+            black_box(simulate(black_box(p), scenario, &opts, &mut NullRecorder).unwrap());
+        }
+        best_cpu = best_cpu.min((thread_cpu_s() - cpu) / reps as f64);
+        best_wall = best_wall.min(wall.elapsed().as_secs_f64() / reps as f64);
+    }
+    let m = &first.metrics;
+    println!(
+        "{:<16} {:<14} {:>10} {:>9} {:>9} {:>8.1} {:>12.1} {:>12.3} {:>12.3}",
+        scenario.name(),
+        gravity,
+        m.rhs_evals,
+        m.steps,
+        m.rejected_steps,
+        ns_per_rhs(p, scenario),
+        best_cpu * 1e9 / m.rhs_evals as f64,
+        best_cpu * 1e3,
+        best_wall * 1e3
+    );
 }
