@@ -2,57 +2,18 @@
 //! implementation must pass"). Each test states its tolerance and why.
 
 use std::f64::consts::PI;
+#[path = "common/fixed_run.rs"]
+mod fixed_run;
+use fixed_run::{fixed_mode, opts, run_fixed};
 use tethermc::physics::constants::{pos_x, vel_x, G0_M_S2, STATE_LEN};
-use tethermc::physics::control::{ControlState, Phase};
-use tethermc::physics::dynamics::{Mode, Model};
+use tethermc::physics::dynamics::Model;
 use tethermc::physics::geometry::State;
 use tethermc::physics::params::{Params, Scenario};
-use tethermc::physics::recorder::{MemoryRecorder, Recorder, Sample};
+use tethermc::physics::recorder::{MemoryRecorder, Sample};
 use tethermc::physics::scenario::{
-    line_configuration, orbit_centre_offset_m, place, station_keeping_equilibrium, InitialCondition,
+    line_configuration, orbit_centre_offset_m, place, station_keeping_equilibrium,
 };
-use tethermc::physics::sim::{simulate, Initial, PerfectSensor, SimOptions, Simulation, Unwatched};
-
-/// Reels locked at the station-keeping lengths, dampers as given.
-fn fixed_mode(slack: [bool; 2]) -> Mode {
-    Mode {
-        control: ControlState::new(Phase::Fixed),
-        slack,
-    }
-}
-
-fn opts(duration_s: f64, rtol: f64) -> SimOptions {
-    SimOptions {
-        duration_s,
-        rtol,
-        ..SimOptions::for_scenario(Scenario::Stationkeeping)
-    }
-}
-
-fn run_fixed(
-    p: &Params,
-    y: State,
-    slack: [bool; 2],
-    o: &SimOptions,
-    rec: &mut dyn Recorder,
-) -> State {
-    let ic = InitialCondition {
-        t_s: 0.0,
-        y,
-        mode: fixed_mode(slack),
-    };
-    Simulation {
-        params: p,
-        initial: Initial::Condition(ic),
-        options: *o,
-        sensor: &mut PerfectSensor,
-        recorder: rec,
-        watchdog: &Unwatched,
-    }
-    .run()
-    .unwrap()
-    .final_state
-}
+use tethermc::physics::sim::{simulate, SimOptions};
 
 /// Clohessy-Wiltshire solution with x along-track and z toward nadir (radial r = -z).
 fn cw(omega: f64, t: f64, x0: f64, z0: f64, vx0: f64, vz0: f64) -> [f64; 4] {
