@@ -8,7 +8,7 @@
 use super::constants::MU_EARTH_M3_S2;
 use std::f64::consts::{PI, TAU};
 
-/// Most Newton passes on Kepler's equation; from E = M + e sin M, e < 0.1 needs 3 or 4.
+/// Most Newton passes on Kepler's equation; from E = M, e < 0.1 needs 2 or 3.
 const KEPLER_MAX_PASSES: usize = 50;
 
 /// A Keplerian orbit: semi-major axis a, eccentricity e, true anomaly nu_0 at t = 0.
@@ -62,19 +62,38 @@ impl Orbit {
 
     /// The eccentric anomaly E at time `t_s`: E - e sin E = M0 + n t, by Newton's method.
     pub fn eccentric_anomaly_rad(&self, t_s: f64) -> f64 {
+        self.kepler(t_s).0
+    }
+
+    /// E, sin E and cos E at time `t_s`.
+    ///
+    /// Newton's method from E = M. The error after a step of size d is about e d^2 / 2, so the
+    /// solve stops when that is below rounding: for e < 0.1 after 2 or 3 steps. A step below
+    /// 1e-3 turns sin E and cos E by the step's Taylor series instead of calling sin_cos:
+    /// about 1.5 calls per solve at e = 0.002.
+    #[inline]
+    fn kepler(&self, t_s: f64) -> (f64, f64, f64) {
         let m = self.m0_rad + self.n_rad_s * t_s;
-        // M in [-pi, pi): the start E = M + e sin M is then within e^2 of the root.
         let m = m - TAU * ((m + PI) / TAU).floor();
-        let mut ecc = m + self.e * m.sin();
+        let mut ecc = m;
+        let (mut s, mut c) = m.sin_cos();
         for _ in 0..KEPLER_MAX_PASSES {
-            let (s, c) = ecc.sin_cos();
             let step = (ecc - self.e * s - m) / (1.0 - self.e * c);
             ecc -= step;
-            if step.abs() <= 1e-15 * (1.0 + ecc.abs()) {
+            if step.abs() < 1e-3 {
+                // sin(E - d), cos(E - d) with d^8/8! below 1e-25.
+                let d2 = step * step;
+                let cos_d = 1.0 - d2 * (0.5 - d2 / 24.0);
+                let sin_d = step * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0));
+                (s, c) = (s * cos_d - c * sin_d, c * cos_d + s * sin_d);
+            } else {
+                (s, c) = ecc.sin_cos();
+            }
+            if self.e * step * step <= 1e-17 {
                 break;
             }
         }
-        ecc
+        (ecc, s, c)
     }
 
     /// The true anomaly nu at time `t_s`, in (-pi, pi].
@@ -83,7 +102,7 @@ impl Orbit {
             let nu = self.m0_rad + self.n_rad_s * t_s;
             return nu - TAU * ((nu + PI) / TAU).floor();
         }
-        let (s, c) = self.eccentric_anomaly_rad(t_s).sin_cos();
+        let (_, s, c) = self.kepler(t_s);
         (self.b * s).atan2(c - self.e)
     }
 
@@ -93,7 +112,7 @@ impl Orbit {
         if self.e == 0.0 {
             return self.circular();
         }
-        let (s, c) = self.eccentric_anomaly_rad(t_s).sin_cos();
+        let (_, s, c) = self.kepler(t_s);
         let r = self.a_m * (1.0 - self.e * c);
         let r_rate = self.sqrt_mu_a * self.e * s / r;
         let nu_rate = self.sqrt_mu_a * self.b / (r * r);
@@ -128,14 +147,22 @@ impl Orbit {
     }
 }
 
-/// (1 + q)^(-3/2) - 1 with q = (x^2 + z^2 - 2 r0 z)/r0^2, so that R^2 = r0^2 (1 + q).
-///
-/// Written as expm1(-1.5 ln_1p(q)): it keeps its relative precision when q is 1e-3 and the
-/// two terms of mu (r0 - z)/R^3 - mu/r0^2 cancel to that level.
+/// q = (x^2 + z^2 - 2 r0 z)/r0^2, so that R^2 = r0^2 (1 + q), and s = sqrt(1 + q) = R/r0.
 #[inline(always)]
-fn inverse_cube_excess(r0_m: f64, x_m: f64, z_m: f64) -> f64 {
+fn q_and_s(r0_m: f64, x_m: f64, z_m: f64) -> (f64, f64) {
     let q = (x_m * x_m + z_m * (z_m - 2.0 * r0_m)) / (r0_m * r0_m);
-    (-1.5 * q.ln_1p()).exp_m1()
+    (q, (1.0 + q).sqrt())
+}
+
+/// g = (1 + q)^(-3/2) - 1, without the cancellation of its two terms when q is 1e-3.
+///
+/// With s = sqrt(1 + q): s - 1 = q/(1 + s), so u = (1 + q)^(3/2) - 1 = q s + (s - 1) =
+/// q (s + 1/(1 + s)) and g = -u/(1 + u), each to a few ulps. It equals
+/// expm1(-1.5 ln_1p(q)) at a third of the cost (one square root, two divisions).
+#[inline(always)]
+fn inverse_cube_excess(q: f64, s: f64) -> f64 {
+    let u = q * (s + 1.0 / (1.0 + s));
+    -u / (1.0 + u)
 }
 
 impl OrbitPoint {
@@ -146,7 +173,8 @@ impl OrbitPoint {
     /// without the cancellation of the two large terms.
     #[inline(always)]
     pub fn accel(&self, x_m: f64, z_m: f64, vx_m_s: f64, vz_m_s: f64) -> [f64; 2] {
-        let g = self.tidal_per_s2 * inverse_cube_excess(self.r_m, x_m, z_m);
+        let (q, s) = q_and_s(self.r_m, x_m, z_m);
+        let g = self.tidal_per_s2 * inverse_cube_excess(q, s);
         let (w, dw, ex) = (self.nu_rate_rad_s, self.nu_accel_rad_s2, self.excess_per_s2);
         [
             2.0 * w * vz_m_s + dw * z_m + ex * x_m - g * x_m,
@@ -162,14 +190,14 @@ impl OrbitPoint {
     }
 
     /// The potential per unit mass of a circular orbit's frame, less its value at the origin:
-    /// -W^2 (x^2 + z^2)/2 + (mu/r0^2) z - (mu/R - mu/r0), with mu/R - mu/r0 =
-    /// (mu/r0) expm1(-ln_1p(q)/2). The Jacobi integral adds v^2/2 to it.
+    /// -W^2 (x^2 + z^2)/2 + (mu/r0^2) z - (mu/R - mu/r0), with mu/R - mu/r0 = (mu/r0)
+    /// (1/s - 1) = -(mu/r0) q/((1 + s) s). The Jacobi integral adds v^2/2 to it.
     pub fn potential_j_per_kg(&self, x_m: f64, z_m: f64) -> f64 {
         let r0 = self.r_m;
-        let q = (x_m * x_m + z_m * (z_m - 2.0 * r0)) / (r0 * r0);
+        let (q, s) = q_and_s(r0, x_m, z_m);
         let w2 = self.nu_rate_rad_s * self.nu_rate_rad_s;
         let mu_over_r0 = self.tidal_per_s2 * r0 * r0;
-        -0.5 * w2 * (x_m * x_m + z_m * z_m) + mu_over_r0 * (z_m / r0 - (-0.5 * q.ln_1p()).exp_m1())
+        -0.5 * w2 * (x_m * x_m + z_m * z_m) + mu_over_r0 * (z_m / r0 + q / ((1.0 + s) * s))
     }
 }
 
@@ -214,6 +242,21 @@ mod tests {
     }
 
     #[test]
+    fn kepler_equation_is_solved_to_rounding() {
+        for e in [1e-6, 0.002, 0.05, 0.3, 0.9] {
+            let o = Orbit::new(A_M, e, 0.4);
+            for k in 0..500 {
+                let t = 13.7 * k as f64;
+                let (ecc, s, c) = o.kepler(t);
+                let m = o.m0_rad + o.n_rad_s * t;
+                let residual = (ecc - e * ecc.sin() - m + PI).rem_euclid(TAU) - PI;
+                assert!(residual.abs() < 1e-14, "e {e}, t {t}: {residual:e}");
+                assert!((s - ecc.sin()).abs() < 1e-15 && (c - ecc.cos()).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
     fn the_rates_are_the_derivatives_of_the_orbit() {
         let o = Orbit::new(A_M, 0.05, 1.0);
         let h = 1e-2;
@@ -243,6 +286,20 @@ mod tests {
         let near = Orbit::new(A_M, 1e-12, 0.3).at(1234.5);
         assert!((near.r_m - pt.r_m).abs() < 1e-4);
         assert!((near.nu_rate_rad_s / pt.nu_rate_rad_s - 1.0).abs() < 1e-11);
+    }
+
+    #[test]
+    fn the_algebraic_forms_equal_expm1_of_ln_1p() {
+        // A few ulps: each side rounds.
+        for q in [-1.9e-3_f64, -2.6e-4, -1e-9, 0.0, 3e-12, 1e-6, 2.7e-3, 0.05] {
+            let s = (1.0 + q).sqrt();
+            let g = (-1.5 * f64::ln_1p(q)).exp_m1();
+            let got = inverse_cube_excess(q, s);
+            assert!((got - g).abs() <= 1e-15 * g.abs(), "{q}: {got:e} vs {g:e}");
+            let h = (-0.5 * f64::ln_1p(q)).exp_m1();
+            let got = -q / ((1.0 + s) * s);
+            assert!((got - h).abs() <= 1e-15 * h.abs(), "{q}: {got:e} vs {h:e}");
+        }
     }
 
     #[test]
