@@ -8,7 +8,7 @@
 use super::constants::MU_EARTH_M3_S2;
 use std::f64::consts::{PI, TAU};
 
-/// Most Newton passes on Kepler's equation; from E = M, e < 0.1 needs 2 or 3.
+/// Most Newton passes on Kepler's equation; e < 0.1 needs 1 to 3.
 const KEPLER_MAX_PASSES: usize = 50;
 
 /// A Keplerian orbit: semi-major axis a, eccentricity e, true anomaly nu_0 at t = 0.
@@ -67,29 +67,25 @@ impl Orbit {
 
     /// E, sin E and cos E at time `t_s`.
     ///
-    /// Newton's method from E = M. The error after a step of size d is about e d^2 / 2, so the
-    /// solve stops when that is below rounding: for e < 0.1 after 2 or 3 steps. A step below
-    /// 1e-3 turns sin E and cos E by the step's Taylor series instead of calling sin_cos:
-    /// about 1.5 calls per solve at e = 0.002.
+    /// Newton's method from the series E = M + e sin M + (e^2/2) sin 2M + (e^3/8) (3 sin 3M -
+    /// sin M), within ~e^4 of the root. The error after a step of size d is about e d^2 / 2, so
+    /// the solve stops when that is below rounding: after one step for e < 0.005, two or three
+    /// for e < 0.1. A change of E below 0.01 turns sin E and cos E by its Taylor series instead
+    /// of calling sin_cos, so that for e < 0.0099 a solve calls sin_cos once, for M.
     #[inline]
     fn kepler(&self, t_s: f64) -> (f64, f64, f64) {
         let m = self.m0_rad + self.n_rad_s * t_s;
         let m = m - TAU * ((m + PI) / TAU).floor();
-        let mut ecc = m;
-        let (mut s, mut c) = m.sin_cos();
+        let (sin_m, cos_m) = m.sin_cos();
+        let (e, s2) = (self.e, 2.0 * sin_m * cos_m);
+        let s3 = sin_m * (3.0 - 4.0 * sin_m * sin_m);
+        let start = e * (sin_m + e * (0.5 * s2 + e * 0.125 * (3.0 * s3 - sin_m)));
+        let (mut ecc, mut s, mut c) = turned(m + start, sin_m, cos_m, -start);
         for _ in 0..KEPLER_MAX_PASSES {
-            let step = (ecc - self.e * s - m) / (1.0 - self.e * c);
+            let step = (ecc - e * s - m) / (1.0 - e * c);
             ecc -= step;
-            if step.abs() < 1e-3 {
-                // sin(E - d), cos(E - d) with d^8/8! below 1e-25.
-                let d2 = step * step;
-                let cos_d = 1.0 - d2 * (0.5 - d2 / 24.0);
-                let sin_d = step * (1.0 - d2 * (1.0 / 6.0 - d2 / 120.0));
-                (s, c) = (s * cos_d - c * sin_d, c * cos_d + s * sin_d);
-            } else {
-                (s, c) = ecc.sin_cos();
-            }
-            if self.e * step * step <= 1e-17 {
+            (ecc, s, c) = turned(ecc, s, c, step);
+            if e * step * step <= 1e-17 {
                 break;
             }
         }
@@ -114,17 +110,19 @@ impl Orbit {
         }
         let (_, s, c) = self.kepler(t_s);
         let r = self.a_m * (1.0 - self.e * c);
-        let r_rate = self.sqrt_mu_a * self.e * s / r;
-        let nu_rate = self.sqrt_mu_a * self.b / (r * r);
-        let tidal = MU_EARTH_M3_S2 / (r * r * r);
+        // One division: every rate is a power of 1/r times constants.
+        let inv_r = 1.0 / r;
+        let r_rate = self.sqrt_mu_a * self.e * s * inv_r;
+        let nu_rate = self.sqrt_mu_a * self.b * inv_r * inv_r;
+        let tidal = MU_EARTH_M3_S2 * inv_r * inv_r * inv_r;
         OrbitPoint {
             r_m: r,
             r_rate_m_s: r_rate,
             nu_rate_rad_s: nu_rate,
-            nu_accel_rad_s2: -2.0 * r_rate * nu_rate / r,
+            nu_accel_rad_s2: -2.0 * r_rate * nu_rate * inv_r,
             tidal_per_s2: tidal,
             // e cos nu = e (cos E - e) / (1 - e cos E) = (a/r) e (cos E - e).
-            excess_per_s2: tidal * (self.a_m / r) * self.e * (c - self.e),
+            excess_per_s2: tidal * self.a_m * inv_r * self.e * (c - self.e),
         }
     }
 
@@ -145,6 +143,37 @@ impl Orbit {
     pub fn period_s(&self) -> f64 {
         TAU / self.n_rad_s
     }
+}
+
+/// E with its sine and cosine, given those of E + d: turned by -d when d is small (to first
+/// order below 1e-8, where d^2/2 is below half an ulp of 1), else computed anew.
+#[inline(always)]
+fn turned(ecc: f64, s: f64, c: f64, d: f64) -> (f64, f64, f64) {
+    if d.abs() < 1e-8 {
+        (ecc, s - c * d, c + s * d)
+    } else if d.abs() < 1e-2 {
+        let (sin_d, cos_d) = small_sin_cos(d);
+        (ecc, s * cos_d - c * sin_d, c * cos_d + s * sin_d)
+    } else {
+        let (s, c) = ecc.sin_cos();
+        (ecc, s, c)
+    }
+}
+
+/// sin d and cos d for |d| < 0.01 by their Taylor series: the first terms left out, d^9/9!
+/// and d^8/8!, are below 3e-21 of the result.
+#[inline(always)]
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    const S3: f64 = 1.0 / 6.0;
+    const S5: f64 = 1.0 / 120.0;
+    const S7: f64 = 1.0 / 5040.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C6: f64 = 1.0 / 720.0;
+    // Multiplications by the reciprocals: a division by a constant is not one.
+    let d2 = d * d;
+    let sin = d * (1.0 - d2 * (S3 - d2 * (S5 - d2 * S7)));
+    let cos = 1.0 - d2 * (0.5 - d2 * (C4 - d2 * C6));
+    (sin, cos)
 }
 
 /// q = (x^2 + z^2 - 2 r0 z)/r0^2, so that R^2 = r0^2 (1 + q), and s = sqrt(1 + q) = R/r0.
@@ -238,6 +267,14 @@ mod tests {
             assert!((pt.excess_per_s2 - excess).abs() < 1e-12 * pt.tidal_per_s2);
             let dw = pt.nu_rate_rad_s.powi(2) - pt.tidal_per_s2;
             assert!((pt.excess_per_s2 - dw).abs() < 1e-12 * pt.tidal_per_s2);
+        }
+    }
+
+    #[test]
+    fn small_angles_turn_as_sin_cos_does() {
+        for d in [-9.9e-3, -1e-3, -3e-7, 0.0, 1e-9, 4e-4, 5e-3, 9.99e-3] {
+            let (s, c) = small_sin_cos(d);
+            assert!((s - d.sin()).abs() <= 2e-16 * d.abs() && (c - d.cos()).abs() <= 2e-16);
         }
     }
 
