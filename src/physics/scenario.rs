@@ -180,6 +180,7 @@ pub fn place(p: &Params, cfg: &LineConfiguration, theta_rad: f64, eps_m: f64) ->
             y[pos_x(i) + c] = cfg.s_m[i] * z_b[c] + lateral[i] * x_b[c];
         }
     }
+    // Only when set: adding 0 would turn a -0.0 of Hill's start into +0.0.
     if cfg.cm_z_m != 0.0 {
         for i in 0..3 {
             y[pos_x(i) + 1] += cfg.cm_z_m;
