@@ -4,20 +4,13 @@
 //! its velocity relative to the air. The air is at rest or turns with the Earth. The model is
 //! planar: the air's velocity across the orbital plane (omega_E R sin i) is left out of v_r.
 
-use super::atmosphere::Atmosphere;
+use super::atmosphere::{Atmosphere, HpColumn};
 use super::constants::R_EARTH_M;
+use super::orbit::OrbitPoint;
+use super::params::Params;
 
 /// Earth's rotation rate, rad/s (sidereal day).
 pub const EARTH_RATE_RAD_S: f64 = 7.292_115e-5;
-
-/// How the orbiting frame moves at one instant: its origin's radius and radial rate, and its
-/// rotation rate (the reference orbit's true-anomaly rate).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameMotion {
-    pub r0_m: f64,
-    pub r0_rate_m_s: f64,
-    pub nu_rate_rad_s: f64,
-}
 
 /// Drag on the bodies, and the Station's make-up thrust when it flies one.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,8 +27,45 @@ pub struct Drag {
 }
 
 impl Drag {
+    /// The drag `p` asks for, if any: ballistic coefficients C_D A / m from its masses.
+    pub fn of(p: &Params) -> Option<Self> {
+        if !p.drag {
+            return None;
+        }
+        let atmosphere = if p.harris_priester {
+            Atmosphere::HarrisPriester(if p.hp_maximum {
+                HpColumn::Maximum
+            } else {
+                HpColumn::Minimum
+            })
+        } else {
+            Atmosphere::Exponential {
+                rho_ref_kg_m3: p.rho_ref_kg_m3,
+                h_ref_m: p.rho_ref_altitude_m,
+                scale_height_m: p.scale_height_m,
+            }
+        };
+        let air_rate_rad_s = if p.corotating_air {
+            EARTH_RATE_RAD_S * p.inclination_deg.to_radians().cos()
+        } else {
+            0.0
+        };
+        Some(Drag {
+            atmosphere,
+            density_factor: p.density_factor,
+            air_rate_rad_s,
+            ballistic_m2_kg: [
+                p.drag_cd1 * p.drag_area1_m2 / p.m1_kg,
+                p.drag_cd2 * p.drag_area2_m2 / p.m2_kg,
+                p.drag_cd3 * p.drag_area3_m2 / p.m3_kg,
+            ],
+            makeup: p.drag_makeup,
+        })
+    }
+
     /// The drag acceleration of body `i` at frame position `r_m` = (x, z) moving at frame
-    /// velocity `v_m_s`, in frame axes (x along the flight, z to nadir), m/s^2.
+    /// velocity `v_m_s`, in frame axes (x along the flight, z to nadir), the frame where the
+    /// reference orbit `f` is; m/s^2.
     ///
     /// The inertial velocity in frame axes is (x' + nu' (r0 - z), z' + nu' x - r0'); the air
     /// turning at w_a moves at (w_a (r0 - z), w_a x).
@@ -44,15 +74,15 @@ impl Drag {
         i: usize,
         r_m: [f64; 2],
         v_m_s: [f64; 2],
-        f: &FrameMotion,
+        f: &OrbitPoint,
     ) -> [f64; 2] {
         let [x, z] = r_m;
-        let radius_m = ((f.r0_m - z) * (f.r0_m - z) + x * x).sqrt();
+        let radius_m = ((f.r_m - z) * (f.r_m - z) + x * x).sqrt();
         let rho = self.density_factor * self.atmosphere.density_kg_m3(radius_m - R_EARTH_M);
         let turn = f.nu_rate_rad_s - self.air_rate_rad_s;
         let v_r = [
-            v_m_s[0] + turn * (f.r0_m - z),
-            v_m_s[1] + turn * x - f.r0_rate_m_s,
+            v_m_s[0] + turn * (f.r_m - z),
+            v_m_s[1] + turn * x - f.r_rate_m_s,
         ];
         let speed = (v_r[0] * v_r[0] + v_r[1] * v_r[1]).sqrt();
         let k = -0.5 * rho * self.ballistic_m2_kg[i] * speed;
@@ -63,7 +93,7 @@ impl Drag {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::constants::MU_EARTH_M3_S2;
+    use crate::physics::orbit::Orbit;
 
     fn still_air() -> Drag {
         Drag {
@@ -79,12 +109,8 @@ mod tests {
         }
     }
 
-    fn circular(r0_m: f64) -> FrameMotion {
-        FrameMotion {
-            r0_m,
-            r0_rate_m_s: 0.0,
-            nu_rate_rad_s: (MU_EARTH_M3_S2 / r0_m.powi(3)).sqrt(),
-        }
+    fn circular(r0_m: f64) -> OrbitPoint {
+        Orbit::new(r0_m, 0.0, 0.0).circular()
     }
 
     #[test]
@@ -133,7 +159,7 @@ mod tests {
         // higher in the inertial frame.
         let up = drag.accel_m_s2(0, [0.0, -9e3], [0.0; 2], &f)[0];
         let here = drag.accel_m_s2(0, [0.0; 2], [0.0; 2], &f)[0];
-        let r0 = f.r0_m;
+        let r0 = f.r_m;
         let want = (-9.0_f64 / 60.0).exp() * ((r0 + 9e3) / r0).powi(2);
         assert!((up / here / want - 1.0).abs() < 1e-12);
     }

@@ -140,11 +140,55 @@ pub struct Params {
     pub eccentricity: f64,
     /// True anomaly of the reference orbit at t = 0.
     pub true_anomaly_i_deg: f64,
+    /// Air drag on the three bodies (MODEL.md, "Air drag").
+    pub drag: bool,
+    /// The atmosphere: the Harris-Priester table (true) or the exponential model (false).
+    pub harris_priester: bool,
+    /// The Harris-Priester table's maximum column (true) or its minimum (false).
+    pub hp_maximum: bool,
+    /// Exponential model: density at `rho_ref_altitude_m`, and the scale height.
+    pub rho_ref_kg_m3: f64,
+    pub rho_ref_altitude_m: f64,
+    pub scale_height_m: f64,
+    /// Multiplies the model's density (campaigns disperse it log-normally).
+    pub density_factor: f64,
+    /// The air turns with the Earth, at omega_E cos i about the orbit normal.
+    pub corotating_air: bool,
+    pub inclination_deg: f64,
+    /// Drag coefficient C_D and reference area A of each body.
+    pub drag_cd1: f64,
+    pub drag_cd2: f64,
+    pub drag_cd3: f64,
+    pub drag_area1_m2: f64,
+    pub drag_area2_m2: f64,
+    pub drag_area3_m2: f64,
+    /// The Station thrusts against the whole system's drag, so that its C.M. feels none.
+    pub drag_makeup: bool,
 }
 
-/// The parameters of the environment, 0 by default: a resolved campaign writes them only when
-/// they are set, so that the campaigns written before them keep their hashes.
-pub const ENVIRONMENT: [&str; 3] = ["exact_gravity", "eccentricity", "true_anomaly_i_deg"];
+/// The parameters of the environment: a resolved campaign writes them only when they differ
+/// from their defaults, so that the campaigns written before them keep their hashes.
+pub const ENVIRONMENT: [&str; 19] = [
+    "exact_gravity",
+    "eccentricity",
+    "true_anomaly_i_deg",
+    "drag",
+    "harris_priester",
+    "hp_maximum",
+    "rho_ref_kg_m3",
+    "rho_ref_altitude_m",
+    "scale_height_m",
+    "density_factor",
+    "corotating_air",
+    "inclination_deg",
+    "drag_cd1",
+    "drag_cd2",
+    "drag_cd3",
+    "drag_area1_m2",
+    "drag_area2_m2",
+    "drag_area3_m2",
+    "drag_makeup",
+];
 
 /// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
 pub const DAMPER_XI: f64 = 0.9;
@@ -196,6 +240,26 @@ impl Params {
             exact_gravity: false,
             eccentricity: 0.0,
             true_anomaly_i_deg: 0.0,
+            drag: false,
+            harris_priester: false,
+            hp_maximum: false,
+            // Vallado's exponential atmosphere at 500 km.
+            rho_ref_kg_m3: 6.967e-13,
+            rho_ref_altitude_m: 500e3,
+            scale_height_m: 63_822.0,
+            density_factor: 1.0,
+            corotating_air: false,
+            // Space Station Freedom's orbit.
+            inclination_deg: 28.5,
+            // Illustrative: C_D 2.2 for all; a Station of 1,000 m^2 with its arrays, a 20-m^2
+            // laboratory, a 40-m^2 platform.
+            drag_cd1: 2.2,
+            drag_cd2: 2.2,
+            drag_cd3: 2.2,
+            drag_area1_m2: 1_000.0,
+            drag_area2_m2: 20.0,
+            drag_area3_m2: 40.0,
+            drag_makeup: false,
         }
     }
 

@@ -351,6 +351,77 @@ static PARAM_TABLE: &[ParamSpec] = &[
         Range::Finite,
         "true anomaly of the reference orbit at t = 0"
     ),
+    flag_param!(
+        drag,
+        "air drag on the three bodies (MODEL.md, \"Air drag\")"
+    ),
+    flag_param!(
+        harris_priester,
+        "atmosphere: 0 exponential (rho_ref_kg_m3, scale_height_m), 1 the Harris-Priester table"
+    ),
+    flag_param!(
+        hp_maximum,
+        "Harris-Priester: 1 its maximum column (the diurnal bulge's apex), 0 its minimum"
+    ),
+    param!(
+        rho_ref_kg_m3,
+        "kg/m^3",
+        Range::Positive,
+        "exponential atmosphere: density at rho_ref_altitude_m"
+    ),
+    param!(
+        rho_ref_altitude_m,
+        "m",
+        Range::Finite,
+        "exponential atmosphere: altitude of rho_ref_kg_m3"
+    ),
+    param!(
+        scale_height_m,
+        "m",
+        Range::Positive,
+        "exponential atmosphere: scale height"
+    ),
+    param!(
+        density_factor,
+        "-",
+        Range::NonNegative,
+        "factor on the atmosphere's density (disperse it log-normally)"
+    ),
+    flag_param!(
+        corotating_air,
+        "the air turns with the Earth (omega_E cos i about the orbit normal); 0: still air"
+    ),
+    param!(
+        inclination_deg,
+        "deg",
+        Range::Finite,
+        "orbit inclination, for the co-rotating air"
+    ),
+    param!(drag_cd1, "-", Range::NonNegative, "drag coefficient of the Station"),
+    param!(drag_cd2, "-", Range::NonNegative, "drag coefficient of the g-laboratory"),
+    param!(drag_cd3, "-", Range::NonNegative, "drag coefficient of the end platform"),
+    param!(
+        drag_area1_m2,
+        "m^2",
+        Range::NonNegative,
+        "drag reference area of the Station"
+    ),
+    param!(
+        drag_area2_m2,
+        "m^2",
+        Range::NonNegative,
+        "drag reference area of the g-laboratory"
+    ),
+    param!(
+        drag_area3_m2,
+        "m^2",
+        Range::NonNegative,
+        "drag reference area of the end platform"
+    ),
+    flag_param!(
+        drag_makeup,
+        "the Station thrusts against the whole system's drag (its C.M. then feels none)"
+    ),
     param!(
         l_sk1_m,
         "m",

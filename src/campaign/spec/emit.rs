@@ -145,13 +145,16 @@ impl Campaign {
 
     /// Every parameter but the aliases, in the order of `tethermc params`; flags as booleans.
     ///
-    /// The environment's parameters only when they are set away from 0, so that a campaign
+    /// The environment's parameters only when they differ from their defaults, so that a campaign
     /// written before they existed keeps its text and its hash.
     fn set(&self) -> Vec<(String, Value)> {
         Params::table()
             .iter()
             .filter(|spec| !spec.is_alias())
-            .filter(|spec| !ENVIRONMENT.contains(&spec.name) || (spec.get)(&self.base) != 0.0)
+            .filter(|spec| {
+                let default = (spec.get)(&Params::nominal(self.scenario));
+                !ENVIRONMENT.contains(&spec.name) || (spec.get)(&self.base) != default
+            })
             .map(|spec| {
                 let v = (spec.get)(&self.base);
                 let value = match spec.range {
