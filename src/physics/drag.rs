@@ -69,13 +69,7 @@ impl Drag {
     ///
     /// The inertial velocity in frame axes is (x' + nu' (r0 - z), z' + nu' x - r0'); the air
     /// turning at w_a moves at (w_a (r0 - z), w_a x).
-    pub fn accel_m_s2(
-        &self,
-        i: usize,
-        r_m: [f64; 2],
-        v_m_s: [f64; 2],
-        f: &OrbitPoint,
-    ) -> [f64; 2] {
+    pub fn accel_m_s2(&self, i: usize, r_m: [f64; 2], v_m_s: [f64; 2], f: &OrbitPoint) -> [f64; 2] {
         let [x, z] = r_m;
         let radius_m = ((f.r_m - z) * (f.r_m - z) + x * x).sqrt();
         let rho = self.density_factor * self.atmosphere.density_kg_m3(radius_m - R_EARTH_M);

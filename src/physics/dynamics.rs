@@ -6,8 +6,9 @@
 
 use super::constants::{damper, pos_x, vel_x, G0_M_S2};
 use super::control::{ControlLaw, ControlState};
+use super::drag::Drag;
 use super::geometry::{tether_rate_m_s, tether_vector, State};
-use super::orbit::Orbit;
+use super::orbit::{Orbit, OrbitPoint};
 use super::params::Params;
 
 /// The step of the backward difference that gives the rate of the commanded lengths.
@@ -104,6 +105,10 @@ pub struct Model {
     pub dampers_on: bool,
     pub law: ControlLaw,
     pub gravity: Gravity,
+    /// Air drag on the bodies, when on (MODEL.md, "Air drag").
+    pub drag: Option<Drag>,
+    /// The circular orbit of Hill's frame, which drag reads for the frame's motion.
+    hill_frame: OrbitPoint,
 }
 
 impl Model {
@@ -119,6 +124,8 @@ impl Model {
             dampers_on: p.dampers_on,
             law: ControlLaw::new(p),
             gravity: Gravity::of(p),
+            drag: Drag::of(p),
+            hill_frame: Orbit::new(p.orbit_radius_m(), 0.0, 0.0).circular(),
         }
     }
 
@@ -152,14 +159,63 @@ impl Model {
     #[inline(always)]
     pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
         let ts = self.tethers(mode, t, y);
-        match &self.gravity {
-            Gravity::Hill => self.hill_rates(&ts, y, dy),
-            Gravity::Exact(orbit) => self.exact_rates(orbit, &ts, t, y, dy),
+        let frame = match &self.gravity {
+            Gravity::Hill => {
+                self.hill_rates(&ts, y, dy);
+                self.hill_frame
+            }
+            Gravity::Exact(orbit) => {
+                let at = orbit.at(t);
+                self.exact_rates(&at, &ts, y, dy);
+                at
+            }
+        };
+        if let Some(drag) = &self.drag {
+            for (i, a) in self.drag_accels_m_s2(drag, &frame, y).iter().enumerate() {
+                dy[vel_x(i)] += a[0];
+                dy[vel_x(i) + 1] += a[1];
+            }
         }
         for i in 0..2 {
             dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
         }
         ts
+    }
+
+    /// Where the frame's reference orbit is at `t`: what drag needs of the frame's motion.
+    fn frame_at(&self, t: f64) -> OrbitPoint {
+        match &self.gravity {
+            Gravity::Hill => self.hill_frame,
+            Gravity::Exact(orbit) => orbit.at(t),
+        }
+    }
+
+    /// The drag acceleration of each body in `frame`, and the Station's make-up thrust: when
+    /// it flies one, m1 also feels -sum(m_i a_i)/m1, so that the C.M. feels no drag.
+    fn drag_accels_m_s2(&self, drag: &Drag, frame: &OrbitPoint, y: &State) -> [[f64; 2]; 3] {
+        let mut a = [0, 1, 2].map(|i| {
+            let (px, vx) = (pos_x(i), vel_x(i));
+            drag.accel_m_s2(i, [y[px], y[px + 1]], [y[vx], y[vx + 1]], frame)
+        });
+        if drag.makeup {
+            for c in 0..2 {
+                let total_n: f64 = (0..3).map(|i| self.mass_kg[i] * a[i][c]).sum();
+                a[0][c] -= total_n * self.inv_mass[0];
+            }
+        }
+        a
+    }
+
+    /// What the g-laboratory's accelerometer reads, in g0: its non-gravitational specific
+    /// force, the tethers' pull (MODEL.md, "What the g-laboratory feels") and its own drag.
+    pub fn lab_specific_force_g(&self, t: f64, y: &State, ts: &TetherState) -> [f64; 2] {
+        let a = ts.accel_lab_g(self.mass_kg[1]);
+        let Some(drag) = &self.drag else {
+            return a;
+        };
+        let (px, vx) = (pos_x(1), vel_x(1));
+        let d = drag.accel_m_s2(1, [y[px], y[px + 1]], [y[vx], y[vx + 1]], &self.frame_at(t));
+        [a[0] + d[0] / G0_M_S2, a[1] + d[1] / G0_M_S2]
     }
 
     /// Position and velocity rates of the masses under Hill's equations (Eq. 21).
@@ -177,11 +233,10 @@ impl Model {
         }
     }
 
-    /// Position and velocity rates of the masses under exact gravity in the frame of `orbit`
-    /// at time `t` ([`super::orbit::OrbitPoint::accel`]).
+    /// Position and velocity rates of the masses under exact gravity in the frame of the
+    /// reference orbit, which is at `at` ([`super::orbit::OrbitPoint::accel`]).
     #[inline(always)]
-    fn exact_rates(&self, orbit: &Orbit, ts: &TetherState, t: f64, y: &State, dy: &mut State) {
-        let at = orbit.at(t);
+    fn exact_rates(&self, at: &OrbitPoint, ts: &TetherState, y: &State, dy: &mut State) {
         for i in 0..3 {
             let (fx, fz) = tether_force_n(ts, i);
             let (px, vx) = (pos_x(i), vel_x(i));

@@ -54,7 +54,7 @@ impl Grid {
 
 fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) -> Sample {
     let att = attitude(y);
-    let a = ts.accel_lab_g(model.mass_kg[1]);
+    let a = model.lab_specific_force_g(t, y, ts);
     Sample {
         t_s: t,
         phase: mode.control.phase,
@@ -210,7 +210,7 @@ impl<'a> Observer<'a> {
             let t = self.accel.next();
             let y = ig.dense(f, t);
             let ts = self.model.tethers(&self.mode, t, &y);
-            let a = ts.accel_lab_g(self.model.mass_kg[1]);
+            let a = self.model.lab_specific_force_g(t, &y, &ts);
             self.acc.accel_sample((a[0] * a[0] + a[1] * a[1]).sqrt());
             self.accel.k += 1;
         }
