@@ -1,9 +1,14 @@
 //! Model 2 of the paper: Hill's equations for three point masses joined by two elastic,
 //! massless tethers, each in series with a spring-dashpot damper (Eqs. 21-23, 27-29).
+//!
+//! With `exact_gravity` the masses feel inverse-square gravity instead, in the frame of a
+//! Keplerian reference orbit ([`super::orbit`]); the tethers and dampers are the same.
 
 use super::constants::{damper, pos_x, vel_x, G0_M_S2};
 use super::control::{ControlLaw, ControlState};
+use super::drag::Drag;
 use super::geometry::{tether_rate_m_s, tether_vector, State};
+use super::orbit::{Orbit, OrbitPoint};
 use super::params::Params;
 
 /// The step of the backward difference that gives the rate of the commanded lengths.
@@ -48,6 +53,46 @@ impl TetherState {
     }
 }
 
+/// The gravity the masses feel.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Gravity {
+    /// Hill's equations (Eq. 21): the potential to second order about a circular orbit.
+    Hill,
+    /// Inverse-square gravity, exact, in the frame of this reference orbit.
+    Exact(Orbit),
+}
+
+impl Gravity {
+    /// The gravity model `p` asks for: the reference orbit has semi-major axis R_E +
+    /// altitude, eccentricity and initial true anomaly as given.
+    pub fn of(p: &Params) -> Self {
+        if p.exact_gravity {
+            let nu0 = p.true_anomaly_i_deg.to_radians();
+            Gravity::Exact(Orbit::new(p.orbit_radius_m(), p.eccentricity, nu0))
+        } else {
+            Gravity::Hill
+        }
+    }
+}
+
+/// The force of the tethers on mass i: +T_i e_i from tether i, -T_(i-1) e_(i-1) from the one
+/// below (Eq. 28).
+#[inline(always)]
+fn tether_force_n(ts: &TetherState, i: usize) -> (f64, f64) {
+    let f = ts.force_per_m;
+    let mut fx = 0.0;
+    let mut fz = 0.0;
+    if i < 2 {
+        fx += f[i] * ts.d_m[i][0];
+        fz += f[i] * ts.d_m[i][1];
+    }
+    if i > 0 {
+        fx -= f[i - 1] * ts.d_m[i - 1][0];
+        fz -= f[i - 1] * ts.d_m[i - 1][1];
+    }
+    (fx, fz)
+}
+
 /// The right-hand side of model 2 with its constants computed once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -59,6 +104,11 @@ pub struct Model {
     inv_damper_b: [f64; 2],
     pub dampers_on: bool,
     pub law: ControlLaw,
+    pub gravity: Gravity,
+    /// Air drag on the bodies, when on (MODEL.md, "Air drag").
+    pub drag: Option<Drag>,
+    /// The circular orbit of Hill's frame, which drag reads for the frame's motion.
+    hill_frame: OrbitPoint,
 }
 
 impl Model {
@@ -73,6 +123,9 @@ impl Model {
             inv_damper_b: [1.0 / p.damper_b1_n_s_per_m, 1.0 / p.damper_b2_n_s_per_m],
             dampers_on: p.dampers_on,
             law: ControlLaw::new(p),
+            gravity: Gravity::of(p),
+            drag: Drag::of(p),
+            hill_frame: Orbit::new(p.orbit_radius_m(), 0.0, 0.0).circular(),
         }
     }
 
@@ -106,32 +159,93 @@ impl Model {
     #[inline(always)]
     pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
         let ts = self.tethers(mode, t, y);
-        // Force per unit length along each tether, pulling mass i toward mass i+1.
-        let f = ts.force_per_m;
-        let w = self.omega_rad_s;
-        let w2_3 = 3.0 * w * w;
-        for i in 0..3 {
-            let mut fx = 0.0;
-            let mut fz = 0.0;
-            if i < 2 {
-                fx += f[i] * ts.d_m[i][0];
-                fz += f[i] * ts.d_m[i][1];
+        let frame = match &self.gravity {
+            Gravity::Hill => {
+                self.hill_rates(&ts, y, dy);
+                self.hill_frame
             }
-            if i > 0 {
-                fx -= f[i - 1] * ts.d_m[i - 1][0];
-                fz -= f[i - 1] * ts.d_m[i - 1][1];
+            Gravity::Exact(orbit) => {
+                let at = orbit.at(t);
+                self.exact_rates(&at, &ts, y, dy);
+                at
             }
-            let (px, vx) = (pos_x(i), vel_x(i));
-            dy[px] = y[vx];
-            dy[px + 1] = y[vx + 1];
-            // Hill's equations (Eq. 21).
-            dy[vx] = 2.0 * w * y[vx + 1] + fx * self.inv_mass[i];
-            dy[vx + 1] = w2_3 * y[px + 1] - 2.0 * w * y[vx] + fz * self.inv_mass[i];
+        };
+        if let Some(drag) = &self.drag {
+            for (i, a) in self.drag_accels_m_s2(drag, &frame, y).iter().enumerate() {
+                dy[vel_x(i)] += a[0];
+                dy[vel_x(i) + 1] += a[1];
+            }
         }
         for i in 0..2 {
             dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
         }
         ts
+    }
+
+    /// Where the frame's reference orbit is at `t`: what drag needs of the frame's motion.
+    fn frame_at(&self, t: f64) -> OrbitPoint {
+        match &self.gravity {
+            Gravity::Hill => self.hill_frame,
+            Gravity::Exact(orbit) => orbit.at(t),
+        }
+    }
+
+    /// The drag acceleration of each body in `frame`, and the Station's make-up thrust: when
+    /// it flies one, m1 also feels -sum(m_i a_i)/m1, so that the C.M. feels no drag.
+    fn drag_accels_m_s2(&self, drag: &Drag, frame: &OrbitPoint, y: &State) -> [[f64; 2]; 3] {
+        let mut a = [0, 1, 2].map(|i| {
+            let (px, vx) = (pos_x(i), vel_x(i));
+            drag.accel_m_s2(i, [y[px], y[px + 1]], [y[vx], y[vx + 1]], frame)
+        });
+        if drag.makeup {
+            for c in 0..2 {
+                let total_n: f64 = (0..3).map(|i| self.mass_kg[i] * a[i][c]).sum();
+                a[0][c] -= total_n * self.inv_mass[0];
+            }
+        }
+        a
+    }
+
+    /// What the g-laboratory's accelerometer reads, in g0: its non-gravitational specific
+    /// force, the tethers' pull (MODEL.md, "What the g-laboratory feels") and its own drag.
+    pub fn lab_specific_force_g(&self, t: f64, y: &State, ts: &TetherState) -> [f64; 2] {
+        let a = ts.accel_lab_g(self.mass_kg[1]);
+        let Some(drag) = &self.drag else {
+            return a;
+        };
+        let (px, vx) = (pos_x(1), vel_x(1));
+        let d = drag.accel_m_s2(1, [y[px], y[px + 1]], [y[vx], y[vx + 1]], &self.frame_at(t));
+        [a[0] + d[0] / G0_M_S2, a[1] + d[1] / G0_M_S2]
+    }
+
+    /// Position and velocity rates of the masses under Hill's equations (Eq. 21).
+    #[inline(always)]
+    fn hill_rates(&self, ts: &TetherState, y: &State, dy: &mut State) {
+        let w = self.omega_rad_s;
+        let w2_3 = 3.0 * w * w;
+        for i in 0..3 {
+            let (fx, fz) = tether_force_n(ts, i);
+            let (px, vx) = (pos_x(i), vel_x(i));
+            dy[px] = y[vx];
+            dy[px + 1] = y[vx + 1];
+            dy[vx] = 2.0 * w * y[vx + 1] + fx * self.inv_mass[i];
+            dy[vx + 1] = w2_3 * y[px + 1] - 2.0 * w * y[vx] + fz * self.inv_mass[i];
+        }
+    }
+
+    /// Position and velocity rates of the masses under exact gravity in the frame of the
+    /// reference orbit, which is at `at` ([`super::orbit::OrbitPoint::accel`]).
+    #[inline(always)]
+    fn exact_rates(&self, at: &OrbitPoint, ts: &TetherState, y: &State, dy: &mut State) {
+        for i in 0..3 {
+            let (fx, fz) = tether_force_n(ts, i);
+            let (px, vx) = (pos_x(i), vel_x(i));
+            dy[px] = y[vx];
+            dy[px + 1] = y[vx + 1];
+            let a = at.accel(y[px], y[px + 1], y[vx], y[vx + 1]);
+            dy[vx] = a[0] + fx * self.inv_mass[i];
+            dy[vx + 1] = a[1] + fz * self.inv_mass[i];
+        }
     }
 
     /// An upper bound on the fastest rate |lambda| of the linearised dynamics, for commanded
@@ -187,15 +301,20 @@ impl Model {
         })
     }
 
-    /// The Jacobi integral of Hill's problem plus the elastic energy of the taut tethers
-    /// (MODEL.md, "Checks"); conserved with dampers off and fixed lengths.
+    /// The Jacobi integral plus the elastic energy of the taut tethers (MODEL.md, "Checks");
+    /// conserved with dampers off and fixed lengths on a circular orbit. Under exact gravity
+    /// its potential is that of [`super::orbit::OrbitPoint::potential_j_per_kg`].
     pub fn jacobi_j(&self, mode: &Mode, t: f64, y: &State) -> f64 {
         let w = self.omega_rad_s;
         let mut e = 0.0;
         for i in 0..3 {
             let (px, vx) = (pos_x(i), vel_x(i));
             let v2 = y[vx] * y[vx] + y[vx + 1] * y[vx + 1];
-            e += self.mass_kg[i] * (0.5 * v2 - 1.5 * w * w * y[px + 1] * y[px + 1]);
+            let potential = match &self.gravity {
+                Gravity::Hill => -1.5 * w * w * y[px + 1] * y[px + 1],
+                Gravity::Exact(orbit) => orbit.at(t).potential_j_per_kg(y[px], y[px + 1]),
+            };
+            e += self.mass_kg[i] * (0.5 * v2 + potential);
         }
         let ts = self.tethers(mode, t, y);
         for i in 0..2 {

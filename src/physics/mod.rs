@@ -1,14 +1,18 @@
 //! The physics core: model 2 of the paper, its control laws, an event-aware integrator and the
 //! per-run metrics. No I/O and no global state; results leave through [`recorder::Recorder`].
 
+pub mod atmosphere;
 pub mod constants;
 pub mod control;
+pub mod disturbance;
+pub mod drag;
 pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;
 pub mod model1;
 mod nominal;
+pub mod orbit;
 pub mod params;
 pub mod recorder;
 pub mod scenario;

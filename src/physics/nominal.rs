@@ -5,7 +5,7 @@
 //! field is independent: changing a mass does not retune the dampers or the station-keeping
 //! lengths, because the hardware was built for the design ("reality differs from the design").
 
-use super::constants::orbital_rate_rad_s;
+use super::constants::{orbital_rate_rad_s, R_EARTH_M};
 use std::fmt;
 
 /// The two nominal scenarios of the paper.
@@ -133,7 +133,62 @@ pub struct Params {
     pub settle_length_frac: f64,
     /// Window at the end of the run over which residual micro-g is measured.
     pub accel_window_s: f64,
+    /// Gravity: Hill's equations (false, the paper) or exact inverse-square gravity in the
+    /// frame of a Keplerian reference orbit (MODEL.md, "Exact gravity and the reference orbit").
+    pub exact_gravity: bool,
+    /// Eccentricity of the reference orbit, whose semi-major axis is R_E + altitude.
+    pub eccentricity: f64,
+    /// True anomaly of the reference orbit at t = 0.
+    pub true_anomaly_i_deg: f64,
+    /// Air drag on the three bodies (MODEL.md, "Air drag").
+    pub drag: bool,
+    /// The atmosphere: the Harris-Priester table (true) or the exponential model (false).
+    pub harris_priester: bool,
+    /// The Harris-Priester table's maximum column (true) or its minimum (false).
+    pub hp_maximum: bool,
+    /// Exponential model: density at `rho_ref_altitude_m`, and the scale height.
+    pub rho_ref_kg_m3: f64,
+    pub rho_ref_altitude_m: f64,
+    pub scale_height_m: f64,
+    /// Multiplies the model's density (campaigns disperse it log-normally).
+    pub density_factor: f64,
+    /// The air turns with the Earth, at omega_E cos i about the orbit normal.
+    pub corotating_air: bool,
+    pub inclination_deg: f64,
+    /// Drag coefficient C_D and reference area A of each body.
+    pub drag_cd1: f64,
+    pub drag_cd2: f64,
+    pub drag_cd3: f64,
+    pub drag_area1_m2: f64,
+    pub drag_area2_m2: f64,
+    pub drag_area3_m2: f64,
+    /// The Station thrusts against the whole system's drag, so that its C.M. feels none.
+    pub drag_makeup: bool,
 }
+
+/// The parameters of the environment: a resolved campaign writes them only when they differ
+/// from their defaults, so that the campaigns written before them keep their hashes.
+pub const ENVIRONMENT: [&str; 19] = [
+    "exact_gravity",
+    "eccentricity",
+    "true_anomaly_i_deg",
+    "drag",
+    "harris_priester",
+    "hp_maximum",
+    "rho_ref_kg_m3",
+    "rho_ref_altitude_m",
+    "scale_height_m",
+    "density_factor",
+    "corotating_air",
+    "inclination_deg",
+    "drag_cd1",
+    "drag_cd2",
+    "drag_cd3",
+    "drag_area1_m2",
+    "drag_area2_m2",
+    "drag_area3_m2",
+    "drag_makeup",
+];
 
 /// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
 pub const DAMPER_XI: f64 = 0.9;
@@ -182,10 +237,38 @@ impl Params {
             settle_eps_m: 0.01,
             settle_length_frac: 0.01,
             accel_window_s: 1_000.0,
+            exact_gravity: false,
+            eccentricity: 0.0,
+            true_anomaly_i_deg: 0.0,
+            drag: false,
+            harris_priester: false,
+            hp_maximum: false,
+            // Vallado's exponential atmosphere at 500 km.
+            rho_ref_kg_m3: 6.967e-13,
+            rho_ref_altitude_m: 500e3,
+            scale_height_m: 63_822.0,
+            density_factor: 1.0,
+            corotating_air: false,
+            // Space Station Freedom's orbit.
+            inclination_deg: 28.5,
+            // Illustrative: C_D 2.2 for all; a Station of 1,000 m^2 with its arrays, a 20-m^2
+            // laboratory, a 40-m^2 platform.
+            drag_cd1: 2.2,
+            drag_cd2: 2.2,
+            drag_cd3: 2.2,
+            drag_area1_m2: 1_000.0,
+            drag_area2_m2: 20.0,
+            drag_area3_m2: 40.0,
+            drag_makeup: false,
         }
     }
 
-    /// Orbital rate Omega, rad/s.
+    /// Radius of the circular orbit, or semi-major axis of the elliptic one, R_E + altitude.
+    pub fn orbit_radius_m(&self) -> f64 {
+        R_EARTH_M + self.altitude_m
+    }
+
+    /// Orbital rate Omega, rad/s (the mean motion of an elliptic orbit).
     pub fn omega_rad_s(&self) -> f64 {
         orbital_rate_rad_s(self.altitude_m)
     }
