@@ -5,6 +5,7 @@
 //! treats as events; the random forcing is smooth, a sum of sinusoids drawn from its power
 //! spectral density by the spectral representation method (Shinozuka & Deodatis 1991).
 
+use super::params::Params;
 use rand::{Rng, RngExt};
 use std::f64::consts::TAU;
 
@@ -19,13 +20,29 @@ pub struct Burn {
 }
 
 impl Burn {
-    /// The force at time `t_s`, (x, z), N.
-    pub fn force_n(&self, t_s: f64) -> [f64; 2] {
-        if t_s >= self.start_s && t_s < self.start_s + self.duration_s {
-            along(self.thrust_n, self.direction_deg)
-        } else {
-            [0.0; 2]
-        }
+    /// The burn `p` asks for, if any.
+    pub fn of(p: &Params) -> Option<Self> {
+        (p.reboost_thrust_n > 0.0).then_some(Burn {
+            start_s: p.reboost_start_s,
+            duration_s: p.reboost_duration_s,
+            thrust_n: p.reboost_thrust_n,
+            direction_deg: p.reboost_direction_deg,
+        })
+    }
+
+    /// When the burn ends.
+    pub fn end_s(&self) -> f64 {
+        self.start_s + self.duration_s
+    }
+
+    /// Whether the burn is on at `t_s`: from its start to just before its end.
+    pub fn is_on(&self, t_s: f64) -> bool {
+        self.start_s <= t_s && t_s < self.end_s()
+    }
+
+    /// The force while it is on, (x, z), N.
+    pub fn force_n(&self) -> [f64; 2] {
+        along(self.thrust_n, self.direction_deg)
     }
 }
 
@@ -39,6 +56,15 @@ pub struct Impulse {
 }
 
 impl Impulse {
+    /// The impulse `p` asks for, if any.
+    pub fn of(p: &Params) -> Option<Self> {
+        (p.docking_impulse_n_s > 0.0).then_some(Impulse {
+            time_s: p.docking_time_s,
+            impulse_n_s: p.docking_impulse_n_s,
+            direction_deg: p.docking_direction_deg,
+        })
+    }
+
     /// The impulse, (x, z), N s.
     pub fn impulse_n_s(&self) -> [f64; 2] {
         along(self.impulse_n_s, self.direction_deg)
@@ -136,15 +162,21 @@ mod tests {
             thrust_n: 400.0,
             direction_deg: 0.0,
         };
-        assert_eq!(burn.force_n(99.999), [0.0; 2]);
-        assert_eq!(burn.force_n(100.0), [400.0, 0.0]);
-        assert_eq!(burn.force_n(150.0), [0.0; 2]);
+        assert!(!burn.is_on(99.999) && burn.is_on(100.0) && !burn.is_on(150.0));
+        assert_eq!(burn.force_n(), [400.0, 0.0]);
         let down = Burn {
             direction_deg: 90.0,
             ..burn
         }
-        .force_n(120.0);
+        .force_n();
         assert!(down[0].abs() < 1e-12 && (down[1] - 400.0).abs() < 1e-12);
+        // No thrust, no burn.
+        assert_eq!(
+            Burn::of(&Params::nominal(
+                crate::physics::params::Scenario::Deployment
+            )),
+            None
+        );
     }
 
     /// The sample autocorrelation of `series` at lag `k` samples, over its first `n`.

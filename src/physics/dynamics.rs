@@ -6,6 +6,7 @@
 
 use super::constants::{damper, pos_x, vel_x, G0_M_S2};
 use super::control::{ControlLaw, ControlState};
+use super::disturbance::{Burn, Impulse};
 use super::drag::Drag;
 use super::geometry::{tether_rate_m_s, tether_vector, State};
 use super::orbit::{Orbit, OrbitPoint};
@@ -22,6 +23,9 @@ pub struct Mode {
     /// not the sign of the stretch, decides, so the right-hand side is smooth within a mode and
     /// every change of sign is an event located on the dense output.
     pub slack: [bool; 2],
+    /// The Station's reboost burn is on: switched at its start and end, events of the run, so
+    /// that no step straddles them.
+    pub thrusting: bool,
 }
 
 /// Everything about the tethers at one instant.
@@ -109,6 +113,10 @@ pub struct Model {
     pub drag: Option<Drag>,
     /// The circular orbit of Hill's frame, which drag reads for the frame's motion.
     hill_frame: OrbitPoint,
+    /// The Station's reboost burn and docking impulse, if any (MODEL.md, "Station
+    /// disturbances").
+    pub burn: Option<Burn>,
+    pub impulse: Option<Impulse>,
 }
 
 impl Model {
@@ -126,6 +134,8 @@ impl Model {
             gravity: Gravity::of(p),
             drag: Drag::of(p),
             hill_frame: Orbit::new(p.orbit_radius_m(), 0.0, 0.0).circular(),
+            burn: Burn::of(p),
+            impulse: Impulse::of(p),
         }
     }
 
@@ -176,10 +186,43 @@ impl Model {
                 dy[vel_x(i) + 1] += a[1];
             }
         }
+        if let (true, Some(burn)) = (mode.thrusting, &self.burn) {
+            let f = burn.force_n();
+            dy[vel_x(0)] += f[0] * self.inv_mass[0];
+            dy[vel_x(0) + 1] += f[1] * self.inv_mass[0];
+        }
         for i in 0..2 {
             dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
         }
         ts
+    }
+
+    /// The time of the next Station event after `t_s` in `mode`: the burn's start or end, the
+    /// docking impulse; infinite if none is left.
+    pub fn next_station_event_s(&self, mode: &Mode, t_s: f64) -> f64 {
+        let burn_s = match &self.burn {
+            Some(b) if mode.thrusting => b.end_s(),
+            Some(b) if t_s < b.start_s => b.start_s,
+            _ => f64::INFINITY,
+        };
+        let impulse_s = match &self.impulse {
+            Some(i) if t_s < i.time_s => i.time_s,
+            _ => f64::INFINITY,
+        };
+        burn_s.min(impulse_s)
+    }
+
+    /// Applies the Station events due at `t_s`: the burn switched on or off, the impulse added
+    /// to m1's velocity (J/m1).
+    pub fn apply_station_events(&self, mode: &mut Mode, t_s: f64, y: &mut State) {
+        if let Some(b) = &self.burn {
+            mode.thrusting = b.is_on(t_s);
+        }
+        if let Some(i) = self.impulse.as_ref().filter(|i| i.time_s == t_s) {
+            let j = i.impulse_n_s();
+            y[vel_x(0)] += j[0] * self.inv_mass[0];
+            y[vel_x(0) + 1] += j[1] * self.inv_mass[0];
+        }
     }
 
     /// Where the frame's reference orbit is at `t`: what drag needs of the frame's motion.

@@ -164,11 +164,22 @@ pub struct Params {
     pub drag_area3_m2: f64,
     /// The Station thrusts against the whole system's drag, so that its C.M. feels none.
     pub drag_makeup: bool,
+    /// A reboost burn on the Station (MODEL.md, "Station disturbances"): thrust (0: none),
+    /// start, duration, and direction in the orbital plane from the flight direction toward
+    /// nadir.
+    pub reboost_thrust_n: f64,
+    pub reboost_start_s: f64,
+    pub reboost_duration_s: f64,
+    pub reboost_direction_deg: f64,
+    /// An impulse on the Station, a docking (0: none): its size, time and direction.
+    pub docking_impulse_n_s: f64,
+    pub docking_time_s: f64,
+    pub docking_direction_deg: f64,
 }
 
 /// The parameters of the environment: a resolved campaign writes them only when they differ
 /// from their defaults, so that the campaigns written before them keep their hashes.
-pub const ENVIRONMENT: [&str; 19] = [
+pub const ENVIRONMENT: [&str; 26] = [
     "exact_gravity",
     "eccentricity",
     "true_anomaly_i_deg",
@@ -188,6 +199,13 @@ pub const ENVIRONMENT: [&str; 19] = [
     "drag_area2_m2",
     "drag_area3_m2",
     "drag_makeup",
+    "reboost_thrust_n",
+    "reboost_start_s",
+    "reboost_duration_s",
+    "reboost_direction_deg",
+    "docking_impulse_n_s",
+    "docking_time_s",
+    "docking_direction_deg",
 ];
 
 /// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
@@ -260,6 +278,13 @@ impl Params {
             drag_area2_m2: 20.0,
             drag_area3_m2: 40.0,
             drag_makeup: false,
+            reboost_thrust_n: 0.0,
+            reboost_start_s: 1_000.0,
+            reboost_duration_s: 600.0,
+            reboost_direction_deg: 0.0,
+            docking_impulse_n_s: 0.0,
+            docking_time_s: 1_000.0,
+            docking_direction_deg: 0.0,
         }
     }
 

@@ -423,6 +423,48 @@ static PARAM_TABLE: &[ParamSpec] = &[
         "the Station thrusts against the whole system's drag (its C.M. then feels none)"
     ),
     param!(
+        reboost_thrust_n,
+        "N",
+        Range::NonNegative,
+        "reboost burn on the Station: thrust (0: no burn)"
+    ),
+    param!(
+        reboost_start_s,
+        "s",
+        Range::NonNegative,
+        "reboost burn: start"
+    ),
+    param!(
+        reboost_duration_s,
+        "s",
+        Range::Positive,
+        "reboost burn: duration"
+    ),
+    param!(
+        reboost_direction_deg,
+        "deg",
+        Range::Finite,
+        "reboost burn: direction in the orbital plane, 0 along the flight, 90 to nadir"
+    ),
+    param!(
+        docking_impulse_n_s,
+        "N s",
+        Range::NonNegative,
+        "impulse on the Station, a docking (0: none)"
+    ),
+    param!(
+        docking_time_s,
+        "s",
+        Range::Positive,
+        "docking impulse: time"
+    ),
+    param!(
+        docking_direction_deg,
+        "deg",
+        Range::Finite,
+        "docking impulse: direction, as reboost_direction_deg"
+    ),
+    param!(
         l_sk1_m,
         "m",
         Range::Positive,

@@ -218,6 +218,7 @@ fn start(model: &Model, phase: Phase, y: State) -> InitialCondition {
     let mut mode = Mode {
         control: ControlState::new(phase),
         slack: [false; 2],
+        thrusting: model.burn.is_some_and(|b| b.is_on(0.0)),
     };
     let ts = model.tethers(&mode, 0.0, &y);
     mode.slack = [ts.stretch_m[0] <= 0.0, ts.stretch_m[1] <= 0.0];

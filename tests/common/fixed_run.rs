@@ -14,6 +14,7 @@ pub fn fixed_mode(slack: [bool; 2]) -> Mode {
     Mode {
         control: ControlState::new(Phase::Fixed),
         slack,
+        thrusting: false,
     }
 }
 

@@ -109,10 +109,12 @@ impl<'a> Stepper<'a> {
     pub(super) fn step(&mut self) -> Result<(), SimError> {
         self.check_budgets()?;
         let phase_end_s = self.phase_end_s();
+        let station_s = self.model.next_station_event_s(&self.obs.mode, self.ig.t());
         let t_stop = self
             .t_end_s
             .min(phase_end_s)
-            .min(self.sensor.next_update_s());
+            .min(self.sensor.next_update_s())
+            .min(station_s);
         let (model, mode) = (self.model, self.obs.mode);
         let mut f = rhs_for(model, mode);
         // The tether state at the step's end comes with it (the last stage, first same as last).
@@ -127,7 +129,7 @@ impl<'a> Stepper<'a> {
             return Err(failed_at(e, model, &mode, ta, self.ig.y_prev()));
         }
         let first = first_crossing(&mut self.ig, &mut f, (model, &mode), &ts_b, &mut self.dips);
-        let (t_hit, y_hit, ts_hit) = match first {
+        let (t_hit, mut y_hit, ts_hit) = match first {
             Some((t, crossing)) => {
                 let y = self.ig.dense(&mut f, t);
                 let mut ts = model.tethers(&mode, t, &y);
@@ -143,6 +145,11 @@ impl<'a> Stepper<'a> {
         };
         self.obs
             .observe_step(&mut self.ig, &mut f, t_hit, &y_hit, &ts_hit)?;
+        if first.is_none() && t_hit == station_s && t_hit < self.t_end_s {
+            // A stop the restart below carries out: the burn on or off, the impulse's jump.
+            self.model
+                .apply_station_events(&mut self.obs.mode, t_hit, &mut y_hit);
+        }
         let hit = (t_hit, &y_hit, &ts_hit);
         let change = self.apply_discontinuity(first, hit, t_stop, phase_end_s);
         self.prepare_next(&mode, change, hit);
@@ -212,7 +219,8 @@ impl<'a> Stepper<'a> {
         }
     }
 
-    /// A stop at `t_s` with state `y`: the clock end of a phase, a sensor update, or both.
+    /// A stop at `t_s` with state `y`: the clock end of a phase, a sensor update, a Station
+    /// event (applied by [`Self::step`]), or several.
     /// Returns whether a tether takes up tension again under the new command.
     fn apply_stop(&mut self, t_s: f64, y: &State, phase_end_s: f64) -> bool {
         let obs = &mut self.obs;
