@@ -13,6 +13,8 @@ pub mod metrics;
 pub mod model1;
 mod nominal;
 pub mod orbit;
+mod param_spec;
+mod param_table;
 pub mod params;
 pub mod recorder;
 pub mod scenario;
