@@ -1,7 +1,8 @@
 //! Single-thread cost of the nominal runs at rtol 1e-9, tracing off (events and metrics on),
-//! under each gravity model: Hill's equations (the paper), exact gravity on a circular
-//! reference orbit, and on an elliptic one (which solves Kepler's equation at each
-//! evaluation). Prints figures; asserts nothing about time. Run with `cargo bench --bench sim`.
+//! in each environment: Hill's equations (the paper), exact gravity on a circular reference
+//! orbit and on an elliptic one (which solves Kepler's equation at each evaluation), and air
+//! drag with either gravity. Prints figures; asserts nothing about time. Run with `cargo bench
+//! --bench sim`.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -14,11 +15,19 @@ use tethermc::physics::recorder::NullRecorder;
 use tethermc::physics::scenario::initial_condition;
 use tethermc::physics::sim::{simulate, SimOptions};
 
-/// The gravity models measured: name, exact_gravity, eccentricity.
-const GRAVITY: [(&str, bool, f64); 3] = [
-    ("hill", false, 0.0),
-    ("exact", true, 0.0),
-    ("exact e=0.001", true, 0.001),
+/// The environments measured: a name and what it sets on the nominal parameters.
+const ENVIRONMENTS: [(&str, fn(&mut Params)); 5] = [
+    ("hill", |_| {}),
+    ("exact", |p| p.exact_gravity = true),
+    ("exact e=0.001", |p| {
+        p.exact_gravity = true;
+        p.eccentricity = 0.001;
+    }),
+    ("hill+drag", |p| p.drag = true),
+    ("exact+drag", |p| {
+        p.exact_gravity = true;
+        p.drag = true;
+    }),
 ];
 
 /// The best of five batches of `reps` calls of `f`, in thread CPU seconds per call.
@@ -57,7 +66,7 @@ fn main() {
     println!(
         "{:<16} {:<14} {:>10} {:>9} {:>9} {:>8} {:>12} {:>12} {:>12}",
         "scenario",
-        "gravity",
+        "environment",
         "rhs_evals",
         "accepted",
         "rejected",
@@ -67,18 +76,17 @@ fn main() {
         "ms/run_wall"
     );
     for scenario in [Scenario::Deployment, Scenario::Stationkeeping] {
-        for (gravity, exact_gravity, eccentricity) in GRAVITY {
+        for (environment, set) in ENVIRONMENTS {
             let mut p = Params::nominal(scenario);
-            p.exact_gravity = exact_gravity;
-            p.eccentricity = eccentricity;
-            run_row(&p, scenario, gravity);
+            set(&mut p);
+            run_row(&p, scenario, environment);
         }
     }
     println!("ns/rhs: one evaluation alone; ns/rhs_eval: a run's CPU time over its evaluations");
 }
 
 /// One line of the table: the run's statistics and its cost, batches of about 0.2 s.
-fn run_row(p: &Params, scenario: Scenario, gravity: &str) {
+fn run_row(p: &Params, scenario: Scenario, environment: &str) {
     let opts = SimOptions::for_scenario(scenario);
     let first = simulate(p, scenario, &opts, &mut NullRecorder).expect("nominal run");
     let once = Instant::now();
@@ -97,7 +105,7 @@ fn run_row(p: &Params, scenario: Scenario, gravity: &str) {
     println!(
         "{:<16} {:<14} {:>10} {:>9} {:>9} {:>8.1} {:>12.1} {:>12.3} {:>12.3}",
         scenario.name(),
-        gravity,
+        environment,
         m.rhs_evals,
         m.steps,
         m.rejected_steps,
