@@ -15,8 +15,11 @@ use tethermc::physics::recorder::NullRecorder;
 use tethermc::physics::scenario::initial_condition;
 use tethermc::physics::sim::{simulate, SimOptions};
 
-/// The environments measured: a name and what it sets on the nominal parameters.
-const ENVIRONMENTS: [(&str, fn(&mut Params)); 5] = [
+/// What an environment sets on the nominal parameters.
+type Setting = fn(&mut Params);
+
+/// The environments measured: a name and its setting.
+const ENVIRONMENTS: [(&str, Setting); 5] = [
     ("hill", |_| {}),
     ("exact", |p| p.exact_gravity = true),
     ("exact e=0.001", |p| {

@@ -10,13 +10,7 @@ use tethermc::physics::sim::{simulate, SimOptions};
 /// The C.M. of a sample's positions.
 fn cm(p: &Params, s: &Sample) -> [f64; 2] {
     let m = [p.m1_kg, p.m2_kg, p.m3_kg];
-    let mut c = [0.0; 2];
-    for i in 0..3 {
-        for k in 0..2 {
-            c[k] += m[i] * s.position_m[i][k] / p.total_mass_kg();
-        }
-    }
-    c
+    [0, 1].map(|k| (0..3).map(|i| m[i] * s.position_m[i][k]).sum::<f64>() / p.total_mass_kg())
 }
 
 /// Clohessy-Wiltshire from rest at the origin (x along the flight, z to nadir) under a constant

@@ -241,10 +241,8 @@ impl Model {
             drag.accel_m_s2(i, [y[px], y[px + 1]], [y[vx], y[vx + 1]], frame)
         });
         if drag.makeup {
-            for c in 0..2 {
-                let total_n: f64 = (0..3).map(|i| self.mass_kg[i] * a[i][c]).sum();
-                a[0][c] -= total_n * self.inv_mass[0];
-            }
+            let total_n = [0, 1].map(|c| (0..3).map(|i| self.mass_kg[i] * a[i][c]).sum::<f64>());
+            a[0] = [0, 1].map(|c| a[0][c] - total_n[c] * self.inv_mass[0]);
         }
         a
     }
