@@ -166,21 +166,32 @@ impl Model {
     }
 
     /// dy/dt of the 14 states (Eqs. 28-29); returns the tether state it used.
+    ///
+    /// The paper's model (Hill's equations, no drag, no thrust) is the path inlined into the
+    /// integrator's step; the others go through calls of their own, so that they do not
+    /// crowd its registers.
     #[inline(always)]
     pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
         let ts = self.tethers(mode, t, y);
-        let frame = match &self.gravity {
-            Gravity::Hill => {
-                self.hill_rates(&ts, y, dy);
-                self.hill_frame
-            }
-            Gravity::Exact(orbit) => {
-                let at = orbit.at(t);
-                self.exact_rates(&at, &ts, y, dy);
-                at
-            }
-        };
+        match &self.gravity {
+            Gravity::Hill => self.hill_rates(&ts, y, dy),
+            Gravity::Exact(orbit) => self.exact_rates(orbit, t, &ts, y, dy),
+        }
+        if self.drag.is_some() || mode.thrusting {
+            self.add_external(mode, t, y, dy);
+        }
+        for i in 0..2 {
+            dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
+        }
+        ts
+    }
+
+    /// Adds the forces from outside the system to the velocity rates: drag on each body, the
+    /// Station's make-up thrust and its reboost burn.
+    #[inline(never)]
+    fn add_external(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) {
         if let Some(drag) = &self.drag {
+            let frame = self.frame_at(t);
             for (i, a) in self.drag_accels_m_s2(drag, &frame, y).iter().enumerate() {
                 dy[vel_x(i)] += a[0];
                 dy[vel_x(i) + 1] += a[1];
@@ -191,10 +202,6 @@ impl Model {
             dy[vel_x(0)] += f[0] * self.inv_mass[0];
             dy[vel_x(0) + 1] += f[1] * self.inv_mass[0];
         }
-        for i in 0..2 {
-            dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
-        }
-        ts
     }
 
     /// The time of the next Station event after `t_s` in `mode`: the burn's start or end, the
@@ -274,10 +281,11 @@ impl Model {
         }
     }
 
-    /// Position and velocity rates of the masses under exact gravity in the frame of the
-    /// reference orbit, which is at `at` ([`super::orbit::OrbitPoint::accel`]).
-    #[inline(always)]
-    fn exact_rates(&self, at: &OrbitPoint, ts: &TetherState, y: &State, dy: &mut State) {
+    /// Position and velocity rates of the masses under exact gravity in the frame of `orbit`
+    /// at `t` ([`super::orbit::OrbitPoint::accel`]).
+    #[inline(never)]
+    fn exact_rates(&self, orbit: &Orbit, t: f64, ts: &TetherState, y: &State, dy: &mut State) {
+        let at = orbit.at(t);
         for i in 0..3 {
             let (fx, fz) = tether_force_n(ts, i);
             let (px, vx) = (pos_x(i), vel_x(i));
