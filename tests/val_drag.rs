@@ -19,12 +19,18 @@ use tethermc::physics::sim::{simulate, SimOptions};
 const RHO_KG_M3: f64 = 6.967e-13;
 
 /// Station-keeping parameters with drag on, in air of density `RHO_KG_M3` everywhere (a scale
-/// height of 1e15 m), the bodies far apart on 100-km tethers that stay slack.
-fn free_bodies_in_uniform_air() -> Params {
+/// height of 1e15 m).
+fn in_uniform_air() -> Params {
     let mut p = Params::nominal(Scenario::Stationkeeping);
     p.drag = true;
     p.scale_height_m = 1e15;
     p.rho_ref_kg_m3 = RHO_KG_M3;
+    p
+}
+
+/// [`in_uniform_air`], the bodies far apart on 100-km tethers that stay slack.
+fn free_bodies_in_uniform_air() -> Params {
+    let mut p = in_uniform_air();
     p.dampers_on = false;
     p.l_sk1_m = 100e3;
     p.l_sk2_m = 100e3;
@@ -168,10 +174,7 @@ fn the_make_up_thrust_leaves_the_cm_without_drag() {
 /// The laboratory's along-track reading over the last 2,000 s of a 14,000-s station-keeping
 /// run from the equilibrium in uniform air, with or without make-up thrust, in g.
 fn lab_along_track_g(makeup: bool) -> (f64, f64) {
-    let mut p = Params::nominal(Scenario::Stationkeeping);
-    p.drag = true;
-    p.scale_height_m = 1e15;
-    p.rho_ref_kg_m3 = RHO_KG_M3;
+    let mut p = in_uniform_air();
     p.drag_makeup = makeup;
     p.theta_i_deg = 0.0;
     p.eps_i_m = 0.0;
