@@ -498,27 +498,6 @@ fn truncation_excluding_everything() {
 }
 
 #[test]
-fn a_dispersion_that_contradicts_the_other_parameters_is_refused_at_load() {
-    // An eccentricity needs exact gravity: under Hill's equations every case with e > 0 would
-    // be a rejected row. Refused where the dispersion is written.
-    let text = format!(
-        "{BASE}[dispersions]\neccentricity = {{ dist = \"uniform\", low = 0, high = 0.002 }}\n"
-    );
-    let m = invalid(&text, "{ dist", "dispersions.eccentricity");
-    assert!(
-        m.contains("contradict the campaign's other parameters"),
-        "{m}"
-    );
-    assert!(m.contains("needs exact_gravity = 1"), "{m}");
-    // With exact gravity set, the same dispersion is fine.
-    let text = format!(
-        "{BASE}[set]\nexact_gravity = true\n[dispersions]\neccentricity = \
-         {{ dist = \"uniform\", low = 0, high = 0.002 }}\n"
-    );
-    parse(&text);
-}
-
-#[test]
 fn distributions_entirely_outside_the_parameter_range() {
     // theta_i_deg must lie in (-60, 60) deg.
     let text = format!(

@@ -6,7 +6,7 @@ use super::raw::{DistKind, RawDist, RawDistOrNumber, RawSkLengths, SkMode};
 use super::rules::{known_param, Problems};
 use super::validated::SkLengths;
 use crate::campaign::dist::{Dispersion, DistError, Distribution};
-use crate::physics::params::{shown, ParamError, ParamSpec, Params, Range as ParamRange};
+use crate::physics::params::{shown, ParamSpec, Params, Range as ParamRange};
 use std::collections::BTreeMap;
 use std::ops::Range;
 use toml::Spanned;
@@ -147,39 +147,7 @@ fn resolve_dispersion(
             ),
         ));
     }
-    check_consistent(cx, name, (lo, hi), base, value.span(), path)?;
     Ok(dispersion)
-}
-
-/// Refuses a dispersion whose values, though each in range, contradict the campaign's other
-/// parameters in the middle and at the top of their span (an eccentricity under Hill's
-/// equations): nearly every case would be a rejected row.
-fn check_consistent(
-    cx: &Cx,
-    name: &str,
-    (lo, hi): (f64, f64),
-    base: &Params,
-    span: Range<usize>,
-    path: &str,
-) -> Result<(), CampaignError> {
-    let why = |v: f64| -> Option<String> {
-        let mut q = base.clone();
-        match q.set(name, v).and_then(|()| q.validate()) {
-            Err(ParamError::Inconsistent(why)) => Some(why),
-            _ => None,
-        }
-    };
-    match (why(0.5 * (lo + hi)), why(hi)) {
-        (Some(why), Some(_)) => Err(cx.err(
-            span,
-            path,
-            format!(
-                "the values this distribution gives {name} ({lo} to {hi}) contradict the \
-                 campaign's other parameters ({why}): nearly every case would be rejected"
-            ),
-        )),
-        _ => Ok(()),
-    }
 }
 
 /// A number or a distribution that must be absolute, with a nominal value of 0.
