@@ -173,12 +173,15 @@ impl Model {
     #[inline(always)]
     pub fn rhs(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) -> TetherState {
         let ts = self.tethers(mode, t, y);
-        match &self.gravity {
-            Gravity::Hill => self.hill_rates(&ts, y, dy),
-            Gravity::Exact(orbit) => self.exact_rates(orbit, t, &ts, y, dy),
-        }
+        let orbit_at = match &self.gravity {
+            Gravity::Hill => {
+                self.hill_rates(&ts, y, dy);
+                None
+            }
+            Gravity::Exact(orbit) => Some(self.exact_rates(orbit, t, &ts, y, dy)),
+        };
         if self.drag.is_some() || mode.thrusting {
-            self.add_external(mode, t, y, dy);
+            self.add_external(mode, orbit_at.as_ref(), y, dy);
         }
         for i in 0..2 {
             dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
@@ -187,12 +190,13 @@ impl Model {
     }
 
     /// Adds the forces from outside the system to the velocity rates: drag on each body, the
-    /// Station's make-up thrust and its reboost burn.
+    /// Station's make-up thrust and its reboost burn. `orbit_at` is where the exact gravity's
+    /// reference orbit is now (solved once per evaluation), `None` in Hill's frame.
     #[inline(never)]
-    fn add_external(&self, mode: &Mode, t: f64, y: &State, dy: &mut State) {
+    fn add_external(&self, mode: &Mode, orbit_at: Option<&OrbitPoint>, y: &State, dy: &mut State) {
         if let Some(drag) = &self.drag {
-            let frame = self.frame_at(t);
-            for (i, a) in self.drag_accels_m_s2(drag, &frame, y).iter().enumerate() {
+            let frame = orbit_at.unwrap_or(&self.hill_frame);
+            for (i, a) in self.drag_accels_m_s2(drag, frame, y).iter().enumerate() {
                 dy[vel_x(i)] += a[0];
                 dy[vel_x(i) + 1] += a[1];
             }
@@ -282,9 +286,16 @@ impl Model {
     }
 
     /// Position and velocity rates of the masses under exact gravity in the frame of `orbit`
-    /// at `t` ([`super::orbit::OrbitPoint::accel`]).
+    /// at `t` ([`super::orbit::OrbitPoint::accel`]); returns where the orbit is at `t`.
     #[inline(never)]
-    fn exact_rates(&self, orbit: &Orbit, t: f64, ts: &TetherState, y: &State, dy: &mut State) {
+    fn exact_rates(
+        &self,
+        orbit: &Orbit,
+        t: f64,
+        ts: &TetherState,
+        y: &State,
+        dy: &mut State,
+    ) -> OrbitPoint {
         let at = orbit.at(t);
         for i in 0..3 {
             let (fx, fz) = tether_force_n(ts, i);
@@ -295,6 +306,7 @@ impl Model {
             dy[vx] = a[0] + fx * self.inv_mass[i];
             dy[vx + 1] = a[1] + fz * self.inv_mass[i];
         }
+        at
     }
 
     /// An upper bound on the fastest rate |lambda| of the linearised dynamics, for commanded
