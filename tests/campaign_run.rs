@@ -753,3 +753,47 @@ fn fewer_cases_are_the_first_cases_of_the_full_campaign() {
     assert_eq!(zero.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&zero.stderr).contains("--cases 0: cases must be >= 1"));
 }
+
+/// Station-keeping under the Station's random forcing (crew activity), its level dispersed.
+const CREW: &str = r#"
+name = "crew"
+scenario = "stationkeeping"
+cases = 6
+seed = 11
+duration_s = 2000
+[set]
+station_psd_f_lo_hz = 0.01
+station_psd_f_hi_hz = 0.3
+[dispersions]
+station_psd_n2_per_hz = { dist = "lognormal", median = 100.0, sigma = 0.5 }
+"#;
+
+#[test]
+fn the_station_forcing_is_the_cases_own_at_any_thread_count_and_on_replay() {
+    let c = Campaign::parse(CREW, "crew.toml").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let one = run_in(&tmp.path().join("one"), &c, 1);
+    let two = run_in(&tmp.path().join("two"), &c, 2);
+    assert!(
+        one.equals_missing(&two),
+        "rows differ between 1 and 2 threads"
+    );
+    for case in [0, 4] {
+        let r =
+            tethermc::campaign::replay::replay(&tmp.path().join("two"), case, None, false).unwrap();
+        assert!(r.differences.is_empty(), "case {case}: {:?}", r.differences);
+    }
+    // Each case draws its own forcing: at the same level, two cases feel different forces.
+    let text = CREW[..CREW.find("[dispersions]").unwrap()]
+        .replace("[set]\n", "[set]\nstation_psd_n2_per_hz = 100.0\n");
+    let fixed = Campaign::parse(&text, "fixed.toml").unwrap();
+    let sampler = Sampler::new(&fixed);
+    let rms: Vec<f64> = (0..2)
+        .map(|i| {
+            let row = run_case(&fixed, &sampler, i, &mut NullRecorder, &Unwatched).row;
+            row.metrics.unwrap().residual_accel_rms_g
+        })
+        .collect();
+    assert!(rms[0] > 1e-8 && rms[1] > 1e-8, "{rms:?}");
+    assert_ne!(rms[0], rms[1]);
+}

@@ -6,7 +6,7 @@
 
 use super::constants::{damper, pos_x, vel_x, G0_M_S2};
 use super::control::{ControlLaw, ControlState};
-use super::disturbance::{Burn, Impulse};
+use super::disturbance::{Burn, Impulse, RandomForcing};
 use super::drag::Drag;
 use super::geometry::{tether_rate_m_s, tether_vector, State};
 use super::orbit::{Orbit, OrbitPoint};
@@ -117,6 +117,8 @@ pub struct Model {
     /// disturbances").
     pub burn: Option<Burn>,
     pub impulse: Option<Impulse>,
+    /// The Station's random forcing, once drawn ([`Model::with_station_forcing`]).
+    pub forcing: Option<RandomForcing>,
 }
 
 impl Model {
@@ -136,6 +138,16 @@ impl Model {
             hill_frame: Orbit::new(p.orbit_radius_m(), 0.0, 0.0).circular(),
             burn: Burn::of(p),
             impulse: Impulse::of(p),
+            forcing: None,
+        }
+    }
+
+    /// The model with the random forcing `p` asks for, drawn from the stream of case
+    /// `case_id` of a campaign seeded `seed` ([`RandomForcing::of`]).
+    pub fn with_station_forcing(self, p: &Params, seed: u64, case_id: u64) -> Self {
+        Model {
+            forcing: RandomForcing::of(p, seed, case_id),
+            ..self
         }
     }
 
@@ -180,8 +192,8 @@ impl Model {
             }
             Gravity::Exact(orbit) => Some(self.exact_rates(orbit, t, &ts, y, dy)),
         };
-        if self.drag.is_some() || mode.thrusting {
-            self.add_external(mode, orbit_at.as_ref(), y, dy);
+        if self.drag.is_some() || mode.thrusting || self.forcing.is_some() {
+            self.add_external(mode, t, orbit_at.as_ref(), y, dy);
         }
         for i in 0..2 {
             dy[damper(i)] = self.damper_rate_m_s(i, ts.tension_n[i], y);
@@ -190,10 +202,18 @@ impl Model {
     }
 
     /// Adds the forces from outside the system to the velocity rates: drag on each body, the
-    /// Station's make-up thrust and its reboost burn. `orbit_at` is where the exact gravity's
-    /// reference orbit is now (solved once per evaluation), `None` in Hill's frame.
+    /// Station's make-up thrust, its reboost burn and its random forcing. `orbit_at` is where
+    /// the exact gravity's reference orbit is now (solved once per evaluation), `None` in
+    /// Hill's frame.
     #[inline(never)]
-    fn add_external(&self, mode: &Mode, orbit_at: Option<&OrbitPoint>, y: &State, dy: &mut State) {
+    fn add_external(
+        &self,
+        mode: &Mode,
+        t: f64,
+        orbit_at: Option<&OrbitPoint>,
+        y: &State,
+        dy: &mut State,
+    ) {
         if let Some(drag) = &self.drag {
             let frame = orbit_at.unwrap_or(&self.hill_frame);
             for (i, a) in self.drag_accels_m_s2(drag, frame, y).iter().enumerate() {
@@ -201,11 +221,13 @@ impl Model {
                 dy[vel_x(i) + 1] += a[1];
             }
         }
-        if let (true, Some(burn)) = (mode.thrusting, &self.burn) {
-            let f = burn.force_n();
-            dy[vel_x(0)] += f[0] * self.inv_mass[0];
-            dy[vel_x(0) + 1] += f[1] * self.inv_mass[0];
-        }
+        let burn_n = match (mode.thrusting, &self.burn) {
+            (true, Some(burn)) => burn.force_n(),
+            _ => [0.0; 2],
+        };
+        let random_n = self.forcing.as_ref().map_or([0.0; 2], |f| f.force_n(t));
+        dy[vel_x(0)] += (burn_n[0] + random_n[0]) * self.inv_mass[0];
+        dy[vel_x(0) + 1] += (burn_n[1] + random_n[1]) * self.inv_mass[0];
     }
 
     /// The time of the next Station event after `t_s` in `mode`: the burn's start or end, the

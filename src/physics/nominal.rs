@@ -175,11 +175,16 @@ pub struct Params {
     pub docking_impulse_n_s: f64,
     pub docking_time_s: f64,
     pub docking_direction_deg: f64,
+    /// Random forcing on the Station, crew activity (0: none): its one-sided PSD in each
+    /// in-plane component, flat over [f_lo, f_hi), drawn per case from the case's seed.
+    pub station_psd_n2_per_hz: f64,
+    pub station_psd_f_lo_hz: f64,
+    pub station_psd_f_hi_hz: f64,
 }
 
 /// The parameters of the environment: a resolved campaign writes them only when they differ
 /// from their defaults, so that the campaigns written before them keep their hashes.
-pub const ENVIRONMENT: [&str; 26] = [
+pub const ENVIRONMENT: [&str; 29] = [
     "exact_gravity",
     "eccentricity",
     "true_anomaly_i_deg",
@@ -206,6 +211,9 @@ pub const ENVIRONMENT: [&str; 26] = [
     "docking_impulse_n_s",
     "docking_time_s",
     "docking_direction_deg",
+    "station_psd_n2_per_hz",
+    "station_psd_f_lo_hz",
+    "station_psd_f_hi_hz",
 ];
 
 /// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
@@ -285,6 +293,10 @@ impl Params {
             docking_impulse_n_s: 0.0,
             docking_time_s: 1_000.0,
             docking_direction_deg: 0.0,
+            // Crew activity spans ~0.01-10 Hz; 1 Hz is as fast as a campaign integrates cheaply.
+            station_psd_n2_per_hz: 0.0,
+            station_psd_f_lo_hz: 0.01,
+            station_psd_f_hi_hz: 1.0,
         }
     }
 

@@ -209,6 +209,24 @@ pub(super) static PARAM_TABLE: &[ParamSpec] = &[
         "docking impulse: direction, as reboost_direction_deg"
     ),
     param!(
+        station_psd_n2_per_hz,
+        "N^2/Hz",
+        Range::NonNegative,
+        "random forcing on the Station (crew activity): one-sided PSD of each in-plane component (0: none)"
+    ),
+    param!(
+        station_psd_f_lo_hz,
+        "Hz",
+        Range::NonNegative,
+        "random forcing: lowest frequency of its flat band"
+    ),
+    param!(
+        station_psd_f_hi_hz,
+        "Hz",
+        Range::Positive,
+        "random forcing: highest frequency of its flat band (the integrator resolves it)"
+    ),
+    param!(
         l_sk1_m,
         "m",
         Range::Positive,

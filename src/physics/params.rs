@@ -66,6 +66,13 @@ impl Params {
                 "tethers of {longest_m:.0} m are too long for Hill's equations at an orbit radius of {orbit_radius_m:.0} m"
             ));
         }
+        if self.station_psd_n2_per_hz > 0.0 && self.station_psd_f_lo_hz >= self.station_psd_f_hi_hz
+        {
+            return invalid(format!(
+                "station_psd_f_lo_hz = {} must be below station_psd_f_hi_hz = {} (the random forcing's band)",
+                self.station_psd_f_lo_hz, self.station_psd_f_hi_hz
+            ));
+        }
         self.orbit_problem().map_or(Ok(()), invalid)
     }
 

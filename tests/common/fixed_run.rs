@@ -7,7 +7,7 @@ use tethermc::physics::geometry::State;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
 use tethermc::physics::scenario::InitialCondition;
-use tethermc::physics::sim::{Initial, PerfectSensor, SimOptions, Simulation, Unwatched};
+use tethermc::physics::sim::{CaseSeed, Initial, PerfectSensor, SimOptions, Simulation, Unwatched};
 
 /// Reels locked at the station-keeping lengths, dampers as given.
 pub fn fixed_mode(slack: [bool; 2]) -> Mode {
@@ -47,6 +47,7 @@ pub fn run_fixed(
         sensor: &mut PerfectSensor,
         recorder: rec,
         watchdog: &Unwatched,
+        case: CaseSeed::default(),
     }
     .run()
     .unwrap()

@@ -9,7 +9,7 @@ use crate::campaign::spec::Campaign;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
 use crate::physics::scenario::equilibrium_problem;
 use crate::physics::sim::{
-    Initial, PerfectSensor, RunResult, Sensor, SimError, Simulation, Watchdog,
+    CaseSeed, Initial, PerfectSensor, RunResult, Sensor, SimError, Simulation, Watchdog,
 };
 use crate::trace::Tee;
 use std::cell::Cell;
@@ -170,6 +170,10 @@ pub fn simulate_case(
             sensor,
             recorder: &mut tee,
             watchdog: watch,
+            case: CaseSeed {
+                seed: c.seed,
+                case_id: ci.case_id,
+            },
         }
         .run()
     }));

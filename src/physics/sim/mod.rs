@@ -14,7 +14,7 @@ mod stepper;
 
 pub use hooks::{PerfectSensor, Sensor, Unwatched, Watchdog, WATCH_EVERY_STEPS};
 pub use options::{
-    tolerances, Initial, RunResult, SimError, SimOptions, Simulation, ACCEL_SAMPLE_DT_S,
+    tolerances, CaseSeed, Initial, RunResult, SimError, SimOptions, Simulation, ACCEL_SAMPLE_DT_S,
     EVENT_TIME_TOL_S, MIN_RTOL,
 };
 
@@ -33,6 +33,8 @@ impl Simulation<'_> {
             Initial::Condition(ic) => ic.clone(),
         };
         self.options.validate()?;
+        let CaseSeed { seed, case_id } = self.case;
+        let model = model.with_station_forcing(self.params, seed, case_id);
         let mut stepper = Stepper::start(&model, ic, self);
         while stepper.unfinished() {
             stepper.step()?;
@@ -56,6 +58,7 @@ pub fn simulate(
         sensor: &mut PerfectSensor,
         recorder: rec,
         watchdog: &Unwatched,
+        case: CaseSeed::default(),
     }
     .run()
 }

@@ -178,4 +178,14 @@ pub struct Simulation<'a> {
     pub recorder: &'a mut dyn Recorder,
     /// Asked now and then whether to go on.
     pub watchdog: &'a dyn Watchdog,
+    /// Which case of which campaign this is: the Station's random forcing is drawn from it.
+    pub case: CaseSeed,
+}
+
+/// A case of a campaign: its seed and number, from which its random inputs are drawn. A run
+/// outside a campaign is case 0 of seed 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CaseSeed {
+    pub seed: u64,
+    pub case_id: u64,
 }
