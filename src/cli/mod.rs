@@ -28,7 +28,8 @@ pub struct Cli {
 }
 
 /// Subcommands: one run (`sim`, `params`), campaigns (`run`), their queries (`query`,
-/// `failures`), `replay` and `report`, and the paper's figures (`paper`).
+/// `failures`), `replay` and `report`, the paper's figures (`paper`) and the environment's page
+/// (`environment`).
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
     /// Simulate one scenario and print its metrics
@@ -51,6 +52,8 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Rerun the paper's nominal scenarios: Figs. 4 and 5 and its stated figures
     Paper(paper::PaperArgs),
+    /// The real environment's micro-g budget and the Station-to-lab transmissibility
+    Environment(paper::EnvironmentArgs),
 }
 
 /// A request that cannot be carried out as given (exit code 2).

@@ -1,8 +1,10 @@
-//! `tethermc paper`: reruns the paper's two nominal scenarios and writes the figures equivalent
-//! to Figs. 4a-f and 5a-f and a README with every figure the paper states next to tethermc's.
+//! The reference pages: `tethermc paper` reruns the paper's two nominal scenarios and writes
+//! the figures equivalent to Figs. 4a-f and 5a-f and a README with every figure the paper
+//! states next to tethermc's; `tethermc environment` writes the micro-g budget of the real
+//! environment and the Station-to-lab transmissibility.
 
 use std::path::PathBuf;
-use tethermc::report::paper;
+use tethermc::report::{environment, paper};
 
 #[derive(Debug, clap::Args)]
 pub struct PaperArgs {
@@ -13,6 +15,20 @@ pub struct PaperArgs {
 
 pub fn run(args: &PaperArgs) -> anyhow::Result<()> {
     for path in paper::write(&args.out)? {
+        println!("{}", path.display());
+    }
+    Ok(())
+}
+
+#[derive(Debug, clap::Args)]
+pub struct EnvironmentArgs {
+    /// Output directory
+    #[arg(long, value_name = "DIR", default_value = "reports/environment")]
+    out: PathBuf,
+}
+
+pub fn run_environment(args: &EnvironmentArgs) -> anyhow::Result<()> {
+    for path in environment::write(&args.out)? {
         println!("{}", path.display());
     }
     Ok(())

@@ -20,3 +20,4 @@ pub mod recorder;
 pub mod scenario;
 pub mod sim;
 mod tableau;
+pub mod transmissibility;

@@ -5,6 +5,7 @@
 //! Reads campaign directories and the physics; nothing depends on it.
 
 pub mod campaign;
+pub mod environment;
 pub mod html;
 pub mod paper;
 pub mod plot;
