@@ -130,6 +130,8 @@ fn report_of(text: &str) -> (tempfile::TempDir, String) {
 fn report_holds_every_section_and_only_inline_pngs() {
     let (tmp, html) = run_report();
     assert!(html.starts_with("<!DOCTYPE html>") && html.ends_with("</html>\n"));
+    // The paper's world has no environment budget.
+    assert!(!html.contains("<section id=\"budget\">"));
     for section in ["glance", "failures", "histograms", "drivers", "histories"] {
         assert!(
             html.contains(&format!("<section id=\"{section}\">")),
@@ -354,4 +356,45 @@ fn a_link_in_the_pages_place_is_replaced_not_followed() {
     assert_eq!(std::fs::read_to_string(&notes).unwrap(), "mine");
     assert!(!page.symlink_metadata().unwrap().file_type().is_symlink());
     assert_eq!(std::fs::read_to_string(&page).unwrap().len(), first.len());
+}
+
+#[test]
+fn an_environment_campaign_reports_its_nominal_micro_g_budget() {
+    // Exact gravity, drag and crew activity on: each has its line, and exact gravity's is the
+    // gradient at Eq. 1's offset, 3 Omega^2 l_oc (the lab at the C.M.).
+    let text = r#"
+name = "environment"
+scenario = "stationkeeping"
+cases = 2
+seed = 5
+duration_s = 3000
+[set]
+exact_gravity = true
+drag = true
+station_psd_n2_per_hz = 1.0
+[dispersions]
+density_factor = { dist = "lognormal", median = 1.0, sigma = 0.7 }
+"#;
+    let (_tmp, html) = report_of(text);
+    assert!(html.contains("<section id=\"budget\">"));
+    let g = |id: &str| -> f64 {
+        let cells = row(&html, id);
+        cells[1].trim_end_matches(" g").parse().unwrap()
+    };
+    let mut p = tethermc::physics::params::Params::nominal(
+        tethermc::physics::params::Scenario::Stationkeeping,
+    );
+    p.exact_gravity = true;
+    let l_oc = tethermc::physics::scenario::station_keeping_equilibrium(&p)
+        .cm_z_m
+        .abs();
+    let w = p.omega_rad_s();
+    let floor_g = 3.0 * w * w * l_oc / tethermc::physics::constants::G0_M_S2;
+    let exact = g("budget-exact-gravity");
+    assert!((exact / floor_g - 1.0).abs() < 0.02, "{exact} vs {floor_g}");
+    // Drag: the system's deceleration, 4.6e-8 g at the defaults (MODEL.md, "Air drag").
+    let drag = g("budget-drag");
+    assert!((drag / 4.6e-8 - 1.0).abs() < 0.1, "{drag}");
+    assert!(g("budget-crew-activity") > 1e-8);
+    assert!(!html.contains("budget-eccentricity"), "e = 0 has no line");
 }

@@ -1,14 +1,15 @@
 //! The campaign report, `DIR/report.html`: the campaign at a glance, failure probabilities,
-//! metric histograms, what drives the failures and the time histories, read from a campaign
-//! directory (`campaign.toml`, `manifest.json`, the `cases`, `summary` and `series` tables) and
-//! a rerun of the nominal case. The tables are printed from the same SQL that `tethermc query`
-//! runs, formatted with [`number`], so the page and a query agree digit for digit.
-
+//! metric histograms, the nominal case's micro-g budget, what drives the failures and the time
+//! histories, read from a campaign directory (`campaign.toml`, `manifest.json`, the `cases`,
+//! `summary` and `series` tables) and reruns of the nominal case. The tables are printed from
+//! the same SQL that `tethermc query` runs, formatted with [`number`], so the page and a query
+//! agree digit for digit.
 //!
-//! One file a section ([`glance`], [`failures`], [`histograms`], [`drivers`], [`histories`]),
-//! above what they draw from ([`cases`]) and the page helpers ([`page`]); this file puts them
-//! in order and writes the page.
+//! One file a section ([`glance`], [`failures`], [`histograms`], [`budget`], [`drivers`],
+//! [`histories`]), above what they draw from ([`cases`]) and the page helpers ([`page`]); this
+//! file puts them in order and writes the page.
 
+mod budget;
 mod cases;
 mod drivers;
 mod error;
@@ -62,6 +63,7 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
     glance::glance(&mut page, &campaign, &manifest, &tables)?;
     failures::failures(&mut page, &campaign, &tables)?;
     histograms::histograms(&mut page, &campaign, &cases, &nominal)?;
+    budget::budget(&mut page, &campaign)?;
     drivers::drivers(&mut page, &cases, &nominal)?;
     histories::histories(&mut page, &campaign, &tables, &cases, &nominal)?;
     Ok(page.finish())

@@ -9,7 +9,7 @@
 use super::EnvironmentError;
 use crate::physics::constants::G0_M_S2;
 use crate::physics::params::{Params, Scenario};
-use crate::physics::recorder::MemoryRecorder;
+use crate::physics::recorder::{MemoryRecorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
 use crate::physics::sim::{simulate, SimOptions};
 
@@ -23,6 +23,7 @@ pub struct Perturbation {
     pub what: &'static str,
     pub on: fn(&mut Params),
     pub off: fn(&mut Params),
+    pub is_on: fn(&Params) -> bool,
 }
 
 /// The perturbations of the budget, in the order of the table, exact gravity first.
@@ -36,6 +37,7 @@ pub const PERTURBATIONS: [Perturbation; 5] = [
             p.exact_gravity = false;
             p.eccentricity = 0.0;
         },
+        is_on: |p| p.exact_gravity,
     },
     Perturbation {
         name: "eccentricity",
@@ -45,22 +47,28 @@ pub const PERTURBATIONS: [Perturbation; 5] = [
             p.eccentricity = 0.001;
         },
         off: |p| p.eccentricity = 0.0,
+        is_on: |p| p.eccentricity > 0.0,
     },
     Perturbation {
         name: "drag",
         what: "exponential air at 500 km, density factor 1, C_D 2.2 on 1,000/20/40 m^2",
         on: |p| p.drag = true,
         off: |p| p.drag = false,
+        is_on: |p| p.drag,
     },
     Perturbation {
-        name: "reboost",
+        name: "reboost or docking",
         what: "20 N along the flight from 13,200 s for 600 s (inside the window)",
         on: |p| {
             p.reboost_thrust_n = 20.0;
             p.reboost_start_s = 13_200.0;
             p.reboost_duration_s = 600.0;
         },
-        off: |p| p.reboost_thrust_n = 0.0,
+        off: |p| {
+            p.reboost_thrust_n = 0.0;
+            p.docking_impulse_n_s = 0.0;
+        },
+        is_on: |p| p.reboost_thrust_n > 0.0 || p.docking_impulse_n_s > 0.0,
     },
     Perturbation {
         name: "crew activity",
@@ -71,6 +79,7 @@ pub const PERTURBATIONS: [Perturbation; 5] = [
             p.station_psd_f_hi_hz = 1.0;
         },
         off: |p| p.station_psd_n2_per_hz = 0.0,
+        is_on: |p| p.station_psd_n2_per_hz > 0.0,
     },
 ];
 
@@ -81,6 +90,14 @@ pub struct Window {
 }
 
 impl Window {
+    /// The lab's acceleration in the `samples` from `from_s` on.
+    pub fn of(samples: &[Sample], from_s: f64) -> Self {
+        let window = samples.iter().filter(|s| s.t_s >= from_s);
+        Window {
+            accel_m_s2: window.map(|s| s.accel_lab_g.map(|a| a * G0_M_S2)).collect(),
+        }
+    }
+
     /// Runs the nominal station-keeping case with `p` and keeps its micro-g window.
     pub fn simulate(p: &Params) -> Result<Self, EnvironmentError> {
         let scenario = Scenario::Stationkeeping;
@@ -90,11 +107,7 @@ impl Window {
             what: "the budget's station-keeping run",
             source,
         })?;
-        let from_s = opts.duration_s - p.accel_window_s;
-        let window = rec.samples.iter().filter(|s| s.t_s >= from_s);
-        Ok(Window {
-            accel_m_s2: window.map(|s| s.accel_lab_g.map(|a| a * G0_M_S2)).collect(),
-        })
+        Ok(Window::of(&rec.samples, opts.duration_s - p.accel_window_s))
     }
 
     /// RMS of |a|, g0.
@@ -107,6 +120,23 @@ impl Window {
         let diff = self.accel_m_s2.iter().zip(&other.accel_m_s2);
         rms(diff.map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))) / G0_M_S2
     }
+}
+
+/// What each perturbation that `base` has on adds to the lab's residual with all the others
+/// on: (perturbation, contribution in g0), from `run`, which gives the window of a run of
+/// `base` with some of them switched off.
+pub fn among_all<E>(
+    base: &Params,
+    run: impl Fn(&Params) -> Result<Window, E>,
+) -> Result<(Window, Vec<(&'static Perturbation, f64)>), E> {
+    let all = run(base)?;
+    let mut lines = Vec::new();
+    for x in PERTURBATIONS.iter().filter(|x| (x.is_on)(base)) {
+        let mut without = base.clone();
+        (x.off)(&mut without);
+        lines.push((x, all.rms_difference_g(&run(&without)?)));
+    }
+    Ok((all, lines))
 }
 
 fn rms(values: impl Iterator<Item = f64>) -> f64 {
@@ -145,26 +175,23 @@ impl Budget {
         let paper = Params::nominal(Scenario::Stationkeeping);
         let mut all = paper.clone();
         PERTURBATIONS.iter().for_each(|x| (x.on)(&mut all));
-        let (paper_run, all_run) = (Window::simulate(&paper)?, Window::simulate(&all)?);
+        let paper_run = Window::simulate(&paper)?;
+        let (all_run, among) = among_all(&all, Window::simulate)?;
         let mut lines = Vec::new();
-        for x in &PERTURBATIONS {
+        for (x, among_all_contribution_g) in among {
             // Alone: on the paper's model, against the same with it switched off again (for
             // the eccentricity: against exact gravity on a circular orbit).
             let mut alone = paper.clone();
             (x.on)(&mut alone);
             let mut reference = alone.clone();
             (x.off)(&mut reference);
-            let mut without = all.clone();
-            (x.off)(&mut without);
             let alone_run = Window::simulate(&alone)?;
-            let reference_run = Window::simulate(&reference)?;
-            let without_run = Window::simulate(&without)?;
             lines.push(Line {
                 name: x.name,
                 what: x.what,
                 alone_rms_g: alone_run.rms_g(),
-                alone_contribution_g: alone_run.rms_difference_g(&reference_run),
-                among_all_contribution_g: all_run.rms_difference_g(&without_run),
+                alone_contribution_g: alone_run.rms_difference_g(&Window::simulate(&reference)?),
+                among_all_contribution_g,
             });
         }
         let mut exact = paper.clone();

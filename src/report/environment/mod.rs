@@ -8,7 +8,7 @@ mod budget;
 mod readme;
 mod transmission;
 
-pub use self::budget::{Budget, Line, Perturbation, Window, PERTURBATIONS};
+pub use self::budget::{among_all, Budget, Line, Perturbation, Window, PERTURBATIONS};
 pub use self::readme::{readme, transmission_figure, write, EnvironmentRuns};
 pub use self::transmission::{measure, Point, BANDS_HZ};
 
