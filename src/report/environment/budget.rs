@@ -122,13 +122,16 @@ impl Window {
     }
 }
 
+/// Each perturbation with what it adds to the lab's residual, g0.
+pub type Contributions = Vec<(&'static Perturbation, f64)>;
+
 /// What each perturbation that `base` has on adds to the lab's residual with all the others
 /// on: (perturbation, contribution in g0), from `run`, which gives the window of a run of
 /// `base` with some of them switched off.
 pub fn among_all<E>(
     base: &Params,
     run: impl Fn(&Params) -> Result<Window, E>,
-) -> Result<(Window, Vec<(&'static Perturbation, f64)>), E> {
+) -> Result<(Window, Contributions), E> {
     let all = run(base)?;
     let mut lines = Vec::new();
     for x in PERTURBATIONS.iter().filter(|x| (x.is_on)(base)) {
