@@ -1,7 +1,7 @@
 //! Single-thread cost of the nominal runs at rtol 1e-9, tracing off (events and metrics on),
 //! in each environment: Hill's equations (the paper), exact gravity on a circular reference
 //! orbit and on an elliptic one (which solves Kepler's equation at each evaluation), and air
-//! drag with either gravity. Prints figures; asserts nothing about time. Run with `cargo bench
+//! drag with either gravity, and the Station's random forcing. Prints figures; asserts nothing about time. Run with `cargo bench
 //! --bench sim`.
 
 use std::hint::black_box;
@@ -19,7 +19,7 @@ use tethermc::physics::sim::{simulate, SimOptions};
 type Setting = fn(&mut Params);
 
 /// The environments measured: a name and its setting.
-const ENVIRONMENTS: [(&str, Setting); 5] = [
+const ENVIRONMENTS: [(&str, Setting); 6] = [
     ("hill", |_| {}),
     ("exact", |p| p.exact_gravity = true),
     ("exact e=0.001", |p| {
@@ -31,6 +31,8 @@ const ENVIRONMENTS: [(&str, Setting); 5] = [
         p.exact_gravity = true;
         p.drag = true;
     }),
+    // 1 N rms of crew activity over 0.01-1 Hz: 128 sinusoids, and steps that resolve 1 Hz.
+    ("hill+crew", |p| p.station_psd_n2_per_hz = 1.0),
 ];
 
 /// The best of five batches of `reps` calls of `f`, in thread CPU seconds per call.
@@ -48,7 +50,7 @@ fn best_cpu_s(reps: usize, mut f: impl FnMut()) -> f64 {
 
 /// CPU time of one right-hand-side evaluation alone, at the scenario's initial state.
 fn ns_per_rhs(p: &Params, scenario: Scenario) -> f64 {
-    let model = Model::new(p);
+    let model = Model::new(p).with_station_forcing(p, 0, 0);
     let ic = initial_condition(p, scenario, &model);
     let mut dy = ic.y;
     let mut t = 0.0;
