@@ -3,6 +3,10 @@
 //! measured transmissibility against the chain's closed form, the paper's isolation claim, and
 //! the exact-gravity floor against Eq. 1's offset.
 
+#[path = "common/committed.rs"]
+mod committed;
+
+use committed::assert_committed;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use tethermc::physics::params::{Params, Scenario};
@@ -22,20 +26,7 @@ fn environment_dir() -> PathBuf {
 fn regress_committed_environment_readme_is_what_the_code_computes() {
     let fresh = readme(runs());
     let path = environment_dir().join("README.md");
-    let committed = std::fs::read_to_string(&path).unwrap();
-    if let Some((i, (a, b))) = committed
-        .lines()
-        .zip(fresh.lines())
-        .enumerate()
-        .find(|(_, (a, b))| a != b)
-    {
-        panic!(
-            "{} is stale at line {}: run scripts/reproduce-environment.sh\ncommitted: {a}\ncomputed:  {b}",
-            path.display(),
-            i + 1
-        );
-    }
-    assert_eq!(committed, fresh, "{} is stale", path.display());
+    assert_committed(&path, &fresh, "scripts/reproduce-environment.sh");
     assert!(environment_dir().join("transmissibility.png").exists());
 }
 

@@ -2,6 +2,10 @@
 //! exactly what the code computes now, and the committed figures are the twelve of Figs. 4
 //! and 5.
 
+#[path = "common/committed.rs"]
+mod committed;
+
+use committed::assert_committed;
 use std::path::{Path, PathBuf};
 use tethermc::report::paper::{readme, PaperRuns, FIGURES};
 use tethermc::report::plot::SIZE;
@@ -24,20 +28,7 @@ fn regress_committed_paper_readme_is_what_the_code_computes() {
     let runs = PaperRuns::simulate().unwrap();
     let fresh = readme(&runs);
     let path = paper_dir().join("README.md");
-    let committed = std::fs::read_to_string(&path).unwrap();
-    if let Some((i, (a, b))) = committed
-        .lines()
-        .zip(fresh.lines())
-        .enumerate()
-        .find(|(_, (a, b))| a != b)
-    {
-        panic!(
-            "{} is stale at line {}: run scripts/reproduce-paper.sh\ncommitted: {a}\ncomputed:  {b}",
-            path.display(),
-            i + 1
-        );
-    }
-    assert_eq!(committed, fresh, "{} is stale", path.display());
+    assert_committed(&path, &fresh, "scripts/reproduce-paper.sh");
 }
 
 #[test]
