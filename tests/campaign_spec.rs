@@ -1702,3 +1702,32 @@ fn the_hash_of_the_shipped_campaigns_is_that_of_0_5_0() {
         assert_eq!(parse(&text).hash(), hash, "{text}");
     }
 }
+
+#[test]
+fn the_environment_section_sets_the_environment_and_only_it() {
+    // [environment] is [set] for the environment's parameters: the same campaign either way.
+    let env =
+        format!("{BASE}[environment]\nexact_gravity = true\ndensity_factor = 2.0\ndrag = 1\n");
+    let set = format!("{BASE}[set]\nexact_gravity = true\ndensity_factor = 2.0\ndrag = 1\n");
+    let (a, b) = (
+        Campaign::parse(&env, ORIGIN).unwrap(),
+        Campaign::parse(&set, ORIGIN).unwrap(),
+    );
+    assert!(a.base.exact_gravity && a.base.drag && a.base.density_factor == 2.0);
+    assert_eq!(a.base, b.base);
+    assert_eq!(a.to_toml(), b.to_toml());
+    // A parameter of the system is refused there, at its line.
+    let text = format!("{BASE}[environment]\ndrag = true\nm1_kg = 90000\n");
+    let m = invalid(&text, "m1_kg", "environment.m1_kg");
+    assert!(m.contains("not a parameter of the environment"), "{m}");
+    // One parameter in both sections is refused at the second.
+    let text = format!("{BASE}[set]\ndrag = true\n[environment]\ndrag = false\n");
+    let m = invalid(&text, "drag = false", "environment.drag");
+    assert!(m.contains("in both [set] and [environment]"), "{m}");
+    // Out of range there as anywhere, and the relations between them checked.
+    let text = format!("{BASE}[environment]\ndensity_factor = -1\n");
+    invalid(&text, "-1", "environment.density_factor");
+    let text = format!("{BASE}[environment]\neccentricity = 0.01\n");
+    let m = invalid(&text, "[environment]", "environment");
+    assert!(m.contains("needs exact_gravity"), "{m}");
+}

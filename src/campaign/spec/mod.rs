@@ -26,6 +26,10 @@
 //! [set]                      # optional: fixed overrides of the nominal parameters
 //! theta_i_deg = 30           # any `tethermc params` name; flags take true/false or 1/0
 //!
+//! [environment]              # optional: as [set], for the environment's parameters only
+//! exact_gravity = true       #   (gravity, orbit, drag, Station disturbances: MODEL.md); a
+//! drag = true                #   parameter is given in [set] or here, not in both
+//!
 //! [dispersions]              # optional: one distribution per parameter (any name but flags)
 //! m1_kg = { dist = "normal", sd = 0.01, relative = true }
 //! ea_n = { dist = "uniform", low = 0.95, high = 1.05, relative = true }   # both tethers

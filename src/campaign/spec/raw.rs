@@ -20,7 +20,9 @@ pub(super) struct RawCampaign {
     pub(super) duration_s: Option<Spanned<f64>>,
     pub(super) sampling: Option<Spanned<Sampling>>,
     pub(super) integrator: Option<Spanned<RawIntegrator>>,
-    pub(super) set: Option<Spanned<BTreeMap<Spanned<String>, Spanned<Number>>>>,
+    pub(super) set: Option<Spanned<SetTable>>,
+    /// Like `[set]`, for the parameters of the environment only.
+    pub(super) environment: Option<Spanned<SetTable>>,
     pub(super) dispersions: Option<Spanned<BTreeMap<Spanned<String>, Spanned<RawDist>>>>,
     pub(super) sensor: Option<Spanned<RawSensor>>,
     pub(super) stationkeeping_lengths: Option<Spanned<RawSkLengths>>,
@@ -98,6 +100,9 @@ impl<'de> Deserialize<'de> for RawDistOrNumber {
         d.deserialize_any(V)
     }
 }
+
+/// The entries of `[set]` or `[environment]`: parameter names and values.
+pub(super) type SetTable = BTreeMap<Spanned<String>, Spanned<Number>>;
 
 /// A parameter value in `[set]`: a number, or a boolean for flags.
 pub(super) struct Number(pub(super) f64, pub(super) IsBool);

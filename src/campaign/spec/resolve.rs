@@ -18,9 +18,8 @@ use super::validated::{
     MAX_TRACE_SAMPLES,
 };
 use crate::campaign::dist::{Dispersion, Distribution};
-use crate::physics::params::{ParamSpec, Params, Scenario};
+use crate::physics::params::{ParamSpec, Params, Scenario, ENVIRONMENT};
 use crate::physics::sim::SimOptions;
-use std::collections::BTreeMap;
 use toml::Spanned;
 
 /// Parses and validates campaign text; errors name `origin` (a file name).
@@ -99,7 +98,7 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
         ),
         None => Ok(DEFAULT_MAX_CASE_WALL_S),
     });
-    let base = resolve_set(cx, raw.set.as_ref(), scenario, p);
+    let base = resolve_set(cx, raw, scenario, p);
     let duration_s = base
         .as_ref()
         .and_then(|b| p.take(resolve_duration(cx, raw, scenario, b)));
@@ -199,43 +198,65 @@ fn resolve_integrator(
     p.unless_since(before, o)
 }
 
-/// The base parameters: the scenario's nominal with `[set]` applied.
+/// The base parameters: the scenario's nominal with `[set]` and `[environment]` applied.
 ///
-/// Each value must be in its range and the whole consistent.
-fn resolve_set(
-    cx: &Cx,
-    raw: Option<&Spanned<BTreeMap<Spanned<String>, Spanned<Number>>>>,
-    scenario: Scenario,
-    p: &mut Problems,
-) -> Option<Params> {
+/// Each value must be in its range and the whole consistent; `[environment]` takes only the
+/// environment's parameters, and no parameter may be in both.
+fn resolve_set(cx: &Cx, raw: &RawCampaign, scenario: Scenario, p: &mut Problems) -> Option<Params> {
     let mut base = Params::nominal(scenario);
-    let Some(set) = raw else {
-        return Some(base);
-    };
     let before = p.0.len();
     let mut seen: Vec<&'static ParamSpec> = Vec::new();
-    for (key, value) in set.get_ref() {
-        let path = format!("set.{}", dotted_key(key.get_ref()));
-        let Some(spec) = p.take(known_param(cx, key, &path, &seen, "set")) else {
-            continue;
-        };
-        seen.push(spec);
-        let Number(v, IsBool(boolean)) = *value.get_ref();
-        let applied = if boolean {
-            base.set_flag(spec.name, v == 1.0)
-        } else {
-            base.set(spec.name, v)
-        };
-        p.take(applied.map_err(|e| cx.err(value.span(), &path, e.to_string())));
+    let sections = [("set", &raw.set), ("environment", &raw.environment)];
+    for (section, table) in sections {
+        for (key, value) in table.iter().flat_map(|t| t.get_ref()) {
+            let path = format!("{section}.{}", dotted_key(key.get_ref()));
+            let Some(spec) = p.take(known_param(cx, key, &path, &seen, "set")) else {
+                continue;
+            };
+            if let Some(problem) = misplaced(spec, section, &seen) {
+                p.0.push(cx.err(key.span(), &path, problem));
+                continue;
+            }
+            seen.push(spec);
+            let Number(v, IsBool(boolean)) = *value.get_ref();
+            let applied = if boolean {
+                base.set_flag(spec.name, v == 1.0)
+            } else {
+                base.set(spec.name, v)
+            };
+            p.take(applied.map_err(|e| cx.err(value.span(), &path, e.to_string())));
+        }
     }
     if p.0.len() > before {
         return None;
     }
-    p.take(
-        base.validate()
-            .map_err(|e| cx.err(set.span(), "set", e.to_string())),
-    )?;
+    // Relations between parameters are reported at the first section given.
+    let first = sections
+        .iter()
+        .find_map(|(name, t)| Some((*name, t.as_ref()?.span())));
+    if let (Err(e), Some((name, span))) = (base.validate(), first) {
+        p.0.push(cx.err(span, name, e.to_string()));
+        return None;
+    }
     Some(base)
+}
+
+/// Why `spec` may not be given in `section` after the parameters `seen`: a parameter outside
+/// the environment in `[environment]`, or one already in `[set]`.
+fn misplaced(spec: &ParamSpec, section: &str, seen: &[&'static ParamSpec]) -> Option<String> {
+    let name = spec.name;
+    if section != "environment" {
+        return None;
+    }
+    if !ENVIRONMENT.contains(&name) {
+        return Some(format!(
+            "{name} is not a parameter of the environment; give it in [set] (`tethermc params` \
+             lists the environment's)"
+        ));
+    }
+    seen.iter()
+        .any(|s| s.name == name)
+        .then(|| format!("{name} is in both [set] and [environment]; give it once"))
 }
 
 /// `duration_s`, long enough for the scenario to play out.
