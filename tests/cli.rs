@@ -196,6 +196,17 @@ fn params_lists_every_settable_name_with_both_defaults() {
         eps["defaults"],
         serde_json::json!({ "stationkeeping": 0.1 })
     );
+    // The environment's parameters, what a campaign's [environment] takes, are marked.
+    assert_eq!(eps["environment"], false);
+    for name in tethermc::physics::params::ENVIRONMENT {
+        let p = list.iter().find(|p| p["name"] == name).unwrap();
+        assert_eq!(p["environment"], true, "{name}");
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{name} ")))
+            .unwrap();
+        assert!(line.contains("[environment] "), "{line}");
+    }
 }
 
 #[test]

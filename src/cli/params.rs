@@ -1,16 +1,16 @@
 //! `tethermc params`: every parameter `sim --set` accepts, with unit, range, defaults and
-//! meaning.
+//! meaning; the environment's (what a campaign's `[environment]` takes) are marked.
 
 use super::table;
 use serde_json::json;
-use tethermc::physics::params::{ParamSpec, Params, Scenario};
+use tethermc::physics::params::{ParamSpec, Params, Scenario, ENVIRONMENT};
 
 #[derive(Debug, clap::Args)]
 pub struct ParamsArgs {
     /// Shows the defaults of this scenario only (deployment or stationkeeping)
     #[arg(long)]
     scenario: Option<Scenario>,
-    /// Prints a JSON array of {name, unit, range, meaning, defaults: {scenario: value}}
+    /// Prints a JSON array of {name, unit, range, meaning, environment, defaults: {scenario: value}}
     #[arg(long)]
     json: bool,
 }
@@ -39,6 +39,7 @@ pub fn run(args: &ParamsArgs) -> anyhow::Result<()> {
                     "unit": spec.unit,
                     "range": spec.range.describe(),
                     "meaning": spec.doc,
+                    "environment": ENVIRONMENT.contains(&spec.name),
                     "defaults": by_scenario,
                 })
             })
@@ -58,7 +59,12 @@ pub fn run(args: &ParamsArgs) -> anyhow::Result<()> {
             spec.range.describe(),
         ];
         row.extend(default_of(spec).map(|(_, v)| v.to_string()));
-        row.push(spec.doc.to_string());
+        let section = if ENVIRONMENT.contains(&spec.name) {
+            "[environment] "
+        } else {
+            ""
+        };
+        row.push(format!("{section}{}", spec.doc));
         rows.push(row);
     }
     let mut right = vec![false; 3];

@@ -251,7 +251,7 @@ fn misplaced(spec: &ParamSpec, section: &str, seen: &[&'static ParamSpec]) -> Op
     if !ENVIRONMENT.contains(&name) {
         return Some(format!(
             "{name} is not a parameter of the environment; give it in [set] (`tethermc params` \
-             lists the environment's)"
+             marks the environment's)"
         ));
     }
     seen.iter()
