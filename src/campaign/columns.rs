@@ -13,7 +13,7 @@ pub struct ColumnDoc {
     pub meaning: &'static str,
 }
 
-const CASES: [(&str, &str); 33] = [
+const CASES: [(&str, &str); 40] = [
     (
         "case_id",
         "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
@@ -75,11 +75,40 @@ const CASES: [(&str, &str); 33] = [
     (
         "residual_accel_peak_g",
         "max of |a_lab| = |T_2 e_2 - T_1 e_1|/m_2, what the laboratory's accelerometer reads, \
-         over the last accel_window_s (1,000 s) of the run, sampled every 2 s, in g0",
+         over the last accel_window_s (1,000 s) of the run, sampled every accel_sample_dt_s \
+         (2 s), in g0",
     ),
     (
         "residual_accel_rms_g",
         "RMS of |a_lab| over the same window",
+    ),
+    (
+        "residual_accel_mean_g",
+        "|mean of a_lab| over the window (its x and z averaged), in g0",
+    ),
+    (
+        "residual_accel_qs_rms_g",
+        "quasi-steady micro-g: RMS of the window's spectrum below 0.01 Hz, the mean included \
+         (one-sided PSD of the N samples, rectangular window, bins at k/T, T = N \
+         accel_sample_dt_s; qs^2 + vib^2 = rms^2)",
+    ),
+    (
+        "residual_accel_vib_rms_g",
+        "vibratory micro-g: RMS of the bins from 0.01 Hz to Nyquist, 1/(2 accel_sample_dt_s)",
+    ),
+    (
+        "residual_accel_rms_e4_g",
+        "RMS of the bins in [1e-4, 1e-3) Hz; null when no bin k/T lies there (T at most \
+         1,000 s; the default window's 501 samples make T = 1,002 s, whose first bin, \
+         0.998 mHz, lies in it); the decades leave the mean out: mean^2 + the four decades^2 = rms^2 when \
+         T <= 10,000 s",
+    ),
+    ("residual_accel_rms_e3_g", "RMS of the bins in [1e-3, 1e-2) Hz"),
+    ("residual_accel_rms_e2_g", "RMS of the bins in [1e-2, 1e-1) Hz"),
+    (
+        "residual_accel_rms_e1_g",
+        "RMS of the bins from 0.1 Hz to Nyquist; null when Nyquist is below 0.1 Hz \
+         (accel_sample_dt_s over 5 s)",
     ),
     (
         "final_theta_deg",

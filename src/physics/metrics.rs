@@ -1,6 +1,7 @@
 //! Per-run figures, accumulated while integrating (no stored history). Field names are the
 //! column names of the campaign tables.
 
+use super::microg::Bands;
 use super::recorder::{Event, EventKind};
 
 /// What a mission engineer reads off one run.
@@ -28,6 +29,17 @@ pub struct Metrics {
     /// max and RMS of |a_lab| over the last `accel_window_s` of the run.
     pub residual_accel_peak_g: f64,
     pub residual_accel_rms_g: f64,
+    /// The same window in frequency (MODEL.md, "Micro-g in frequency bands"): |mean a_lab|,
+    /// the quasi-steady part below 0.01 Hz (mean included), the vibratory part from 0.01 Hz
+    /// to Nyquist, and the decades [1e-4, 1e-3), [1e-3, 1e-2), [1e-2, 1e-1) Hz and
+    /// [0.1 Hz, Nyquist] without the mean; a band no frequency bin lies in is `None`.
+    pub residual_accel_mean_g: f64,
+    pub residual_accel_qs_rms_g: Option<f64>,
+    pub residual_accel_vib_rms_g: Option<f64>,
+    pub residual_accel_rms_e4_g: Option<f64>,
+    pub residual_accel_rms_e3_g: Option<f64>,
+    pub residual_accel_rms_e2_g: Option<f64>,
+    pub residual_accel_rms_e1_g: Option<f64>,
     pub final_theta_deg: f64,
     pub final_eps_m: f64,
     /// max |theta| after the end of the transition (whole run for station-keeping); `None`
@@ -42,7 +54,7 @@ pub struct Metrics {
 
 impl Metrics {
     /// Every metric name, in column order (the field names).
-    pub const NAMES: [&'static str; 22] = [
+    pub const NAMES: [&'static str; 29] = [
         "decel_start_s",
         "transition_start_s",
         "transition_end_s",
@@ -59,6 +71,13 @@ impl Metrics {
         "settling_time_s",
         "residual_accel_peak_g",
         "residual_accel_rms_g",
+        "residual_accel_mean_g",
+        "residual_accel_qs_rms_g",
+        "residual_accel_vib_rms_g",
+        "residual_accel_rms_e4_g",
+        "residual_accel_rms_e3_g",
+        "residual_accel_rms_e2_g",
+        "residual_accel_rms_e1_g",
         "final_theta_deg",
         "final_eps_m",
         "max_theta_after_transition_deg",
@@ -77,7 +96,7 @@ impl Metrics {
     ];
 
     /// The values in the order of [`Metrics::NAMES`], nulls as `None`.
-    pub fn values(&self) -> [Option<f64>; 22] {
+    pub fn values(&self) -> [Option<f64>; 29] {
         [
             self.decel_start_s,
             self.transition_start_s,
@@ -95,6 +114,13 @@ impl Metrics {
             self.settling_time_s,
             Some(self.residual_accel_peak_g),
             Some(self.residual_accel_rms_g),
+            Some(self.residual_accel_mean_g),
+            self.residual_accel_qs_rms_g,
+            self.residual_accel_vib_rms_g,
+            self.residual_accel_rms_e4_g,
+            self.residual_accel_rms_e3_g,
+            self.residual_accel_rms_e2_g,
+            self.residual_accel_rms_e1_g,
             Some(self.final_theta_deg),
             Some(self.final_eps_m),
             self.max_theta_after_transition_deg,
@@ -142,6 +168,7 @@ pub struct MetricsAccumulator {
     accel_peak_g: f64,
     accel_sq_sum: f64,
     accel_samples: u64,
+    microg: Bands,
     theta_limit_from_s: f64,
     max_theta_deg: Option<f64>,
     pub decel_start_s: Option<f64>,
@@ -162,6 +189,7 @@ impl MetricsAccumulator {
             accel_peak_g: 0.0,
             accel_sq_sum: 0.0,
             accel_samples: 0,
+            microg: Bands::EMPTY,
             theta_limit_from_s,
             max_theta_deg: None,
             decel_start_s: None,
@@ -212,6 +240,11 @@ impl MetricsAccumulator {
         self.accel_samples += 1;
     }
 
+    /// The band figures of the residual window, once it is complete.
+    pub fn microg(&mut self, bands: Bands) {
+        self.microg = bands;
+    }
+
     pub fn event(&mut self, e: &Event) {
         match e.kind {
             EventKind::SlackOnset { tether } => {
@@ -241,6 +274,12 @@ impl MetricsAccumulator {
         } else {
             f64::NAN
         };
+        let Bands {
+            mean_g,
+            qs_rms_g,
+            vib_rms_g,
+            decade_rms_g: [e4, e3, e2, e1],
+        } = self.microg;
         Metrics {
             decel_start_s: self.decel_start_s,
             transition_start_s: self.transition_start_s,
@@ -258,6 +297,13 @@ impl MetricsAccumulator {
             settling_time_s: (!self.exceeding).then_some(self.last_exceed_s),
             residual_accel_peak_g: self.accel_peak_g,
             residual_accel_rms_g: rms,
+            residual_accel_mean_g: mean_g,
+            residual_accel_qs_rms_g: qs_rms_g,
+            residual_accel_vib_rms_g: vib_rms_g,
+            residual_accel_rms_e4_g: e4,
+            residual_accel_rms_e3_g: e3,
+            residual_accel_rms_e2_g: e2,
+            residual_accel_rms_e1_g: e1,
             final_theta_deg,
             final_eps_m,
             max_theta_after_transition_deg: self.max_theta_deg,

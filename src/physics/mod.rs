@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;
+pub mod microg;
 pub mod model1;
 mod nominal;
 pub mod orbit;

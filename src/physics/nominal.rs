@@ -133,6 +133,9 @@ pub struct Params {
     pub settle_length_frac: f64,
     /// Window at the end of the run over which residual micro-g is measured.
     pub accel_window_s: f64,
+    /// Spacing of the residual micro-g samples in that window: the Nyquist frequency of its
+    /// spectrum is 1/(2 dt) (MODEL.md, "Micro-g in frequency bands").
+    pub accel_sample_dt_s: f64,
     /// Gravity: Hill's equations (false, the paper) or exact inverse-square gravity in the
     /// frame of a Keplerian reference orbit (MODEL.md, "Exact gravity and the reference orbit").
     pub exact_gravity: bool,
@@ -179,7 +182,7 @@ pub struct Params {
 
 /// The parameters of the environment: a resolved campaign writes them only when they differ
 /// from their defaults, so that the campaigns written before them keep their hashes.
-pub const ENVIRONMENT: [&str; 26] = [
+pub const ENVIRONMENT: [&str; 27] = [
     "exact_gravity",
     "eccentricity",
     "true_anomaly_i_deg",
@@ -206,6 +209,7 @@ pub const ENVIRONMENT: [&str; 26] = [
     "docking_impulse_n_s",
     "docking_time_s",
     "docking_direction_deg",
+    "accel_sample_dt_s",
 ];
 
 /// Damping ratio of the longitudinal dampers (paper, "Longitudinal Dampers").
@@ -255,6 +259,7 @@ impl Params {
             settle_eps_m: 0.01,
             settle_length_frac: 0.01,
             accel_window_s: 1_000.0,
+            accel_sample_dt_s: 2.0,
             exact_gravity: false,
             eccentricity: 0.0,
             true_anomaly_i_deg: 0.0,

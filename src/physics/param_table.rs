@@ -353,4 +353,10 @@ pub(super) static PARAM_TABLE: &[ParamSpec] = &[
         Range::Positive,
         "window at the end of the run for residual micro-g"
     ),
+    param!(
+        accel_sample_dt_s,
+        "s",
+        Range::Positive,
+        "spacing of the residual micro-g samples (Nyquist 1/(2 dt)); at most accel_window_s / 8"
+    ),
 ];

@@ -58,6 +58,14 @@ impl Params {
                 self.l_e1_m
             ));
         }
+        if self.accel_sample_dt_s > self.accel_window_s / 8.0 {
+            return invalid(format!(
+                "accel_sample_dt_s = {} s must be at most accel_window_s / 8 = {} s (the \
+                 residual micro-g window needs at least 8 samples for its spectrum)",
+                shown(self.accel_sample_dt_s),
+                shown(self.accel_window_s / 8.0)
+            ));
+        }
         let orbit_radius_m = self.orbit_radius_m();
         let longest_m =
             self.l_sk1_m + self.l_sk2_m + self.sigma_m * (1.0 + self.l_sk2_m / self.l_sk1_m);

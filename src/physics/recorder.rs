@@ -3,6 +3,7 @@
 //! null recorder of fast campaigns all implement it.
 
 use super::control::Phase;
+use super::microg::Spectrum;
 
 /// One sampled instant, with every quantity a trace or plot needs.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -81,6 +82,8 @@ pub trait Recorder {
     }
     fn sample(&mut self, _sample: &Sample) {}
     fn event(&mut self, _event: &Event) {}
+    /// At the end of a run (`t_s`), the spectrum of its residual micro-g window.
+    fn microg(&mut self, _t_s: f64, _spectrum: &Spectrum) {}
 }
 
 /// Records nothing: the fast path of campaigns.
@@ -95,6 +98,8 @@ pub struct MemoryRecorder {
     pub interval_s: Option<f64>,
     pub samples: Vec<Sample>,
     pub events: Vec<Event>,
+    /// The residual window's spectrum, once the run has ended.
+    pub spectrum: Option<Spectrum>,
 }
 
 impl MemoryRecorder {
@@ -121,5 +126,8 @@ impl Recorder for MemoryRecorder {
     }
     fn event(&mut self, event: &Event) {
         self.events.push(*event);
+    }
+    fn microg(&mut self, _t_s: f64, spectrum: &Spectrum) {
+        self.spectrum = Some(spectrum.clone());
     }
 }

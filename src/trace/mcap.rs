@@ -5,6 +5,7 @@
 use super::error::TraceError;
 use super::state::{state_field_names, state_fields};
 use crate::physics::metrics::Metrics;
+use crate::physics::microg::{Spectrum, DECADES, MEAN_COLUMN, QUASI_STEADY, VIBRATORY};
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::{Event, EventKind, Recorder, Sample};
 use crate::physics::sim::SimOptions;
@@ -21,6 +22,8 @@ use std::path::Path;
 pub const STATE_TOPIC: &str = "/state";
 /// Channel of the discrete events (phase changes, slack onset and end).
 pub const EVENTS_TOPIC: &str = "/events";
+/// Channel of the residual micro-g window's spectrum and band RMS, one message at the end.
+pub const MICROG_TOPIC: &str = "/microg";
 /// Name of the metadata record with the parameters, scenario, options and tool version.
 pub const RUN_METADATA: &str = "run";
 /// Name of the metadata record with the final metrics, written by [`McapRecorder::finish`].
@@ -67,7 +70,8 @@ impl RunInfo<'_> {
     }
 }
 
-/// Writes a run as MCAP: `/state` at the sample interval, `/events`, and the metadata records
+/// Writes a run as MCAP: `/state` at the sample interval, `/events`, `/microg` at the end, and
+/// the metadata records
 /// [`RUN_METADATA`] (at the start) and [`METRICS_METADATA`] (at [`McapRecorder::finish`]).
 /// Log and publish times are simulation time in nanoseconds.
 pub struct McapRecorder<W: Write + Seek = BufWriter<File>> {
@@ -75,8 +79,10 @@ pub struct McapRecorder<W: Write + Seek = BufWriter<File>> {
     interval_s: f64,
     state_channel: u16,
     events_channel: u16,
+    microg_channel: u16,
     state_sequence: u32,
     events_sequence: u32,
+    microg_sequence: u32,
     /// The JSON of the message being written, reused from one message to the next.
     json: Vec<u8>,
     /// The first write error; later writes are skipped.
@@ -115,17 +121,26 @@ impl<W: Write + Seek> McapRecorder<W> {
             "jsonschema",
             &serde_json::to_vec(&events_schema())?,
         )?;
+        let microg_schema = writer.add_schema(
+            "tethermc.Microg",
+            "jsonschema",
+            &serde_json::to_vec(&microg_schema())?,
+        )?;
         let no_metadata = BTreeMap::new();
         let state_channel = writer.add_channel(state_schema, STATE_TOPIC, "json", &no_metadata)?;
         let events_channel =
             writer.add_channel(events_schema, EVENTS_TOPIC, "json", &no_metadata)?;
+        let microg_channel =
+            writer.add_channel(microg_schema, MICROG_TOPIC, "json", &no_metadata)?;
         Ok(McapRecorder {
             writer,
             interval_s,
             state_channel,
             events_channel,
+            microg_channel,
             state_sequence: 0,
             events_sequence: 0,
+            microg_sequence: 0,
             json: Vec::new(),
             error: None,
         })
@@ -182,6 +197,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         let (channel_id, sequence) = match topic {
             Topic::State => (self.state_channel, &mut self.state_sequence),
             Topic::Events => (self.events_channel, &mut self.events_sequence),
+            Topic::Microg => (self.microg_channel, &mut self.microg_sequence),
         };
         let time_ns = (t_s * 1e9).round() as u64;
         let header = MessageHeader {
@@ -200,6 +216,7 @@ impl<W: Write + Seek> McapRecorder<W> {
 enum Topic {
     State,
     Events,
+    Microg,
 }
 
 impl<W: Write + Seek> Recorder for McapRecorder<W> {
@@ -211,6 +228,9 @@ impl<W: Write + Seek> Recorder for McapRecorder<W> {
     }
     fn event(&mut self, event: &Event) {
         self.write(Topic::Events, event.t_s, &event_message(event));
+    }
+    fn microg(&mut self, t_s: f64, spectrum: &Spectrum) {
+        self.write(Topic::Microg, t_s, &microg_message(t_s, spectrum));
     }
 }
 
@@ -242,6 +262,68 @@ fn event_message(e: &Event) -> serde_json::Value {
             "t_s": e.t_s, "kind": "slack_end", "tether": tether,
         }),
     }
+}
+
+/// The `/microg` message: the window, the one-sided PSD per bin and the band RMS under their
+/// column names (null where no bin lies in the band), with the bands' edges.
+fn microg_message(t_s: f64, s: &Spectrum) -> serde_json::Value {
+    let bins = 0..s.power_g2.len();
+    let psd: Vec<[f64; 2]> = bins.clone().map(|k| s.psd_g2_per_hz(k)).collect();
+    let mut m = json!({
+        "t_s": t_s,
+        "window_start_s": s.t0_s,
+        "sample_dt_s": s.dt_s,
+        "samples": s.samples,
+        "df_hz": s.df_hz(),
+        "nyquist_hz": s.nyquist_hz(),
+        "f_hz": bins.map(|k| s.freq_hz(k)).collect::<Vec<_>>(),
+        "psd_x_g2_hz": psd.iter().map(|p| p[0]).collect::<Vec<_>>(),
+        "psd_z_g2_hz": psd.iter().map(|p| p[1]).collect::<Vec<_>>(),
+    });
+    for (column, value) in s.bands().columns() {
+        m[column] = json!(value);
+    }
+    let edge = |hz: f64| if hz.is_finite() { hz } else { s.nyquist_hz() };
+    let bands: Vec<_> = [QUASI_STEADY, VIBRATORY]
+        .iter()
+        .chain(&DECADES)
+        .map(|b| json!({ "column": b.column, "f_lo_hz": b.lo_hz, "f_hi_hz": edge(b.hi_hz) }))
+        .collect();
+    m["bands"] = json!(bands);
+    m
+}
+
+fn microg_schema() -> serde_json::Value {
+    let mut properties = serde_json::Map::new();
+    for name in [
+        "t_s",
+        "window_start_s",
+        "sample_dt_s",
+        "df_hz",
+        "nyquist_hz",
+    ] {
+        properties.insert(name.into(), json!({ "type": "number" }));
+    }
+    properties.insert("samples".into(), json!({ "type": "integer" }));
+    for name in ["f_hz", "psd_x_g2_hz", "psd_z_g2_hz"] {
+        properties.insert(
+            name.into(),
+            json!({ "type": "array", "items": { "type": "number" } }),
+        );
+    }
+    let columns = [MEAN_COLUMN, QUASI_STEADY.column, VIBRATORY.column];
+    for name in columns.into_iter().chain(DECADES.map(|b| b.column)) {
+        properties.insert(name.into(), json!({ "type": ["number", "null"] }));
+    }
+    properties.insert("bands".into(), json!({ "type": "array" }));
+    let required: Vec<_> = properties.keys().cloned().collect();
+    json!({
+        "title": "tethermc.Microg",
+        "description": "The lab's residual acceleration over the run's last accel_window_s: one-sided PSD per bin (f_hz = k/T, T = samples x sample_dt_s; psd in g0^2/Hz, x along the flight, z to nadir) and RMS in bands [f_lo_hz, f_hi_hz), in g0",
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
 }
 
 fn state_schema() -> serde_json::Value {

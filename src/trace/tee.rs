@@ -1,5 +1,6 @@
 //! A recorder that sends one run to several.
 
+use crate::physics::microg::Spectrum;
 use crate::physics::recorder::{Event, Recorder, Sample};
 
 /// Sends every sample and event of a run to several recorders. The run samples at the shortest
@@ -29,6 +30,11 @@ impl Recorder for Tee<'_> {
     fn event(&mut self, event: &Event) {
         for r in &mut self.sinks {
             r.event(event);
+        }
+    }
+    fn microg(&mut self, t_s: f64, spectrum: &Spectrum) {
+        for r in &mut self.sinks {
+            r.microg(t_s, spectrum);
         }
     }
 }

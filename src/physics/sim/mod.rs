@@ -14,8 +14,7 @@ mod stepper;
 
 pub use hooks::{PerfectSensor, Sensor, Unwatched, Watchdog, WATCH_EVERY_STEPS};
 pub use options::{
-    tolerances, Initial, RunResult, SimError, SimOptions, Simulation, ACCEL_SAMPLE_DT_S,
-    EVENT_TIME_TOL_S, MIN_RTOL,
+    tolerances, Initial, RunResult, SimError, SimOptions, Simulation, EVENT_TIME_TOL_S, MIN_RTOL,
 };
 
 use super::dynamics::Model;

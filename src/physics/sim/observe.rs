@@ -2,13 +2,14 @@
 //! micro-g grid. Every mode change passes through here, so that each is reported as an event.
 
 use super::events::locate;
-use super::options::{SimError, ACCEL_SAMPLE_DT_S};
+use super::options::SimError;
 use crate::physics::constants::{damper, pos_x, STATE_LEN};
 use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
 use crate::physics::geometry::{attitude, tether_rate_m_s, tether_vector, Attitude, State};
 use crate::physics::integrator::{Dop853, Stats};
 use crate::physics::metrics::{Metrics, MetricsAccumulator};
+use crate::physics::microg::Spectrum;
 use crate::physics::params::Params;
 use crate::physics::recorder::{Event, EventKind, Recorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
@@ -84,6 +85,8 @@ pub(super) struct Observer<'a> {
     rec: &'a mut dyn Recorder,
     trace: Option<Grid>,
     accel: Grid,
+    /// a_lab (x, z) at the points of `accel`, for the window's spectrum.
+    accel_window_g: Vec<[f64; 2]>,
 }
 
 impl<'a> Observer<'a> {
@@ -118,9 +121,10 @@ impl<'a> Observer<'a> {
             trace,
             accel: Grid {
                 t0: (t_end_s - p.accel_window_s).max(t0_s),
-                dt: ACCEL_SAMPLE_DT_S,
+                dt: p.accel_sample_dt_s,
                 k: 0,
             },
+            accel_window_g: Vec::new(),
         }
     }
 
@@ -138,8 +142,11 @@ impl<'a> Observer<'a> {
         self.acc.settle(t0, exceeding0, None);
     }
 
-    /// The metrics of a run that ended at (t, y).
-    pub(super) fn finish(self, t: f64, y: &State, stats: Stats) -> Metrics {
+    /// The metrics of a run that ended at (t, y); the recorder gets the window's spectrum.
+    pub(super) fn finish(mut self, t: f64, y: &State, stats: Stats) -> Metrics {
+        let spectrum = Spectrum::of(self.accel.t0, self.accel.dt, &self.accel_window_g);
+        self.rec.microg(t, &spectrum);
+        self.acc.microg(spectrum.bands());
         let att = attitude(y);
         self.acc
             .finish(t, att.theta_rad.to_degrees(), att.eps_m, stats)
@@ -212,6 +219,7 @@ impl<'a> Observer<'a> {
             let ts = self.model.tethers(&self.mode, t, &y);
             let a = self.model.lab_specific_force_g(t, &y, &ts);
             self.acc.accel_sample((a[0] * a[0] + a[1] * a[1]).sqrt());
+            self.accel_window_g.push(a);
             self.accel.k += 1;
         }
         let mut att_once = None;

@@ -31,8 +31,6 @@ pub struct SimOptions {
 
 /// Event times are located to this bracket width on the dense output.
 pub const EVENT_TIME_TOL_S: f64 = 1e-7;
-/// Residual micro-g is sampled on a grid of this spacing inside the final window.
-pub const ACCEL_SAMPLE_DT_S: f64 = 2.0;
 
 impl SimOptions {
     /// Checks the options before anything is run or written.
