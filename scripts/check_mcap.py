@@ -2,7 +2,9 @@
 """Independent check of a tethermc MCAP trace with the PyPI `mcap` reader (CRCs validated).
 
 Decodes every message, checks that each /state message has all its fields (numbers, the phase a
-string) and each /events message a time and a kind, that log times are the simulation time in
+string), each /events message a time and a kind, and each /microg message (one per run) a
+spectrum (f_hz and the PSDs of x and z, lists of one length) and its band columns (numbers or
+null), that log times are the simulation time in
 nanoseconds and never decrease, and that the summary agrees with what was read. Prints the
 counts as one JSON object; exits 1 on any problem, listing them on stderr.
 
@@ -22,7 +24,12 @@ STATE_NUMBERS = [
     "m1_x_m", "m1_z_m", "m2_x_m", "m2_z_m", "m3_x_m", "m3_z_m",
 ]
 EVENT_KINDS = {"phase_change", "slack_onset", "slack_end"}
-TOPICS = ("/state", "/events")
+TOPICS = ("/state", "/events", "/microg")
+MICROG_BANDS = [
+    "residual_accel_mean_g", "residual_accel_qs_rms_g", "residual_accel_vib_rms_g",
+    "residual_accel_rms_e4_g", "residual_accel_rms_e3_g", "residual_accel_rms_e2_g",
+    "residual_accel_rms_e1_g",
+]
 
 
 def is_number(v):
@@ -49,6 +56,20 @@ def check_event(msg):
             return f"phase change without from/to strings: {msg}"
     elif msg.get("tether") not in (1, 2):
         return f"{kind} without tether 1 or 2: {msg}"
+    return None
+
+
+def check_microg(msg):
+    if not is_number(msg.get("t_s")):
+        return f"t_s missing or not a number: {msg.get('t_s')!r}"
+    lists = [msg.get(k) for k in ("f_hz", "psd_x_g2_hz", "psd_z_g2_hz")]
+    if not all(isinstance(v, list) and all(is_number(x) for x in v) for v in lists):
+        return "f_hz, psd_x_g2_hz, psd_z_g2_hz are not lists of numbers"
+    if len({len(v) for v in lists}) != 1 or len(lists[0]) != msg.get("samples", 0) // 2 + 1:
+        return f"spectrum lists of lengths {[len(v) for v in lists]} for {msg.get('samples')} samples"
+    bad = [k for k in MICROG_BANDS if k not in msg or not (msg[k] is None or is_number(msg[k]))]
+    if bad:
+        return f"band columns missing or not numbers: {bad}"
     return None
 
 
@@ -91,6 +112,8 @@ def check(path):
             elif topic == "/events":
                 problem = check_event(msg)
                 kinds[msg.get("kind")] = kinds.get(msg.get("kind"), 0) + 1
+            elif topic == "/microg":
+                problem = check_microg(msg)
             else:
                 problem = f"unexpected channel {topic}"
             counts[topic] = counts.get(topic, 0) + 1
@@ -115,6 +138,7 @@ def check(path):
     result = {
         "state": counts["/state"],
         "events": counts["/events"],
+        "microg": counts["/microg"],
         "event_kinds": kinds,
         "chunks": len(summary.chunk_indexes),
         "compression": compressions,

@@ -365,6 +365,34 @@ fn a_fresh_run_clears_what_the_old_run_left() {
     assert_eq!(manifest["seed"], c.seed);
 }
 
+/// The `/microg` message of a trace of case `case` gives the band columns of its row in the
+/// campaign's `cases` table at `dir` (nulls as nulls).
+fn microg_message_holds_the_case_columns(trace: &[u8], dir: &Path, case: u64) {
+    let messages: Vec<serde_json::Value> = mcap::MessageStream::new(trace)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == tethermc::trace::MICROG_TOPIC)
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect();
+    let [msg] = &messages[..] else {
+        panic!("case {case}: {} /microg messages", messages.len());
+    };
+    let columns = tethermc::physics::microg::Bands::EMPTY.columns();
+    let names: Vec<&str> = columns.iter().map(|(name, _)| *name).collect();
+    let sql = format!("SELECT {} FROM cases WHERE case_id = {case}", names.join(", "));
+    let row = tethermc::campaign::query(dir, &sql).unwrap();
+    for name in names {
+        let stored = row.column(name).unwrap().f64().unwrap().get(0);
+        let traced = msg[name].as_f64();
+        let same = match (stored, traced) {
+            (Some(a), Some(b)) => (a - b).abs() <= 4.0 * f64::EPSILON * a.abs(),
+            (a, b) => a.is_none() && b.is_none(),
+        };
+        assert!(same, "case {case} {name}: {stored:?} stored, {traced:?} traced");
+    }
+    assert!(msg["residual_accel_qs_rms_g"].as_f64().is_some(), "{msg}");
+}
+
 #[test]
 fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
     let c = Campaign::parse(SMALL, "small.toml").unwrap();
@@ -380,6 +408,7 @@ fn replay_reproduces_stored_rows_bit_for_bit_and_writes_the_trace() {
             .unwrap()
             .expect("summary section");
         assert!(summary.stats.unwrap().message_count > 100);
+        microg_message_holds_the_case_columns(&bytes, tmp.path(), case);
     }
     let err = tethermc::campaign::replay::replay(tmp.path(), 99, None, false).unwrap_err();
     assert!(err.to_string().contains("case 99"), "{err}");

@@ -56,6 +56,7 @@ fn check_with_python(case: &Case) {
         serde_json::json!({
             "state": mem.samples.len(),
             "events": mem.events.len(),
+            "microg": 1,
             "event_kinds": kinds,
             "chunks": counts["chunks"],
             "compression": ["zstd"],

@@ -10,7 +10,10 @@ use std::collections::BTreeMap;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::Params;
 use tethermc::physics::recorder::{EventKind, MemoryRecorder, Sample};
-use tethermc::trace::{state_field_names, state_fields, EVENTS_TOPIC, RUN_METADATA, STATE_TOPIC};
+use tethermc::physics::microg::Bands;
+use tethermc::trace::{
+    state_field_names, state_fields, EVENTS_TOPIC, MICROG_TOPIC, RUN_METADATA, STATE_TOPIC,
+};
 
 /// The fields the issue asks every /state message to carry.
 const REQUIRED_STATE_FIELDS: [&str; 23] = [
@@ -75,6 +78,35 @@ fn event_json(kind: &EventKind) -> Value {
     }
 }
 
+/// The `/microg` message: at the end of the run, the memory recorder's spectrum bin by bin
+/// and the band RMS of the run's metric columns.
+fn check_microg(log_ns: u64, msg: &Value, mem: &MemoryRecorder, metrics: &Metrics) {
+    let spectrum = mem.spectrum.as_ref().expect("a spectrum at the end");
+    let end_s = msg["t_s"].as_f64().unwrap();
+    assert_eq!(log_ns, time_ns(end_s));
+    assert_eq!(msg["samples"], spectrum.samples);
+    let numbers = |name: &str| -> Vec<f64> {
+        let list = msg[name].as_array().unwrap_or_else(|| panic!("{name}: {msg}"));
+        list.iter().map(|v| v.as_f64().unwrap()).collect()
+    };
+    let (f, px, pz) = (numbers("f_hz"), numbers("psd_x_g2_hz"), numbers("psd_z_g2_hz"));
+    assert_eq!(f.len(), spectrum.power_g2.len());
+    for k in 0..f.len() {
+        let psd = spectrum.psd_g2_per_hz(k);
+        assert!(close(f[k], spectrum.freq_hz(k)), "f_hz[{k}]");
+        assert!(close(px[k], psd[0]) && close(pz[k], psd[1]), "psd[{k}]");
+    }
+    let columns: BTreeMap<&str, Option<f64>> = metrics.columns().collect();
+    let band_columns = Bands::EMPTY.columns().map(|(name, _)| name);
+    for name in band_columns {
+        match columns[name] {
+            Some(v) => assert!(close(msg[name].as_f64().unwrap(), v), "{name}: {msg}"),
+            None => assert!(msg[name].is_null(), "{name}"),
+        }
+    }
+    assert_eq!(msg["bands"].as_array().unwrap().len(), band_columns.len() - 1);
+}
+
 fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
     let bytes = case.trace();
     let summary = Summary::read(&bytes).unwrap().expect("summary section");
@@ -87,11 +119,12 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
         .collect();
     assert_eq!(
         by_topic.keys().copied().collect::<Vec<_>>(),
-        [EVENTS_TOPIC, STATE_TOPIC]
+        [EVENTS_TOPIC, MICROG_TOPIC, STATE_TOPIC]
     );
     for (topic, schema_name) in [
         (STATE_TOPIC, "tethermc.State"),
         (EVENTS_TOPIC, "tethermc.Event"),
+        (MICROG_TOPIC, "tethermc.Microg"),
     ] {
         let c = &by_topic[topic];
         assert_eq!(c.message_encoding, "json");
@@ -123,6 +156,7 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
     };
     assert_eq!(count(STATE_TOPIC), mem.samples.len() as u64);
     assert_eq!(count(EVENTS_TOPIC), mem.events.len() as u64);
+    assert_eq!(count(MICROG_TOPIC), 1);
 
     // zstd chunks.
     assert!(!summary.chunk_indexes.is_empty());
@@ -166,7 +200,7 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
     assert_eq!(written, expected);
 
     // Every message, in file order.
-    let (mut states, mut events) = (Vec::new(), Vec::new());
+    let (mut states, mut events, mut microg) = (Vec::new(), Vec::new(), Vec::new());
     for message in MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         assert_eq!(message.publish_time, message.log_time);
@@ -174,6 +208,7 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
         let list = match message.channel.topic.as_str() {
             STATE_TOPIC => &mut states,
             EVENTS_TOPIC => &mut events,
+            MICROG_TOPIC => &mut microg,
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(message.sequence as usize, list.len());
@@ -191,6 +226,10 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
         assert_eq!(*log_ns, time_ns(sample.t_s));
         check_state(msg, sample);
     }
+    let [(log_ns, msg)] = &microg[..] else {
+        panic!("{} /microg messages", microg.len());
+    };
+    check_microg(*log_ns, msg, mem, metrics);
     for ((log_ns, msg), event) in events.iter().zip(&mem.events) {
         assert_eq!(*log_ns, time_ns(event.t_s));
         assert!(close(msg["t_s"].as_f64().unwrap(), event.t_s));

@@ -531,3 +531,69 @@ fn val_residual_accel_covers_the_last_window() {
         "{figures:?}"
     );
 }
+
+/// The residual window in frequency, in a real run (a 3,000-s station-keeping whose libration,
+/// longitudinal and m2 modes still ring): the quasi-steady and vibratory parts add up in
+/// quadrature to the RMS of |a_lab|, and so do the mean and the four decades (T = 1,002 s: no
+/// bin below 1e-4 Hz); the recorder's spectrum gives the run's columns; a finer
+/// `accel_sample_dt_s` moves the Nyquist frequency and fills the window with more samples.
+#[test]
+fn val_micro_g_bands_add_up_to_the_rms_in_a_station_keeping_run() {
+    let o = SimOptions {
+        duration_s: 3000.0,
+        ..SimOptions::for_scenario(Scenario::Stationkeeping)
+    };
+    let run = |dt_s: f64| {
+        let mut p = Params::nominal(Scenario::Stationkeeping);
+        p.accel_sample_dt_s = dt_s;
+        let mut rec = MemoryRecorder::events_only();
+        let m = simulate(&p, Scenario::Stationkeeping, &o, &mut rec)
+            .unwrap()
+            .metrics;
+        (m, rec.spectrum.expect("the run ends with its spectrum"))
+    };
+    let (m, spectrum) = run(2.0);
+    let sq = |v: Option<f64>| v.expect("a band with bins").powi(2);
+    let rms2 = m.residual_accel_rms_g.powi(2);
+    let qs_vib = sq(m.residual_accel_qs_rms_g) + sq(m.residual_accel_vib_rms_g);
+    let decades = [
+        m.residual_accel_rms_e4_g,
+        m.residual_accel_rms_e3_g,
+        m.residual_accel_rms_e2_g,
+        m.residual_accel_rms_e1_g,
+    ];
+    let mean_decades = m.residual_accel_mean_g.powi(2) + decades.map(sq).iter().sum::<f64>();
+    eprintln!(
+        "rms {:e} g: mean {:e}, qs {:e}, vib {:e}, decades {decades:?}",
+        m.residual_accel_rms_g,
+        m.residual_accel_mean_g,
+        m.residual_accel_qs_rms_g.unwrap(),
+        m.residual_accel_vib_rms_g.unwrap()
+    );
+    for sum in [qs_vib, mean_decades] {
+        assert!((sum / rms2 - 1.0).abs() < 1e-12, "{sum:e} against {rms2:e}");
+    }
+    assert!(
+        m.residual_accel_vib_rms_g.unwrap() > 1e-3 * m.residual_accel_rms_g,
+        "the modes still ring"
+    );
+    let b = spectrum.bands();
+    assert_eq!(
+        (b.mean_g, b.qs_rms_g, b.vib_rms_g, b.decade_rms_g),
+        (
+            m.residual_accel_mean_g,
+            m.residual_accel_qs_rms_g,
+            m.residual_accel_vib_rms_g,
+            decades
+        )
+    );
+    assert_eq!((spectrum.samples, spectrum.dt_s), (501, 2.0));
+    assert_eq!(spectrum.t0_s, 2000.0);
+
+    let (fine, spectrum) = run(0.5);
+    assert_eq!((spectrum.samples, spectrum.nyquist_hz()), (2001, 1.0));
+    assert!((fine.residual_accel_rms_g / m.residual_accel_rms_g - 1.0).abs() < 0.01);
+    let (coarse, _) = run(10.0);
+    assert_eq!(coarse.residual_accel_rms_e1_g, None, "Nyquist 0.05 Hz");
+    assert!(coarse.residual_accel_rms_e2_g.is_some());
+}

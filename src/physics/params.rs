@@ -306,6 +306,21 @@ mod tests {
     }
 
     #[test]
+    fn a_micro_g_sample_spacing_over_an_eighth_of_the_window_is_refused() {
+        let mut p = Params::nominal(Scenario::Stationkeeping);
+        p.set("accel_sample_dt_s", 125.0).unwrap();
+        assert_eq!(p.validate(), Ok(()));
+        p.set("accel_sample_dt_s", 126.0).unwrap();
+        let err = p.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("accel_sample_dt_s = 126 s must be at most accel_window_s / 8 = 125 s"),
+            "{err}"
+        );
+        assert!(p.set("accel_sample_dt_s", 0.0).is_err());
+        assert!(p.set("accel_sample_dt_s", f64::INFINITY).is_err());
+    }
+
+    #[test]
     fn table_names_are_unique_and_round_trip() {
         let mut p = Params::nominal(Scenario::Deployment);
         let mut names: Vec<_> = Params::table().iter().map(|s| s.name).collect();
