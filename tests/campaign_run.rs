@@ -379,7 +379,10 @@ fn microg_message_holds_the_case_columns(trace: &[u8], dir: &Path, case: u64) {
     };
     let columns = tethermc::physics::microg::Bands::EMPTY.columns();
     let names: Vec<&str> = columns.iter().map(|(name, _)| *name).collect();
-    let sql = format!("SELECT {} FROM cases WHERE case_id = {case}", names.join(", "));
+    let sql = format!(
+        "SELECT {} FROM cases WHERE case_id = {case}",
+        names.join(", ")
+    );
     let row = tethermc::campaign::query(dir, &sql).unwrap();
     for name in names {
         let stored = row.column(name).unwrap().f64().unwrap().get(0);
@@ -388,7 +391,10 @@ fn microg_message_holds_the_case_columns(trace: &[u8], dir: &Path, case: u64) {
             (Some(a), Some(b)) => (a - b).abs() <= 4.0 * f64::EPSILON * a.abs(),
             (a, b) => a.is_none() && b.is_none(),
         };
-        assert!(same, "case {case} {name}: {stored:?} stored, {traced:?} traced");
+        assert!(
+            same,
+            "case {case} {name}: {stored:?} stored, {traced:?} traced"
+        );
     }
     assert!(msg["residual_accel_qs_rms_g"].as_f64().is_some(), "{msg}");
 }

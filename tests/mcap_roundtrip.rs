@@ -8,9 +8,9 @@ use mcap::{MessageStream, Summary};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use tethermc::physics::metrics::Metrics;
+use tethermc::physics::microg::Bands;
 use tethermc::physics::params::Params;
 use tethermc::physics::recorder::{EventKind, MemoryRecorder, Sample};
-use tethermc::physics::microg::Bands;
 use tethermc::trace::{
     state_field_names, state_fields, EVENTS_TOPIC, MICROG_TOPIC, RUN_METADATA, STATE_TOPIC,
 };
@@ -86,10 +86,16 @@ fn check_microg(log_ns: u64, msg: &Value, mem: &MemoryRecorder, metrics: &Metric
     assert_eq!(log_ns, time_ns(end_s));
     assert_eq!(msg["samples"], spectrum.samples);
     let numbers = |name: &str| -> Vec<f64> {
-        let list = msg[name].as_array().unwrap_or_else(|| panic!("{name}: {msg}"));
+        let list = msg[name]
+            .as_array()
+            .unwrap_or_else(|| panic!("{name}: {msg}"));
         list.iter().map(|v| v.as_f64().unwrap()).collect()
     };
-    let (f, px, pz) = (numbers("f_hz"), numbers("psd_x_g2_hz"), numbers("psd_z_g2_hz"));
+    let (f, px, pz) = (
+        numbers("f_hz"),
+        numbers("psd_x_g2_hz"),
+        numbers("psd_z_g2_hz"),
+    );
     assert_eq!(f.len(), spectrum.power_g2.len());
     for k in 0..f.len() {
         let psd = spectrum.psd_g2_per_hz(k);
@@ -104,7 +110,10 @@ fn check_microg(log_ns: u64, msg: &Value, mem: &MemoryRecorder, metrics: &Metric
             None => assert!(msg[name].is_null(), "{name}"),
         }
     }
-    assert_eq!(msg["bands"].as_array().unwrap().len(), band_columns.len() - 1);
+    assert_eq!(
+        msg["bands"].as_array().unwrap().len(),
+        band_columns.len() - 1
+    );
 }
 
 fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {

@@ -75,16 +75,36 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The digest of the tables of the run directory `dir`, `wall_ms` left out.
+/// The metrics added since 0.5.0 (issue 20's micro-g bands): the digest leaves out their
+/// columns of `cases` and their rows of `summary`, so that every value 0.5.0 wrote stays pinned.
+const ADDED_SINCE_0_5_0: [&str; 7] = [
+    "residual_accel_mean_g",
+    "residual_accel_qs_rms_g",
+    "residual_accel_vib_rms_g",
+    "residual_accel_rms_e4_g",
+    "residual_accel_rms_e3_g",
+    "residual_accel_rms_e2_g",
+    "residual_accel_rms_e1_g",
+];
+
+/// The digest of the tables of the run directory `dir`, `wall_ms` and [`ADDED_SINCE_0_5_0`]
+/// left out.
 fn table_digest(dir: &Path) -> String {
     let mut hasher = blake3::Hasher::new();
+    let added = ADDED_SINCE_0_5_0.map(|n| format!("'{n}'")).join(", ");
     for (table, order) in [
         ("cases", "case_id"),
         ("summary", "kind, name"),
         ("series", "case_id, t_s"),
     ] {
-        let df = query(dir, &format!("SELECT * FROM {table} ORDER BY {order}")).unwrap();
+        let only_old = match table {
+            "summary" => format!("WHERE name NOT IN ({added})"),
+            _ => String::new(),
+        };
+        let sql = format!("SELECT * FROM {table} {only_old} ORDER BY {order}");
+        let df = query(dir, &sql).unwrap();
         let df = df.drop("wall_ms").unwrap_or(df);
+        let df = df.drop_many(ADDED_SINCE_0_5_0);
         hasher.update(table.as_bytes());
         hasher.update(&(df.height() as u64).to_le_bytes());
         for column in df.columns() {

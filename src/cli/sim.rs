@@ -10,6 +10,7 @@ use tethermc::campaign::guard::{Output, OutputKind};
 use tethermc::campaign::layout::temp_path;
 use tethermc::campaign::spec::MAX_TRACE_SAMPLES;
 use tethermc::physics::metrics::Metrics;
+use tethermc::physics::microg::Bands;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
 use tethermc::physics::sim::{simulate, RunResult, SimError, SimOptions};
@@ -410,9 +411,14 @@ fn format_metric(value: Option<f64>) -> String {
 fn metrics_table(m: &Metrics) -> String {
     let mut rows = vec![vec!["metric".to_string(), "value".into(), "unit".into()]];
     rows.extend(m.columns().map(|(name, value)| {
-        // "never" has no unit.
+        // "never" has no unit; a frequency band no bin of the window lies in is no event.
         let unit = if value.is_some() { unit_of(name) } else { "" };
-        vec![name.to_string(), format_metric(value), unit.to_string()]
+        let band = Bands::EMPTY.columns().iter().any(|(n, _)| *n == name);
+        let text = match value {
+            None if band => "no bin".into(),
+            _ => format_metric(value),
+        };
+        vec![name.to_string(), text, unit.to_string()]
     }));
     table::aligned(&rows, &[false, true, false])
 }

@@ -121,17 +121,20 @@ impl Spectrum {
         let n = samples_g.len();
         let mut power_g2 = Vec::new();
         if n > 0 {
-            // x in the first half of the buffer, z in the second: one plan, two transforms.
-            let mut buf: Vec<Complex<f64>> = (0..2)
-                .flat_map(|c| samples_g.iter().map(move |a| Complex::new(a[c], 0.0)))
-                .collect();
-            FftPlanner::new().plan_fft_forward(n).process(&mut buf);
-            let (x, z) = buf.split_at(n);
-            let scale = 1.0 / (n as f64 * n as f64);
+            // Both real series in one complex transform of x + i z: X_k = (C_k + C*_{N-k})/2,
+            // Z_k = (C_k - C*_{N-k})/(2i).
+            let mut c: Vec<Complex<f64>> =
+                samples_g.iter().map(|a| Complex::new(a[0], a[1])).collect();
+            FftPlanner::new().plan_fft_forward(n).process(&mut c);
+            let scale = 0.25 / (n as f64 * n as f64);
             power_g2 = (0..=n / 2)
                 .map(|k| {
+                    let (ck, cm) = (c[k], c[(n - k) % n].conj());
                     let w = if k == 0 || 2 * k == n { 1.0 } else { 2.0 };
-                    [w * scale * x[k].norm_sqr(), w * scale * z[k].norm_sqr()]
+                    [
+                        w * scale * (ck + cm).norm_sqr(),
+                        w * scale * (ck - cm).norm_sqr(),
+                    ]
                 })
                 .collect();
         }
