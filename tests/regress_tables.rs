@@ -11,6 +11,7 @@ use polars::prelude::*;
 use std::path::Path;
 use std::process::Command;
 use tethermc::campaign::query;
+use tethermc::physics::microg::Bands;
 
 /// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
 const PINNED: [(&str, &str); 3] = [
@@ -75,23 +76,19 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The metrics added since 0.5.0 (issue 20's micro-g bands): the digest leaves out their
+/// The metrics added since 0.5.0, issue 20's micro-g bands: the digest leaves out their
 /// columns of `cases` and their rows of `summary`, so that every value 0.5.0 wrote stays pinned.
-const ADDED_SINCE_0_5_0: [&str; 7] = [
-    "residual_accel_mean_g",
-    "residual_accel_qs_rms_g",
-    "residual_accel_vib_rms_g",
-    "residual_accel_rms_e4_g",
-    "residual_accel_rms_e3_g",
-    "residual_accel_rms_e2_g",
-    "residual_accel_rms_e1_g",
-];
+fn added_since_0_5_0() -> Vec<&'static str> {
+    Bands::EMPTY.columns().map(|(name, _)| name).to_vec()
+}
 
-/// The digest of the tables of the run directory `dir`, `wall_ms` and [`ADDED_SINCE_0_5_0`]
+/// The digest of the tables of the run directory `dir`, `wall_ms` and [`added_since_0_5_0`]
 /// left out.
 fn table_digest(dir: &Path) -> String {
     let mut hasher = blake3::Hasher::new();
-    let added = ADDED_SINCE_0_5_0.map(|n| format!("'{n}'")).join(", ");
+    let added_columns = added_since_0_5_0();
+    let added: Vec<String> = added_columns.iter().map(|n| format!("'{n}'")).collect();
+    let added = added.join(", ");
     for (table, order) in [
         ("cases", "case_id"),
         ("summary", "kind, name"),
@@ -104,7 +101,7 @@ fn table_digest(dir: &Path) -> String {
         let sql = format!("SELECT * FROM {table} {only_old} ORDER BY {order}");
         let df = query(dir, &sql).unwrap();
         let df = df.drop("wall_ms").unwrap_or(df);
-        let df = df.drop_many(ADDED_SINCE_0_5_0);
+        let df = df.drop_many(added_columns.iter().copied());
         hasher.update(table.as_bytes());
         hasher.update(&(df.height() as u64).to_le_bytes());
         for column in df.columns() {

@@ -319,6 +319,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_band_figures_are_metrics_under_their_columns_in_order() {
+        let bands = Bands {
+            mean_g: 1.0,
+            qs_rms_g: Some(2.0),
+            vib_rms_g: Some(3.0),
+            decade_rms_g: [None, Some(4.0), Some(5.0), Some(6.0)],
+        };
+        let mut acc = MetricsAccumulator::new(0.0);
+        acc.microg(bands);
+        let m = acc.finish(1.0, 0.0, 0.0, Default::default());
+        let names = bands.columns().map(|(name, _)| name);
+        let found: Vec<_> = m.columns().filter(|(n, _)| names.contains(n)).collect();
+        assert_eq!(found, bands.columns());
+    }
+
+    #[test]
     fn names_are_the_serialised_field_names_in_order() {
         let m = MetricsAccumulator::new(0.0).finish(1.0, 0.0, 0.0, Default::default());
         let json = serde_json::to_value(&m).unwrap();

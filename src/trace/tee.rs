@@ -61,4 +61,13 @@ mod tests {
         assert_eq!((a.events.len(), b.events.len(), c.events.len()), (1, 1, 1));
         assert_eq!(Tee::new(vec![]).sample_interval_s(), None);
     }
+
+    #[test]
+    fn tee_passes_the_spectrum_to_everyone() {
+        let (mut a, mut b) = (MemoryRecorder::every(1.0), MemoryRecorder::events_only());
+        let spectrum = Spectrum::of(0.0, 2.0, &[[1.0, 2.0]; 16]);
+        Tee::new(vec![&mut a, &mut b]).microg(30.0, &spectrum);
+        assert_eq!(a.spectrum.as_ref(), Some(&spectrum));
+        assert_eq!(b.spectrum, Some(spectrum));
+    }
 }
