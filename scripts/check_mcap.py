@@ -3,10 +3,10 @@
 
 Decodes every message, checks that each /state message has all its fields (numbers, the phase a
 string), each /events message a time and a kind, and each /microg message (one per run) a
-spectrum (f_hz and the PSDs of x and z, lists of one length) and its band columns (numbers or
-null), that log times are the simulation time in
-nanoseconds and never decrease, and that the summary agrees with what was read. Prints the
-counts as one JSON object; exits 1 on any problem, listing them on stderr.
+spectrum (f_hz and the PSDs of x and z, rectangular and Hann, lists of one length) and its band
+columns (numbers or null), that log times are the simulation time in nanoseconds and never
+decrease, and that the summary agrees with what was read. Prints the counts as one JSON object;
+exits 1 on any problem, listing them on stderr.
 
 Usage: check_mcap.py FILE.mcap
 """
@@ -62,9 +62,10 @@ def check_event(msg):
 def check_microg(msg):
     if not is_number(msg.get("t_s")):
         return f"t_s missing or not a number: {msg.get('t_s')!r}"
-    lists = [msg.get(k) for k in ("f_hz", "psd_x_g2_hz", "psd_z_g2_hz")]
+    names = ("f_hz", "psd_x_g2_hz", "psd_z_g2_hz", "psd_hann_x_g2_hz", "psd_hann_z_g2_hz")
+    lists = [msg.get(k) for k in names]
     if not all(isinstance(v, list) and all(is_number(x) for x in v) for v in lists):
-        return "f_hz, psd_x_g2_hz, psd_z_g2_hz are not lists of numbers"
+        return f"{', '.join(names)} are not lists of numbers"
     if len({len(v) for v in lists}) != 1 or len(lists[0]) != msg.get("samples", 0) // 2 + 1:
         return f"spectrum lists of lengths {[len(v) for v in lists]} for {msg.get('samples')} samples"
     bad = [k for k in MICROG_BANDS if k not in msg or not (msg[k] is None or is_number(msg[k]))]

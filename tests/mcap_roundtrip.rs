@@ -84,7 +84,7 @@ fn check_microg(log_ns: u64, msg: &Value, mem: &MemoryRecorder, metrics: &Metric
     let spectrum = mem.spectrum.as_ref().expect("a spectrum at the end");
     let end_s = msg["t_s"].as_f64().unwrap();
     assert_eq!(log_ns, time_ns(end_s));
-    assert_eq!(msg["samples"], spectrum.samples);
+    assert_eq!(msg["samples"], spectrum.samples());
     let numbers = |name: &str| -> Vec<f64> {
         let list = msg[name]
             .as_array()
@@ -96,8 +96,15 @@ fn check_microg(log_ns: u64, msg: &Value, mem: &MemoryRecorder, metrics: &Metric
         numbers("psd_x_g2_hz"),
         numbers("psd_z_g2_hz"),
     );
+    let (hx, hz) = (numbers("psd_hann_x_g2_hz"), numbers("psd_hann_z_g2_hz"));
+    let hann = spectrum.hann_psd_g2_per_hz();
     assert_eq!(f.len(), spectrum.power_g2.len());
+    assert_eq!(hann.len(), f.len());
     for k in 0..f.len() {
+        assert!(
+            close(hx[k], hann[k][0]) && close(hz[k], hann[k][1]),
+            "hann[{k}]"
+        );
         let psd = spectrum.psd_g2_per_hz(k);
         assert!(close(f[k], spectrum.freq_hz(k)), "f_hz[{k}]");
         assert!(close(px[k], psd[0]) && close(pz[k], psd[1]), "psd[{k}]");

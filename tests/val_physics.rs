@@ -587,11 +587,11 @@ fn val_micro_g_bands_add_up_to_the_rms_in_a_station_keeping_run() {
             decades
         )
     );
-    assert_eq!((spectrum.samples, spectrum.dt_s), (501, 2.0));
+    assert_eq!((spectrum.samples(), spectrum.dt_s), (501, 2.0));
     assert_eq!(spectrum.t0_s, 2000.0);
 
     let (fine, spectrum) = run(0.5);
-    assert_eq!((spectrum.samples, spectrum.nyquist_hz()), (2001, 1.0));
+    assert_eq!((spectrum.samples(), spectrum.nyquist_hz()), (2001, 1.0));
     assert!((fine.residual_accel_rms_g / m.residual_accel_rms_g - 1.0).abs() < 0.01);
     let (coarse, _) = run(10.0);
     assert_eq!(coarse.residual_accel_rms_e1_g, None, "Nyquist 0.05 Hz");

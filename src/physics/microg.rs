@@ -74,10 +74,37 @@ pub struct Spectrum {
     pub t0_s: f64,
     /// Sample spacing.
     pub dt_s: f64,
-    /// Number of samples N.
-    pub samples: usize,
+    /// The N samples a_n, x and z in g0.
+    pub samples_g: Vec<[f64; 2]>,
     /// One-sided power of bins k = 0..=N/2, x and z, in g^2: they add up to the mean square.
     pub power_g2: Vec<[f64; 2]>,
+}
+
+/// One-sided power of bins 0..=N/2 of x and z of `samples_g`, each weighted by `taper(n)`:
+/// w_k |A_k|^2 / N^2, from one complex transform of x + i z
+/// (X_k = (C_k + C*_{N-k})/2, Z_k = (C_k - C*_{N-k})/(2i)).
+fn one_sided_power(samples_g: &[[f64; 2]], taper: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {
+    let n = samples_g.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut c: Vec<Complex<f64>> = samples_g
+        .iter()
+        .enumerate()
+        .map(|(i, a)| Complex::new(a[0], a[1]) * taper(i))
+        .collect();
+    FftPlanner::new().plan_fft_forward(n).process(&mut c);
+    let scale = 0.25 / (n as f64 * n as f64);
+    (0..=n / 2)
+        .map(|k| {
+            let (ck, cm) = (c[k], c[(n - k) % n].conj());
+            let w = if k == 0 || 2 * k == n { 1.0 } else { 2.0 };
+            [
+                w * scale * (ck + cm).norm_sqr(),
+                w * scale * (ck - cm).norm_sqr(),
+            ]
+        })
+        .collect()
 }
 
 /// The band figures of one window, in g0.
@@ -117,38 +144,38 @@ impl Bands {
 
 impl Spectrum {
     /// The spectrum of `samples_g` (x, z in g0), taken every `dt_s` from `t0_s`.
-    pub fn of(t0_s: f64, dt_s: f64, samples_g: &[[f64; 2]]) -> Self {
-        let n = samples_g.len();
-        let mut power_g2 = Vec::new();
-        if n > 0 {
-            // Both real series in one complex transform of x + i z: X_k = (C_k + C*_{N-k})/2,
-            // Z_k = (C_k - C*_{N-k})/(2i).
-            let mut c: Vec<Complex<f64>> =
-                samples_g.iter().map(|a| Complex::new(a[0], a[1])).collect();
-            FftPlanner::new().plan_fft_forward(n).process(&mut c);
-            let scale = 0.25 / (n as f64 * n as f64);
-            power_g2 = (0..=n / 2)
-                .map(|k| {
-                    let (ck, cm) = (c[k], c[(n - k) % n].conj());
-                    let w = if k == 0 || 2 * k == n { 1.0 } else { 2.0 };
-                    [
-                        w * scale * (ck + cm).norm_sqr(),
-                        w * scale * (ck - cm).norm_sqr(),
-                    ]
-                })
-                .collect();
-        }
+    pub fn of(t0_s: f64, dt_s: f64, samples_g: Vec<[f64; 2]>) -> Self {
+        let power_g2 = one_sided_power(&samples_g, |_| 1.0);
         Spectrum {
             t0_s,
             dt_s,
-            samples: n,
+            samples_g,
             power_g2,
         }
     }
 
+    /// Number of samples N.
+    pub fn samples(&self) -> usize {
+        self.samples_g.len()
+    }
+
+    /// One-sided PSD of every bin, x and z, in g^2/Hz, through a periodic Hann window
+    /// 1/2 - 1/2 cos(2 pi n/N) over its mean square 3/8, for plots: it leaks far less than the
+    /// rectangular window of [`Spectrum::power_g2`] (sidelobes falling as f^-6 against f^-2 in
+    /// power), but its bins add up to the mean square only for broadband signals.
+    pub fn hann_psd_g2_per_hz(&self) -> Vec<[f64; 2]> {
+        let n = self.samples() as f64;
+        let hann = |i: usize| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos();
+        let per_hz = 1.0 / (0.375 * self.df_hz());
+        one_sided_power(&self.samples_g, hann)
+            .into_iter()
+            .map(|p| p.map(|v| v * per_hz))
+            .collect()
+    }
+
     /// Bin spacing 1/T, T = N dt.
     pub fn df_hz(&self) -> f64 {
-        1.0 / (self.samples as f64 * self.dt_s)
+        1.0 / (self.samples() as f64 * self.dt_s)
     }
 
     /// The Nyquist frequency 1/(2 dt).
@@ -226,7 +253,7 @@ mod tests {
                 [mean[0] + wave(&x, t), mean[1] + wave(&z, t)]
             })
             .collect();
-        let s = Spectrum::of(0.0, dt, &samples);
+        let s = Spectrum::of(0.0, dt, samples);
         assert_eq!(s.power_g2.len(), n / 2 + 1);
         let b = s.bands();
         let quad = |a: &[f64]| a.iter().map(|v| v * v).sum::<f64>().sqrt() / SQRT_2;
@@ -261,7 +288,7 @@ mod tests {
                 .map(|a| a[0] * a[0] + a[1] * a[1])
                 .sum::<f64>()
                 / n as f64;
-            let s = Spectrum::of(0.0, 2.0, &samples);
+            let s = Spectrum::of(0.0, 2.0, samples.clone());
             let total: f64 = s.power_g2.iter().map(|p| p[0] + p[1]).sum();
             assert!(rel(total, ms) < 1e-12, "N = {n}: {total} against {ms}");
             let b = s.bands();
@@ -272,19 +299,49 @@ mod tests {
         }
     }
 
+    /// The Hann PSD of a tone on a bin integrates to A^2/2, as the rectangular one does; a
+    /// tone between bins leaks into the vibratory bins 1,000 times less power through it.
+    #[test]
+    fn val_the_hann_psd_keeps_a_tone_and_stops_its_leakage() {
+        let (n, dt) = (501, 2.0);
+        let tone = |k: f64| -> Vec<[f64; 2]> {
+            let f_hz = k / (n as f64 * dt);
+            (0..n)
+                .map(|i| [1e-7 * (TAU * f_hz * i as f64 * dt + 0.7).cos(), 0.0])
+                .collect()
+        };
+        let s = Spectrum::of(0.0, dt, tone(3.0));
+        let df = s.df_hz();
+        let hann_ms: f64 = s.hann_psd_g2_per_hz().iter().map(|p| p[0] * df).sum();
+        assert!(rel(hann_ms, 0.5e-14) < 1e-12, "{hann_ms:e}");
+        let s = Spectrum::of(0.0, dt, tone(1.5));
+        let vib = |psd: &[[f64; 2]]| -> f64 {
+            let bins = 0..psd.len();
+            bins.filter(|&k| s.freq_hz(k) >= QUASI_STEADY_LIMIT_HZ)
+                .map(|k| psd[k][0] * df)
+                .sum()
+        };
+        let rect: Vec<[f64; 2]> = (0..s.power_g2.len()).map(|k| s.psd_g2_per_hz(k)).collect();
+        let (leak_rect, leak_hann) = (vib(&rect), vib(&s.hann_psd_g2_per_hz()));
+        assert!(
+            leak_hann < 1e-3 * leak_rect,
+            "{leak_hann:e} against {leak_rect:e}"
+        );
+    }
+
     /// Bands no bin of the window lies in are null: below the resolution 1/T, above Nyquist,
     /// and everything of an empty window.
     #[test]
     fn a_band_without_bins_is_none() {
         // 500 s every 2 s: bins every 2 mHz, the first in [1e-3, 1e-2).
-        let s = Spectrum::of(0.0, 2.0, &[[1.0, 0.0]; 250]);
+        let s = Spectrum::of(0.0, 2.0, vec![[1.0, 0.0]; 250]);
         assert_eq!(s.bands().decade_rms_g[0], None);
         assert!(s.bands().decade_rms_g[1].is_some());
         // Every 20 s: Nyquist 0.025 Hz, nothing in [0.1 Hz, Nyquist].
-        let s = Spectrum::of(0.0, 20.0, &[[1.0, 0.0]; 50]);
+        let s = Spectrum::of(0.0, 20.0, vec![[1.0, 0.0]; 50]);
         assert_eq!(s.bands().decade_rms_g[3], None);
         assert!(s.bands().vib_rms_g.is_some());
-        let empty = Spectrum::of(0.0, 2.0, &[]).bands();
+        let empty = Spectrum::of(0.0, 2.0, Vec::new()).bands();
         assert!(empty.mean_g.is_nan());
         assert!(empty.columns()[1..].iter().all(|(_, v)| v.is_none()));
     }

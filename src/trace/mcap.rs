@@ -264,21 +264,26 @@ fn event_message(e: &Event) -> serde_json::Value {
     }
 }
 
-/// The `/microg` message: the window, the one-sided PSD per bin and the band RMS under their
-/// column names (null where no bin lies in the band), with the bands' edges.
+/// The `/microg` message: the window, the one-sided PSD per bin (rectangular and Hann windows)
+/// and the band RMS under their column names (null where no bin lies in the band), with the
+/// bands' edges.
 fn microg_message(t_s: f64, s: &Spectrum) -> serde_json::Value {
     let bins = 0..s.power_g2.len();
     let psd: Vec<[f64; 2]> = bins.clone().map(|k| s.psd_g2_per_hz(k)).collect();
+    let hann = s.hann_psd_g2_per_hz();
+    let part = |psd: &[[f64; 2]], c: usize| psd.iter().map(|p| p[c]).collect::<Vec<_>>();
     let mut m = json!({
         "t_s": t_s,
         "window_start_s": s.t0_s,
         "sample_dt_s": s.dt_s,
-        "samples": s.samples,
+        "samples": s.samples(),
         "df_hz": s.df_hz(),
         "nyquist_hz": s.nyquist_hz(),
         "f_hz": bins.map(|k| s.freq_hz(k)).collect::<Vec<_>>(),
-        "psd_x_g2_hz": psd.iter().map(|p| p[0]).collect::<Vec<_>>(),
-        "psd_z_g2_hz": psd.iter().map(|p| p[1]).collect::<Vec<_>>(),
+        "psd_x_g2_hz": part(&psd, 0),
+        "psd_z_g2_hz": part(&psd, 1),
+        "psd_hann_x_g2_hz": part(&hann, 0),
+        "psd_hann_z_g2_hz": part(&hann, 1),
     });
     for (column, value) in s.bands().columns() {
         m[column] = json!(value);
@@ -305,7 +310,13 @@ fn microg_schema() -> serde_json::Value {
         properties.insert(name.into(), json!({ "type": "number" }));
     }
     properties.insert("samples".into(), json!({ "type": "integer" }));
-    for name in ["f_hz", "psd_x_g2_hz", "psd_z_g2_hz"] {
+    for name in [
+        "f_hz",
+        "psd_x_g2_hz",
+        "psd_z_g2_hz",
+        "psd_hann_x_g2_hz",
+        "psd_hann_z_g2_hz",
+    ] {
         properties.insert(
             name.into(),
             json!({ "type": "array", "items": { "type": "number" } }),
@@ -319,7 +330,7 @@ fn microg_schema() -> serde_json::Value {
     let required: Vec<_> = properties.keys().cloned().collect();
     json!({
         "title": "tethermc.Microg",
-        "description": "The lab's residual acceleration over the run's last accel_window_s: one-sided PSD per bin (f_hz = k/T, T = samples x sample_dt_s; psd in g0^2/Hz, x along the flight, z to nadir) and RMS in bands [f_lo_hz, f_hi_hz), in g0",
+        "description": "The lab's residual acceleration over the run's last accel_window_s: one-sided PSD per bin (f_hz = k/T, T = samples x sample_dt_s; psd in g0^2/Hz, x along the flight, z to nadir: psd_* with the rectangular window the band RMS come from, psd_hann_* through a Hann window, for plots) and RMS in bands [f_lo_hz, f_hi_hz), in g0",
         "type": "object",
         "properties": properties,
         "required": required,

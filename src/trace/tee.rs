@@ -65,7 +65,7 @@ mod tests {
     #[test]
     fn tee_passes_the_spectrum_to_everyone() {
         let (mut a, mut b) = (MemoryRecorder::every(1.0), MemoryRecorder::events_only());
-        let spectrum = Spectrum::of(0.0, 2.0, &[[1.0, 2.0]; 16]);
+        let spectrum = Spectrum::of(0.0, 2.0, vec![[1.0, 2.0]; 16]);
         Tee::new(vec![&mut a, &mut b]).microg(30.0, &spectrum);
         assert_eq!(a.spectrum.as_ref(), Some(&spectrum));
         assert_eq!(b.spectrum, Some(spectrum));

@@ -144,7 +144,7 @@ impl<'a> Observer<'a> {
 
     /// The metrics of a run that ended at (t, y); the recorder gets the window's spectrum.
     pub(super) fn finish(mut self, t: f64, y: &State, stats: Stats) -> Metrics {
-        let spectrum = Spectrum::of(self.accel.t0, self.accel.dt, &self.accel_window_g);
+        let spectrum = Spectrum::of(self.accel.t0, self.accel.dt, self.accel_window_g);
         self.rec.microg(t, &spectrum);
         self.acc.microg(spectrum.bands());
         let att = attitude(y);
