@@ -21,3 +21,4 @@ pub mod recorder;
 pub mod scenario;
 pub mod sim;
 mod tableau;
+pub mod transmissibility;
