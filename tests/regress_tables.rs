@@ -11,6 +11,7 @@ use polars::prelude::*;
 use std::path::Path;
 use std::process::Command;
 use tethermc::campaign::query;
+use tethermc::physics::microg::Bands;
 
 /// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
 const PINNED: [(&str, &str); 3] = [
@@ -75,16 +76,32 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The digest of the tables of the run directory `dir`, `wall_ms` left out.
+/// The metrics added since 0.5.0, issue 20's micro-g bands: the digest leaves out their
+/// columns of `cases` and their rows of `summary`, so that every value 0.5.0 wrote stays pinned.
+fn added_since_0_5_0() -> Vec<&'static str> {
+    Bands::EMPTY.columns().map(|(name, _)| name).to_vec()
+}
+
+/// The digest of the tables of the run directory `dir`, `wall_ms` and [`added_since_0_5_0`]
+/// left out.
 fn table_digest(dir: &Path) -> String {
     let mut hasher = blake3::Hasher::new();
+    let added_columns = added_since_0_5_0();
+    let added: Vec<String> = added_columns.iter().map(|n| format!("'{n}'")).collect();
+    let added = added.join(", ");
     for (table, order) in [
         ("cases", "case_id"),
         ("summary", "kind, name"),
         ("series", "case_id, t_s"),
     ] {
-        let df = query(dir, &format!("SELECT * FROM {table} ORDER BY {order}")).unwrap();
+        let only_old = match table {
+            "summary" => format!("WHERE name NOT IN ({added})"),
+            _ => String::new(),
+        };
+        let sql = format!("SELECT * FROM {table} {only_old} ORDER BY {order}");
+        let df = query(dir, &sql).unwrap();
         let df = df.drop("wall_ms").unwrap_or(df);
+        let df = df.drop_many(added_columns.iter().copied());
         hasher.update(table.as_bytes());
         hasher.update(&(df.height() as u64).to_le_bytes());
         for column in df.columns() {

@@ -58,6 +58,14 @@ impl Params {
                 self.l_e1_m
             ));
         }
+        if self.accel_sample_dt_s > self.accel_window_s / 8.0 {
+            return invalid(format!(
+                "accel_sample_dt_s = {} s must be at most accel_window_s / 8 = {} s (the \
+                 residual micro-g window needs at least 8 samples for its spectrum)",
+                shown(self.accel_sample_dt_s),
+                shown(self.accel_window_s / 8.0)
+            ));
+        }
         let orbit_radius_m = self.orbit_radius_m();
         let longest_m =
             self.l_sk1_m + self.l_sk2_m + self.sigma_m * (1.0 + self.l_sk2_m / self.l_sk1_m);
@@ -302,6 +310,21 @@ mod tests {
                 assert_eq!(run(&p), reference, "{} in {}", spec.name, scenario.name());
             }
         }
+    }
+
+    #[test]
+    fn a_micro_g_sample_spacing_over_an_eighth_of_the_window_is_refused() {
+        let mut p = Params::nominal(Scenario::Stationkeeping);
+        p.set("accel_sample_dt_s", 125.0).unwrap();
+        assert_eq!(p.validate(), Ok(()));
+        p.set("accel_sample_dt_s", 126.0).unwrap();
+        let err = p.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("accel_sample_dt_s = 126 s must be at most accel_window_s / 8 = 125 s"),
+            "{err}"
+        );
+        assert!(p.set("accel_sample_dt_s", 0.0).is_err());
+        assert!(p.set("accel_sample_dt_s", f64::INFINITY).is_err());
     }
 
     #[test]

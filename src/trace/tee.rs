@@ -1,5 +1,6 @@
 //! A recorder that sends one run to several.
 
+use crate::physics::microg::Spectrum;
 use crate::physics::recorder::{Event, Recorder, Sample};
 
 /// Sends every sample and event of a run to several recorders. The run samples at the shortest
@@ -31,6 +32,11 @@ impl Recorder for Tee<'_> {
             r.event(event);
         }
     }
+    fn microg(&mut self, t_s: f64, spectrum: &Spectrum) {
+        for r in &mut self.sinks {
+            r.microg(t_s, spectrum);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -54,5 +60,14 @@ mod tests {
         tee.event(&e);
         assert_eq!((a.events.len(), b.events.len(), c.events.len()), (1, 1, 1));
         assert_eq!(Tee::new(vec![]).sample_interval_s(), None);
+    }
+
+    #[test]
+    fn tee_passes_the_spectrum_to_everyone() {
+        let (mut a, mut b) = (MemoryRecorder::every(1.0), MemoryRecorder::events_only());
+        let spectrum = Spectrum::of(0.0, 2.0, vec![[1.0, 2.0]; 16]);
+        Tee::new(vec![&mut a, &mut b]).microg(30.0, &spectrum);
+        assert_eq!(a.spectrum.as_ref(), Some(&spectrum));
+        assert_eq!(b.spectrum, Some(spectrum));
     }
 }
