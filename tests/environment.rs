@@ -27,7 +27,9 @@ fn regress_committed_environment_readme_is_what_the_code_computes() {
     let fresh = readme(runs());
     let path = environment_dir().join("README.md");
     assert_committed(&path, &fresh, "scripts/reproduce-environment.sh");
-    assert!(environment_dir().join("transmissibility.png").exists());
+    for figure in ["transmissibility.png", "lab-spectrum.png"] {
+        assert!(environment_dir().join(figure).exists(), "{figure}");
+    }
 }
 
 #[test]

@@ -30,7 +30,7 @@ pub(super) fn budget(page: &mut Page, c: &Campaign) -> Result<(), ReportError> {
         ci.params = p.clone();
         let mut rec = MemoryRecorder::every(BUDGET_SAMPLE_S);
         simulate_case(c, ci, &mut rec, &Unwatched).map_err(|(_, message)| message)?;
-        Ok(Window::of(&rec.samples, from_s))
+        Ok(Window::of(&rec.samples, BUDGET_SAMPLE_S, from_s))
     };
     let (all, lines) = match among_all(&base, run) {
         Ok(budget) => budget,

@@ -6,8 +6,9 @@
 //! grid, so what is left is what the perturbation does. Contributions add in quadrature only
 //! where they are uncorrelated.
 
-use super::EnvironmentError;
+use super::error::EnvironmentError;
 use crate::physics::constants::G0_M_S2;
+use crate::physics::microg::Spectrum;
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::{MemoryRecorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
@@ -83,18 +84,22 @@ pub const PERTURBATIONS: [Perturbation; 5] = [
     },
 ];
 
-/// The lab's acceleration over the window of one run, m/s^2.
+/// The lab's acceleration over the window of one run, g0, sampled every `dt_s` from `t0_s`.
 #[derive(Debug, Clone)]
 pub struct Window {
-    pub accel_m_s2: Vec<[f64; 2]>,
+    pub t0_s: f64,
+    pub dt_s: f64,
+    pub accel_g: Vec<[f64; 2]>,
 }
 
 impl Window {
-    /// The lab's acceleration in the `samples` from `from_s` on.
-    pub fn of(samples: &[Sample], from_s: f64) -> Self {
-        let window = samples.iter().filter(|s| s.t_s >= from_s);
+    /// The lab's acceleration in the `samples`, taken every `dt_s`, from `from_s` on.
+    pub fn of(samples: &[Sample], dt_s: f64, from_s: f64) -> Self {
+        let window: Vec<&Sample> = samples.iter().filter(|s| s.t_s >= from_s).collect();
         Window {
-            accel_m_s2: window.map(|s| s.accel_lab_g.map(|a| a * G0_M_S2)).collect(),
+            t0_s: window.first().map_or(from_s, |s| s.t_s),
+            dt_s,
+            accel_g: window.iter().map(|s| s.accel_lab_g).collect(),
         }
     }
 
@@ -107,18 +112,24 @@ impl Window {
             what: "the budget's station-keeping run",
             source,
         })?;
-        Ok(Window::of(&rec.samples, opts.duration_s - p.accel_window_s))
+        let from_s = opts.duration_s - p.accel_window_s;
+        Ok(Window::of(&rec.samples, SAMPLE_S, from_s))
     }
 
     /// RMS of |a|, g0.
     pub fn rms_g(&self) -> f64 {
-        rms(self.accel_m_s2.iter().map(|a| a[0].hypot(a[1]))) / G0_M_S2
+        rms(self.accel_g.iter().map(|a| a[0].hypot(a[1])))
     }
 
     /// RMS of |a - other's a| on the same grid, g0.
     pub fn rms_difference_g(&self, other: &Window) -> f64 {
-        let diff = self.accel_m_s2.iter().zip(&other.accel_m_s2);
-        rms(diff.map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))) / G0_M_S2
+        let diff = self.accel_g.iter().zip(&other.accel_g);
+        rms(diff.map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])))
+    }
+
+    /// Its spectrum ([`crate::physics::microg`]): bands, quasi-steady and vibratory parts.
+    pub fn spectrum(&self) -> Spectrum {
+        Spectrum::of(self.t0_s, self.dt_s, self.accel_g.clone())
     }
 }
 
@@ -164,7 +175,9 @@ pub struct Line {
 #[derive(Debug, Clone)]
 pub struct Budget {
     pub paper_rms_g: f64,
-    pub all_rms_g: f64,
+    /// Everything on: the parameters and the lab's window.
+    pub all_params: Params,
+    pub all: Window,
     /// The gravity gradient at the C.M., which is where the lab sits, 3 Omega^2 l_oc, g0, with
     /// l_oc the distance from the C.M. to the orbit centre (Eq. 1) under exact gravity, m.
     pub gradient_g: f64,
@@ -203,7 +216,8 @@ impl Budget {
         let omega = exact.omega_rad_s();
         Ok(Budget {
             paper_rms_g: paper_run.rms_g(),
-            all_rms_g: all_run.rms_g(),
+            all: all_run,
+            all_params: all,
             gradient_g: 3.0 * omega * omega * l_oc_m / G0_M_S2,
             cm_to_orbit_centre_m: l_oc_m,
             lines,

@@ -5,29 +5,11 @@
 //! regenerates the README and compares it with the committed `reports/environment/`.
 
 mod budget;
+mod error;
 mod readme;
 mod transmission;
 
 pub use self::budget::{among_all, Budget, Line, Perturbation, Window, PERTURBATIONS};
-pub use self::readme::{readme, transmission_figure, write, EnvironmentRuns};
+pub use self::error::EnvironmentError;
+pub use self::readme::{readme, spectrum_figure, transmission_figure, write, EnvironmentRuns};
 pub use self::transmission::{measure, Point, BANDS_HZ};
-
-use crate::physics::sim::SimError;
-use crate::report::plot::PlotError;
-use std::path::PathBuf;
-
-#[derive(Debug, thiserror::Error)]
-pub enum EnvironmentError {
-    #[error("{what}")]
-    Sim {
-        what: &'static str,
-        source: SimError,
-    },
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-    #[error("writing {}", path.display())]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-}

@@ -1,8 +1,9 @@
-//! The README and the figure of `reports/environment/`.
+//! The README and the figures of `reports/environment/`.
 
 use super::budget::Budget;
+use super::error::EnvironmentError;
 use super::transmission::{measure, Point, BANDS_HZ};
-use super::EnvironmentError;
+use crate::physics::constants::G0_M_S2;
 use crate::report::number;
 use crate::report::plot::{Axis, Figure, Scale, Shape, BLUE, DARK, GREY, ORANGE};
 use std::fmt::Write as _;
@@ -11,6 +12,7 @@ use std::path::{Path, PathBuf};
 /// The paper's claim: the tethers isolate the lab from the Station above this frequency.
 const CLAIM_HZ: f64 = 0.1;
 const FIGURE_FILE: &str = "transmissibility.png";
+const SPECTRUM_FILE: &str = "lab-spectrum.png";
 
 /// Every run the page needs.
 #[derive(Debug, Clone)]
@@ -43,7 +45,13 @@ pub fn readme(runs: &EnvironmentRuns) -> String {
     s
 }
 
+/// A band's RMS as the tables print it, "no bin" for a band the window does not resolve.
+fn shown(rms_g: Option<f64>) -> String {
+    rms_g.map_or("no bin".into(), number)
+}
+
 fn budget_section(s: &mut String, b: &Budget) {
+    let bands = b.all.spectrum().bands();
     let _ = writeln!(
         s,
         "## Micro-g budget of the nominal station-keeping case\n\n\
@@ -54,11 +62,15 @@ fn budget_section(s: &mut String, b: &Budget) {
          where they are uncorrelated.\n\n\
          - the paper's model (Hill's equations, no air, a quiet Station): {} g rms\n\
          - everything below on together: {} g rms\n\
+         - of which quasi-steady (below 0.01 Hz, the mean included) {} g and vibratory {} g \
+         (the spectrum below, through a Hann window)\n\
          - the gravity gradient where the lab sits, at the C.M., {} m from the orbit centre \
          under exact gravity (Eq. 1): 3 Omega^2 l_oc = {} g, the floor only moving the lab \
          (the crawler) removes\n",
         number(b.paper_rms_g),
-        number(b.all_rms_g),
+        number(b.all.rms_g()),
+        shown(bands.qs_rms_g),
+        shown(bands.vib_rms_g),
         number(b.cm_to_orbit_centre_m),
         number(b.gradient_g)
     );
@@ -84,6 +96,14 @@ fn budget_section(s: &mut String, b: &Budget) {
             number(l.among_all_contribution_g)
         );
     }
+    let _ = writeln!(
+        s,
+        "\n![the lab's acceleration spectrum]({SPECTRUM_FILE})\n\nThe lab's acceleration with \
+         everything on, against what the Station itself feels from the crew activity: along the \
+         tethers the lab follows the Station up to the chain's resonance (0.02 Hz), where it feels \
+         more than the Station does, and is isolated above it; below 0.01 Hz the reboost \
+         dominates."
+    );
     let _ = writeln!(s);
 }
 
@@ -155,6 +175,35 @@ pub fn transmission_figure(points: &[Point]) -> Figure {
     )
 }
 
+/// The lab's acceleration spectrum with everything on, against the Station's own acceleration
+/// under the crew forcing: the isolation above 0.1 Hz on top of the quasi-steady part.
+pub fn spectrum_figure(b: &Budget) -> Figure {
+    let spectrum = b.all.spectrum();
+    let psd = spectrum.hann_psd_g2_per_hz();
+    let asd = |c: usize| {
+        let points = (1..psd.len()).map(|k| (spectrum.freq_hz(k), psd[k][c].sqrt()));
+        Shape::Line(points.collect())
+    };
+    let p = &b.all_params;
+    let station_g = p.station_psd_n2_per_hz.sqrt() / (p.m1_kg * G0_M_S2);
+    let band = vec![
+        (p.station_psd_f_lo_hz, station_g),
+        (p.station_psd_f_hi_hz, station_g),
+    ];
+    Figure::new(
+        "The lab's acceleration spectrum, everything on",
+        Axis::new("frequency (Hz)", Scale::Log),
+        Axis::new("amplitude spectral density (g/sqrt(Hz))", Scale::Log),
+    )
+    .layer(asd(0), ORANGE, "lab, along the flight (Hann)")
+    .layer(asd(1), BLUE, "lab, along the tethers (Hann)")
+    .layer(
+        Shape::Line(band),
+        GREY,
+        "the Station under crew activity, per axis",
+    )
+}
+
 /// Runs everything and writes the figure and README.md into `dir`; returns the files written.
 pub fn write(dir: &Path) -> Result<Vec<PathBuf>, EnvironmentError> {
     let io = |path: &Path| {
@@ -165,7 +214,9 @@ pub fn write(dir: &Path) -> Result<Vec<PathBuf>, EnvironmentError> {
     let runs = EnvironmentRuns::simulate()?;
     let figure = dir.join(FIGURE_FILE);
     std::fs::write(&figure, transmission_figure(&runs.transmission).png()?).map_err(io(&figure))?;
+    let spectrum = dir.join(SPECTRUM_FILE);
+    std::fs::write(&spectrum, spectrum_figure(&runs.budget).png()?).map_err(io(&spectrum))?;
     let path = dir.join("README.md");
     std::fs::write(&path, readme(&runs)).map_err(io(&path))?;
-    Ok(vec![figure, path])
+    Ok(vec![figure, spectrum, path])
 }

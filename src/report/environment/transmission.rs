@@ -8,7 +8,7 @@
 //! the transient of the first 1,000 s left out): the force's x and z are independent draws,
 //! so each component's H1 keeps only the lab's response to that component.
 
-use super::EnvironmentError;
+use super::error::EnvironmentError;
 use crate::physics::constants::G0_M_S2;
 use crate::physics::disturbance::RandomForcing;
 use crate::physics::params::{Params, Scenario};
