@@ -1731,3 +1731,24 @@ fn the_environment_section_sets_the_environment_and_only_it() {
     let m = invalid(&text, "[environment]", "environment");
     assert!(m.contains("needs exact_gravity"), "{m}");
 }
+
+#[test]
+fn random_forcing_faster_than_the_micro_g_samples_is_a_warning() {
+    // 1 Hz of forcing against 2-s samples (Nyquist 0.25 Hz): the bands would alias it.
+    let text = format!("{BASE}[environment]\nstation_psd_n2_per_hz = 1.0\n");
+    let w = parse(&text).warnings_at("w.toml", &text);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("w.toml: station_psd_f_hi_hz: the Station's random forcing reaches 1 Hz")
+            && w[0].contains("at most 0.5 s"),
+        "{w:?}"
+    );
+    // Sampled fast enough, or no forcing: nothing to say.
+    let fine = format!("{text}accel_sample_dt_s = 0.5\n");
+    assert!(parse(&fine).warnings().is_empty());
+    assert!(
+        parse(&format!("{BASE}[environment]\nstation_psd_f_hi_hz = 5.0\n"))
+            .warnings()
+            .is_empty()
+    );
+}

@@ -196,7 +196,30 @@ impl Campaign {
                 ));
             }
         }
+        out.extend(self.aliasing_warning());
         out
+    }
+
+    /// The Station's random forcing reaching above the Nyquist frequency of the micro-g
+    /// samples: the `residual_accel_*` bands would count it at the wrong frequency.
+    fn aliasing_warning(&self) -> Option<String> {
+        let b = &self.base;
+        let dispersed = self
+            .dispersions
+            .iter()
+            .any(|d| d.name == "station_psd_n2_per_hz");
+        let nyquist_hz = 0.5 / b.accel_sample_dt_s;
+        let forced = b.station_psd_n2_per_hz > 0.0 || dispersed;
+        (forced && b.station_psd_f_hi_hz > nyquist_hz).then(|| {
+            format!(
+                "station_psd_f_hi_hz: the Station's random forcing reaches {} Hz, above the \
+                 Nyquist frequency {nyquist_hz} Hz of the micro-g samples (accel_sample_dt_s = \
+                 {} s): the residual_accel_* bands alias it; set accel_sample_dt_s to at most {} s",
+                b.station_psd_f_hi_hz,
+                b.accel_sample_dt_s,
+                0.5 / b.station_psd_f_hi_hz
+            )
+        })
     }
 
     /// [`Campaign::warnings`] located in the campaign's `text`, read from `origin`.
