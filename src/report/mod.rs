@@ -9,6 +9,7 @@ pub mod environment;
 pub mod html;
 pub mod paper;
 pub mod plot;
+pub mod reference;
 pub mod stats;
 
 /// How every report prints a number: four significant digits, fixed notation from 1e-3 to

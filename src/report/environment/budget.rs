@@ -6,13 +6,13 @@
 //! grid, so what is left is what the perturbation does. Contributions add in quadrature only
 //! where they are uncorrelated.
 
-use super::error::EnvironmentError;
 use crate::physics::constants::G0_M_S2;
 use crate::physics::microg::Spectrum;
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::{MemoryRecorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
 use crate::physics::sim::{simulate, SimOptions};
+use crate::report::reference::PageError;
 
 /// The lab's acceleration is sampled this often: Nyquist at 1 Hz, the top of the crew forcing.
 pub const SAMPLE_S: f64 = 0.5;
@@ -104,12 +104,12 @@ impl Window {
     }
 
     /// Runs the nominal station-keeping case with `p` and keeps its micro-g window.
-    pub fn simulate(p: &Params) -> Result<Self, EnvironmentError> {
+    pub fn simulate(p: &Params) -> Result<Self, PageError> {
         let scenario = Scenario::Stationkeeping;
         let opts = SimOptions::for_scenario(scenario);
         let mut rec = MemoryRecorder::every(SAMPLE_S);
-        simulate(p, scenario, &opts, &mut rec).map_err(|source| EnvironmentError::Sim {
-            what: "the budget's station-keeping run",
+        simulate(p, scenario, &opts, &mut rec).map_err(|source| PageError::Sim {
+            what: "the budget's station-keeping run".into(),
             source,
         })?;
         let from_s = opts.duration_s - p.accel_window_s;
@@ -187,7 +187,7 @@ pub struct Budget {
 
 impl Budget {
     /// Runs the 2 + 3 x 5 station-keeping cases of the budget.
-    pub fn simulate() -> Result<Self, EnvironmentError> {
+    pub fn simulate() -> Result<Self, PageError> {
         let paper = Params::nominal(Scenario::Stationkeeping);
         let mut all = paper.clone();
         PERTURBATIONS.iter().for_each(|x| (x.on)(&mut all));

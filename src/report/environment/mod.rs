@@ -5,11 +5,12 @@
 //! regenerates the README and compares it with the committed `reports/environment/`.
 
 mod budget;
-mod error;
 mod readme;
 mod transmission;
 
 pub use self::budget::{among_all, Budget, Line, Perturbation, Window, PERTURBATIONS};
-pub use self::error::EnvironmentError;
 pub use self::readme::{readme, spectrum_figure, transmission_figure, write, EnvironmentRuns};
 pub use self::transmission::{measure, Point, BANDS_HZ};
+
+/// What can go wrong writing `reports/environment/`.
+pub type EnvironmentError = crate::report::reference::PageError;

@@ -1,11 +1,11 @@
 //! The README and the figures of `reports/environment/`.
 
 use super::budget::Budget;
-use super::error::EnvironmentError;
 use super::transmission::{measure, Point, BANDS_HZ};
 use crate::physics::constants::G0_M_S2;
 use crate::report::number;
 use crate::report::plot::{Axis, Figure, Scale, Shape, BLUE, DARK, GREY, ORANGE};
+use crate::report::reference::{write_files, PageError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -22,7 +22,7 @@ pub struct EnvironmentRuns {
 }
 
 impl EnvironmentRuns {
-    pub fn simulate() -> Result<Self, EnvironmentError> {
+    pub fn simulate() -> Result<Self, PageError> {
         Ok(EnvironmentRuns {
             budget: Budget::simulate()?,
             transmission: measure()?,
@@ -205,18 +205,15 @@ pub fn spectrum_figure(b: &Budget) -> Figure {
 }
 
 /// Runs everything and writes the figure and README.md into `dir`; returns the files written.
-pub fn write(dir: &Path) -> Result<Vec<PathBuf>, EnvironmentError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| EnvironmentError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+pub fn write(dir: &Path) -> Result<Vec<PathBuf>, PageError> {
     let runs = EnvironmentRuns::simulate()?;
-    let figure = dir.join(FIGURE_FILE);
-    std::fs::write(&figure, transmission_figure(&runs.transmission).png()?).map_err(io(&figure))?;
-    let spectrum = dir.join(SPECTRUM_FILE);
-    std::fs::write(&spectrum, spectrum_figure(&runs.budget).png()?).map_err(io(&spectrum))?;
-    let path = dir.join("README.md");
-    std::fs::write(&path, readme(&runs)).map_err(io(&path))?;
-    Ok(vec![figure, spectrum, path])
+    let files = vec![
+        (
+            FIGURE_FILE.into(),
+            transmission_figure(&runs.transmission).png()?,
+        ),
+        (SPECTRUM_FILE.into(), spectrum_figure(&runs.budget).png()?),
+        ("README.md".into(), readme(&runs).into_bytes()),
+    ];
+    write_files(dir, files)
 }

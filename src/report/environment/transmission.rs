@@ -8,13 +8,13 @@
 //! the transient of the first 1,000 s left out): the force's x and z are independent draws,
 //! so each component's H1 keeps only the lab's response to that component.
 
-use super::error::EnvironmentError;
 use crate::physics::constants::G0_M_S2;
 use crate::physics::disturbance::RandomForcing;
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::MemoryRecorder;
 use crate::physics::sim::{simulate, SimOptions};
 use crate::physics::transmissibility::radial_transmissibility;
+use crate::report::reference::PageError;
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 use std::f64::consts::PI;
@@ -43,7 +43,7 @@ pub struct Point {
 }
 
 /// Runs the forced cases and estimates the transmissibility over each forcing band.
-pub fn measure() -> Result<Vec<Point>, EnvironmentError> {
+pub fn measure() -> Result<Vec<Point>, PageError> {
     let mut points = Vec::new();
     for (lo, hi) in BANDS_HZ {
         let mut p = Params::nominal(Scenario::Stationkeeping);
@@ -56,15 +56,15 @@ pub fn measure() -> Result<Vec<Point>, EnvironmentError> {
 }
 
 /// The transmissibility over `p`'s forcing band, from one run.
-fn measure_band(p: &Params) -> Result<Vec<Point>, EnvironmentError> {
+fn measure_band(p: &Params) -> Result<Vec<Point>, PageError> {
     let scenario = Scenario::Stationkeeping;
     let opts = SimOptions {
         duration_s: DURATION_S,
         ..SimOptions::for_scenario(scenario)
     };
     let mut rec = MemoryRecorder::every(SAMPLE_S);
-    simulate(p, scenario, &opts, &mut rec).map_err(|source| EnvironmentError::Sim {
-        what: "a forced station-keeping run",
+    simulate(p, scenario, &opts, &mut rec).map_err(|source| PageError::Sim {
+        what: "a forced station-keeping run".into(),
         source,
     })?;
     // A run outside a campaign is case 0 of seed 0: this is the force it felt.

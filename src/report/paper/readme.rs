@@ -5,6 +5,7 @@ use super::figures::{PaperFigure, FIGURES};
 use super::runs::{PaperError, PaperRuns, SAMPLE_INTERVAL_S};
 use crate::physics::params::Scenario;
 use crate::report::number;
+use crate::report::reference::write_files;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -76,20 +77,11 @@ pub fn readme(runs: &PaperRuns) -> String {
 /// Reruns both scenarios and writes the twelve figures and README.md into `dir`; returns the
 /// files written.
 pub fn write(dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| PaperError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
     let runs = PaperRuns::simulate()?;
-    let mut written = Vec::new();
+    let mut files = Vec::new();
     for f in &FIGURES {
-        let path = dir.join(f.file());
-        std::fs::write(&path, f.figure(&runs).png()?).map_err(io(&path))?;
-        written.push(path);
+        files.push((f.file(), f.figure(&runs).png()?));
     }
-    let path = dir.join("README.md");
-    std::fs::write(&path, readme(&runs)).map_err(io(&path))?;
-    written.push(path);
-    Ok(written)
+    files.push(("README.md".into(), readme(&runs).into_bytes()));
+    write_files(dir, files)
 }

@@ -3,8 +3,7 @@
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Sample};
 use crate::physics::sim::{simulate, RunResult, SimError, SimOptions};
-use crate::report::plot::PlotError;
-use std::path::PathBuf;
+use crate::report::reference::PageError;
 
 /// Sampling of the reruns: fine enough for the 229-s longitudinal oscillation of Fig. 4.
 pub const SAMPLE_INTERVAL_S: f64 = 5.0;
@@ -15,20 +14,15 @@ pub const PHASE_ONE_SETTLE_S: f64 = 300.0;
 /// `tests/paper_claims.rs`.
 pub const TENSION_COMPARE_FROM_S: f64 = 100.0;
 
-#[derive(Debug, thiserror::Error)]
-pub enum PaperError {
-    #[error("the nominal {scenario} run")]
-    Sim {
-        scenario: Scenario,
-        source: SimError,
-    },
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-    #[error("writing {}", path.display())]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+/// What can go wrong reproducing the paper ([`crate::report::reference::PageError`]).
+pub type PaperError = PageError;
+
+/// The error of the nominal run of `scenario`.
+fn failed(scenario: Scenario) -> impl FnOnce(SimError) -> PaperError {
+    move |source| PageError::Sim {
+        what: format!("the nominal {scenario} run"),
+        source,
+    }
 }
 
 /// One nominal run and its history.
@@ -45,8 +39,7 @@ impl Nominal {
         let params = Params::nominal(scenario);
         let mut rec = MemoryRecorder::every(SAMPLE_INTERVAL_S);
         let opts = SimOptions::for_scenario(scenario);
-        let result = simulate(&params, scenario, &opts, &mut rec)
-            .map_err(|source| PaperError::Sim { scenario, source })?;
+        let result = simulate(&params, scenario, &opts, &mut rec).map_err(failed(scenario))?;
         Ok(Nominal {
             params,
             result,
@@ -91,7 +84,7 @@ impl PaperRuns {
             &opts,
             &mut NullRecorder,
         )
-        .map_err(|source| PaperError::Sim { scenario, source })?;
+        .map_err(failed(scenario))?;
         Ok(PaperRuns {
             stationkeeping: Nominal::simulate(scenario)?,
             deployment: Nominal::simulate(Scenario::Deployment)?,
