@@ -186,12 +186,13 @@ fn q_and_s(r0_m: f64, x_m: f64, z_m: f64) -> (f64, f64) {
 /// g = (1 + q)^(-3/2) - 1, without the cancellation of its two terms when q is 1e-3.
 ///
 /// With s = sqrt(1 + q): s - 1 = q/(1 + s), so u = (1 + q)^(3/2) - 1 = q s + (s - 1) =
-/// q (s + 1/(1 + s)) and g = -u/(1 + u), each to a few ulps. It equals
-/// expm1(-1.5 ln_1p(q)) at a third of the cost (one square root, two divisions).
+/// q (s + 2 + q)/(1 + s), using s^2 = 1 + q; and 1 + u = s (1 + q), so
+/// g = -u/(1 + u) = -q (2 + q + s) / (s (1 + s) (1 + q)): a sum of positive terms over a
+/// product, to a few ulps. It equals expm1(-1.5 ln_1p(q)) for one square root and one
+/// division.
 #[inline(always)]
 fn inverse_cube_excess(q: f64, s: f64) -> f64 {
-    let u = q * (s + 1.0 / (1.0 + s));
-    -u / (1.0 + u)
+    -q * (2.0 + q + s) / (s * (1.0 + s) * (1.0 + q))
 }
 
 impl OrbitPoint {
