@@ -27,7 +27,7 @@ pub struct Perturbation {
     pub is_on: fn(&Params) -> bool,
 }
 
-/// The perturbations of the budget, in the order of the table, exact gravity first.
+/// The perturbations of the budget, in the order of the table.
 /// Eccentricity needs exact gravity: switching exact gravity off switches it off too.
 pub const PERTURBATIONS: [Perturbation; 5] = [
     Perturbation {
@@ -210,8 +210,10 @@ impl Budget {
                 among_all_contribution_g,
             });
         }
-        let mut exact = paper.clone();
-        (PERTURBATIONS[0].on)(&mut exact);
+        let exact = Params {
+            exact_gravity: true,
+            ..paper.clone()
+        };
         let l_oc_m = station_keeping_equilibrium(&exact).cm_z_m.abs();
         let omega = exact.omega_rad_s();
         Ok(Budget {
