@@ -1,7 +1,7 @@
 //! Per-run figures, accumulated while integrating (no stored history). Field names are the
 //! column names of the campaign tables.
 
-use super::microg::Bands;
+use super::microg::{Bands, Spectrum};
 use super::recorder::{Event, EventKind};
 
 /// What a mission engineer reads off one run.
@@ -155,6 +155,23 @@ impl SlackLog {
     }
 }
 
+/// The figures of the residual window.
+#[derive(Debug, Clone, Copy)]
+struct Residual {
+    peak_g: f64,
+    rms_g: f64,
+    bands: Bands,
+}
+
+impl Residual {
+    /// A run that never reached its window.
+    const EMPTY: Residual = Residual {
+        peak_g: 0.0,
+        rms_g: f64::NAN,
+        bands: Bands::EMPTY,
+    };
+}
+
 /// Accumulates [`Metrics`] from the points and events the simulation feeds it.
 #[derive(Debug, Clone)]
 pub struct MetricsAccumulator {
@@ -165,10 +182,8 @@ pub struct MetricsAccumulator {
     /// Last instant the settling criteria were exceeded, and whether they are now.
     last_exceed_s: f64,
     exceeding: bool,
-    accel_peak_g: f64,
-    accel_sq_sum: f64,
-    accel_samples: u64,
-    microg: Bands,
+    /// The residual window's figures, once it is complete.
+    residual: Residual,
     theta_limit_from_s: f64,
     max_theta_deg: Option<f64>,
     pub decel_start_s: Option<f64>,
@@ -186,10 +201,7 @@ impl MetricsAccumulator {
             tension_max_n: [f64::NEG_INFINITY; 2],
             last_exceed_s: 0.0,
             exceeding: false,
-            accel_peak_g: 0.0,
-            accel_sq_sum: 0.0,
-            accel_samples: 0,
-            microg: Bands::EMPTY,
+            residual: Residual::EMPTY,
             theta_limit_from_s,
             max_theta_deg: None,
             decel_start_s: None,
@@ -233,16 +245,24 @@ impl MetricsAccumulator {
         self.exceeding
     }
 
-    /// A sample of |a_lab| on the uniform grid of the residual window.
-    pub fn accel_sample(&mut self, accel_abs_g: f64) {
-        self.accel_peak_g = self.accel_peak_g.max(accel_abs_g);
-        self.accel_sq_sum += accel_abs_g * accel_abs_g;
-        self.accel_samples += 1;
-    }
-
-    /// The band figures of the residual window, once it is complete.
-    pub fn microg(&mut self, bands: Bands) {
-        self.microg = bands;
+    /// The residual window, once it is complete: the max and RMS of |a_lab| over its samples
+    /// (NaN RMS for an empty window) and its bands.
+    pub fn residual(&mut self, window: &Spectrum) {
+        let abs_g = window
+            .samples_g
+            .iter()
+            .map(|a| (a[0] * a[0] + a[1] * a[1]).sqrt());
+        let (peak_g, sq_sum) = abs_g.fold((0.0_f64, 0.0), |(p, s), v| (p.max(v), s + v * v));
+        let n = window.samples();
+        self.residual = Residual {
+            peak_g,
+            rms_g: if n > 0 {
+                (sq_sum / n as f64).sqrt()
+            } else {
+                f64::NAN
+            },
+            bands: window.bands(),
+        };
     }
 
     pub fn event(&mut self, e: &Event) {
@@ -269,17 +289,17 @@ impl MetricsAccumulator {
         for log in &mut self.slack {
             log.close(t_end_s);
         }
-        let rms = if self.accel_samples > 0 {
-            (self.accel_sq_sum / self.accel_samples as f64).sqrt()
-        } else {
-            f64::NAN
-        };
-        let Bands {
-            mean_g,
-            qs_rms_g,
-            vib_rms_g,
-            decade_rms_g: [e4, e3, e2, e1],
-        } = self.microg;
+        let Residual {
+            peak_g,
+            rms_g,
+            bands:
+                Bands {
+                    mean_g,
+                    qs_rms_g,
+                    vib_rms_g,
+                    decade_rms_g: [e4, e3, e2, e1],
+                },
+        } = self.residual;
         Metrics {
             decel_start_s: self.decel_start_s,
             transition_start_s: self.transition_start_s,
@@ -295,8 +315,8 @@ impl MetricsAccumulator {
             tension_min_2_n: self.tension_min_n[1],
             tension_max_2_n: self.tension_max_n[1],
             settling_time_s: (!self.exceeding).then_some(self.last_exceed_s),
-            residual_accel_peak_g: self.accel_peak_g,
-            residual_accel_rms_g: rms,
+            residual_accel_peak_g: peak_g,
+            residual_accel_rms_g: rms_g,
             residual_accel_mean_g: mean_g,
             residual_accel_qs_rms_g: qs_rms_g,
             residual_accel_vib_rms_g: vib_rms_g,
@@ -320,14 +340,19 @@ mod tests {
 
     #[test]
     fn the_band_figures_are_metrics_under_their_columns_in_order() {
-        let bands = Bands {
-            mean_g: 1.0,
-            qs_rms_g: Some(2.0),
-            vib_rms_g: Some(3.0),
-            decade_rms_g: [None, Some(4.0), Some(5.0), Some(6.0)],
-        };
+        // 5,000 s at 1 s: every band has bins, the 1e-4 decade too.
+        let samples = (0..5_000)
+            .map(|i| {
+                [
+                    1e-9 + 1e-10 * (i as f64 * 0.3).sin(),
+                    1e-10 * (i as f64 * 0.01).cos(),
+                ]
+            })
+            .collect();
+        let window = Spectrum::of(0.0, 1.0, samples);
+        let bands = window.bands();
         let mut acc = MetricsAccumulator::new(0.0);
-        acc.microg(bands);
+        acc.residual(&window);
         let m = acc.finish(1.0, 0.0, 0.0, Default::default());
         let names = bands.columns().map(|(name, _)| name);
         let found: Vec<_> = m.columns().filter(|(n, _)| names.contains(n)).collect();

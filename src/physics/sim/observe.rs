@@ -146,7 +146,7 @@ impl<'a> Observer<'a> {
     pub(super) fn finish(mut self, t: f64, y: &State, stats: Stats) -> Metrics {
         let spectrum = Spectrum::of(self.accel.t0, self.accel.dt, self.accel_window_g);
         self.rec.microg(t, &spectrum);
-        self.acc.microg(spectrum.bands());
+        self.acc.residual(&spectrum);
         let att = attitude(y);
         self.acc
             .finish(t, att.theta_rad.to_degrees(), att.eps_m, stats)
@@ -218,7 +218,6 @@ impl<'a> Observer<'a> {
             let y = ig.dense(f, t);
             let ts = self.model.tethers(&self.mode, t, &y);
             let a = self.model.lab_specific_force_g(t, &y, &ts);
-            self.acc.accel_sample((a[0] * a[0] + a[1] * a[1]).sqrt());
             self.accel_window_g.push(a);
             self.accel.k += 1;
         }
