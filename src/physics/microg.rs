@@ -80,29 +80,48 @@ pub struct Spectrum {
     pub power_g2: Vec<[f64; 2]>,
 }
 
-/// One-sided power of bins 0..=N/2 of x and z of `samples_g`, each weighted by `taper(n)`:
-/// w_k |A_k|^2 / N^2, from one complex transform of x + i z
-/// (X_k = (C_k + C*_{N-k})/2, Z_k = (C_k - C*_{N-k})/(2i)).
-fn one_sided_power(samples_g: &[[f64; 2]], taper: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {
-    let n = samples_g.len();
+/// The periodic Hann window 1/2 - 1/2 cos(2 pi i/n) at sample `i` of `n`.
+pub fn hann(i: usize, n: usize) -> f64 {
+    0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos()
+}
+
+/// The transforms X_k and Z_k of bins 0..=N/2 of x and z of `samples`, each sample weighted
+/// by `taper(n)`, from one complex transform C of x + i z:
+/// X_k = (C_k + C*_{N-k})/2, Z_k = (C_k - C*_{N-k})/(2i).
+pub fn tapered_transforms(
+    samples: &[[f64; 2]],
+    taper: impl Fn(usize) -> f64,
+) -> Vec<[Complex<f64>; 2]> {
+    let n = samples.len();
     if n == 0 {
         return Vec::new();
     }
-    let mut c: Vec<Complex<f64>> = samples_g
+    let mut c: Vec<Complex<f64>> = samples
         .iter()
         .enumerate()
         .map(|(i, a)| Complex::new(a[0], a[1]) * taper(i))
         .collect();
     FftPlanner::new().plan_fft_forward(n).process(&mut c);
-    let scale = 0.25 / (n as f64 * n as f64);
     (0..=n / 2)
         .map(|k| {
             let (ck, cm) = (c[k], c[(n - k) % n].conj());
+            [0.5 * (ck + cm), Complex::new(0.0, -0.5) * (ck - cm)]
+        })
+        .collect()
+}
+
+/// One-sided power of bins 0..=N/2 of x and z of `samples_g`, each weighted by `taper(n)`:
+/// w_k |X_k|^2 / N^2 ([`tapered_transforms`]).
+fn one_sided_power(samples_g: &[[f64; 2]], taper: impl Fn(usize) -> f64) -> Vec<[f64; 2]> {
+    let n = samples_g.len();
+    let scale = 1.0 / (n as f64 * n as f64);
+    let transforms = tapered_transforms(samples_g, taper);
+    transforms
+        .iter()
+        .enumerate()
+        .map(|(k, xz)| {
             let w = if k == 0 || 2 * k == n { 1.0 } else { 2.0 };
-            [
-                w * scale * (ck + cm).norm_sqr(),
-                w * scale * (ck - cm).norm_sqr(),
-            ]
+            xz.map(|c| w * scale * c.norm_sqr())
         })
         .collect()
 }
@@ -164,10 +183,9 @@ impl Spectrum {
     /// rectangular window of [`Spectrum::power_g2`] (sidelobes falling as f^-6 against f^-2 in
     /// power), but its bins add up to the mean square only for broadband signals.
     pub fn hann_psd_g2_per_hz(&self) -> Vec<[f64; 2]> {
-        let n = self.samples() as f64;
-        let hann = |i: usize| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos();
+        let n = self.samples();
         let per_hz = 1.0 / (0.375 * self.df_hz());
-        one_sided_power(&self.samples_g, hann)
+        one_sided_power(&self.samples_g, |i| hann(i, n))
             .into_iter()
             .map(|p| p.map(|v| v * per_hz))
             .collect()

@@ -10,14 +10,13 @@
 
 use crate::physics::constants::G0_M_S2;
 use crate::physics::disturbance::RandomForcing;
+use crate::physics::microg::{hann, tapered_transforms};
 use crate::physics::params::{Params, Scenario};
 use crate::physics::recorder::MemoryRecorder;
 use crate::physics::sim::{simulate, SimOptions};
 use crate::physics::transmissibility::radial_transmissibility;
 use crate::report::reference::PageError;
 use rustfft::num_complex::Complex;
-use rustfft::FftPlanner;
-use std::f64::consts::PI;
 
 /// Sampling of the measured runs: Nyquist at 2 Hz, twice the forcing's top.
 const SAMPLE_S: f64 = 0.25;
@@ -70,22 +69,21 @@ fn measure_band(p: &Params) -> Result<Vec<Point>, PageError> {
     // A run outside a campaign is case 0 of seed 0: this is the force it felt.
     let forcing = RandomForcing::of(p, 0, 0).expect("the forcing is on");
     let record: Vec<_> = rec.samples.iter().filter(|s| s.t_s >= SETTLE_S).collect();
-    let force =
-        |c: usize| -> Vec<f64> { record.iter().map(|s| forcing.force_n(s.t_s)[c]).collect() };
-    let accel =
-        |c: usize| -> Vec<f64> { record.iter().map(|s| s.accel_lab_g[c] * G0_M_S2).collect() };
-    let spectra = [0, 1].map(|c| (spectrum(&force(c)), spectrum(&accel(c))));
-    let df_hz = 1.0 / (record.len() as f64 * SAMPLE_S);
+    let force_n: Vec<[f64; 2]> = record.iter().map(|s| forcing.force_n(s.t_s)).collect();
+    let accel_m_s2: Vec<[f64; 2]> = record
+        .iter()
+        .map(|s| s.accel_lab_g.map(|a| a * G0_M_S2))
+        .collect();
+    let n = record.len();
+    let [force, accel] = [force_n, accel_m_s2].map(|x| tapered_transforms(&x, |i| hann(i, n)));
+    let df_hz = 1.0 / (n as f64 * SAMPLE_S);
     let (lo, hi) = (p.station_psd_f_lo_hz, p.station_psd_f_hi_hz);
     let edges = log_edges(lo, hi);
     Ok(edges
         .windows(2)
         .map(|e| {
-            let bins =
-                (1..record.len() / 2).filter(|&k| (e[0]..e[1]).contains(&(k as f64 * df_hz)));
-            let h = spectra
-                .each_ref()
-                .map(|(f, a)| p.m1_kg * h1(f, a, bins.clone()));
+            let bins = (1..n / 2).filter(|&k| (e[0]..e[1]).contains(&(k as f64 * df_hz)));
+            let h = [0, 1].map(|c| p.m1_kg * h1(&force, &accel, c, bins.clone()));
             let f_hz = (e[0] * e[1]).sqrt();
             Point {
                 f_hz,
@@ -112,22 +110,18 @@ fn log_edges(lo: f64, hi: f64) -> Vec<f64> {
     edges
 }
 
-/// The FFT of `x` under a Hann window.
-fn spectrum(x: &[f64]) -> Vec<Complex<f64>> {
-    let n = x.len();
-    let mut s: Vec<Complex<f64>> = x
-        .iter()
-        .enumerate()
-        .map(|(i, &v)| Complex::new(v * (PI * i as f64 / n as f64).sin().powi(2), 0.0))
-        .collect();
-    FftPlanner::new().plan_fft_forward(n).process(&mut s);
-    s
-}
-
-/// |sum conj(F) A / sum |F|^2| over `bins`.
-fn h1(force: &[Complex<f64>], accel: &[Complex<f64>], bins: impl Iterator<Item = usize>) -> f64 {
-    let (cross, power) = bins.fold((Complex::new(0.0, 0.0), 0.0), |(c, p), k| {
-        (c + force[k].conj() * accel[k], p + force[k].norm_sqr())
+/// |sum conj(F) A / sum |F|^2| of component `c` over `bins`.
+fn h1(
+    force: &[[Complex<f64>; 2]],
+    accel: &[[Complex<f64>; 2]],
+    c: usize,
+    bins: impl Iterator<Item = usize>,
+) -> f64 {
+    let (cross, power) = bins.fold((Complex::new(0.0, 0.0), 0.0), |(x, p), k| {
+        (
+            x + force[k][c].conj() * accel[k][c],
+            p + force[k][c].norm_sqr(),
+        )
     });
     (cross / power).norm()
 }
