@@ -186,7 +186,8 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// Runs the 2 + 3 x 5 station-keeping cases of the budget.
+    /// Runs the station-keeping cases of the budget: the paper's model, everything on, and
+    /// each perturbation alone and switched off among all (13 runs).
     pub fn simulate() -> Result<Self, PageError> {
         let paper = Params::nominal(Scenario::Stationkeeping);
         let mut all = paper.clone();
@@ -202,11 +203,17 @@ impl Budget {
             let mut reference = alone.clone();
             (x.off)(&mut reference);
             let alone_run = Window::simulate(&alone)?;
+            // Mostly the paper's model itself, already run.
+            let reference_run = if reference == paper {
+                paper_run.clone()
+            } else {
+                Window::simulate(&reference)?
+            };
             lines.push(Line {
                 name: x.name,
                 what: x.what,
                 alone_rms_g: alone_run.rms_g(),
-                alone_contribution_g: alone_run.rms_difference_g(&Window::simulate(&reference)?),
+                alone_contribution_g: alone_run.rms_difference_g(&reference_run),
                 among_all_contribution_g,
             });
         }
