@@ -237,16 +237,14 @@ mod tests {
         assert!((ms / want - 1.0).abs() < 0.05, "{ms} vs {want}");
     }
 
-    /// The power of `x` (sampled every `dt_s`) in [f_lo, f_hi), from its periodogram.
+    /// The power of `x` (sampled every `dt_s`) in [f_lo, f_hi), from its periodogram (the
+    /// micro-g window's, [`crate::physics::microg::Spectrum`], on x alone).
     fn band_power(x: &[f64], dt_s: f64, f_lo_hz: f64, f_hi_hz: f64) -> f64 {
-        use rustfft::{num_complex::Complex, FftPlanner};
-        let n = x.len();
-        let mut spectrum: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
-        FftPlanner::new().plan_fft_forward(n).process(&mut spectrum);
-        let df = 1.0 / (n as f64 * dt_s);
-        (1..n / 2)
-            .filter(|&k| (f_lo_hz..f_hi_hz).contains(&(k as f64 * df)))
-            .map(|k| 2.0 * spectrum[k].norm_sqr() / (n as f64 * n as f64))
+        let s =
+            crate::physics::microg::Spectrum::of(0.0, dt_s, x.iter().map(|&v| [v, 0.0]).collect());
+        (1..x.len() / 2)
+            .filter(|&k| (f_lo_hz..f_hi_hz).contains(&s.freq_hz(k)))
+            .map(|k| s.psd_g2_per_hz(k)[0] * s.df_hz())
             .sum()
     }
 
