@@ -11,6 +11,7 @@ use polars::prelude::*;
 use std::path::Path;
 use std::process::Command;
 use tethermc::campaign::query;
+use tethermc::physics::metrics::Metrics;
 use tethermc::physics::microg::Bands;
 
 /// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
@@ -76,10 +77,14 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The metrics added since 0.5.0, issue 20's micro-g bands: the digest leaves out their
-/// columns of `cases` and their rows of `summary`, so that every value 0.5.0 wrote stays pinned.
+/// The metrics added since 0.5.0, issue 20's micro-g bands and issue 21's crawler: the digest
+/// leaves out their columns of `cases` and their rows of `summary`, so that every value 0.5.0
+/// wrote stays pinned.
 fn added_since_0_5_0() -> Vec<&'static str> {
-    Bands::EMPTY.columns().map(|(name, _)| name).to_vec()
+    let crawler = Metrics::NAMES
+        .into_iter()
+        .filter(|n| ["crawl_", "g_", "trim_"].iter().any(|p| n.starts_with(p)));
+    Bands::EMPTY.columns().map(|(name, _)| name).chain(crawler).collect()
 }
 
 /// The digest of the tables of the run directory `dir`, `wall_ms` and [`added_since_0_5_0`]

@@ -64,6 +64,7 @@ fn metrics(rms_g: f64) -> Metrics {
         rhs_evals: 1000,
         steps: 80,
         rejected_steps: 3,
+        crawl: None,
     }
 }
 

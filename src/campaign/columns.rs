@@ -13,7 +13,7 @@ pub struct ColumnDoc {
     pub meaning: &'static str,
 }
 
-const CASES: [(&str, &str); 40] = [
+const CASES: [(&str, &str); 52] = [
     (
         "case_id",
         "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
@@ -129,6 +129,48 @@ const CASES: [(&str, &str); 40] = [
     ),
     ("steps", "accepted integrator steps"),
     ("rejected_steps", "rejected integrator steps"),
+    (
+        "crawl_travel_m",
+        "crawler: distance crawled (null without trim, as every crawler column)",
+    ),
+    (
+        "crawl_theta_max_deg",
+        "crawler: peak |theta| while the crawler moves, at the accelerometer's samples",
+    ),
+    (
+        "crawl_tension_min_n",
+        "crawler: least tension of either tether while it moves, at the samples",
+    ),
+    (
+        "crawl_slack_events",
+        "crawler: slack onsets while it moves",
+    ),
+    (
+        "g_reach_1pct_s",
+        "crawler: the slowest change of target to come within 1 % of its step (true along-tether a_lab)",
+    ),
+    ("g_reach_5pct_s", "crawler: the same within 5 %"),
+    (
+        "g_overshoot_frac",
+        "crawler: the largest overshoot past a target, as a fraction of its step",
+    ),
+    (
+        "g_targets_missed",
+        "crawler: changes of target never within 1 % of their step",
+    ),
+    (
+        "g_level_error_g",
+        "crawler: the largest |mean true level over a hold - its target| of the excursions",
+    ),
+    ("trim_moves", "crawler: closed-loop moves of the trim"),
+    (
+        "trim_residual_g",
+        "crawler: |averaged accelerometer reading - target| at the trim's last check",
+    ),
+    (
+        "trim_converged",
+        "crawler: 1 when that last check was within trim_dead_band_g",
+    ),
     (
         "flag_slack",
         "a slack episode starting after slack_grace_s (and, if slack_max_duration_s > 0, \

@@ -1,6 +1,7 @@
 //! The reel control laws: the deployment phase machine (Eqs. 40-43) and the station-keeping
 //! libration/lateral damper (Eq. 37).
 
+use super::crawler::Move;
 use super::geometry::{attitude, tether_angles, State};
 use super::params::Params;
 
@@ -64,6 +65,10 @@ pub struct ControlState {
     pub f0: [f64; 2],
     /// The sensor error currently held.
     pub measurement: MeasurementError,
+    /// The crawler's move (parked at 0 unless the g-control moves it).
+    pub crawl: Move,
+    /// The g-control's target, the lab's along-tether acceleration it heads for.
+    pub g_target_g: f64,
 }
 
 impl ControlState {
@@ -73,6 +78,8 @@ impl ControlState {
             transition_start_s: f64::NAN,
             f0: [0.0; 2],
             measurement: MeasurementError::default(),
+            crawl: Move::parked(0.0),
+            g_target_g: 0.0,
         }
     }
 }
@@ -129,9 +136,18 @@ impl ControlLaw {
     }
 
     /// Commanded (reeled-out, unstretched) lengths l_c1, l_c2 at time t in state y, given the
-    /// current tether lengths `l_m`.
+    /// current tether lengths `l_m`: the reels' and the crawler's, l_c1 = reel 1 + s and
+    /// l_c2 = reel 2 - s (MODEL.md, "The crawler").
     #[inline(always)]
     pub fn commanded(&self, st: &ControlState, t: f64, y: &State, l_m: [f64; 2]) -> [f64; 2] {
+        let reels = self.reeled(st, t, y, l_m);
+        let s = st.crawl.position_m(t);
+        [reels[0] + s, reels[1] - s]
+    }
+
+    /// What the reels pay out at time t in state y (Eqs. 37, 40-43).
+    #[inline(always)]
+    fn reeled(&self, st: &ControlState, t: f64, y: &State, l_m: [f64; 2]) -> [f64; 2] {
         match st.phase {
             Phase::Acceleration => {
                 let g = (self.alpha_per_s * t).exp();

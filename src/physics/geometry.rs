@@ -93,6 +93,18 @@ pub fn theta1_rate_rad_s(y: &State) -> f64 {
     theta_rate - eps_rate / l1_len + eps * l1_rate / (l1_len * l1_len)
 }
 
+/// A vector (x, z) in the body axes: its components along z_B = (r1 - r3)/|r1 - r3|, down
+/// the tether toward the Station, and across it along x_B (MODEL.md, "Measured angles").
+pub fn along_across(v: [f64; 2], y: &State) -> [f64; 2] {
+    let d = [y[pos_x(0)] - y[pos_x(2)], y[pos_x(0) + 1] - y[pos_x(2) + 1]];
+    let span = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    let z_b = [d[0] / span, d[1] / span];
+    [
+        v[0] * z_b[0] + v[1] * z_b[1],
+        v[0] * z_b[1] - v[1] * z_b[0],
+    ]
+}
+
 /// Rate of change of tether i's length, l_i' (m/s).
 pub fn tether_rate_m_s(y: &State, i: usize) -> f64 {
     let (d, l) = tether_vector(y, i);

@@ -1,11 +1,13 @@
 //! Per-run figures, accumulated while integrating (no stored history). Field names are the
 //! column names of the campaign tables.
 
+use super::gcontrol::CrawlReport;
 use super::microg::{Bands, Spectrum};
 use super::recorder::{Event, EventKind};
 
-/// What a mission engineer reads off one run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// What a mission engineer reads off one run; it serialises as its columns, counts as whole
+/// numbers.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Metrics {
     /// End of phase I (t_E), deployment only.
     pub decel_start_s: Option<f64>,
@@ -50,11 +52,13 @@ pub struct Metrics {
     pub rhs_evals: u64,
     pub steps: u64,
     pub rejected_steps: u64,
+    /// What the crawler's g-control did (MODEL.md, "The crawler"); `None` without it.
+    pub crawl: Option<CrawlReport>,
 }
 
 impl Metrics {
     /// Every metric name, in column order (the field names).
-    pub const NAMES: [&'static str; 29] = [
+    pub const NAMES: [&'static str; 41] = [
         "decel_start_s",
         "transition_start_s",
         "transition_end_s",
@@ -84,6 +88,18 @@ impl Metrics {
         "rhs_evals",
         "steps",
         "rejected_steps",
+        "crawl_travel_m",
+        "crawl_theta_max_deg",
+        "crawl_tension_min_n",
+        "crawl_slack_events",
+        "g_reach_1pct_s",
+        "g_reach_5pct_s",
+        "g_overshoot_frac",
+        "g_targets_missed",
+        "g_level_error_g",
+        "trim_moves",
+        "trim_residual_g",
+        "trim_converged",
     ];
 
     /// The metrics that count (events, evaluations, steps): whole numbers, integer columns.
@@ -96,7 +112,9 @@ impl Metrics {
     ];
 
     /// The values in the order of [`Metrics::NAMES`], nulls as `None`.
-    pub fn values(&self) -> [Option<f64>; 29] {
+    pub fn values(&self) -> [Option<f64>; 41] {
+        let c = self.crawl.as_ref();
+        let crawl = |f: fn(&CrawlReport) -> Option<f64>| c.and_then(f);
         [
             self.decel_start_s,
             self.transition_start_s,
@@ -127,12 +145,38 @@ impl Metrics {
             Some(self.rhs_evals as f64),
             Some(self.steps as f64),
             Some(self.rejected_steps as f64),
+            crawl(|r| Some(r.travel_m)),
+            crawl(|r| Some(r.theta_max_deg)),
+            crawl(|r| Some(r.tension_min_n)),
+            crawl(|r| Some(r.slack_events as f64)),
+            crawl(|r| r.reach_1pct_s),
+            crawl(|r| r.reach_5pct_s),
+            crawl(|r| r.overshoot_frac),
+            crawl(|r| Some(r.targets_missed as f64)),
+            crawl(|r| r.level_error_g),
+            crawl(|r| Some(r.trim_moves as f64)),
+            crawl(|r| r.trim_residual_g),
+            crawl(|r| Some(if r.trim_converged { 1.0 } else { 0.0 })),
         ]
     }
 
     /// (name, value) of every metric, in column order.
     pub fn columns(&self) -> impl Iterator<Item = (&'static str, Option<f64>)> {
         Self::NAMES.into_iter().zip(self.values())
+    }
+}
+
+impl serde::Serialize for Metrics {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(Self::NAMES.len()))?;
+        for (name, value) in self.columns() {
+            match value {
+                Some(v) if Self::COUNTS.contains(&name) => map.serialize_entry(name, &(v as u64))?,
+                _ => map.serialize_entry(name, &value)?,
+            }
+        }
+        map.end()
     }
 }
 
@@ -330,6 +374,7 @@ impl MetricsAccumulator {
             rhs_evals: stats.rhs_evals,
             steps: stats.accepted_steps,
             rejected_steps: stats.rejected_steps,
+            crawl: None,
         }
     }
 }

@@ -1,12 +1,15 @@
 //! The physics core: model 2 of the paper, its control laws, an event-aware integrator and the
 //! per-run metrics. No I/O and no global state; results leave through [`recorder::Recorder`].
 
+pub mod accelerometer;
 pub mod atmosphere;
 pub mod constants;
 pub mod control;
+pub mod crawler;
 pub mod disturbance;
 pub mod drag;
 pub mod dynamics;
+pub mod gcontrol;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;

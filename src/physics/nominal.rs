@@ -8,7 +8,7 @@
 use super::constants::{orbital_rate_rad_s, R_EARTH_M};
 use std::fmt;
 
-/// The two nominal scenarios of the paper.
+/// The two nominal scenarios of the paper, and the crawler's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Scenario {
@@ -16,6 +16,9 @@ pub enum Scenario {
     Deployment,
     /// Fig. 4: station-keeping at the natural lengths, theta_I = 1 deg, eps_I = 0.1 m.
     Stationkeeping,
+    /// The crawler's variable-g profile from the matched station-keeping equilibrium, the lab
+    /// at the C.M. (MODEL.md, "The crawler").
+    Crawl,
 }
 
 impl Scenario {
@@ -23,6 +26,7 @@ impl Scenario {
         match self {
             Scenario::Deployment => "deployment",
             Scenario::Stationkeeping => "stationkeeping",
+            Scenario::Crawl => "crawl",
         }
     }
 
@@ -31,6 +35,7 @@ impl Scenario {
         match self {
             Scenario::Deployment => 20_000.0,
             Scenario::Stationkeeping => 14_000.0,
+            Scenario::Crawl => 20_000.0,
         }
     }
 
@@ -41,6 +46,7 @@ impl Scenario {
         match self {
             Scenario::Deployment => name != "unmatched_start",
             Scenario::Stationkeeping => !DEPLOYMENT_ONLY.contains(&name),
+            Scenario::Crawl => !DEPLOYMENT_ONLY.contains(&name) && name != "unmatched_start",
         }
     }
 }
@@ -64,8 +70,9 @@ impl std::str::FromStr for Scenario {
         match s {
             "deployment" => Ok(Scenario::Deployment),
             "stationkeeping" => Ok(Scenario::Stationkeeping),
+            "crawl" => Ok(Scenario::Crawl),
             other => Err(format!(
-                "unknown scenario '{other}': expected 'deployment' or 'stationkeeping'"
+                "unknown scenario '{other}': expected 'deployment', 'stationkeeping' or 'crawl'"
             )),
         }
     }
@@ -183,6 +190,112 @@ pub struct Params {
     pub station_psd_n2_per_hz: f64,
     pub station_psd_f_lo_hz: f64,
     pub station_psd_f_hi_hz: f64,
+    /// The crawler, its accelerometer and its g-control (MODEL.md, "The crawler").
+    #[serde(flatten)]
+    pub crawler: CrawlerParams,
+}
+
+/// The parameters of the crawler: like the environment's, a resolved campaign writes them only
+/// when they differ from their defaults.
+pub const CRAWLER: [&str; 23] = [
+    "trim",
+    "trim_window_s",
+    "trim_settle_s",
+    "trim_dead_band_g",
+    "trim_max_moves",
+    "crawl_speed_m_s",
+    "crawl_accel_m_s2",
+    "crawl_ramp_min_s",
+    "crawl_margin_m",
+    "accel_rate_hz",
+    "accel_bias_g",
+    "accel_scale_error",
+    "accel_noise_g_rt_hz",
+    "accel_bias_walk_g_rt_s",
+    "profile1_start_s",
+    "profile1_level_g",
+    "profile1_hold_s",
+    "profile2_start_s",
+    "profile2_level_g",
+    "profile2_hold_s",
+    "profile3_start_s",
+    "profile3_level_g",
+    "profile3_hold_s",
+];
+
+/// The parameters of the crawler, its accelerometer and its g-control (MODEL.md, "The
+/// crawler"). Off by default (`trim = 0`); the crawl scenario turns them on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CrawlerParams {
+    /// The g-control: trimming the lab to the point where its steady along-tether
+    /// acceleration vanishes, and the variable-g profile.
+    pub trim: bool,
+    /// Each check averages the accelerometer over this window, which starts this settling
+    /// time after the crawler stops.
+    pub trim_window_s: f64,
+    pub trim_settle_s: f64,
+    /// No move while the averaged error is within the dead band.
+    pub trim_dead_band_g: f64,
+    /// Most closed-loop moves per target.
+    pub trim_max_moves: f64,
+    /// The crawler's top speed, peak acceleration, shortest ramp and its margin from either
+    /// end.
+    pub crawl_speed_m_s: f64,
+    pub crawl_accel_m_s2: f64,
+    pub crawl_ramp_min_s: f64,
+    pub crawl_margin_m: f64,
+    /// The lab's accelerometer: sample rate, along-tether bias, scale-factor error, white
+    /// noise density and the random walk of the bias.
+    pub accel_rate_hz: f64,
+    pub accel_bias_g: f64,
+    pub accel_scale_error: f64,
+    pub accel_noise_g_rt_hz: f64,
+    pub accel_bias_walk_g_rt_s: f64,
+    /// The variable-g profile: up to three excursions from micro-g, each a start time, a
+    /// target along-tether acceleration and how long it is held once the crawler arrives
+    /// (hold 0: no excursion).
+    pub profile1_start_s: f64,
+    pub profile1_level_g: f64,
+    pub profile1_hold_s: f64,
+    pub profile2_start_s: f64,
+    pub profile2_level_g: f64,
+    pub profile2_hold_s: f64,
+    pub profile3_start_s: f64,
+    pub profile3_level_g: f64,
+    pub profile3_hold_s: f64,
+}
+
+impl CrawlerParams {
+    /// The defaults: no g-control, except in the crawl scenario, whose profile is micro-g,
+    /// 1e-3 g held for an hour, micro-g again.
+    pub fn nominal(scenario: Scenario) -> Self {
+        let crawl = scenario == Scenario::Crawl;
+        CrawlerParams {
+            trim: crawl,
+            trim_window_s: 600.0,
+            trim_settle_s: 300.0,
+            trim_dead_band_g: 1e-10,
+            trim_max_moves: 10.0,
+            crawl_speed_m_s: 0.5,
+            crawl_accel_m_s2: 0.001,
+            crawl_ramp_min_s: 300.0,
+            crawl_margin_m: 20.0,
+            accel_rate_hz: 0.1,
+            accel_bias_g: 0.0,
+            accel_scale_error: 0.0,
+            accel_noise_g_rt_hz: 0.0,
+            accel_bias_walk_g_rt_s: 0.0,
+            profile1_start_s: if crawl { 2_000.0 } else { 0.0 },
+            profile1_level_g: if crawl { 1e-3 } else { 0.0 },
+            profile1_hold_s: if crawl { 3_600.0 } else { 0.0 },
+            profile2_start_s: 0.0,
+            profile2_level_g: 0.0,
+            profile2_hold_s: 0.0,
+            profile3_start_s: 0.0,
+            profile3_level_g: 0.0,
+            profile3_hold_s: 0.0,
+        }
+    }
 }
 
 /// The parameters of the environment: a resolved campaign writes them only when they differ
@@ -236,6 +349,7 @@ impl Params {
         let (theta_i_deg, eps_i_m) = match scenario {
             Scenario::Deployment => (30.0, 0.05),
             Scenario::Stationkeeping => (1.0, 0.10),
+            Scenario::Crawl => (0.0, 0.0),
         };
         Params {
             m1_kg,
@@ -302,6 +416,7 @@ impl Params {
             station_psd_n2_per_hz: 0.0,
             station_psd_f_lo_hz: 0.01,
             station_psd_f_hi_hz: 1.0,
+            crawler: CrawlerParams::nominal(scenario),
         }
     }
 

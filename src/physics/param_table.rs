@@ -41,6 +41,19 @@ macro_rules! flag_param {
     };
 }
 
+macro_rules! crawler_param {
+    ($name:ident, $unit:expr, $range:expr, $doc:expr) => {
+        ParamSpec {
+            name: stringify!($name),
+            unit: $unit,
+            doc: $doc,
+            range: $range,
+            get: |p| p.crawler.$name,
+            set: |p, v| p.crawler.$name = v,
+        }
+    };
+}
+
 pub(super) static PARAM_TABLE: &[ParamSpec] = &[
     param!(
         m1_kg,
@@ -376,5 +389,140 @@ pub(super) static PARAM_TABLE: &[ParamSpec] = &[
         "s",
         Range::Positive,
         "spacing of the residual micro-g samples (Nyquist 1/(2 dt)); at most accel_window_s / 8"
+    ),
+    ParamSpec {
+        name: "trim",
+        unit: "flag",
+        doc: "crawler: g-nulling trim on the accelerometer, and the variable-g profile",
+        range: Range::Flag,
+        get: |p| flag_value(p.crawler.trim),
+        set: |p, v| p.crawler.trim = flag(v),
+    },
+    crawler_param!(
+        trim_window_s,
+        "s",
+        Range::Positive,
+        "trim: each check averages the accelerometer over this window"
+    ),
+    crawler_param!(
+        trim_settle_s,
+        "s",
+        Range::NonNegative,
+        "trim: wait after the crawler stops before a window starts"
+    ),
+    crawler_param!(
+        trim_dead_band_g,
+        "g",
+        Range::NonNegative,
+        "trim: no move while the averaged error is within it"
+    ),
+    crawler_param!(
+        trim_max_moves,
+        "-",
+        Range::NonNegative,
+        "trim: most closed-loop moves per target (a whole number)"
+    ),
+    crawler_param!(crawl_speed_m_s, "m/s", Range::Positive, "crawler: top speed"),
+    crawler_param!(
+        crawl_accel_m_s2,
+        "m/s^2",
+        Range::Positive,
+        "crawler: peak acceleration (its ramps are raised cosines)"
+    ),
+    crawler_param!(
+        crawl_ramp_min_s,
+        "s",
+        Range::NonNegative,
+        "crawler: shortest ramp of speed, so that short moves do not ring the lab"
+    ),
+    crawler_param!(
+        crawl_margin_m,
+        "m",
+        Range::Positive,
+        "crawler: least commanded length left on either side of the lab"
+    ),
+    crawler_param!(
+        accel_rate_hz,
+        "Hz",
+        Range::Positive,
+        "accelerometer: sample rate"
+    ),
+    crawler_param!(
+        accel_bias_g,
+        "g",
+        Range::Finite,
+        "accelerometer: bias on the along-tether axis (toward the Station)"
+    ),
+    crawler_param!(
+        accel_scale_error,
+        "-",
+        Range::Open(-1.0, 1.0),
+        "accelerometer: scale-factor error (reading = (1 + it) truth + ...)"
+    ),
+    crawler_param!(
+        accel_noise_g_rt_hz,
+        "g/sqrt(Hz)",
+        Range::NonNegative,
+        "accelerometer: white noise density on each axis"
+    ),
+    crawler_param!(
+        accel_bias_walk_g_rt_s,
+        "g/sqrt(s)",
+        Range::NonNegative,
+        "accelerometer: random walk of the along-tether bias"
+    ),
+    crawler_param!(
+        profile1_start_s,
+        "s",
+        Range::NonNegative,
+        "variable-g excursion 1: when the crawler heads for its level"
+    ),
+    crawler_param!(
+        profile1_level_g,
+        "g",
+        Range::Finite,
+        "variable-g excursion 1: target along-tether acceleration (> 0: lab above the orbit centre)"
+    ),
+    crawler_param!(
+        profile1_hold_s,
+        "s",
+        Range::NonNegative,
+        "variable-g excursion 1: held this long once the crawler arrives (0: no excursion)"
+    ),
+    crawler_param!(
+        profile2_start_s,
+        "s",
+        Range::NonNegative,
+        "variable-g excursion 2: when the crawler heads for its level"
+    ),
+    crawler_param!(
+        profile2_level_g,
+        "g",
+        Range::Finite,
+        "variable-g excursion 2: target along-tether acceleration (> 0: lab above the orbit centre)"
+    ),
+    crawler_param!(
+        profile2_hold_s,
+        "s",
+        Range::NonNegative,
+        "variable-g excursion 2: held this long once the crawler arrives (0: no excursion)"
+    ),
+    crawler_param!(
+        profile3_start_s,
+        "s",
+        Range::NonNegative,
+        "variable-g excursion 3: when the crawler heads for its level"
+    ),
+    crawler_param!(
+        profile3_level_g,
+        "g",
+        Range::Finite,
+        "variable-g excursion 3: target along-tether acceleration (> 0: lab above the orbit centre)"
+    ),
+    crawler_param!(
+        profile3_hold_s,
+        "s",
+        Range::NonNegative,
+        "variable-g excursion 3: held this long once the crawler arrives (0: no excursion)"
     ),
 ];

@@ -1,7 +1,7 @@
 //! Every parameter by name: the table of units, meanings and physical ranges, reading and
 //! setting by name, the checks between parameters, and the errors they give.
 
-pub use super::nominal::{Params, Scenario, DAMPER_XI, ENVIRONMENT};
+pub use super::nominal::{Params, Scenario, CRAWLER, DAMPER_XI, ENVIRONMENT};
 pub use super::param_spec::{shown, ParamError, ParamSpec, Range};
 use super::param_table::PARAM_TABLE;
 use crate::suggest::closest;
@@ -81,7 +81,37 @@ impl Params {
                 self.station_psd_f_lo_hz, self.station_psd_f_hi_hz
             ));
         }
-        self.orbit_problem().map_or(Ok(()), invalid)
+        self.orbit_problem()
+            .or_else(|| self.crawler_problem())
+            .map_or(Ok(()), invalid)
+    }
+
+    /// Why the crawler's settings cannot be run: a profile without the g-control, excursions
+    /// out of order, a fractional number of moves.
+    fn crawler_problem(&self) -> Option<String> {
+        let c = &self.crawler;
+        let excursions = crate::physics::gcontrol::Excursion::of(self);
+        if !c.trim && !excursions.is_empty() {
+            return Some(
+                "a variable-g profile (profileN_hold_s > 0) needs trim = 1: the g-control \
+                 moves the crawler"
+                    .into(),
+            );
+        }
+        if excursions.windows(2).any(|w| w[1].start_s <= w[0].start_s) {
+            return Some(
+                "the profile's excursions must start in the order of their numbers \
+                 (profile1_start_s < profile2_start_s < profile3_start_s)"
+                    .into(),
+            );
+        }
+        if c.trim_max_moves.fract() != 0.0 {
+            return Some(format!(
+                "trim_max_moves = {} must be a whole number",
+                shown(c.trim_max_moves)
+            ));
+        }
+        None
     }
 
     /// Why the reference orbit cannot be flown: an eccentric orbit under Hill's equations

@@ -27,6 +27,12 @@ pub struct Sample {
     pub accel_lab_abs_g: f64,
     /// (x, z) of m1, m2, m3 in the orbiting frame.
     pub position_m: [[f64; 2]; 3],
+    /// a_lab along the tether (toward the Station) and across it, in g0.
+    pub accel_along_across_g: [f64; 2],
+    /// The crawler's displacement s and speed, and the g-control's target.
+    pub crawl_m: f64,
+    pub crawl_speed_m_s: f64,
+    pub g_target_g: f64,
 }
 
 impl Sample {
@@ -45,6 +51,10 @@ impl Sample {
             accel_lab_g: [0.0; 2],
             accel_lab_abs_g: 0.0,
             position_m: [[0.0; 2]; 3],
+            accel_along_across_g: [0.0; 2],
+            crawl_m: 0.0,
+            crawl_speed_m_s: 0.0,
+            g_target_g: 0.0,
         }
     }
 }
@@ -84,6 +94,19 @@ pub trait Recorder {
     fn event(&mut self, _event: &Event) {}
     /// At the end of a run (`t_s`), the spectrum of its residual micro-g window.
     fn microg(&mut self, _t_s: f64, _spectrum: &Spectrum) {}
+    /// A sample of the lab's accelerometer: what it read, in the tether's axes.
+    fn accelerometer(&mut self, _reading: &Reading) {}
+}
+
+/// One accelerometer sample (MODEL.md, "The crawler").
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Reading {
+    pub t_s: f64,
+    /// Along the tether (toward the Station) and across it, in g0, errors included.
+    pub along_g: f64,
+    pub across_g: f64,
+    /// The g-control's target then.
+    pub target_g: f64,
 }
 
 /// Records nothing: the fast path of campaigns.
@@ -100,6 +123,7 @@ pub struct MemoryRecorder {
     pub events: Vec<Event>,
     /// The residual window's spectrum, once the run has ended.
     pub spectrum: Option<Spectrum>,
+    pub readings: Vec<Reading>,
 }
 
 impl MemoryRecorder {
@@ -126,6 +150,9 @@ impl Recorder for MemoryRecorder {
     }
     fn event(&mut self, event: &Event) {
         self.events.push(*event);
+    }
+    fn accelerometer(&mut self, reading: &Reading) {
+        self.readings.push(*reading);
     }
     fn microg(&mut self, _t_s: f64, spectrum: &Spectrum) {
         self.spectrum = Some(spectrum.clone());

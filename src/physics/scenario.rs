@@ -125,7 +125,9 @@ fn settle_line(
 /// [`line_configuration`] does not settle).
 pub fn equilibrium_problem(p: &Params, scenario: Scenario) -> Option<String> {
     let (cfg, lc_m) = match scenario {
-        Scenario::Stationkeeping => (station_keeping_equilibrium(p), [p.l_sk1_m, p.l_sk2_m]),
+        Scenario::Stationkeeping | Scenario::Crawl => {
+            (station_keeping_equilibrium(p), [p.l_sk1_m, p.l_sk2_m])
+        }
         Scenario::Deployment => {
             let lc_m = [p.l_i1_m, p.l_i2_m];
             (line_configuration(p, lc_m, deployment_gain_per_s2(p)), lc_m)
@@ -209,7 +211,7 @@ pub fn station_keeping_equilibrium(p: &Params) -> LineConfiguration {
 /// The initial condition of `scenario` for parameters `p`.
 pub fn initial_condition(p: &Params, scenario: Scenario, model: &Model) -> InitialCondition {
     match scenario {
-        Scenario::Stationkeeping => station_keeping_start(p, model),
+        Scenario::Stationkeeping | Scenario::Crawl => station_keeping_start(p, model),
         Scenario::Deployment => deployment_start(p, model),
     }
 }

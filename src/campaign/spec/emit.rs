@@ -10,7 +10,7 @@
 use super::resolve;
 use super::validated::{Campaign, SkLengths};
 use crate::campaign::dist::Distribution;
-use crate::physics::params::{Params, Range as ParamRange, ENVIRONMENT};
+use crate::physics::params::{Params, Range as ParamRange, CRAWLER, ENVIRONMENT};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
@@ -145,15 +145,16 @@ impl Campaign {
 
     /// Every parameter but the aliases, in the order of `tethermc params`; flags as booleans.
     ///
-    /// The environment's parameters only when they differ from their defaults, so that a campaign
-    /// written before they existed keeps its text and its hash.
+    /// The environment's and the crawler's parameters only when they differ from their
+    /// defaults, so that a campaign written before they existed keeps its text and its hash.
     fn set(&self) -> Vec<(String, Value)> {
         Params::table()
             .iter()
             .filter(|spec| !spec.is_alias())
             .filter(|spec| {
                 let default = (spec.get)(&Params::nominal(self.scenario));
-                !ENVIRONMENT.contains(&spec.name) || (spec.get)(&self.base) != default
+                let optional = ENVIRONMENT.contains(&spec.name) || CRAWLER.contains(&spec.name);
+                !optional || (spec.get)(&self.base) != default
             })
             .map(|spec| {
                 let v = (spec.get)(&self.base);

@@ -281,7 +281,7 @@ fn resolve_duration(
                 ),
             )
         }
-        Scenario::Stationkeeping => {
+        Scenario::Stationkeeping | Scenario::Crawl => {
             let window_s = base.accel_window_s;
             (
                 Box::new(move |d| d > window_s),

@@ -19,6 +19,7 @@ pub use options::{
 };
 
 use super::dynamics::Model;
+use super::gcontrol::GControl;
 use super::params::{Params, Scenario};
 use super::recorder::Recorder;
 use super::scenario::initial_condition;
@@ -35,7 +36,8 @@ impl Simulation<'_> {
         self.options.validate()?;
         let CaseSeed { seed, case_id } = self.case;
         let model = model.with_station_forcing(self.params, seed, case_id);
-        let mut stepper = Stepper::start(&model, ic, self);
+        let gc = GControl::of(self.params, seed, case_id);
+        let mut stepper = Stepper::start(&model, ic, self, gc);
         while stepper.unfinished() {
             stepper.step()?;
         }

@@ -6,12 +6,14 @@ use super::options::SimError;
 use crate::physics::constants::{damper, pos_x, STATE_LEN};
 use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
-use crate::physics::geometry::{attitude, tether_rate_m_s, tether_vector, Attitude, State};
+use crate::physics::geometry::{
+    along_across, attitude, tether_rate_m_s, tether_vector, Attitude, State,
+};
 use crate::physics::integrator::{Dop853, Stats};
 use crate::physics::metrics::{Metrics, MetricsAccumulator};
 use crate::physics::microg::Spectrum;
 use crate::physics::params::Params;
-use crate::physics::recorder::{Event, EventKind, Recorder, Sample};
+use crate::physics::recorder::{Event, EventKind, Reading, Recorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
 
 /// Settling criterion: > 0 when any of |theta|, |eps|, |l1 - l1_eq|/l1_eq exceeds its tolerance.
@@ -56,6 +58,7 @@ impl Grid {
 fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) -> Sample {
     let att = attitude(y);
     let a = model.lab_specific_force_g(t, y, ts);
+    let (crawl_m, crawl_speed_m_s) = mode.control.crawl.at(t);
     Sample {
         t_s: t,
         phase: mode.control.phase,
@@ -73,6 +76,10 @@ fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) ->
             [y[pos_x(1)], y[pos_x(1) + 1]],
             [y[pos_x(2)], y[pos_x(2) + 1]],
         ],
+        accel_along_across_g: along_across(a, y),
+        crawl_m,
+        crawl_speed_m_s,
+        g_target_g: mode.control.g_target_g,
     }
 }
 
@@ -156,6 +163,11 @@ impl<'a> Observer<'a> {
         let e = Event { t_s, kind };
         self.acc.event(&e);
         self.rec.event(&e);
+    }
+
+    /// Passes an accelerometer sample to the recorder.
+    pub(super) fn record_reading(&mut self, reading: &Reading) {
+        self.rec.accelerometer(reading);
     }
 
     pub(super) fn set_phase(&mut self, to: Phase, t_s: f64) {

@@ -8,8 +8,10 @@ use super::options::{failed_at, tolerances, RunResult, SimError, SimOptions, Sim
 use crate::physics::constants::STATE_LEN;
 use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
-use crate::physics::geometry::State;
+use crate::physics::gcontrol::{GControl, Look};
+use crate::physics::geometry::{along_across, attitude, State};
 use crate::physics::integrator::{Dop853, IntegratorError, STABLE_H_LAMBDA};
+use crate::physics::recorder::Reading;
 use crate::physics::scenario::InitialCondition;
 
 /// The largest step: the user's, or less where the fastest mode of the tethers (for the
@@ -47,17 +49,21 @@ pub(super) struct Stepper<'a> {
     sensor: &'a mut dyn Sensor,
     watch: &'a dyn Watchdog,
     unwatched_steps: u32,
+    /// The crawler's g-control, when the run has one.
+    gc: Option<GControl>,
 }
 
 /// A point of the run: time, state and the tether state there.
 type Point<'p> = (f64, &'p State, &'p TetherState);
 
 impl<'a> Stepper<'a> {
-    /// Starts `sim` from `ic` with `model`, which is built from `sim.params`.
+    /// Starts `sim` from `ic` with `model`, which is built from `sim.params`, and the
+    /// g-control `gc`, which starts with station-keeping.
     pub(super) fn start<'s: 'a>(
         model: &'a Model,
         ic: InitialCondition,
         sim: Simulation<'s>,
+        mut gc: Option<GControl>,
     ) -> Self {
         let opts = sim.options;
         let t0 = ic.t_s;
@@ -86,6 +92,11 @@ impl<'a> Stepper<'a> {
             stable_max_step_s(model, &opts, cap_lc_m),
         );
         obs.observe_start(t0, &ic.y, &ts0);
+        if let Some(g) = gc.as_mut() {
+            if matches!(obs.mode.control.phase, Phase::StationKeeping | Phase::Fixed) {
+                g.start(t0);
+            }
+        }
         Stepper {
             model,
             opts,
@@ -97,6 +108,7 @@ impl<'a> Stepper<'a> {
             sensor: sim.sensor,
             watch: sim.watchdog,
             unwatched_steps: 0,
+            gc,
         }
     }
 
@@ -114,7 +126,8 @@ impl<'a> Stepper<'a> {
             .t_end_s
             .min(phase_end_s)
             .min(self.sensor.next_update_s())
-            .min(station_s);
+            .min(station_s)
+            .min(self.crawl_stop_s());
         let (model, mode) = (self.model, self.obs.mode);
         let mut f = rhs_for(model, mode);
         // The tether state at the step's end comes with it (the last stage, first same as last).
@@ -145,6 +158,7 @@ impl<'a> Stepper<'a> {
         };
         self.obs
             .observe_step(&mut self.ig, &mut f, t_hit, &y_hit, &ts_hit)?;
+        self.feed_accelerometer(&mut f, t_hit);
         if first.is_none() && t_hit == station_s && t_hit < self.t_end_s {
             // A stop the restart below carries out: the burn on or off, the impulse's jump.
             self.model
@@ -203,6 +217,10 @@ impl<'a> Stepper<'a> {
         match first {
             Some((t, Crossing::Slack(i))) => {
                 obs.toggle_slack(i, t);
+                let crawling = obs.mode.control.crawl.is_moving(t);
+                if let Some(g) = self.gc.as_mut().filter(|_| obs.mode.slack[i] && crawling) {
+                    g.slack_while_crawling();
+                }
                 Some(!obs.mode.slack[i])
             }
             Some((t, Crossing::Trigger)) => {
@@ -234,6 +252,9 @@ impl<'a> Stepper<'a> {
                     obs.set_phase(Phase::StationKeeping, t_s);
                     obs.acc.transition_end_s = Some(t_s);
                     obs.acc.count_theta_from(t_s);
+                    if let Some(g) = self.gc.as_mut() {
+                        g.start(t_s);
+                    }
                 }
                 _ => {}
             }
@@ -241,7 +262,58 @@ impl<'a> Stepper<'a> {
         if t_s == self.sensor.next_update_s() {
             obs.mode.control.measurement = self.sensor.update();
         }
+        if let Some(g) = self.gc.as_mut() {
+            let control = &mut obs.mode.control;
+            if let Some(m) = g.decide(t_s, &control.crawl) {
+                control.crawl = m;
+            }
+            control.g_target_g = g.target_g();
+        }
         obs.resync_slack(t_s, y)
+    }
+
+    /// The next stop the crawler needs after now: a kink of its move, a decision of the
+    /// g-control.
+    fn crawl_stop_s(&self) -> f64 {
+        let t = self.ig.t();
+        let kink_s = self.obs.mode.control.crawl.next_kink_s(t);
+        let decision_s = self
+            .gc
+            .as_ref()
+            .map_or(f64::INFINITY, GControl::next_decision_s);
+        kink_s.min(if decision_s > t { decision_s } else { f64::INFINITY })
+    }
+
+    /// Reads the accelerometer at its samples due by `t_hit`, from the dense output of the
+    /// step just taken, and passes each reading to the recorder.
+    fn feed_accelerometer<F>(&mut self, f: &mut F, t_hit: f64)
+    where
+        F: FnMut(f64, &State, &mut State) -> TetherState,
+    {
+        let Some(gc) = self.gc.as_mut() else {
+            return;
+        };
+        while gc.next_sample_s() <= t_hit {
+            let t = gc.next_sample_s();
+            let y = self.ig.dense(f, t);
+            let mode = &self.obs.mode;
+            let ts = self.model.tethers(mode, t, &y);
+            let a = self.model.lab_specific_force_g(t, &y, &ts);
+            let look = Look {
+                truth_g: along_across(a, &y),
+                theta_deg: attitude(&y).theta_rad.to_degrees(),
+                tension_n: ts.tension_n,
+            };
+            gc.take_sample(&look, mode.control.crawl.is_moving(t));
+            let [along_g, across_g] = gc.last_reading_g();
+            let target_g = gc.target_g();
+            self.obs.record_reading(&Reading {
+                t_s: t,
+                along_g,
+                across_g,
+                target_g,
+            });
+        }
     }
 
     /// Readies the steps to come after a step that began in mode `before` and ended at `hit`:
@@ -284,7 +356,8 @@ impl<'a> Stepper<'a> {
     pub(super) fn finish(self) -> RunResult {
         let (t, y) = (self.ig.t(), *self.ig.y());
         let final_mode = self.obs.mode;
-        let metrics = self.obs.finish(t, &y, self.ig.stats());
+        let mut metrics = self.obs.finish(t, &y, self.ig.stats());
+        metrics.crawl = self.gc.map(GControl::finish);
         RunResult {
             metrics,
             final_t_s: t,

@@ -96,6 +96,7 @@ impl PaperRuns {
         match scenario {
             Scenario::Stationkeeping => &self.stationkeeping,
             Scenario::Deployment => &self.deployment,
+            Scenario::Crawl => unreachable!("the paper has no crawl run"),
         }
     }
 }

@@ -1,0 +1,374 @@
+//! The crawler's g-control: the trim that nulls the lab's steady acceleration and the
+//! variable-g profile (MODEL.md, "The crawler").
+//!
+//! A target is an along-tether specific force at the lab, positive toward the Station (the
+//! lab above the orbit centre reads +3 Omega^2 d). When the target changes the crawler goes
+//! open-loop to the position the model predicts, d s = d a / G with G = 3 Omega^2 (1 - m2/M)
+//! (Eq. 2; moving the lab by d s moves it by (1 - m2/M) d s from the C.M.). Then it closes on
+//! the accelerometer: a settling time after each stop it averages the readings over a window
+//! and, when the error is outside the dead band, moves by -error/G, at most a number of
+//! times per target. The reels' station-keeping law keeps acting throughout.
+
+use super::accelerometer::Accelerometer;
+use super::constants::G0_M_S2;
+use super::crawler::{CrawlLimits, Move};
+use super::params::Params;
+
+/// One excursion of the variable-g profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excursion {
+    pub start_s: f64,
+    pub level_g: f64,
+    pub hold_s: f64,
+}
+
+impl Excursion {
+    /// The excursions `p` asks for (hold > 0), in the order of their starts.
+    pub fn of(p: &Params) -> Vec<Excursion> {
+        let all = [
+            (p.crawler.profile1_start_s, p.crawler.profile1_level_g, p.crawler.profile1_hold_s),
+            (p.crawler.profile2_start_s, p.crawler.profile2_level_g, p.crawler.profile2_hold_s),
+            (p.crawler.profile3_start_s, p.crawler.profile3_level_g, p.crawler.profile3_hold_s),
+        ];
+        all.into_iter()
+            .filter(|&(_, _, hold_s)| hold_s > 0.0)
+            .map(|(start_s, level_g, hold_s)| Excursion {
+                start_s,
+                level_g,
+                hold_s,
+            })
+            .collect()
+    }
+}
+
+/// The averaging window in progress: samples in (start, end].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Window {
+    start_s: f64,
+    end_s: f64,
+    sum_g: f64,
+    n: u32,
+}
+
+/// A change of target: when, from what level to what.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Step {
+    t_s: f64,
+    from_g: f64,
+    to_g: f64,
+    reach_1pct_s: Option<f64>,
+    reach_5pct_s: Option<f64>,
+    overshoot_frac: f64,
+}
+
+/// What the g-control reports of a run (MODEL.md, "The crawler": metrics).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CrawlReport {
+    pub travel_m: f64,
+    pub theta_max_deg: f64,
+    pub tension_min_n: f64,
+    pub slack_events: u32,
+    /// Over the changes of target: the slowest to come within 1 % and 5 % of the step, the
+    /// largest overshoot past the target as a fraction of the step, how many never came
+    /// within 1 %.
+    pub reach_1pct_s: Option<f64>,
+    pub reach_5pct_s: Option<f64>,
+    pub overshoot_frac: Option<f64>,
+    pub targets_missed: u32,
+    /// Over the excursions: the largest |mean true level over the hold - target|.
+    pub level_error_g: Option<f64>,
+    pub trim_moves: u32,
+    /// |averaged reading - target| at the last check; whether it was inside the dead band.
+    pub trim_residual_g: Option<f64>,
+    pub trim_converged: bool,
+}
+
+/// What one accelerometer sample saw: the true specific force (along, across) and, for the
+/// report, the attitude and tensions at that instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Look {
+    pub truth_g: [f64; 2],
+    pub theta_deg: f64,
+    pub tension_n: [f64; 2],
+}
+
+/// The g-control of a run: targets, windows, moves and what it reports.
+#[derive(Debug)]
+pub struct GControl {
+    limits: CrawlLimits,
+    /// G of the module doc, in g per metre.
+    gain_g_per_m: f64,
+    settle_s: f64,
+    window_s: f64,
+    dead_band_g: f64,
+    max_moves: u32,
+    excursions: Vec<Excursion>,
+    pub accelerometer: Accelerometer,
+    /// Not yet started: the deployment starts it at the end of its transition.
+    started: bool,
+    next_excursion: usize,
+    target_g: f64,
+    /// A target to head for once the crawler stops.
+    pending_g: Option<f64>,
+    hold_end_s: f64,
+    hold: Option<(f64, f64, f64, u32)>,
+    window: Option<Window>,
+    moves_this_target: u32,
+    next_sample: u64,
+    last_reading_g: [f64; 2],
+    steps: Vec<Step>,
+    report: CrawlReport,
+}
+
+impl GControl {
+    /// The g-control `p` asks for (`trim = 1`), reading an accelerometer seeded by the case.
+    pub fn of(p: &Params, seed: u64, case_id: u64) -> Option<Self> {
+        if !p.crawler.trim {
+            return None;
+        }
+        let w = p.omega_rad_s();
+        let gain = 3.0 * w * w * (1.0 - p.m2_kg / p.total_mass_kg()) / G0_M_S2;
+        Some(GControl {
+            limits: CrawlLimits::of(p),
+            gain_g_per_m: gain,
+            settle_s: p.crawler.trim_settle_s,
+            window_s: p.crawler.trim_window_s,
+            dead_band_g: p.crawler.trim_dead_band_g,
+            max_moves: p.crawler.trim_max_moves as u32,
+            excursions: Excursion::of(p),
+            accelerometer: Accelerometer::of(p, seed, case_id),
+            started: false,
+            next_excursion: 0,
+            target_g: 0.0,
+            pending_g: None,
+            hold_end_s: f64::INFINITY,
+            hold: None,
+            window: None,
+            moves_this_target: 0,
+            next_sample: 0,
+            last_reading_g: [f64::NAN; 2],
+            steps: Vec::new(),
+            report: CrawlReport {
+                tension_min_n: f64::INFINITY,
+                ..CrawlReport::default()
+            },
+        })
+    }
+
+    /// Starts the control at `t_s` with the crawler parked: the first window opens after the
+    /// settling time.
+    pub fn start(&mut self, t_s: f64) {
+        self.started = true;
+        self.next_sample = self.accelerometer.first_sample_from(t_s);
+        self.open_window(t_s);
+    }
+
+    pub fn is_started(&self) -> bool {
+        self.started
+    }
+
+    /// The current target.
+    pub fn target_g(&self) -> f64 {
+        self.target_g
+    }
+
+    /// The last accelerometer reading (along, across); NaN before the first.
+    pub fn last_reading_g(&self) -> [f64; 2] {
+        self.last_reading_g
+    }
+
+    /// The next time the control decides something: the end of its window, the start of an
+    /// excursion, the end of a hold. The crawler's own kinks are the move's.
+    pub fn next_decision_s(&self) -> f64 {
+        if !self.started {
+            return f64::INFINITY;
+        }
+        let window_s = self.window.map_or(f64::INFINITY, |w| w.end_s);
+        let start_s = self
+            .excursions
+            .get(self.next_excursion)
+            .map_or(f64::INFINITY, |e| e.start_s);
+        window_s.min(start_s).min(self.hold_end_s)
+    }
+
+    /// The time of the next accelerometer sample (infinite before the start).
+    pub fn next_sample_s(&self) -> f64 {
+        if self.started {
+            self.accelerometer.sample_time_s(self.next_sample)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Takes the sample due at [`Self::next_sample_s`], whose truth is `look`, the crawler
+    /// being `moving`.
+    pub fn take_sample(&mut self, look: &Look, moving: bool) {
+        let t_s = self.next_sample_s();
+        let reading = self.accelerometer.read(self.next_sample, look.truth_g);
+        self.next_sample += 1;
+        self.last_reading_g = reading;
+        if let Some(w) = self.window.as_mut().filter(|w| t_s > w.start_s) {
+            w.sum_g += reading[0];
+            w.n += 1;
+        }
+        self.watch(t_s, look, moving);
+    }
+
+    /// The report's share of a sample: the step response, the hold's level, and the attitude
+    /// and tensions while crawling.
+    fn watch(&mut self, t_s: f64, look: &Look, moving: bool) {
+        let a = look.truth_g[0];
+        if let Some(step) = self.steps.last_mut() {
+            let size = (step.to_g - step.from_g).abs();
+            let off = (a - step.to_g).abs();
+            if off <= 0.01 * size && step.reach_1pct_s.is_none() {
+                step.reach_1pct_s = Some(t_s - step.t_s);
+            }
+            if off <= 0.05 * size && step.reach_5pct_s.is_none() {
+                step.reach_5pct_s = Some(t_s - step.t_s);
+            }
+            let beyond = (a - step.to_g) * (step.to_g - step.from_g).signum();
+            step.overshoot_frac = step.overshoot_frac.max(beyond / size);
+        }
+        if let Some((from_s, to_s, sum, n)) = self.hold.as_mut() {
+            if t_s > *from_s && t_s <= *to_s {
+                *sum += a;
+                *n += 1;
+            }
+        }
+        if moving {
+            let r = &mut self.report;
+            r.theta_max_deg = r.theta_max_deg.max(look.theta_deg.abs());
+            r.tension_min_n = r.tension_min_n.min(look.tension_n[0].min(look.tension_n[1]));
+        }
+    }
+
+    /// Decides at `t_s`, the crawler's move being `crawl`: returns the move to make, if any.
+    pub fn decide(&mut self, t_s: f64, crawl: &Move) -> Option<Move> {
+        if !self.started {
+            return None;
+        }
+        self.advance_profile(t_s);
+        if crawl.is_moving(t_s) {
+            return None;
+        }
+        let s_m = crawl.position_m(t_s);
+        if let Some(level_g) = self.pending_g.take() {
+            return Some(self.head_for(t_s, s_m, level_g));
+        }
+        let w = self.window.filter(|w| w.end_s <= t_s)?;
+        self.window = None;
+        let error_g = if w.n > 0 {
+            w.sum_g / w.n as f64 - self.target_g
+        } else {
+            f64::NAN
+        };
+        self.report.trim_residual_g = Some(error_g.abs());
+        self.report.trim_converged = error_g.abs() <= self.dead_band_g;
+        if self.report.trim_converged || self.moves_this_target >= self.max_moves {
+            self.open_window(t_s);
+            return None;
+        }
+        self.moves_this_target += 1;
+        self.report.trim_moves += 1;
+        Some(self.go(t_s, s_m, s_m - error_g / self.gain_g_per_m))
+    }
+
+    /// Switches targets whose time has come: an excursion's start, its hold's end.
+    fn advance_profile(&mut self, t_s: f64) {
+        if self.hold_end_s <= t_s {
+            self.hold_end_s = f64::INFINITY;
+            self.close_hold();
+            self.pending_g = Some(0.0);
+        }
+        if let Some(e) = self.excursions.get(self.next_excursion) {
+            if e.start_s <= t_s {
+                // An excursion cuts short the hold of the one before.
+                self.next_excursion += 1;
+                self.pending_g = Some(e.level_g);
+                self.hold_end_s = f64::INFINITY;
+                self.close_hold();
+            }
+        }
+    }
+
+    /// The open-loop move to `level_g` from rest at `s_m`; an excursion's hold starts when it
+    /// ends.
+    fn head_for(&mut self, t_s: f64, s_m: f64, level_g: f64) -> Move {
+        self.steps.push(Step {
+            t_s,
+            from_g: self.target_g,
+            to_g: level_g,
+            reach_1pct_s: None,
+            reach_5pct_s: None,
+            overshoot_frac: f64::NEG_INFINITY,
+        });
+        let to_m = s_m + (level_g - self.target_g) / self.gain_g_per_m;
+        self.target_g = level_g;
+        self.moves_this_target = 0;
+        let m = self.go(t_s, s_m, to_m);
+        let excursion = self.next_excursion.checked_sub(1).map(|k| self.excursions[k]);
+        if let Some(e) = excursion.filter(|e| e.level_g == level_g && level_g != 0.0) {
+            self.close_hold();
+            self.hold_end_s = m.end_s() + e.hold_s;
+            self.hold = Some((m.end_s(), self.hold_end_s, 0.0, 0));
+        }
+        m
+    }
+
+    /// Plans a move from rest at `s_m` to `to_m` and opens the window that follows it.
+    fn go(&mut self, t_s: f64, s_m: f64, to_m: f64) -> Move {
+        let m = Move::plan(t_s, s_m, to_m, &self.limits);
+        self.report.travel_m += m.travel_m();
+        self.open_window(m.end_s());
+        m
+    }
+
+    fn open_window(&mut self, from_s: f64) {
+        let start_s = from_s + self.settle_s;
+        self.window = Some(Window {
+            start_s,
+            end_s: start_s + self.window_s,
+            sum_g: 0.0,
+            n: 0,
+        });
+    }
+
+    /// Ends the hold in progress, if any: its mean true level against its target.
+    fn close_hold(&mut self) {
+        if let Some((_, _, sum, n)) = self.hold.take() {
+            let mean = if n > 0 { sum / n as f64 } else { f64::NAN };
+            let err = (mean - self.target_g).abs();
+            let r = &mut self.report;
+            r.level_error_g = Some(r.level_error_g.map_or(err, |e: f64| e.max(err)));
+        }
+    }
+
+    /// Counts a slack onset while the crawler moves.
+    pub fn slack_while_crawling(&mut self) {
+        self.report.slack_events += 1;
+    }
+
+    /// The report at the end of the run.
+    pub fn finish(mut self) -> CrawlReport {
+        self.close_hold();
+        let mut r = self.report;
+        for s in &self.steps {
+            match s.reach_1pct_s {
+                Some(t) => r.reach_1pct_s = Some(r.reach_1pct_s.map_or(t, |w: f64| w.max(t))),
+                None => r.targets_missed += 1,
+            }
+            if let Some(t) = s.reach_5pct_s {
+                r.reach_5pct_s = Some(r.reach_5pct_s.map_or(t, |w: f64| w.max(t)));
+            }
+            if s.overshoot_frac.is_finite() {
+                let o = s.overshoot_frac.max(0.0);
+                r.overshoot_frac = Some(r.overshoot_frac.map_or(o, |w: f64| w.max(o)));
+            }
+        }
+        if !r.tension_min_n.is_finite() {
+            r.tension_min_n = f64::NAN;
+        }
+        r
+    }
+}
