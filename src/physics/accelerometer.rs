@@ -136,7 +136,10 @@ mod tests {
             let var = means.iter().map(|m| m * m).sum::<f64>() / seeds as f64;
             let want = 1e-14 / (2.0 * w_s);
             // 400 squares of normals: the variance's estimate has sd sqrt(2/400) = 7 %.
-            assert!((var / want - 1.0).abs() < 0.25, "rate {rate_hz}: {var} vs {want}");
+            assert!(
+                (var / want - 1.0).abs() < 0.25,
+                "rate {rate_hz}: {var} vs {want}"
+            );
         }
     }
 
@@ -160,7 +163,10 @@ mod tests {
                 / seeds as f64;
             // 100 samples of 2 s.
             let want = 1e-18 * 200.0;
-            assert!((var / want - 1.0).abs() < 0.25, "step {step}: {var} vs {want}");
+            assert!(
+                (var / want - 1.0).abs() < 0.25,
+                "step {step}: {var} vs {want}"
+            );
         }
     }
 

@@ -31,7 +31,10 @@ impl CrawlLimits {
             speed_m_s: p.crawler.crawl_speed_m_s,
             accel_m_s2: p.crawler.crawl_accel_m_s2,
             ramp_min_s: p.crawler.crawl_ramp_min_s,
-            travel_m: [p.crawler.crawl_margin_m - p.l_sk1_m, p.l_sk2_m - p.crawler.crawl_margin_m],
+            travel_m: [
+                p.crawler.crawl_margin_m - p.l_sk1_m,
+                p.l_sk2_m - p.crawler.crawl_margin_m,
+            ],
         }
     }
 
@@ -96,7 +99,11 @@ impl Move {
             start_s,
             from_m,
             to_m,
-            speed_m_s: if d > 0.0 { speed.copysign(to_m - from_m) } else { 0.0 },
+            speed_m_s: if d > 0.0 {
+                speed.copysign(to_m - from_m)
+            } else {
+                0.0
+            },
             ramp_s: if d > 0.0 { ramp_s } else { 0.0 },
             cruise_s,
         }
@@ -205,7 +212,10 @@ mod tests {
             let (v0, v1) = (m.at(t).1, m.at(t + dt).1);
             travel += 0.5 * (v0 + v1) * dt;
             assert!(v0.abs() <= limits.speed_m_s * (1.0 + 1e-12), "{v0} at {t}");
-            assert!((v1 - v0).abs() / dt <= limits.accel_m_s2 * 1.001, "accel at {t}");
+            assert!(
+                (v1 - v0).abs() / dt <= limits.accel_m_s2 * 1.001,
+                "accel at {t}"
+            );
             let fd = (m.position_m(t + 1e-3) - m.position_m(t - 1e-3)) / 2e-3;
             assert!((fd - v0).abs() < 1e-6, "{fd} vs {v0} at {t}");
         }
@@ -228,7 +238,10 @@ mod tests {
         let mut t = m.next_kink_s(m.start_s - 1.0);
         while t.is_finite() {
             let (b, a) = (m.at(t - 1e-6), m.at(t + 1e-6));
-            assert!((b.0 - a.0).abs() < 1e-5 && (b.1 - a.1).abs() < 1e-8, "at {t}");
+            assert!(
+                (b.0 - a.0).abs() < 1e-5 && (b.1 - a.1).abs() < 1e-8,
+                "at {t}"
+            );
             let accel = |t: f64| (m.at(t + 1e-3).1 - m.at(t - 1e-3).1) / 2e-3;
             assert!((accel(t - 0.01) - accel(t + 0.01)).abs() < 1e-6, "at {t}");
             t = m.next_kink_s(t);

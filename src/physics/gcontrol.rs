@@ -26,9 +26,21 @@ impl Excursion {
     /// The excursions `p` asks for (hold > 0), in the order of their starts.
     pub fn of(p: &Params) -> Vec<Excursion> {
         let all = [
-            (p.crawler.profile1_start_s, p.crawler.profile1_level_g, p.crawler.profile1_hold_s),
-            (p.crawler.profile2_start_s, p.crawler.profile2_level_g, p.crawler.profile2_hold_s),
-            (p.crawler.profile3_start_s, p.crawler.profile3_level_g, p.crawler.profile3_hold_s),
+            (
+                p.crawler.profile1_start_s,
+                p.crawler.profile1_level_g,
+                p.crawler.profile1_hold_s,
+            ),
+            (
+                p.crawler.profile2_start_s,
+                p.crawler.profile2_level_g,
+                p.crawler.profile2_hold_s,
+            ),
+            (
+                p.crawler.profile3_start_s,
+                p.crawler.profile3_level_g,
+                p.crawler.profile3_hold_s,
+            ),
         ];
         all.into_iter()
             .filter(|&(_, _, hold_s)| hold_s > 0.0)
@@ -239,7 +251,9 @@ impl GControl {
         if moving {
             let r = &mut self.report;
             r.theta_max_deg = r.theta_max_deg.max(look.theta_deg.abs());
-            r.tension_min_n = r.tension_min_n.min(look.tension_n[0].min(look.tension_n[1]));
+            r.tension_min_n = r
+                .tension_min_n
+                .min(look.tension_n[0].min(look.tension_n[1]));
         }
     }
 
@@ -307,7 +321,10 @@ impl GControl {
         self.target_g = level_g;
         self.moves_this_target = 0;
         let m = self.go(t_s, s_m, to_m);
-        let excursion = self.next_excursion.checked_sub(1).map(|k| self.excursions[k]);
+        let excursion = self
+            .next_excursion
+            .checked_sub(1)
+            .map(|k| self.excursions[k]);
         if let Some(e) = excursion.filter(|e| e.level_g == level_g && level_g != 0.0) {
             self.close_hold();
             self.hold_end_s = m.end_s() + e.hold_s;

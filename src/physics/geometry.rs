@@ -99,10 +99,7 @@ pub fn along_across(v: [f64; 2], y: &State) -> [f64; 2] {
     let d = [y[pos_x(0)] - y[pos_x(2)], y[pos_x(0) + 1] - y[pos_x(2) + 1]];
     let span = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let z_b = [d[0] / span, d[1] / span];
-    [
-        v[0] * z_b[0] + v[1] * z_b[1],
-        v[0] * z_b[1] - v[1] * z_b[0],
-    ]
+    [v[0] * z_b[0] + v[1] * z_b[1], v[0] * z_b[1] - v[1] * z_b[0]]
 }
 
 /// Rate of change of tether i's length, l_i' (m/s).

@@ -172,7 +172,9 @@ impl serde::Serialize for Metrics {
         let mut map = serializer.serialize_map(Some(Self::NAMES.len()))?;
         for (name, value) in self.columns() {
             match value {
-                Some(v) if Self::COUNTS.contains(&name) => map.serialize_entry(name, &(v as u64))?,
+                Some(v) if Self::COUNTS.contains(&name) => {
+                    map.serialize_entry(name, &(v as u64))?
+                }
                 _ => map.serialize_entry(name, &value)?,
             }
         }

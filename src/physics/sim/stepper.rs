@@ -281,7 +281,11 @@ impl<'a> Stepper<'a> {
             .gc
             .as_ref()
             .map_or(f64::INFINITY, GControl::next_decision_s);
-        kink_s.min(if decision_s > t { decision_s } else { f64::INFINITY })
+        kink_s.min(if decision_s > t {
+            decision_s
+        } else {
+            f64::INFINITY
+        })
     }
 
     /// Reads the accelerometer at its samples due by `t_hit`, from the dense output of the
