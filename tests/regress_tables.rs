@@ -84,11 +84,8 @@ fn added_since_0_5_0() -> Vec<&'static str> {
     let crawler = Metrics::NAMES
         .into_iter()
         .filter(|n| ["crawl_", "g_", "trim_"].iter().any(|p| n.starts_with(p)));
-    Bands::EMPTY
-        .columns()
-        .map(|(name, _)| name)
-        .chain(crawler)
-        .collect()
+    let bands = Bands::EMPTY.columns().map(|(name, _)| name);
+    bands.into_iter().chain(crawler).collect()
 }
 
 /// The digest of the tables of the run directory `dir`, `wall_ms` and [`added_since_0_5_0`]

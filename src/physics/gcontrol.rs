@@ -12,46 +12,7 @@
 use super::accelerometer::Accelerometer;
 use super::constants::G0_M_S2;
 use super::crawler::{CrawlLimits, Move};
-use super::params::Params;
-
-/// One excursion of the variable-g profile.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Excursion {
-    pub start_s: f64,
-    pub level_g: f64,
-    pub hold_s: f64,
-}
-
-impl Excursion {
-    /// The excursions `p` asks for (hold > 0), in the order of their starts.
-    pub fn of(p: &Params) -> Vec<Excursion> {
-        let all = [
-            (
-                p.crawler.profile1_start_s,
-                p.crawler.profile1_level_g,
-                p.crawler.profile1_hold_s,
-            ),
-            (
-                p.crawler.profile2_start_s,
-                p.crawler.profile2_level_g,
-                p.crawler.profile2_hold_s,
-            ),
-            (
-                p.crawler.profile3_start_s,
-                p.crawler.profile3_level_g,
-                p.crawler.profile3_hold_s,
-            ),
-        ];
-        all.into_iter()
-            .filter(|&(_, _, hold_s)| hold_s > 0.0)
-            .map(|(start_s, level_g, hold_s)| Excursion {
-                start_s,
-                level_g,
-                hold_s,
-            })
-            .collect()
-    }
-}
+use super::params::{Excursion, Params};
 
 /// The averaging window in progress: samples in (start, end].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -147,7 +108,7 @@ impl GControl {
             window_s: p.crawler.trim_window_s,
             dead_band_g: p.crawler.trim_dead_band_g,
             max_moves: p.crawler.trim_max_moves as u32,
-            excursions: Excursion::of(p),
+            excursions: p.crawler.excursions(),
             accelerometer: Accelerometer::of(p, seed, case_id),
             started: false,
             next_excursion: 0,

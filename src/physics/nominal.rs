@@ -156,7 +156,8 @@ pub struct Params {
     pub harris_priester: bool,
     /// The Harris-Priester table's maximum column (true) or its minimum (false).
     pub hp_maximum: bool,
-    /// Exponential model: density at `rho_ref_altitude_m`, and the scale height.
+    /// Exponential model: density at `rho_ref_altitude_m`, and the scale height (by default
+    /// Vallado's exponential atmosphere at 500 km).
     pub rho_ref_kg_m3: f64,
     pub rho_ref_altitude_m: f64,
     pub scale_height_m: f64,
@@ -265,7 +266,46 @@ pub struct CrawlerParams {
     pub profile3_hold_s: f64,
 }
 
+/// One excursion of the variable-g profile: when the crawler heads for its level, the level
+/// (the lab's along-tether acceleration, positive toward the Station) and how long it is held
+/// once the crawler arrives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excursion {
+    pub start_s: f64,
+    pub level_g: f64,
+    pub hold_s: f64,
+}
+
 impl CrawlerParams {
+    /// The excursions asked for (hold > 0), in the order of their numbers.
+    pub fn excursions(&self) -> Vec<Excursion> {
+        let all = [
+            (
+                self.profile1_start_s,
+                self.profile1_level_g,
+                self.profile1_hold_s,
+            ),
+            (
+                self.profile2_start_s,
+                self.profile2_level_g,
+                self.profile2_hold_s,
+            ),
+            (
+                self.profile3_start_s,
+                self.profile3_level_g,
+                self.profile3_hold_s,
+            ),
+        ];
+        all.into_iter()
+            .filter(|&(_, _, hold_s)| hold_s > 0.0)
+            .map(|(start_s, level_g, hold_s)| Excursion {
+                start_s,
+                level_g,
+                hold_s,
+            })
+            .collect()
+    }
+
     /// The defaults: no g-control, except in the crawl scenario, whose profile is micro-g,
     /// 1e-3 g held for an hour, micro-g again.
     pub fn nominal(scenario: Scenario) -> Self {
@@ -388,7 +428,6 @@ impl Params {
             drag: false,
             harris_priester: false,
             hp_maximum: false,
-            // Vallado's exponential atmosphere at 500 km.
             rho_ref_kg_m3: 6.967e-13,
             rho_ref_altitude_m: 500e3,
             scale_height_m: 63_822.0,

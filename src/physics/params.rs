@@ -1,7 +1,9 @@
 //! Every parameter by name: the table of units, meanings and physical ranges, reading and
 //! setting by name, the checks between parameters, and the errors they give.
 
-pub use super::nominal::{Params, Scenario, CRAWLER, DAMPER_XI, ENVIRONMENT};
+pub use super::nominal::{
+    CrawlerParams, Excursion, Params, Scenario, CRAWLER, DAMPER_XI, ENVIRONMENT,
+};
 pub use super::param_spec::{shown, ParamError, ParamSpec, Range};
 use super::param_table::PARAM_TABLE;
 use crate::suggest::closest;
@@ -90,7 +92,7 @@ impl Params {
     /// out of order, a fractional number of moves.
     fn crawler_problem(&self) -> Option<String> {
         let c = &self.crawler;
-        let excursions = crate::physics::gcontrol::Excursion::of(self);
+        let excursions = c.excursions();
         if !c.trim && !excursions.is_empty() {
             return Some(
                 "a variable-g profile (profileN_hold_s > 0) needs trim = 1: the g-control \
