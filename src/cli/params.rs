@@ -7,7 +7,7 @@ use tethermc::physics::params::{ParamSpec, Params, Scenario, ENVIRONMENT};
 
 #[derive(Debug, clap::Args)]
 pub struct ParamsArgs {
-    /// Shows the defaults of this scenario only (deployment or stationkeeping)
+    /// Shows the defaults of this scenario only (deployment, stationkeeping or crawl)
     #[arg(long)]
     scenario: Option<Scenario>,
     /// Prints a JSON array of {name, unit, range, meaning, environment, defaults: {scenario: value}}

@@ -18,7 +18,7 @@ use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
 
 #[derive(Debug, clap::Args)]
 pub struct SimArgs {
-    /// deployment or stationkeeping
+    /// deployment, stationkeeping or crawl (the crawler's variable-g profile)
     scenario: Scenario,
     /// Simulated time [default: the scenario's, 20000 s for deployment, 14000 s for
     /// stationkeeping]
