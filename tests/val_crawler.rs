@@ -67,7 +67,7 @@ fn held_at(p: &Params, s_m: f64) -> (f64, f64) {
     let mut rec = MemoryRecorder::every(100.0);
     Simulation {
         params: p,
-        initial: Initial::Condition(ic),
+        initial: Initial::Condition(Box::new(ic)),
         options: opts(300.0, 1e-10),
         sensor: &mut PerfectSensor,
         recorder: &mut rec,

@@ -42,7 +42,7 @@ pub fn run_fixed(
     };
     Simulation {
         params: p,
-        initial: Initial::Condition(ic),
+        initial: Initial::Condition(Box::new(ic)),
         options: *o,
         sensor: &mut PerfectSensor,
         recorder: rec,

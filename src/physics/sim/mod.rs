@@ -31,7 +31,7 @@ impl Simulation<'_> {
         let model = Model::new(self.params);
         let ic = match &self.initial {
             Initial::Scenario(scenario) => initial_condition(self.params, *scenario, &model),
-            Initial::Condition(ic) => ic.clone(),
+            Initial::Condition(ic) => (**ic).clone(),
         };
         self.options.validate()?;
         let CaseSeed { seed, case_id } = self.case;

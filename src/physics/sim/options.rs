@@ -161,7 +161,7 @@ pub enum Initial {
     /// The initial condition of a scenario, built from the run's parameters.
     Scenario(Scenario),
     /// An explicit state, mode and time; the slack flags are set from the stretches.
-    Condition(InitialCondition),
+    Condition(Box<InitialCondition>),
 }
 
 /// Everything one run needs. [`Simulation::run`] builds the model from `params`, once per run,
