@@ -276,3 +276,21 @@ fn val_a_slow_crawl_drives_the_coriolis_libration() {
         100.0 * worst
     );
 }
+
+#[test]
+fn a_deployment_trims_only_once_its_transition_has_ended() {
+    let mut p = Params::nominal(Scenario::Deployment);
+    p.crawler.trim = true;
+    let (m, samples) = run(&p, Scenario::Deployment, 20_000.0, 20.0);
+    let end_s = m.transition_end_s.expect("the transition ends");
+    let c = m.crawl.unwrap();
+    assert!(c.trim_moves > 0 && c.travel_m > 0.0, "{c:?}");
+    let first_move_s = samples
+        .iter()
+        .find(|s| s.crawl_m != 0.0)
+        .map(|s| s.t_s)
+        .unwrap();
+    // Not before the transition's end, its settling time and a window.
+    let earliest_s = end_s + p.crawler.trim_settle_s + p.crawler.trim_window_s;
+    assert!(first_move_s > earliest_s, "{first_move_s} vs {earliest_s}");
+}
