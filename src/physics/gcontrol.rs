@@ -14,13 +14,41 @@ use super::constants::G0_M_S2;
 use super::crawler::{CrawlLimits, Move};
 use super::params::{Excursion, Params};
 
-/// The averaging window in progress: samples in (start, end].
+/// An average over the samples in (start, end]: the trim's window, an excursion's hold.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Window {
     start_s: f64,
     end_s: f64,
     sum_g: f64,
     n: u32,
+}
+
+impl Window {
+    fn new(start_s: f64, end_s: f64) -> Self {
+        Window {
+            start_s,
+            end_s,
+            sum_g: 0.0,
+            n: 0,
+        }
+    }
+
+    /// Adds the value of the sample at `t_s` if it lies in the window.
+    fn add(&mut self, t_s: f64, value_g: f64) {
+        if t_s > self.start_s && t_s <= self.end_s {
+            self.sum_g += value_g;
+            self.n += 1;
+        }
+    }
+
+    /// The mean; NaN without samples.
+    fn mean_g(&self) -> f64 {
+        if self.n > 0 {
+            self.sum_g / self.n as f64
+        } else {
+            f64::NAN
+        }
+    }
 }
 
 /// A change of target: when, from what level to what.
@@ -83,8 +111,8 @@ pub struct GControl {
     target_g: f64,
     /// A target to head for once the crawler stops.
     pending_g: Option<f64>,
-    hold_end_s: f64,
-    hold: Option<(f64, f64, f64, u32)>,
+    /// The hold of the excursion in progress.
+    hold: Option<Window>,
     window: Option<Window>,
     moves_this_target: u32,
     next_sample: u64,
@@ -114,7 +142,6 @@ impl GControl {
             next_excursion: 0,
             target_g: 0.0,
             pending_g: None,
-            hold_end_s: f64::INFINITY,
             hold: None,
             window: None,
             moves_this_target: 0,
@@ -161,7 +188,8 @@ impl GControl {
             .excursions
             .get(self.next_excursion)
             .map_or(f64::INFINITY, |e| e.start_s);
-        window_s.min(start_s).min(self.hold_end_s)
+        let hold_s = self.hold.map_or(f64::INFINITY, |h| h.end_s);
+        window_s.min(start_s).min(hold_s)
     }
 
     /// The time of the next accelerometer sample (infinite before the start).
@@ -180,9 +208,8 @@ impl GControl {
         let reading = self.accelerometer.read(self.next_sample, look.truth_g);
         self.next_sample += 1;
         self.last_reading_g = reading;
-        if let Some(w) = self.window.as_mut().filter(|w| t_s > w.start_s) {
-            w.sum_g += reading[0];
-            w.n += 1;
+        if let Some(w) = self.window.as_mut() {
+            w.add(t_s, reading[0]);
         }
         self.watch(t_s, look, moving);
     }
@@ -203,11 +230,8 @@ impl GControl {
             let beyond = (a - step.to_g) * (step.to_g - step.from_g).signum();
             step.overshoot_frac = step.overshoot_frac.max(beyond / size);
         }
-        if let Some((from_s, to_s, sum, n)) = self.hold.as_mut() {
-            if t_s > *from_s && t_s <= *to_s {
-                *sum += a;
-                *n += 1;
-            }
+        if let Some(h) = self.hold.as_mut() {
+            h.add(t_s, a);
         }
         if moving {
             let r = &mut self.report;
@@ -233,11 +257,7 @@ impl GControl {
         }
         let w = self.window.filter(|w| w.end_s <= t_s)?;
         self.window = None;
-        let error_g = if w.n > 0 {
-            w.sum_g / w.n as f64 - self.target_g
-        } else {
-            f64::NAN
-        };
+        let error_g = w.mean_g() - self.target_g;
         self.report.trim_residual_g = Some(error_g.abs());
         self.report.trim_converged = error_g.abs() <= self.dead_band_g;
         if self.report.trim_converged || self.moves_this_target >= self.max_moves {
@@ -251,8 +271,7 @@ impl GControl {
 
     /// Switches targets whose time has come: an excursion's start, its hold's end.
     fn advance_profile(&mut self, t_s: f64) {
-        if self.hold_end_s <= t_s {
-            self.hold_end_s = f64::INFINITY;
+        if self.hold.is_some_and(|h| h.end_s <= t_s) {
             self.close_hold();
             self.pending_g = Some(0.0);
         }
@@ -261,7 +280,6 @@ impl GControl {
                 // An excursion cuts short the hold of the one before.
                 self.next_excursion += 1;
                 self.pending_g = Some(e.level_g);
-                self.hold_end_s = f64::INFINITY;
                 self.close_hold();
             }
         }
@@ -287,9 +305,7 @@ impl GControl {
             .checked_sub(1)
             .map(|k| self.excursions[k]);
         if let Some(e) = excursion.filter(|e| e.level_g == level_g && level_g != 0.0) {
-            self.close_hold();
-            self.hold_end_s = m.end_s() + e.hold_s;
-            self.hold = Some((m.end_s(), self.hold_end_s, 0.0, 0));
+            self.hold = Some(Window::new(m.end_s(), m.end_s() + e.hold_s));
         }
         m
     }
@@ -304,19 +320,13 @@ impl GControl {
 
     fn open_window(&mut self, from_s: f64) {
         let start_s = from_s + self.settle_s;
-        self.window = Some(Window {
-            start_s,
-            end_s: start_s + self.window_s,
-            sum_g: 0.0,
-            n: 0,
-        });
+        self.window = Some(Window::new(start_s, start_s + self.window_s));
     }
 
     /// Ends the hold in progress, if any: its mean true level against its target.
     fn close_hold(&mut self) {
-        if let Some((_, _, sum, n)) = self.hold.take() {
-            let mean = if n > 0 { sum / n as f64 } else { f64::NAN };
-            let err = (mean - self.target_g).abs();
+        if let Some(h) = self.hold.take() {
+            let err = (h.mean_g() - self.target_g).abs();
             let r = &mut self.report;
             r.level_error_g = Some(r.level_error_g.map_or(err, |e: f64| e.max(err)));
         }
@@ -348,5 +358,103 @@ impl GControl {
             r.tension_min_n = f64::NAN;
         }
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::params::Scenario;
+
+    /// Runs the g-control of `p` for `t_end_s` on a lab whose true along reading is `gain` per
+    /// metre of crawl and no dynamics, stopping as the run loop does: at samples, decisions and
+    /// the move's kinks. Returns the report and the final crawl.
+    fn on_a_static_plant(p: &Params, gain_g_per_m: f64, t_end_s: f64) -> (CrawlReport, Move) {
+        let mut gc = GControl::of(p, 1, 2).unwrap();
+        let mut crawl = Move::parked(0.0);
+        gc.start(0.0);
+        let mut t = 0.0;
+        loop {
+            let decision_s = gc.next_decision_s();
+            let decision_s = if decision_s > t {
+                decision_s
+            } else {
+                f64::INFINITY
+            };
+            t = crawl.next_kink_s(t).min(decision_s).min(gc.next_sample_s());
+            if t > t_end_s {
+                break;
+            }
+            while gc.next_sample_s() <= t {
+                let ts = gc.next_sample_s();
+                let look = Look {
+                    truth_g: [gain_g_per_m * crawl.position_m(ts), 0.0],
+                    theta_deg: 0.0,
+                    tension_n: [300.0; 2],
+                };
+                gc.take_sample(&look, crawl.is_moving(ts));
+            }
+            if let Some(m) = gc.decide(t, &crawl) {
+                crawl = m;
+            }
+        }
+        (gc.finish(), crawl)
+    }
+
+    #[test]
+    fn an_excursion_goes_open_loop_then_closes_on_the_readings_and_comes_back() {
+        let mut p = Params::nominal(Scenario::Crawl);
+        p.crawler.trim_dead_band_g = 1e-9;
+        let model_gain = GControl::of(&p, 0, 0).unwrap().gain_g_per_m;
+        // The lab reads 5 % more per metre than the model says: the open-loop move overshoots
+        // the level by 5 %, one closed-loop move takes most of it out.
+        let (r, crawl) = on_a_static_plant(&p, 1.05 * model_gain, 30_000.0);
+        let overshoot = r.overshoot_frac.unwrap();
+        assert!((overshoot - 0.05).abs() < 1e-3, "{r:?}");
+        assert_eq!(r.targets_missed, 0);
+        assert!(r.trim_converged && r.trim_moves >= 2, "{r:?}");
+        // The hold's mean level is within the dead band of a few corrections of 1e-3 g.
+        assert!(r.level_error_g.unwrap() < 5e-5 * 1.05, "{r:?}");
+        // Out and back: about twice the level's distance.
+        let out_m = 1e-3 / model_gain;
+        assert!((r.travel_m / (2.0 * out_m) - 1.0).abs() < 0.1, "{r:?}");
+        // Back at micro-g, within the dead band.
+        assert!((1.05 * model_gain * crawl.to_m).abs() <= 1e-9);
+        // 5 % of the step is reached no later than 1 %.
+        assert!(
+            r.reach_1pct_s.unwrap() > 0.0 && r.reach_5pct_s.unwrap() <= r.reach_1pct_s.unwrap()
+        );
+    }
+
+    #[test]
+    fn a_trim_that_runs_out_of_moves_says_it_did_not_converge() {
+        let mut p = Params::nominal(Scenario::Stationkeeping);
+        p.crawler.trim = true;
+        p.crawler.trim_max_moves = 2.0;
+        p.crawler.trim_dead_band_g = 0.0;
+        // A lab that reads a constant 1e-6 g whatever the crawler does.
+        let (r, _) = on_a_static_plant(&p, 0.0, 10_000.0);
+        assert_eq!(r.trim_moves, 0, "no offset to remove: {r:?}");
+        let mut gc = GControl::of(&p, 0, 0).unwrap();
+        gc.start(0.0);
+        let look = Look {
+            truth_g: [1e-6, 0.0],
+            theta_deg: 0.0,
+            tension_n: [300.0; 2],
+        };
+        let mut crawl = Move::parked(0.0);
+        for k in 1..=40 {
+            let t = 500.0 * k as f64;
+            while gc.next_sample_s() <= t {
+                gc.take_sample(&look, false);
+            }
+            if let Some(m) = gc.decide(t, &crawl) {
+                crawl = Move::parked(m.to_m);
+            }
+        }
+        let r = gc.finish();
+        assert_eq!(r.trim_moves, 2);
+        assert!(!r.trim_converged);
+        assert!((r.trim_residual_g.unwrap() - 1e-6).abs() < 1e-15);
     }
 }
