@@ -183,6 +183,12 @@ fn params_lists_every_settable_name_with_both_defaults() {
     }
     let theta = text.lines().find(|l| l.starts_with("theta_i_deg")).unwrap();
     assert!(theta.contains(" 30 ") && theta.contains(" 1 "), "{theta}");
+    // The crawl scenario's own column: the g-control on, its excursion to 1e-3 g.
+    let header = text.lines().next().unwrap();
+    assert!(header.contains(" crawl "), "{header}");
+    let trim = text.lines().find(|l| l.starts_with("trim ")).unwrap();
+    let cells: Vec<&str> = trim.split_whitespace().collect();
+    assert_eq!(&cells[3..6], ["0", "0", "1"], "{trim}");
 
     let out = tethermc(
         dir.path(),

@@ -18,7 +18,7 @@ pub struct ParamsArgs {
 pub fn run(args: &ParamsArgs) -> anyhow::Result<()> {
     let scenarios = match args.scenario {
         Some(s) => vec![s],
-        None => vec![Scenario::Deployment, Scenario::Stationkeeping],
+        None => vec![Scenario::Deployment, Scenario::Stationkeeping, Scenario::Crawl],
     };
     let defaults: Vec<(Scenario, Params)> = scenarios
         .into_iter()
