@@ -188,7 +188,7 @@ fn params_lists_every_settable_name_with_both_defaults() {
     assert!(header.contains(" crawl "), "{header}");
     let trim = text.lines().find(|l| l.starts_with("trim ")).unwrap();
     let cells: Vec<&str> = trim.split_whitespace().collect();
-    assert_eq!(&cells[3..6], ["0", "0", "1"], "{trim}");
+    assert_eq!(&cells[5..8], ["0", "0", "1"], "{trim}");
 
     let out = tethermc(
         dir.path(),
