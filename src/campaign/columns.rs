@@ -135,7 +135,7 @@ const CASES: [(&str, &str); 52] = [
     ),
     (
         "crawl_theta_max_deg",
-        "crawler: peak |theta| while the crawler moves, at the accelerometer's samples",
+        "crawler: peak |theta| while the crawler moves, at the accelerometer's samples (null if it never moved)",
     ),
     (
         "crawl_tension_min_n",

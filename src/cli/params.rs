@@ -18,7 +18,11 @@ pub struct ParamsArgs {
 pub fn run(args: &ParamsArgs) -> anyhow::Result<()> {
     let scenarios = match args.scenario {
         Some(s) => vec![s],
-        None => vec![Scenario::Deployment, Scenario::Stationkeeping, Scenario::Crawl],
+        None => vec![
+            Scenario::Deployment,
+            Scenario::Stationkeeping,
+            Scenario::Crawl,
+        ],
     };
     let defaults: Vec<(Scenario, Params)> = scenarios
         .into_iter()

@@ -66,8 +66,10 @@ struct Step {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CrawlReport {
     pub travel_m: f64,
-    pub theta_max_deg: f64,
-    pub tension_min_n: f64,
+    /// Peak |theta| and least tension at the samples while the crawler moves; `None` when it
+    /// never moved.
+    pub theta_max_deg: Option<f64>,
+    pub tension_min_n: Option<f64>,
     pub slack_events: u32,
     /// Over the changes of target: the slowest to come within 1 % and 5 % of the step, the
     /// largest overshoot past the target as a fraction of the step, how many never came
@@ -148,10 +150,7 @@ impl GControl {
             next_sample: 0,
             last_reading_g: [f64::NAN; 2],
             steps: Vec::new(),
-            report: CrawlReport {
-                tension_min_n: f64::INFINITY,
-                ..CrawlReport::default()
-            },
+            report: CrawlReport::default(),
         })
     }
 
@@ -235,10 +234,10 @@ impl GControl {
         }
         if moving {
             let r = &mut self.report;
-            r.theta_max_deg = r.theta_max_deg.max(look.theta_deg.abs());
-            r.tension_min_n = r
-                .tension_min_n
-                .min(look.tension_n[0].min(look.tension_n[1]));
+            let theta = look.theta_deg.abs();
+            let tension = look.tension_n[0].min(look.tension_n[1]);
+            r.theta_max_deg = Some(r.theta_max_deg.map_or(theta, |m| m.max(theta)));
+            r.tension_min_n = Some(r.tension_min_n.map_or(tension, |m| m.min(tension)));
         }
     }
 
@@ -353,9 +352,6 @@ impl GControl {
                 let o = s.overshoot_frac.max(0.0);
                 r.overshoot_frac = Some(r.overshoot_frac.map_or(o, |w: f64| w.max(o)));
             }
-        }
-        if !r.tension_min_n.is_finite() {
-            r.tension_min_n = f64::NAN;
         }
         r
     }
