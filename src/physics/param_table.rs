@@ -17,13 +17,16 @@ fn flag_value(b: bool) -> f64 {
 
 macro_rules! param {
     ($name:ident, $unit:expr, $range:expr, $doc:expr) => {
+        param!(@at [$name] $name, $unit, $range, $doc)
+    };
+    (@at [$($field:ident).+] $name:ident, $unit:expr, $range:expr, $doc:expr) => {
         ParamSpec {
             name: stringify!($name),
             unit: $unit,
             doc: $doc,
             range: $range,
-            get: |p| p.$name,
-            set: |p, v| p.$name = v,
+            get: |p| p.$($field).+,
+            set: |p, v| p.$($field).+ = v,
         }
     };
 }
@@ -41,16 +44,10 @@ macro_rules! flag_param {
     };
 }
 
+/// A parameter of [`super::nominal::CrawlerParams`].
 macro_rules! crawler_param {
-    ($name:ident, $unit:expr, $range:expr, $doc:expr) => {
-        ParamSpec {
-            name: stringify!($name),
-            unit: $unit,
-            doc: $doc,
-            range: $range,
-            get: |p| p.crawler.$name,
-            set: |p, v| p.crawler.$name = v,
-        }
+    ($name:ident, $($rest:tt)*) => {
+        param!(@at [crawler.$name] $name, $($rest)*)
     };
 }
 
