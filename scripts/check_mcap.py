@@ -2,7 +2,8 @@
 """Independent check of a tethermc MCAP trace with the PyPI `mcap` reader (CRCs validated).
 
 Decodes every message, checks that each /state message has all its fields (numbers, the phase a
-string), each /events message a time and a kind, and each /microg message (one per run) a
+string), each /events message a time and a kind, each /accelerometer message a time, its
+along and across readings and the target (numbers), and each /microg message (one per run) a
 spectrum (f_hz and the PSDs of x and z, rectangular and Hann, lists of one length) and its band
 columns (numbers or null), that log times are the simulation time in nanoseconds and never
 decrease, and that the summary agrees with what was read. Prints the counts as one JSON object;
@@ -22,9 +23,11 @@ STATE_NUMBERS = [
     "lc1_m", "lc2_m", "ld1_m", "ld2_m", "tension1_n", "tension2_n",
     "accel_lab_x_g", "accel_lab_z_g", "accel_lab_g",
     "m1_x_m", "m1_z_m", "m2_x_m", "m2_z_m", "m3_x_m", "m3_z_m",
+    "accel_along_g", "accel_across_g", "crawl_m", "crawl_speed_m_s", "g_target_g",
 ]
+READING_NUMBERS = ["t_s", "along_g", "across_g", "target_g"]
 EVENT_KINDS = {"phase_change", "slack_onset", "slack_end"}
-TOPICS = ("/state", "/events", "/microg")
+TOPICS = ("/state", "/events", "/microg", "/accelerometer")
 MICROG_BANDS = [
     "residual_accel_mean_g", "residual_accel_qs_rms_g", "residual_accel_vib_rms_g",
     "residual_accel_rms_e4_g", "residual_accel_rms_e3_g", "residual_accel_rms_e2_g",
@@ -42,6 +45,13 @@ def check_state(msg):
         return f"fields missing or not finite numbers: {missing}"
     if not isinstance(msg.get("phase"), str):
         return f"phase is not a string: {msg.get('phase')!r}"
+    return None
+
+
+def check_reading(msg):
+    missing = [k for k in READING_NUMBERS if not is_number(msg.get(k))]
+    if missing:
+        return f"fields missing or not finite numbers: {missing}"
     return None
 
 
@@ -115,6 +125,8 @@ def check(path):
                 kinds[msg.get("kind")] = kinds.get(msg.get("kind"), 0) + 1
             elif topic == "/microg":
                 problem = check_microg(msg)
+            elif topic == "/accelerometer":
+                problem = check_reading(msg)
             else:
                 problem = f"unexpected channel {topic}"
             counts[topic] = counts.get(topic, 0) + 1
@@ -140,6 +152,7 @@ def check(path):
         "state": counts["/state"],
         "events": counts["/events"],
         "microg": counts["/microg"],
+        "accelerometer": counts["/accelerometer"],
         "event_kinds": kinds,
         "chunks": len(summary.chunk_indexes),
         "compression": compressions,

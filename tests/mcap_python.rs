@@ -57,6 +57,7 @@ fn check_with_python(case: &Case) {
             "state": mem.samples.len(),
             "events": mem.events.len(),
             "microg": 1,
+            "accelerometer": mem.readings.len(),
             "event_kinds": kinds,
             "chunks": counts["chunks"],
             "compression": ["zstd"],
@@ -79,4 +80,11 @@ fn python_reader_agrees_on_the_deployment_trace() {
 #[test]
 fn python_reader_agrees_on_the_unmatched_start_trace() {
     check_with_python(&Case::unmatched_start());
+}
+
+#[test]
+fn python_reader_agrees_on_the_crawl_trace_and_its_readings() {
+    let case = Case::crawl_start();
+    assert!(case.memory().0.readings.len() > 200);
+    check_with_python(&case);
 }

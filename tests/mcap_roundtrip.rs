@@ -10,13 +10,14 @@ use std::collections::BTreeMap;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::microg::Bands;
 use tethermc::physics::params::Params;
-use tethermc::physics::recorder::{EventKind, MemoryRecorder, Sample};
+use tethermc::physics::recorder::{EventKind, MemoryRecorder, Reading, Sample};
 use tethermc::trace::{
-    state_field_names, state_fields, EVENTS_TOPIC, MICROG_TOPIC, RUN_METADATA, STATE_TOPIC,
+    state_field_names, state_fields, ACCELEROMETER_TOPIC, EVENTS_TOPIC, MICROG_TOPIC, RUN_METADATA,
+    STATE_TOPIC,
 };
 
-/// The fields the issue asks every /state message to carry.
-const REQUIRED_STATE_FIELDS: [&str; 23] = [
+/// The fields the issues ask every /state message to carry (the crawler's last).
+const REQUIRED_STATE_FIELDS: [&str; 28] = [
     "t_s",
     "phase",
     "theta_deg",
@@ -40,6 +41,11 @@ const REQUIRED_STATE_FIELDS: [&str; 23] = [
     "m3_z_m",
     "l1_rate_m_s",
     "l2_rate_m_s",
+    "accel_along_g",
+    "accel_across_g",
+    "crawl_m",
+    "crawl_speed_m_s",
+    "g_target_g",
 ];
 
 /// serde_json parses floats to within one unit in the last place (no `float_roundtrip`).
@@ -57,6 +63,24 @@ fn check_state(msg: &Value, sample: &Sample) {
     }
     assert_eq!(msg["phase"], sample.phase.name());
     for (name, value) in state_fields(sample) {
+        let got = msg[name]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{name}: {msg}"));
+        assert!(close(got, value), "{name}: {got} != {value}");
+    }
+}
+
+/// An `/accelerometer` message: the reading the memory recorder got, field by field.
+fn check_reading(log_ns: u64, msg: &Value, reading: &Reading) {
+    assert_eq!(log_ns, time_ns(reading.t_s));
+    let fields = [
+        ("t_s", reading.t_s),
+        ("along_g", reading.along_g),
+        ("across_g", reading.across_g),
+        ("target_g", reading.target_g),
+    ];
+    assert_eq!(msg.as_object().unwrap().len(), fields.len(), "{msg}");
+    for (name, value) in fields {
         let got = msg[name]
             .as_f64()
             .unwrap_or_else(|| panic!("{name}: {msg}"));
@@ -135,12 +159,13 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
         .collect();
     assert_eq!(
         by_topic.keys().copied().collect::<Vec<_>>(),
-        [EVENTS_TOPIC, MICROG_TOPIC, STATE_TOPIC]
+        [ACCELEROMETER_TOPIC, EVENTS_TOPIC, MICROG_TOPIC, STATE_TOPIC]
     );
     for (topic, schema_name) in [
         (STATE_TOPIC, "tethermc.State"),
         (EVENTS_TOPIC, "tethermc.Event"),
         (MICROG_TOPIC, "tethermc.Microg"),
+        (ACCELEROMETER_TOPIC, "tethermc.Accelerometer"),
     ] {
         let c = &by_topic[topic];
         assert_eq!(c.message_encoding, "json");
@@ -173,6 +198,7 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
     assert_eq!(count(STATE_TOPIC), mem.samples.len() as u64);
     assert_eq!(count(EVENTS_TOPIC), mem.events.len() as u64);
     assert_eq!(count(MICROG_TOPIC), 1);
+    assert_eq!(count(ACCELEROMETER_TOPIC), mem.readings.len() as u64);
 
     // zstd chunks.
     assert!(!summary.chunk_indexes.is_empty());
@@ -217,6 +243,7 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
 
     // Every message, in file order.
     let (mut states, mut events, mut microg) = (Vec::new(), Vec::new(), Vec::new());
+    let mut readings = Vec::new();
     for message in MessageStream::new(&bytes).unwrap() {
         let message = message.unwrap();
         assert_eq!(message.publish_time, message.log_time);
@@ -225,6 +252,7 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
             STATE_TOPIC => &mut states,
             EVENTS_TOPIC => &mut events,
             MICROG_TOPIC => &mut microg,
+            ACCELEROMETER_TOPIC => &mut readings,
             other => panic!("unexpected topic {other}"),
         };
         assert_eq!(message.sequence as usize, list.len());
@@ -232,7 +260,8 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
     }
     assert_eq!(states.len(), mem.samples.len());
     assert_eq!(events.len(), mem.events.len());
-    for list in [&states, &events] {
+    assert_eq!(readings.len(), mem.readings.len());
+    for list in [&states, &events, &readings] {
         assert!(
             list.windows(2).all(|w| w[0].0 <= w[1].0),
             "log times decrease"
@@ -246,6 +275,9 @@ fn roundtrip(case: &Case, mem: &MemoryRecorder, metrics: &Metrics) {
         panic!("{} /microg messages", microg.len());
     };
     check_microg(*log_ns, msg, mem, metrics);
+    for ((log_ns, msg), reading) in readings.iter().zip(&mem.readings) {
+        check_reading(*log_ns, msg, reading);
+    }
     for ((log_ns, msg), event) in events.iter().zip(&mem.events) {
         assert_eq!(*log_ns, time_ns(event.t_s));
         assert!(close(msg["t_s"].as_f64().unwrap(), event.t_s));
@@ -296,6 +328,38 @@ fn unmatched_start_trace_reads_back_with_its_slack_events() {
         !onsets.is_empty() && onsets.iter().all(|t| (80.0..110.0).contains(t)),
         "{onsets:?}"
     );
+    roundtrip(&case, &mem, &metrics);
+}
+
+#[test]
+fn crawl_trace_reads_back_with_the_crawler_s_state_and_every_reading() {
+    let case = Case::crawl_start();
+    let (mem, metrics) = case.memory();
+    // One reading every 10 s (0.1 Hz) from the start, with the errors of the case: the
+    // along-axis reading is the truth plus the 2e-9 g bias plus noise, so not the truth.
+    assert_eq!(mem.readings.len(), 301);
+    assert_eq!(mem.samples.len(), 301);
+    let mean_error = mem
+        .samples
+        .iter()
+        .zip(&mem.readings)
+        .map(|(s, r)| {
+            assert_eq!(s.t_s, r.t_s);
+            r.along_g - s.accel_along_across_g[0]
+        })
+        .sum::<f64>()
+        / 301.0;
+    assert!((mean_error - 2e-9).abs() < 1e-9, "{mean_error}");
+    // The crawler heads for 1e-3 g from 2,000 s: the target changes then and the lab moves.
+    let target_at = |t_s: f64| mem.readings.iter().find(|r| r.t_s == t_s).unwrap().target_g;
+    assert_eq!((target_at(1990.0), target_at(3000.0)), (0.0, 1e-3));
+    let last = mem.samples.last().unwrap();
+    assert_eq!(last.g_target_g, 1e-3);
+    assert!(
+        last.crawl_m.abs() > 100.0 && last.crawl_speed_m_s != 0.0,
+        "{last:?}"
+    );
+    assert!(metrics.crawl.is_some());
     roundtrip(&case, &mem, &metrics);
 }
 

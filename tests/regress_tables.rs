@@ -77,17 +77,20 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The metrics added since 0.5.0, issue 20's micro-g bands and issue 21's crawler: the digest
-/// leaves out their columns of `cases` and their rows of `summary`, so that every value 0.5.0
-/// wrote stays pinned.
+/// The columns added since 0.5.0, issue 20's micro-g bands and issue 21's crawler metrics and
+/// flags: the digest leaves out their columns of `cases` and their rows of `summary`, so that
+/// every value 0.5.0 wrote stays pinned.
 fn added_since_0_5_0() -> Vec<&'static str> {
     let crawler = Metrics::NAMES
         .into_iter()
         .filter(|n| ["crawl_", "g_", "trim_"].iter().any(|p| n.starts_with(p)));
+    let crawler_flags = ["flag_g_target", "flag_crawl_slack", "flag_trim"];
     Bands::EMPTY
         .columns()
         .map(|(name, _)| name)
+        .into_iter()
         .chain(crawler)
+        .chain(crawler_flags)
         .collect()
 }
 

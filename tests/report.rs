@@ -264,7 +264,7 @@ fn report_tables_equal_tethermc_query() {
     let (tmp, html) = run_report();
     let dir = tmp.path().join("out");
     let flags = query_csv(&dir, FLAG_SQL);
-    assert_eq!(flags.len(), 6, "five flags and failed");
+    assert_eq!(flags.len(), 9, "eight flags and failed");
     for fields in &flags {
         let expect: Vec<String> = fields.iter().map(|f| formatted(f)).collect();
         assert_eq!(row(&html, &format!("flags-{}", fields[0])), expect);

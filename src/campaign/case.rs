@@ -40,25 +40,36 @@ pub struct Flags {
     pub flag_libration: bool,
     pub flag_unsettled: bool,
     pub flag_microg: bool,
+    /// The crawler's flags (false without it): a change of target never reached within 1 %,
+    /// a slack onset while crawling, a trim that had not converged at the end.
+    pub flag_g_target: bool,
+    pub flag_crawl_slack: bool,
+    pub flag_trim: bool,
 }
 
 impl Flags {
     /// Column names, in order; `failed` follows them in the tables.
-    pub const NAMES: [&'static str; 5] = [
+    pub const NAMES: [&'static str; 8] = [
         "flag_slack",
         "flag_overtension",
         "flag_libration",
         "flag_unsettled",
         "flag_microg",
+        "flag_g_target",
+        "flag_crawl_slack",
+        "flag_trim",
     ];
 
-    pub fn values(&self) -> [bool; 5] {
+    pub fn values(&self) -> [bool; 8] {
         [
             self.flag_slack,
             self.flag_overtension,
             self.flag_libration,
             self.flag_unsettled,
             self.flag_microg,
+            self.flag_g_target,
+            self.flag_crawl_slack,
+            self.flag_trim,
         ]
     }
 
@@ -111,13 +122,7 @@ mod tests {
 
     #[test]
     fn raised_flags_read_by_name() {
-        let none = Flags {
-            flag_slack: false,
-            flag_overtension: false,
-            flag_libration: false,
-            flag_unsettled: false,
-            flag_microg: false,
-        };
+        let none = Flags::default();
         assert_eq!(none.raised(), "none");
         let two = Flags {
             flag_slack: true,
@@ -125,5 +130,12 @@ mod tests {
             ..none
         };
         assert_eq!(two.raised(), "slack, microg");
+        let crawler = Flags {
+            flag_g_target: true,
+            flag_trim: true,
+            ..none
+        };
+        assert_eq!(crawler.raised(), "g_target, trim");
+        assert!(crawler.failed() && !none.failed());
     }
 }

@@ -13,7 +13,7 @@ pub struct ColumnDoc {
     pub meaning: &'static str,
 }
 
-const CASES: [(&str, &str); 52] = [
+const CASES: [(&str, &str); 55] = [
     (
         "case_id",
         "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
@@ -186,6 +186,19 @@ const CASES: [(&str, &str); 52] = [
         "settling_time_s is null: not settled by the end",
     ),
     ("flag_microg", "residual_accel_rms_g above microg_g"),
+    (
+        "flag_g_target",
+        "crawler: g_targets_missed > 0, a change of target never within 1 % of its step \
+         (false without trim, as every crawler flag)",
+    ),
+    (
+        "flag_crawl_slack",
+        "crawler: crawl_slack_events > 0, a tether went slack while the crawler moved",
+    ),
+    (
+        "flag_trim",
+        "crawler: trim_converged = 0, the trim's last check outside trim_dead_band_g (or none)",
+    ),
     (
         "failed",
         "any flag raised; null, like the metrics and flags, in rows that did not run",

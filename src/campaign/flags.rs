@@ -3,6 +3,7 @@
 
 use super::case::Flags;
 use super::spec::Criteria;
+use crate::physics::gcontrol::CrawlReport;
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::{Event, EventKind};
 
@@ -25,13 +26,15 @@ pub fn slack_episodes(events: &[Event], t_end_s: f64) -> Vec<(f64, f64)> {
     out
 }
 
-/// Evaluates every flag. A NaN figure raises its flag: what cannot be shown to pass fails.
+/// Evaluates every flag. A NaN figure raises its flag: what cannot be shown to pass fails. The
+/// crawler's flags are false in a run without the g-control (`m.crawl` is `None`).
 pub fn evaluate(c: &Criteria, m: &Metrics, events: &[Event], t_end_s: f64) -> Flags {
     let flag_slack = slack_episodes(events, t_end_s).iter().any(|&(on, off)| {
         on >= c.slack_grace_s
             && (c.slack_max_duration_s == 0.0 || off - on > c.slack_max_duration_s)
     });
     let exceeds = |v: f64, limit: f64| v.is_nan() || v > limit;
+    let crawled = |raised: fn(&CrawlReport) -> bool| m.crawl.as_ref().is_some_and(raised);
     Flags {
         flag_slack,
         flag_overtension: exceeds(m.tension_max_1_n.max(m.tension_max_2_n), c.overtension_n),
@@ -42,6 +45,11 @@ pub fn evaluate(c: &Criteria, m: &Metrics, events: &[Event], t_end_s: f64) -> Fl
             .is_some_and(|theta| exceeds(theta, c.libration_deg)),
         flag_unsettled: m.settling_time_s.is_none(),
         flag_microg: exceeds(m.residual_accel_rms_g, c.microg_g),
+        flag_g_target: crawled(|r| r.targets_missed > 0),
+        flag_crawl_slack: crawled(|r| r.slack_events > 0),
+        // Also raised when the trim never made a check (a deployment that ended before its
+        // transition did): it cannot be shown to have converged.
+        flag_trim: crawled(|r| !r.trim_converged),
     }
 }
 
@@ -85,5 +93,53 @@ mod tests {
         let long = run(200.0);
         assert_eq!(long.max_theta_after_transition_deg, Some(2.0 * limit));
         assert!(evaluate(&c, &long, &[], 200.0).flag_libration);
+    }
+
+    /// The metrics of a quiet run (no other flag raised) with the crawler's report `crawl`.
+    fn crawl_run(crawl: Option<CrawlReport>) -> Metrics {
+        use crate::physics::metrics::MetricsAccumulator;
+        let mut acc = MetricsAccumulator::new(0.0);
+        for t in [0.0, 100.0] {
+            acc.observe(t, [1.0, 1.0], || 0.0);
+        }
+        let mut m = acc.finish(100.0, 0.0, 0.0, Default::default());
+        m.settling_time_s = Some(0.0);
+        m.residual_accel_rms_g = 0.0;
+        m.crawl = crawl;
+        m
+    }
+
+    #[test]
+    fn the_crawler_s_flags_follow_its_report_and_are_false_without_it() {
+        let c = Criteria::default();
+        let flags = |crawl| evaluate(&c, &crawl_run(crawl), &[], 100.0);
+        assert_eq!(flags(None), Flags::default());
+        let good = CrawlReport {
+            trim_converged: true,
+            trim_residual_g: Some(1e-12),
+            ..CrawlReport::default()
+        };
+        assert_eq!(flags(Some(good)), Flags::default());
+        let missed = CrawlReport {
+            targets_missed: 1,
+            ..good
+        };
+        let slack = CrawlReport {
+            slack_events: 2,
+            ..good
+        };
+        let unconverged = CrawlReport {
+            trim_converged: false,
+            ..good
+        };
+        assert_eq!(flags(Some(missed)).raised(), "g_target");
+        assert_eq!(flags(Some(slack)).raised(), "crawl_slack");
+        assert_eq!(flags(Some(unconverged)).raised(), "trim");
+        // A trim that never checked (no residual) has not converged either.
+        let never = CrawlReport {
+            trim_residual_g: None,
+            ..unconverged
+        };
+        assert!(flags(Some(never)).flag_trim);
     }
 }

@@ -1,20 +1,23 @@
 //! The sampled history as a CSV table, one row per sample, floats at full precision.
 
 use super::error::TraceError;
+use super::state::crawl_fields;
 use crate::physics::recorder::{Recorder, Sample};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-/// The header line: the columns of the paper's figures first, then the rest.
+/// The header line: the columns of the paper's figures first, then the rest, the crawler's
+/// ([`crawl_fields`]) and the phase last.
 pub const CSV_HEADER: &str = "t_s,theta_deg,eps_m,l1_m,l2_m,lc1_m,lc2_m,T1_N,T2_N,a_lab_g,\
-ld1_m,ld2_m,l1_rate_m_s,l2_rate_m_s,accel_lab_x_g,accel_lab_z_g,phase";
+ld1_m,ld2_m,l1_rate_m_s,l2_rate_m_s,accel_lab_x_g,accel_lab_z_g,\
+accel_along_g,accel_across_g,crawl_m,crawl_speed_m_s,g_target_g,phase";
 
 /// Number of numeric columns of a history row.
 pub const HISTORY_FIELD_COUNT: usize = 16;
 
-/// The numeric columns of a history row, in [`CSV_HEADER`] order (the CSV adds `phase`;
-/// the campaign's `series.parquet` adds `case_id`).
+/// The numeric columns of a history row, in [`CSV_HEADER`] order (the CSV adds the crawler's
+/// and `phase`; the campaign's `series.parquet` adds `case_id`).
 pub fn history_fields(s: &Sample) -> [(&'static str, f64); HISTORY_FIELD_COUNT] {
     [
         ("t_s", s.t_s),
@@ -84,7 +87,7 @@ impl<W: Write> Recorder for CsvRecorder<W> {
             return;
         }
         let mut line = String::with_capacity(320);
-        for (_, v) in history_fields(s) {
+        for (_, v) in history_fields(s).into_iter().chain(crawl_fields(s)) {
             line.push_str(&format!("{v:?}"));
             line.push(',');
         }
@@ -125,7 +128,7 @@ mod tests {
             assert_eq!(cells.len(), CSV_HEADER.split(',').count());
             assert_eq!(cells[1].parse::<f64>().unwrap(), s.theta_deg);
             assert_eq!(cells[7].parse::<f64>().unwrap(), s.tension_n[0]);
-            assert_eq!(cells[16], s.phase.name());
+            assert_eq!(cells[21], s.phase.name());
         }
     }
 
@@ -158,9 +161,41 @@ mod tests {
     }
 
     #[test]
-    fn header_lists_the_history_fields_then_phase() {
+    fn header_lists_the_history_fields_then_the_crawler_s_then_phase() {
         let s = Sample::zero();
-        let names: Vec<&str> = history_fields(&s).iter().map(|f| f.0).collect();
+        let names: Vec<&str> = history_fields(&s)
+            .into_iter()
+            .chain(crawl_fields(&s))
+            .map(|f| f.0)
+            .collect();
         assert_eq!(format!("{},phase", names.join(",")), CSV_HEADER);
+    }
+
+    #[test]
+    fn a_crawl_run_s_rows_hold_the_crawler_s_values() {
+        let sc = Scenario::Crawl;
+        let mut opts = SimOptions::for_scenario(sc);
+        opts.duration_s = 3_000.0;
+        let mut mem = MemoryRecorder::every(100.0);
+        simulate(&Params::nominal(sc), sc, &opts, &mut mem).unwrap();
+        let mut rec = CsvRecorder::new(Vec::new(), 100.0).unwrap();
+        for s in &mem.samples {
+            rec.sample(s);
+        }
+        let text = String::from_utf8(rec.finish().unwrap()).unwrap();
+        let column = |name: &str| CSV_HEADER.split(',').position(|c| c == name).unwrap();
+        let (crawl, target) = (column("crawl_m"), column("g_target_g"));
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').filter_map(|c| c.parse().ok()).collect())
+            .collect();
+        // From 2,000 s the crawler heads for 1e-3 g: the target is set, the lab moves.
+        let last = rows.last().unwrap();
+        assert_eq!(last[target], 1e-3);
+        assert!(last[crawl] > 10.0, "{last:?}");
+        for (row, s) in rows.iter().zip(&mem.samples) {
+            assert_eq!((row[crawl], row[target]), (s.crawl_m, s.g_target_g));
+        }
     }
 }

@@ -7,7 +7,7 @@ use super::state::{state_field_names, state_fields};
 use crate::physics::metrics::Metrics;
 use crate::physics::microg::{Spectrum, DECADES, MEAN_COLUMN, QUASI_STEADY, VIBRATORY};
 use crate::physics::params::{Params, Scenario};
-use crate::physics::recorder::{Event, EventKind, Recorder, Sample};
+use crate::physics::recorder::{Event, EventKind, Reading, Recorder, Sample};
 use crate::physics::sim::SimOptions;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
@@ -24,6 +24,9 @@ pub const STATE_TOPIC: &str = "/state";
 pub const EVENTS_TOPIC: &str = "/events";
 /// Channel of the residual micro-g window's spectrum and band RMS, one message at the end.
 pub const MICROG_TOPIC: &str = "/microg";
+/// Channel of the lab's accelerometer, one message per sample it takes (none without the
+/// crawler's g-control).
+pub const ACCELEROMETER_TOPIC: &str = "/accelerometer";
 /// Name of the metadata record with the parameters, scenario, options and tool version.
 pub const RUN_METADATA: &str = "run";
 /// Name of the metadata record with the final metrics, written by [`McapRecorder::finish`].
@@ -70,8 +73,8 @@ impl RunInfo<'_> {
     }
 }
 
-/// Writes a run as MCAP: `/state` at the sample interval, `/events`, `/microg` at the end, and
-/// the metadata records
+/// Writes a run as MCAP: `/state` at the sample interval, `/events`, `/accelerometer` at the
+/// accelerometer's samples, `/microg` at the end, and the metadata records
 /// [`RUN_METADATA`] (at the start) and [`METRICS_METADATA`] (at [`McapRecorder::finish`]).
 /// Log and publish times are simulation time in nanoseconds.
 pub struct McapRecorder<W: Write + Seek = BufWriter<File>> {
@@ -80,9 +83,11 @@ pub struct McapRecorder<W: Write + Seek = BufWriter<File>> {
     state_channel: u16,
     events_channel: u16,
     microg_channel: u16,
+    accelerometer_channel: u16,
     state_sequence: u32,
     events_sequence: u32,
     microg_sequence: u32,
+    accelerometer_sequence: u32,
     /// The JSON of the message being written, reused from one message to the next.
     json: Vec<u8>,
     /// The first write error; later writes are skipped.
@@ -126,21 +131,34 @@ impl<W: Write + Seek> McapRecorder<W> {
             "jsonschema",
             &serde_json::to_vec(&microg_schema())?,
         )?;
+        let accelerometer_schema = writer.add_schema(
+            "tethermc.Accelerometer",
+            "jsonschema",
+            &serde_json::to_vec(&accelerometer_schema())?,
+        )?;
         let no_metadata = BTreeMap::new();
         let state_channel = writer.add_channel(state_schema, STATE_TOPIC, "json", &no_metadata)?;
         let events_channel =
             writer.add_channel(events_schema, EVENTS_TOPIC, "json", &no_metadata)?;
         let microg_channel =
             writer.add_channel(microg_schema, MICROG_TOPIC, "json", &no_metadata)?;
+        let accelerometer_channel = writer.add_channel(
+            accelerometer_schema,
+            ACCELEROMETER_TOPIC,
+            "json",
+            &no_metadata,
+        )?;
         Ok(McapRecorder {
             writer,
             interval_s,
             state_channel,
             events_channel,
             microg_channel,
+            accelerometer_channel,
             state_sequence: 0,
             events_sequence: 0,
             microg_sequence: 0,
+            accelerometer_sequence: 0,
             json: Vec::new(),
             error: None,
         })
@@ -198,6 +216,7 @@ impl<W: Write + Seek> McapRecorder<W> {
             Topic::State => (self.state_channel, &mut self.state_sequence),
             Topic::Events => (self.events_channel, &mut self.events_sequence),
             Topic::Microg => (self.microg_channel, &mut self.microg_sequence),
+            Topic::Accelerometer => (self.accelerometer_channel, &mut self.accelerometer_sequence),
         };
         let time_ns = (t_s * 1e9).round() as u64;
         let header = MessageHeader {
@@ -217,6 +236,7 @@ enum Topic {
     State,
     Events,
     Microg,
+    Accelerometer,
 }
 
 impl<W: Write + Seek> Recorder for McapRecorder<W> {
@@ -231,6 +251,9 @@ impl<W: Write + Seek> Recorder for McapRecorder<W> {
     }
     fn microg(&mut self, t_s: f64, spectrum: &Spectrum) {
         self.write(Topic::Microg, t_s, &microg_message(t_s, spectrum));
+    }
+    fn accelerometer(&mut self, reading: &Reading) {
+        self.write(Topic::Accelerometer, reading.t_s, reading);
     }
 }
 
@@ -350,6 +373,19 @@ fn state_schema() -> serde_json::Value {
         "type": "object",
         "properties": properties,
         "required": required,
+    })
+}
+
+fn accelerometer_schema() -> serde_json::Value {
+    let number = json!({ "type": "number" });
+    json!({
+        "title": "tethermc.Accelerometer",
+        "description": "One sample of the lab's accelerometer, errors included (bias, scale error, noise): the specific force along the tether (toward the Station) and across it, and the g-control's target then, in g0",
+        "type": "object",
+        "properties": {
+            "t_s": number, "along_g": number, "across_g": number, "target_g": number,
+        },
+        "required": ["t_s", "along_g", "across_g", "target_g"],
     })
 }
 

@@ -3,12 +3,30 @@
 use crate::physics::recorder::Sample;
 
 /// Number of numeric fields of a flat state record.
-pub const STATE_FIELD_COUNT: usize = 22;
+pub const STATE_FIELD_COUNT: usize = 27;
 
-/// The numeric fields of a sample, flat and named with their units, in trace order. With the
-/// phase name (a string) this is one message of the `/state` channel.
+/// Number of [`crawl_fields`].
+pub const CRAWL_FIELD_COUNT: usize = 5;
+
+/// The crawler's fields of a sample (MODEL.md, "The crawler"): the lab's specific force along
+/// the tether (toward the Station) and across it, the crawler's displacement and speed, and
+/// the g-control's target (all 0 without the crawler, but the along and across force).
+pub fn crawl_fields(s: &Sample) -> [(&'static str, f64); CRAWL_FIELD_COUNT] {
+    [
+        ("accel_along_g", s.accel_along_across_g[0]),
+        ("accel_across_g", s.accel_along_across_g[1]),
+        ("crawl_m", s.crawl_m),
+        ("crawl_speed_m_s", s.crawl_speed_m_s),
+        ("g_target_g", s.g_target_g),
+    ]
+}
+
+/// The numeric fields of a sample, flat and named with their units, in trace order (the
+/// crawler's [`crawl_fields`] last). With the phase name (a string) this is one message of the
+/// `/state` channel.
 pub fn state_fields(s: &Sample) -> [(&'static str, f64); STATE_FIELD_COUNT] {
     let [m1, m2, m3] = s.position_m;
+    let [along, across, crawl, speed, target] = crawl_fields(s);
     [
         ("t_s", s.t_s),
         ("theta_deg", s.theta_deg),
@@ -32,6 +50,11 @@ pub fn state_fields(s: &Sample) -> [(&'static str, f64); STATE_FIELD_COUNT] {
         ("m2_z_m", m2[1]),
         ("m3_x_m", m3[0]),
         ("m3_z_m", m3[1]),
+        along,
+        across,
+        crawl,
+        speed,
+        target,
     ]
 }
 

@@ -1,7 +1,7 @@
 //! A recorder that sends one run to several.
 
 use crate::physics::microg::Spectrum;
-use crate::physics::recorder::{Event, Recorder, Sample};
+use crate::physics::recorder::{Event, Reading, Recorder, Sample};
 
 /// Sends every sample and event of a run to several recorders. The run samples at the shortest
 /// of their intervals and every recorder gets every sample, so give them one interval.
@@ -37,6 +37,11 @@ impl Recorder for Tee<'_> {
             r.microg(t_s, spectrum);
         }
     }
+    fn accelerometer(&mut self, reading: &Reading) {
+        for r in &mut self.sinks {
+            r.accelerometer(reading);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -69,5 +74,18 @@ mod tests {
         Tee::new(vec![&mut a, &mut b]).microg(30.0, &spectrum);
         assert_eq!(a.spectrum.as_ref(), Some(&spectrum));
         assert_eq!(b.spectrum, Some(spectrum));
+    }
+
+    #[test]
+    fn tee_passes_every_reading_to_everyone() {
+        let (mut a, mut b) = (MemoryRecorder::every(1.0), MemoryRecorder::events_only());
+        let reading = Reading {
+            t_s: 10.0,
+            along_g: 1e-9,
+            across_g: -2e-9,
+            target_g: 0.0,
+        };
+        Tee::new(vec![&mut a, &mut b]).accelerometer(&reading);
+        assert_eq!((a.readings, b.readings), (vec![reading], vec![reading]));
     }
 }

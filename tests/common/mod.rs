@@ -52,6 +52,17 @@ impl Case {
         )
     }
 
+    /// The crawl scenario to 3000 s at 0.1 Hz, with accelerometer errors: from 2,000 s the
+    /// crawler heads for 1e-3 g.
+    pub fn crawl_start() -> Self {
+        Self::new(
+            Scenario::Crawl,
+            &[("accel_bias_g", 2e-9), ("accel_noise_g_rt_hz", 1e-8)],
+            3000.0,
+            10.0,
+        )
+    }
+
     /// The MCAP bytes of the run.
     pub fn trace(&self) -> Vec<u8> {
         let info = RunInfo {

@@ -9,12 +9,12 @@
 //!
 //! ```toml
 //! name = "quickstart"        # required, [A-Za-z0-9_-]+; names the output dir reports/<name>/
-//! scenario = "deployment"    # required: "deployment" or "stationkeeping"
+//! scenario = "deployment"    # required: "deployment", "stationkeeping" or "crawl"
 //! cases = 300                # required, >= 1
 //! seed = 42                  # required: case i's inputs and noise come from (seed, i) alone
-//! duration_s = 20000         # default: the scenario's nominal duration (20,000 s / 14,000 s);
-//!                            #   deployment: >= t_E + 1000 s + transition_s, stationkeeping:
-//!                            #   > accel_window_s
+//! duration_s = 20000         # default: the scenario's nominal duration (20,000 s / 14,000 s
+//!                            #   / 20,000 s); deployment: >= t_E + 1000 s + transition_s,
+//!                            #   stationkeeping and crawl: > accel_window_s
 //! sampling = "monte_carlo"   # or "latin_hypercube" (at most 10,000,000 cases); default monte_carlo
 //!
 //! [integrator]               # optional; defaults shown

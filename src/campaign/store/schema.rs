@@ -100,9 +100,10 @@ pub fn series_schema() -> PolarsResult<Schema> {
 }
 
 /// The coarse history of cases for `series.parquet`, filled one case at a time: `case_id`,
-/// then the columns of `tethermc sim --csv` (without the phase): `t_s` as Float64, the others
-/// as Float32 (seven digits are plenty for envelopes and plots, and the table is by far the
-/// largest output). Samples go straight into the columns, without an intermediate row copy.
+/// then the columns of `tethermc sim --csv` (without the phase and the crawler's): `t_s` as
+/// Float64, the others as Float32 (seven digits are plenty for envelopes and plots, and the
+/// table is by far the largest output). Samples go straight into the columns, without an
+/// intermediate row copy.
 #[derive(Debug, Default)]
 pub struct SeriesColumns {
     case_id: Vec<u64>,

@@ -27,8 +27,11 @@ pub(super) fn failures(page: &mut Page, c: &Campaign, tables: &Tables) -> Result
          flag_overtension when a tension exceeds {} N; flag_libration when |theta| exceeds {} \
          deg after the transition (station-keeping: over the whole run); flag_microg when the \
          residual acceleration (RMS over the end window) exceeds {} g; flag_unsettled when it \
-         never settles. failed: any flag raised. Intervals are 95 % Wilson score intervals over \
-         the cases that ran.",
+         never settles. With the crawler's g-control (trim = 1; never raised without it): \
+         flag_g_target when a change of target never comes within 1 % of its step, \
+         flag_crawl_slack when a tether goes slack while the crawler moves, flag_trim when the \
+         trim's last check is outside its dead band. failed: any flag raised. Intervals are \
+         95 % Wilson score intervals over the cases that ran.",
         number(k.slack_grace_s),
         number(k.overtension_n),
         number(k.libration_deg),
