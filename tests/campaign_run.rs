@@ -832,3 +832,189 @@ fn the_station_forcing_is_the_cases_own_at_any_thread_count_and_on_replay() {
     assert!(rms[0] > 1e-8 && rms[1] > 1e-8, "{rms:?}");
     assert_ne!(rms[0], rms[1]);
 }
+
+/// A short crawl campaign under exact gravity: a 1,000-s excursion from t = 500 s, crawl speeds
+/// and accelerations from gentle to fast, accelerometers from quiet to noisy.
+const CRAWL: &str = r#"
+name = "crawl"
+scenario = "crawl"
+cases = 8
+seed = 5
+duration_s = 8000
+sampling = "latin_hypercube"
+[set]
+profile1_start_s = 500
+profile1_hold_s = 1000
+[environment]
+exact_gravity = true
+[dispersions]
+profile1_level_g = { dist = "uniform", low = 2e-4, high = 2e-3 }
+crawl_speed_m_s = { dist = "uniform", low = 0.5, high = 5.0 }
+crawl_accel_m_s2 = { dist = "uniform", low = 0.001, high = 0.03 }
+accel_noise_g_rt_hz = { dist = "lognormal", median = 1e-9, sigma = 2.0 }
+accel_bias_g = { dist = "normal", mean = 0.0, sd = 1e-9 }
+"#;
+
+#[test]
+fn crawl_rows_are_identical_at_one_and_two_threads_and_replay_bit_for_bit() {
+    let c = Campaign::parse(CRAWL, "crawl.toml").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let one = run_in(&tmp.path().join("one"), &c, 1);
+    let two = run_in(&tmp.path().join("two"), &c, 2);
+    assert!(
+        one.equals_missing(&two),
+        "rows differ between 1 and 2 threads"
+    );
+    let travel = one.column("crawl_travel_m").unwrap().f64().unwrap();
+    assert!(travel.iter().all(|t| t.is_some_and(|t| t > 100.0)), "{one}");
+    for case in 0..c.cases {
+        let trace = tmp.path().join(format!("replay-{case}.mcap"));
+        let dir = tmp.path().join("two");
+        let r = tethermc::campaign::replay::replay(&dir, case, Some(&trace), false).unwrap();
+        assert!(r.differences.is_empty(), "case {case}: {:?}", r.differences);
+        // The trace has every accelerometer sample of the run: one per 10 s, ends included.
+        let bytes = std::fs::read(&trace).unwrap();
+        let readings = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .filter(|m| m.as_ref().unwrap().channel.topic == tethermc::trace::ACCELEROMETER_TOPIC)
+            .count();
+        assert_eq!(readings, 801, "case {case}");
+    }
+}
+
+/// Crawl campaigns of two cases under Hill's equations, the trim from the matched state, with
+/// `set` as their `[set]`.
+fn crawl_variant(set: &str) -> String {
+    format!(
+        "name = \"variant\"\nscenario = \"crawl\"\ncases = 2\nseed = 3\nduration_s = 8000\n\
+         [set]\n{set}\n\
+         [dispersions]\nm2_kg = {{ dist = \"uniform\", low = 0.99, high = 1.01, relative = true }}\n"
+    )
+}
+
+#[test]
+fn the_crawler_s_flags_follow_its_columns_and_count_in_failed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let excursion = "profile1_start_s = 500\nprofile1_level_g = 1e-4\nprofile1_hold_s = 1000";
+    // (what is set, the crawler's flags expected: g_target, crawl_slack, trim)
+    let variants = [
+        // No excursion, the lab at the C.M. reads 0: the trim's first check is within its
+        // dead band.
+        ("profile1_hold_s = 0".into(), [false; 3]),
+        // Under exact gravity the lab is 1.2 m from the orbit centre (4.4e-7 g) and the trim
+        // may not move.
+        (
+            "profile1_hold_s = 0\ntrim_max_moves = 0\nexact_gravity = 1".into(),
+            [false, false, true],
+        ),
+        // 280 m at 2 cm/s: the target is not reached by the end, and no check comes after.
+        (
+            format!("{excursion}\ncrawl_speed_m_s = 0.02"),
+            [true, false, true],
+        ),
+        // 0.05 m/s^2 over ramps of 20 s pulls harder than the tension holds: slack.
+        (
+            format!(
+                "{excursion}\ncrawl_accel_m_s2 = 0.05\ncrawl_ramp_min_s = 1\ncrawl_speed_m_s = 1"
+            ),
+            [true, true, true],
+        ),
+    ];
+    for (k, (set, expected)) in variants.iter().enumerate() {
+        let file = tmp.path().join(format!("variant-{k}.toml"));
+        std::fs::write(&file, crawl_variant(set)).unwrap();
+        let dir = tmp.path().join(format!("variant-{k}"));
+        let out = tethermc_run(&file, &dir);
+        assert!(
+            out.status.success(),
+            "{set}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let rows = query(
+            &dir,
+            "SELECT flag_g_target, flag_crawl_slack, flag_trim, g_targets_missed > 0 AS missed, \
+             crawl_slack_events > 0 AS slack, trim_converged = 0 AS unconverged, \
+             flag_slack OR flag_overtension OR flag_libration OR flag_unsettled OR flag_microg \
+             AS others, failed FROM cases WHERE status = 'ok'",
+        )
+        .unwrap();
+        assert_eq!(rows.height(), 2, "{set}: {rows}");
+        let column = |name: &str| -> Vec<bool> {
+            let values = rows.column(name).unwrap().bool().unwrap();
+            values.iter().map(Option::unwrap).collect()
+        };
+        let flags = ["flag_g_target", "flag_crawl_slack", "flag_trim"].map(column);
+        let from_columns = ["missed", "slack", "unconverged"].map(column);
+        let (others, failed) = (column("others"), column("failed"));
+        for i in 0..2 {
+            let raised = flags.each_ref().map(|f| f[i]);
+            assert_eq!(raised, *expected, "{set}: case {i}: {rows}");
+            assert_eq!(
+                raised,
+                from_columns.each_ref().map(|f| f[i]),
+                "{set}: {rows}"
+            );
+            assert_eq!(
+                failed[i],
+                others[i] || raised.contains(&true),
+                "{set}: {rows}"
+            );
+        }
+    }
+    // Without the crawler none is raised (its columns are null).
+    let small = tmp.path().join("small.toml");
+    std::fs::write(&small, SMALL.replace("cases = 24", "cases = 3")).unwrap();
+    assert!(tethermc_run(&small, &tmp.path().join("small"))
+        .status
+        .success());
+    let raised = query(
+        &tmp.path().join("small"),
+        "SELECT count(*) AS n FROM cases WHERE flag_g_target OR flag_crawl_slack OR flag_trim \
+         OR crawl_travel_m IS NOT NULL",
+    )
+    .unwrap();
+    assert_eq!(raised.column("n").unwrap().u32().unwrap().get(0), Some(0));
+}
+
+/// Every shipped campaign runs: its first cases (2; a Latin hypercube drawn anew for them)
+/// all run to their end.
+#[test]
+fn every_shipped_campaign_runs_its_first_cases() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 7, "{files:?}");
+    for file in &files {
+        let name = file.file_stem().unwrap().to_string_lossy();
+        let out_dir = tmp.path().join(name.as_ref());
+        let out = tethermc(&[
+            "run".as_ref(),
+            file.as_os_str(),
+            "--cases".as_ref(),
+            "2".as_ref(),
+            "--out".as_ref(),
+            out_dir.as_os_str(),
+            "--quiet".as_ref(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let ok = query(
+            &out_dir,
+            "SELECT count(*) AS n FROM cases WHERE status = 'ok'",
+        )
+        .unwrap();
+        assert_eq!(
+            ok.column("n").unwrap().u32().unwrap().get(0),
+            Some(2),
+            "{name}"
+        );
+    }
+}

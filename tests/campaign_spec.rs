@@ -1663,12 +1663,14 @@ fn problem_fields(e: &CampaignError) -> Vec<String> {
 /// The hash decides whether a run directory can be resumed and which shards belong together:
 /// a new version that hashed a campaign differently would take every existing run directory
 /// for another campaign's. These are the hashes tethermc 0.5.0 gives the shipped campaigns
-/// (computed with the code of commit 65b60d7, before `spec.rs` became `spec/`).
+/// (computed with the code of commit 65b60d7, before `spec.rs` became `spec/`), but the
+/// quickstart's, whose file issue 21 changed (the crawler's trim on, the accelerometer's bias
+/// dispersed): a campaign of other content, a hash of its own.
 #[test]
 fn the_hash_of_the_shipped_campaigns_is_that_of_0_5_0() {
     for (name, hash) in [
         ("deployment-dispersion", "1e799f8fd78fe6bc"),
-        ("quickstart", "35c1043fdbd168fe"),
+        ("quickstart", "30f73970c499b356"),
         ("slack-hunt", "071449a7f890b0f6"),
         ("stationkeeping-noise", "eaa8cfda70065f9b"),
     ] {

@@ -14,11 +14,13 @@ use tethermc::campaign::query;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::microg::Bands;
 
-/// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
+/// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0, but the
+/// quickstart's: issue 21 turned its crawler's trim on and dispersed the accelerometer's bias,
+/// a deliberate change of its results (digest from the commit that did it).
 const PINNED: [(&str, &str); 3] = [
     (
         "quickstart",
-        "b6bc6d13b9ccd439b100f3b2bb973f5aa365efc43c6e0af969a580bff096a508",
+        "198d6c387fcd0d0661501409ef87868e76903c99d43dafaf7e651bf7cb4d04cc",
     ),
     (
         "slack-hunt",
