@@ -2,6 +2,8 @@
 //! slack hunting, and what `tethermc run` writes.
 
 mod python_env;
+#[path = "common/shipped.rs"]
+mod shipped;
 
 use std::path::Path;
 use tethermc::campaign::query;
@@ -54,6 +56,17 @@ fn tethermc_run(file: &Path, out_dir: &Path) -> std::process::Output {
     ])
 }
 
+/// The rows of `c` run in `dir/one` at 1 thread and in `dir/two` at 2, checked identical.
+fn rows_at_one_and_two_threads(dir: &Path, c: &Campaign) -> polars::prelude::DataFrame {
+    let one = run_in(&dir.join("one"), c, 1);
+    let two = run_in(&dir.join("two"), c, 2);
+    assert!(
+        one.equals_missing(&two),
+        "rows differ between 1 and 2 threads"
+    );
+    one
+}
+
 fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFrame {
     let settings = RunSettings {
         threads,
@@ -69,13 +82,8 @@ fn run_in(dir: &Path, c: &Campaign, threads: usize) -> polars::prelude::DataFram
 fn campaign_rows_are_identical_at_one_and_two_threads() {
     let c = Campaign::parse(SMALL, "small.toml").unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let one = run_in(&tmp.path().join("one"), &c, 1);
-    let two = run_in(&tmp.path().join("two"), &c, 2);
+    let one = rows_at_one_and_two_threads(tmp.path(), &c);
     assert_eq!(one.height(), 24);
-    assert!(
-        one.equals_missing(&two),
-        "rows differ between 1 and 2 threads"
-    );
     for f in [
         "cases.parquet",
         "summary.parquet",
@@ -807,12 +815,7 @@ station_psd_n2_per_hz = { dist = "lognormal", median = 100.0, sigma = 0.5 }
 fn the_station_forcing_is_the_cases_own_at_any_thread_count_and_on_replay() {
     let c = Campaign::parse(CREW, "crew.toml").unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let one = run_in(&tmp.path().join("one"), &c, 1);
-    let two = run_in(&tmp.path().join("two"), &c, 2);
-    assert!(
-        one.equals_missing(&two),
-        "rows differ between 1 and 2 threads"
-    );
+    rows_at_one_and_two_threads(tmp.path(), &c);
     for case in [0, 4] {
         let r =
             tethermc::campaign::replay::replay(&tmp.path().join("two"), case, None, false).unwrap();
@@ -859,12 +862,7 @@ accel_bias_g = { dist = "normal", mean = 0.0, sd = 1e-9 }
 fn crawl_rows_are_identical_at_one_and_two_threads_and_replay_bit_for_bit() {
     let c = Campaign::parse(CRAWL, "crawl.toml").unwrap();
     let tmp = tempfile::tempdir().unwrap();
-    let one = run_in(&tmp.path().join("one"), &c, 1);
-    let two = run_in(&tmp.path().join("two"), &c, 2);
-    assert!(
-        one.equals_missing(&two),
-        "rows differ between 1 and 2 threads"
-    );
+    let one = rows_at_one_and_two_threads(tmp.path(), &c);
     let travel = one.column("crawl_travel_m").unwrap().f64().unwrap();
     assert!(travel.iter().all(|t| t.is_some_and(|t| t > 100.0)), "{one}");
     for case in 0..c.cases {
@@ -981,13 +979,7 @@ fn the_crawler_s_flags_follow_its_columns_and_count_in_failed() {
 #[test]
 fn every_shipped_campaign_runs_its_first_cases() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let files = shipped::shipped();
     assert!(files.len() >= 7, "{files:?}");
     for file in &files {
         let name = file.file_stem().unwrap().to_string_lossy();

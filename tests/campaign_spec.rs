@@ -8,8 +8,11 @@ use std::panic;
 
 #[path = "common/campaign_property.rs"]
 mod campaign_property;
+#[path = "common/shipped.rs"]
+mod shipped;
 use campaign_property::Outcome;
-use std::path::{Path, PathBuf};
+use shipped::shipped;
+use std::path::Path;
 use tethermc::campaign::dist::Distribution;
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::{Campaign, CampaignError, Criteria, Sampling, SkLengths, TraceSpec};
@@ -20,17 +23,6 @@ const ORIGIN: &str = "campaigns/bad.toml";
 
 /// A valid campaign to append to: 4 lines.
 const BASE: &str = "name = \"t\"\nscenario = \"deployment\"\ncases = 10\nseed = 1\n";
-
-fn shipped() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    files
-}
 
 fn parse(text: &str) -> Campaign {
     Campaign::parse(text, ORIGIN).unwrap_or_else(|e| panic!("{e}\n--- input:\n{text}"))
