@@ -8,8 +8,11 @@ use std::panic;
 
 #[path = "common/campaign_property.rs"]
 mod campaign_property;
+#[path = "common/shipped.rs"]
+mod shipped;
 use campaign_property::Outcome;
-use std::path::{Path, PathBuf};
+use shipped::shipped;
+use std::path::Path;
 use tethermc::campaign::dist::Distribution;
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::{Campaign, CampaignError, Criteria, Sampling, SkLengths, TraceSpec};
@@ -20,17 +23,6 @@ const ORIGIN: &str = "campaigns/bad.toml";
 
 /// A valid campaign to append to: 4 lines.
 const BASE: &str = "name = \"t\"\nscenario = \"deployment\"\ncases = 10\nseed = 1\n";
-
-fn shipped() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    files
-}
 
 fn parse(text: &str) -> Campaign {
     Campaign::parse(text, ORIGIN).unwrap_or_else(|e| panic!("{e}\n--- input:\n{text}"))
@@ -1663,12 +1655,14 @@ fn problem_fields(e: &CampaignError) -> Vec<String> {
 /// The hash decides whether a run directory can be resumed and which shards belong together:
 /// a new version that hashed a campaign differently would take every existing run directory
 /// for another campaign's. These are the hashes tethermc 0.5.0 gives the shipped campaigns
-/// (computed with the code of commit 65b60d7, before `spec.rs` became `spec/`).
+/// (computed with the code of commit 65b60d7, before `spec.rs` became `spec/`), but the
+/// quickstart's, whose file issue 21 changed (the crawler's trim on, the accelerometer's bias
+/// dispersed): a campaign of other content, a hash of its own.
 #[test]
 fn the_hash_of_the_shipped_campaigns_is_that_of_0_5_0() {
     for (name, hash) in [
         ("deployment-dispersion", "1e799f8fd78fe6bc"),
-        ("quickstart", "35c1043fdbd168fe"),
+        ("quickstart", "30f73970c499b356"),
         ("slack-hunt", "071449a7f890b0f6"),
         ("stationkeeping-noise", "eaa8cfda70065f9b"),
     ] {

@@ -14,11 +14,13 @@ use tethermc::campaign::query;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::microg::Bands;
 
-/// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0.
+/// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0, but the
+/// quickstart's: issue 21 turned its crawler's trim on and dispersed the accelerometer's bias,
+/// a deliberate change of its results (digest from the commit that did it).
 const PINNED: [(&str, &str); 3] = [
     (
         "quickstart",
-        "b6bc6d13b9ccd439b100f3b2bb973f5aa365efc43c6e0af969a580bff096a508",
+        "198d6c387fcd0d0661501409ef87868e76903c99d43dafaf7e651bf7cb4d04cc",
     ),
     (
         "slack-hunt",
@@ -77,15 +79,16 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The metrics added since 0.5.0, issue 20's micro-g bands and issue 21's crawler: the digest
-/// leaves out their columns of `cases` and their rows of `summary`, so that every value 0.5.0
-/// wrote stays pinned.
+/// The columns added since 0.5.0, issue 20's micro-g bands and issue 21's crawler metrics and
+/// flags: the digest leaves out their columns of `cases` and their rows of `summary`, so that
+/// every value 0.5.0 wrote stays pinned.
 fn added_since_0_5_0() -> Vec<&'static str> {
     let crawler = Metrics::NAMES
         .into_iter()
         .filter(|n| ["crawl_", "g_", "trim_"].iter().any(|p| n.starts_with(p)));
+    let crawler_flags = ["flag_g_target", "flag_crawl_slack", "flag_trim"];
     let bands = Bands::EMPTY.columns().map(|(name, _)| name);
-    bands.into_iter().chain(crawler).collect()
+    bands.into_iter().chain(crawler).chain(crawler_flags).collect()
 }
 
 /// The digest of the tables of the run directory `dir`, `wall_ms` and [`added_since_0_5_0`]
