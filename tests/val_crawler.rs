@@ -85,9 +85,9 @@ fn val_a_lab_held_off_the_orbit_centre_feels_three_omega_squared_d() {
     let mut p = Params::nominal(Scenario::Stationkeeping);
     let w = p.omega_rad_s();
     let g0 = tethermc::physics::constants::G0_M_S2;
-    // From 1 m to 8.7 km above the orbit centre (the lab cannot pass within 20 m of m3), and
+    // From 1 m to 8.6 km above the orbit centre (the lab cannot pass within 100 m of m3), and
     // below it.
-    let offsets_m = [1.05, 10.5, 105.0, 1_050.0, 9_050.0, -500.0];
+    let offsets_m = [1.05, 10.5, 105.0, 1_050.0, 8_990.0, -500.0];
     for s in offsets_m {
         let (along_g, d_m) = held_at(&p, s);
         let want = 3.0 * w * w * d_m / g0;

@@ -319,7 +319,7 @@ impl CrawlerParams {
             crawl_speed_m_s: 0.5,
             crawl_accel_m_s2: 0.001,
             crawl_ramp_min_s: 300.0,
-            crawl_margin_m: 20.0,
+            crawl_margin_m: 100.0,
             accel_rate_hz: 0.1,
             accel_bias_g: 0.0,
             accel_scale_error: 0.0,
