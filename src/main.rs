@@ -82,6 +82,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::Report(a) => cli::report::run(&a)?,
         Command::Paper(a) => cli::paper::run(&a)?,
         Command::Environment(a) => cli::paper::run_environment(&a)?,
+        Command::VariableG(a) => cli::paper::run_variable_g(&a)?,
         Command::Run(a) => return cli::run::run(&a),
         Command::Merge(a) => return cli::run::merge_shards(&a),
         Command::Replay(a) => return cli::replay::run(&a),

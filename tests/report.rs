@@ -4,7 +4,7 @@
 
 use std::path::Path;
 use std::process::{Command, Output};
-use tethermc::report::campaign::{FLAG_SQL, STATUS_SQL};
+use tethermc::report::campaign::{CRAWL_SQL, FLAG_SQL, STATUS_SQL};
 use tethermc::report::number;
 use tethermc::report::plot::SIZE;
 use tethermc::report::stats::spearman;
@@ -132,6 +132,8 @@ fn report_holds_every_section_and_only_inline_pngs() {
     assert!(html.starts_with("<!DOCTYPE html>") && html.ends_with("</html>\n"));
     // The paper's world has no environment budget.
     assert!(!html.contains("<section id=\"budget\">"));
+    // Nor a crawler: no crawl panel.
+    assert!(!html.contains("<section id=\"crawl\">"));
     for section in ["glance", "failures", "histograms", "drivers", "histories"] {
         assert!(
             html.contains(&format!("<section id=\"{section}\">")),
@@ -397,4 +399,65 @@ density_factor = { dist = "lognormal", median = 1.0, sigma = 0.7 }
     assert!((drag / 4.6e-8 - 1.0).abs() < 0.1, "{drag}");
     assert!(g("budget-crew-activity") > 1e-8);
     assert!(!html.contains("budget-eccentricity"), "e = 0 has no line");
+}
+
+/// Crawl cases under exact gravity, of dispersed crawl speed and accelerometer bias.
+const CRAWL_CAMPAIGN: &str = r#"
+name = "crawl-report"
+scenario = "crawl"
+cases = 3
+seed = 21
+[environment]
+exact_gravity = true
+[dispersions]
+crawl_speed_m_s = { dist = "uniform", low = 0.3, high = 0.6 }
+accel_bias_g = { dist = "normal", mean = 0, sd = 1e-9 }
+[traces]
+nominal = false
+failed_max = 0
+worst = 0
+"#;
+
+#[test]
+fn a_crawl_campaign_reports_its_crawler_panel() {
+    let (tmp, html) = report_of(CRAWL_CAMPAIGN);
+    assert!(html.contains("<section id=\"crawl\">"));
+    // The distribution of the crawler's columns is the summary's, as a query gives it.
+    let dir = tmp.path().join("out");
+    let rows = query_csv(&dir, CRAWL_SQL);
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    for fields in &rows {
+        let expect: Vec<String> = fields.iter().map(|f| formatted(f)).collect();
+        assert_eq!(row(&html, &format!("crawl-{}", fields[0])), expect);
+    }
+    // The nominal case's figures are those of the same run by `tethermc sim`.
+    let sim = ok(tethermc(&[
+        "sim",
+        "crawl",
+        "--set",
+        "exact_gravity=1",
+        "--json",
+    ]));
+    let metrics: serde_json::Value = serde_json::from_str(&sim).unwrap();
+    let reach = metrics["g_reach_1pct_s"].as_f64().unwrap();
+    let travel = metrics["crawl_travel_m"].as_f64().unwrap();
+    assert!(reach > 0.0 && travel > 0.0, "{metrics}");
+    let said = format!(
+        "every change of target within 1 % after at most {} s",
+        number(reach)
+    );
+    assert!(html.contains(&said), "{said}");
+    assert!(
+        html.contains(&format!("the crawler travels {} m", number(travel))),
+        "travel {travel}"
+    );
+    // Its acceleration against the target and the crawler's position are drawn.
+    for text in [
+        "Along-tether acceleration at the g-laboratory against the target. Horizontal axis: \
+         time (s); vertical axis: along-tether acceleration a_along (g).",
+        "Crawler position along the tether. Horizontal axis: time (s); vertical axis: crawler \
+         displacement s toward the end platform (m).",
+    ] {
+        assert!(html.contains(text), "{text}");
+    }
 }

@@ -28,8 +28,8 @@ pub struct Cli {
 }
 
 /// Subcommands: one run (`sim`, `params`), campaigns (`run`), their queries (`query`,
-/// `failures`), `replay` and `report`, the paper's figures (`paper`) and the environment's page
-/// (`environment`).
+/// `failures`), `replay` and `report`, the paper's figures (`paper`), the environment's page
+/// (`environment`) and the crawler's (`variable-g`).
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
     /// Simulate one scenario and print its metrics
@@ -54,6 +54,8 @@ pub enum Command {
     Paper(paper::PaperArgs),
     /// The real environment's micro-g budget and the Station-to-lab transmissibility
     Environment(paper::EnvironmentArgs),
+    /// The crawler's default variable-g profile and the shipped crawl campaigns
+    VariableG(paper::VariableGArgs),
 }
 
 /// A request that cannot be carried out as given (exit code 2).

@@ -11,6 +11,7 @@ pub mod paper;
 pub mod plot;
 pub mod reference;
 pub mod stats;
+pub mod variable_g;
 
 /// How every report prints a number: four significant digits, fixed notation from 1e-3 to
 /// 1e6 and scientific outside, trailing zeros dropped ("0.01333", "305.7", "1.25e-9", "0").

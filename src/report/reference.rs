@@ -1,5 +1,5 @@
 //! What the reference pages kept in `reports/` share (`tethermc paper`, `tethermc
-//! environment`): their errors, and writing their files.
+//! environment`, `tethermc variable-g`): their errors, and writing their files.
 
 use crate::physics::sim::SimError;
 use crate::report::plot::PlotError;
@@ -13,6 +13,12 @@ pub enum PageError {
     Sim { what: String, source: SimError },
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// A campaign the page runs (`reports/variable-g/`): it could not be read, run or queried.
+    #[error("the campaign {}", path.display())]
+    Campaign {
+        path: PathBuf,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     #[error("writing {}", path.display())]
     Io {
         path: PathBuf,

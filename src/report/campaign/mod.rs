@@ -1,16 +1,17 @@
 //! The campaign report, `DIR/report.html`: the campaign at a glance, failure probabilities,
-//! metric histograms, the nominal case's micro-g budget, what drives the failures and the time
-//! histories, read from a campaign directory (`campaign.toml`, `manifest.json`, the `cases`,
-//! `summary` and `series` tables) and reruns of the nominal case. The tables are printed from
-//! the same SQL that `tethermc query` runs, formatted with [`number`], so the page and a query
-//! agree digit for digit.
+//! metric histograms, the nominal case's micro-g budget, the crawler's panel, what drives the
+//! failures and the time histories, read from a campaign directory (`campaign.toml`,
+//! `manifest.json`, the `cases`, `summary` and `series` tables) and reruns of the nominal
+//! case. The tables are printed from the same SQL that `tethermc query` runs, formatted with
+//! [`number`], so the page and a query agree digit for digit.
 //!
-//! One file a section ([`glance`], [`failures`], [`histograms`], [`budget`], [`drivers`],
-//! [`histories`]), above what they draw from ([`cases`]) and the page helpers ([`page`]); this
-//! file puts them in order and writes the page.
+//! One file a section ([`glance`], [`failures`], [`histograms`], [`budget`], [`crawl`],
+//! [`drivers`], [`histories`]), above what they draw from ([`cases`]) and the page helpers
+//! ([`page`]); this file puts them in order and writes the page.
 
 mod budget;
 mod cases;
+mod crawl;
 mod drivers;
 mod error;
 mod failures;
@@ -20,11 +21,13 @@ mod histories;
 mod page;
 
 pub use self::cases::NOMINAL_INTERVAL_S;
+pub use self::crawl::CRAWL_SQL;
 pub use self::error::ReportError;
 pub use self::failures::FLAG_SQL;
 pub use self::glance::STATUS_SQL;
 pub use self::histograms::HISTOGRAM_BINS;
 pub use self::histories::WORST_CASES;
+pub(crate) use self::page::frame_cells;
 pub use crate::campaign::layout::REPORT_FILE;
 
 use self::cases::{Cases, NominalRun};
@@ -64,6 +67,7 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
     failures::failures(&mut page, &campaign, &tables)?;
     histograms::histograms(&mut page, &campaign, &cases, &nominal)?;
     budget::budget(&mut page, &campaign)?;
+    crawl::crawl(&mut page, &campaign, &tables, &nominal)?;
     drivers::drivers(&mut page, &cases, &nominal)?;
     histories::histories(&mut page, &campaign, &tables, &cases, &nominal)?;
     Ok(page.finish())

@@ -15,13 +15,11 @@ pub(super) fn floats(df: &DataFrame, name: &str) -> PolarsResult<Vec<f64>> {
     Ok(c.f64()?.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
-/// The rows of a query result as table rows: floats through [`number`], nulls as "—"; each
-/// row's id is `prefix` and its first cell.
-pub(super) fn frame_rows(df: &DataFrame, prefix: &str) -> PolarsResult<Vec<Row>> {
+/// The cells of a query result's rows: floats through [`number`], nulls as "—".
+pub(crate) fn frame_cells(df: &DataFrame) -> PolarsResult<Vec<Vec<String>>> {
     (0..df.height())
         .map(|i| {
-            let cells = df
-                .columns()
+            df.columns()
                 .iter()
                 .map(|c| {
                     Ok(match c.get(i)? {
@@ -31,11 +29,21 @@ pub(super) fn frame_rows(df: &DataFrame, prefix: &str) -> PolarsResult<Vec<Row>>
                         other => other.to_string(),
                     })
                 })
-                .collect::<PolarsResult<Vec<String>>>()?;
-            let id = format!("{prefix}{}", cells[0]);
-            Ok(Row::new(cells).with_id(id))
+                .collect()
         })
         .collect()
+}
+
+/// The rows of a query result as table rows ([`frame_cells`]); each row's id is `prefix` and
+/// its first cell.
+pub(super) fn frame_rows(df: &DataFrame, prefix: &str) -> PolarsResult<Vec<Row>> {
+    Ok(frame_cells(df)?
+        .into_iter()
+        .map(|cells| {
+            let id = format!("{prefix}{}", cells[0]);
+            Row::new(cells).with_id(id)
+        })
+        .collect())
 }
 
 /// Draws `fig` into the page, described (title and axes) in its alt text.

@@ -36,7 +36,11 @@ pub struct Nominal {
 impl Nominal {
     /// The paper's run of `scenario`: nominal parameters, the paper's duration, rtol 1e-9.
     pub fn simulate(scenario: Scenario) -> Result<Self, PaperError> {
-        let params = Params::nominal(scenario);
+        Self::of(Params::nominal(scenario), scenario)
+    }
+
+    /// The run of `scenario` with `params`: the scenario's duration, rtol 1e-9.
+    pub fn of(params: Params, scenario: Scenario) -> Result<Self, PaperError> {
         let mut rec = MemoryRecorder::every(SAMPLE_INTERVAL_S);
         let opts = SimOptions::for_scenario(scenario);
         let result = simulate(&params, scenario, &opts, &mut rec).map_err(failed(scenario))?;
