@@ -12,8 +12,11 @@ use crate::report::reference::{write_files, PageError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The page's figures: file name, what it shows, how it is drawn from the run.
-const FIGURES: [(&str, &str, fn(&Nominal) -> Figure); 4] = [
+/// How a figure of the page is drawn from the run.
+type Draw = fn(&Nominal) -> Figure;
+
+/// The page's figures: file name, what it shows, how it is drawn.
+const FIGURES: [(&str, &str, Draw); 4] = [
     (
         "acceleration.png",
         "along-tether acceleration against the target",
