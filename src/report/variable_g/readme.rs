@@ -155,12 +155,12 @@ fn figures_table(s: &mut String, run: &Nominal, r: &CrawlReport) {
         ),
         (
             "peak libration while crawling",
-            format!("{} deg", number(r.theta_max_deg)),
+            opt(r.theta_max_deg, "deg"),
             "crawl_theta_max_deg",
         ),
         (
             "least tension while crawling",
-            format!("{} N", number(r.tension_min_n)),
+            opt(r.tension_min_n, "N"),
             "crawl_tension_min_n",
         ),
         (
