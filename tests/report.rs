@@ -2,8 +2,10 @@
 //! that decodes, nothing is fetched from elsewhere, and the numbers in its tables are those of
 //! `tethermc query` on the same directory, formatted by `tethermc::report::number`.
 
-use std::path::Path;
-use std::process::{Command, Output};
+#[path = "common/binary.rs"]
+mod binary;
+
+use binary::{formatted, ok, query_csv, run_campaign, tethermc};
 use tethermc::report::campaign::{CRAWL_SQL, FLAG_SQL, STATUS_SQL};
 use tethermc::report::number;
 use tethermc::report::plot::SIZE;
@@ -36,19 +38,6 @@ failed_max = 0
 worst = 0
 "#;
 
-fn tethermc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .args(args)
-        .output()
-        .expect("cannot start tethermc")
-}
-
-fn ok(out: Output) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    String::from_utf8(out.stdout).unwrap()
-}
-
 /// The cells of the row `<tr id="{id}">`.
 fn row(html: &str, id: &str) -> Vec<String> {
     let start = html
@@ -76,31 +65,6 @@ fn header(html: &str, id: &str) -> Vec<String> {
         .collect()
 }
 
-/// `tethermc query DIR SQL --format csv`, as rows of fields (no field here has a comma).
-fn query_csv(dir: &Path, sql: &str) -> Vec<Vec<String>> {
-    let text = ok(tethermc(&[
-        "query",
-        dir.to_str().unwrap(),
-        sql,
-        "--format",
-        "csv",
-    ]));
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
-}
-
-/// A CSV field as the report prints it: floats (written with a '.' or an exponent) through
-/// `number`, nulls as "—", integers and names as they are.
-fn formatted(field: &str) -> String {
-    match field.parse::<f64>() {
-        Ok(x) if field.contains(['.', 'e']) => number(x),
-        _ if field.is_empty() => "—".to_string(),
-        _ => field.to_string(),
-    }
-}
-
 fn run_report() -> (tempfile::TempDir, String) {
     report_of(CAMPAIGN)
 }
@@ -111,14 +75,7 @@ fn report_of(text: &str) -> (tempfile::TempDir, String) {
     let file = tmp.path().join("campaign.toml");
     std::fs::write(&file, text).unwrap();
     let dir = tmp.path().join("out");
-    let run = tethermc(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(run.status.code().is_some_and(|c| c <= 1), "{run:?}");
+    run_campaign(&file, &dir);
     let printed = ok(tethermc(&["report", dir.to_str().unwrap()]));
     let path = dir.join("report.html");
     assert_eq!(printed.trim(), path.to_str().unwrap());

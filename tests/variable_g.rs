@@ -4,20 +4,22 @@
 //! files, and a campaign file in its campaigns directory is run and reported as `tethermc
 //! query` reports its tables.
 
+#[path = "common/binary.rs"]
+mod binary;
 #[path = "common/committed.rs"]
 mod committed;
 
+use binary::{formatted, ok, query_csv, run_campaign, tethermc};
 use committed::assert_committed;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
 use tethermc::report::campaign::FLAG_SQL;
-use tethermc::report::number;
 use tethermc::report::plot::SIZE;
 use tethermc::report::variable_g::{readme, VariableGRuns, CRAWL_METRICS_SQL, SHIPPED};
 
-const FIGURES: [&str; 4] = [
+const FIGURES: [&str; 5] = [
     "acceleration.png",
+    "acceleration-error.png",
     "crawler-position.png",
     "libration.png",
     "tensions.png",
@@ -30,22 +32,6 @@ fn root() -> PathBuf {
 fn runs() -> &'static VariableGRuns {
     static RUNS: OnceLock<VariableGRuns> = OnceLock::new();
     RUNS.get_or_init(|| VariableGRuns::simulate(&root().join("campaigns")).unwrap())
-}
-
-fn tethermc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tethermc"))
-        .args(args)
-        .output()
-        .expect("cannot start tethermc")
-}
-
-fn ok(out: Output) -> String {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
 }
 
 #[test]
@@ -77,28 +63,13 @@ failed_max = 0
 worst = 0
 "#;
 
-/// `tethermc query DIR SQL --format csv` as Markdown table rows, numbers as the page prints
-/// them (floats, written with a '.' or an exponent, through `number`; nulls as "—").
+/// `tethermc query DIR SQL` as the page's Markdown table rows.
 fn query_rows(dir: &Path, sql: &str) -> Vec<String> {
-    let text = ok(tethermc(&[
-        "query",
-        dir.to_str().unwrap(),
-        sql,
-        "--format",
-        "csv",
-    ]));
-    let cell = |f: &str| match f.parse::<f64>() {
-        Ok(x) if f.contains(['.', 'e']) => number(x),
-        _ if f.is_empty() => "—".to_string(),
-        _ => f.to_string(),
-    };
-    text.lines()
-        .skip(1)
-        .map(|l| {
-            format!(
-                "| {} |",
-                l.split(',').map(cell).collect::<Vec<_>>().join(" | ")
-            )
+    query_csv(dir, sql)
+        .iter()
+        .map(|fields| {
+            let cells: Vec<String> = fields.iter().map(|f| formatted(f)).collect();
+            format!("| {} |", cells.join(" | "))
         })
         .collect()
 }
@@ -147,14 +118,7 @@ fn the_command_writes_the_page_and_runs_the_campaigns_it_finds() {
     assert!(!page.contains(&format!("**Not generated yet**: campaigns/{}", SHIPPED[0])));
     // Its tables are those of the same campaign run by `tethermc run`.
     let dir = tmp.path().join("run");
-    let run = tethermc(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(run.status.code().is_some_and(|c| c <= 1), "{run:?}");
+    run_campaign(&file, &dir);
     for sql in [FLAG_SQL, CRAWL_METRICS_SQL] {
         let rows = query_rows(&dir, sql);
         assert!(!rows.is_empty(), "{sql}");

@@ -1,9 +1,10 @@
 //! The README and the figures of `reports/variable-g/`.
 
 use super::campaigns::{run_shipped, CampaignResult, TextTable};
-use super::figures::{acceleration_figure, libration_figure, position_figure, tensions_figure};
+use super::figures::{
+    acceleration_figure, error_figure, libration_figure, position_figure, tensions_figure,
+};
 use crate::physics::constants::G0_M_S2;
-use crate::physics::gcontrol::CrawlReport;
 use crate::physics::params::{Params, Scenario};
 use crate::report::number;
 use crate::report::paper::{Nominal, SAMPLE_INTERVAL_S};
@@ -16,11 +17,16 @@ use std::path::{Path, PathBuf};
 type Draw = fn(&Nominal) -> Figure;
 
 /// The page's figures: file name, what it shows, how it is drawn.
-const FIGURES: [(&str, &str, Draw); 4] = [
+const FIGURES: [(&str, &str, Draw); 5] = [
     (
         "acceleration.png",
         "along-tether acceleration against the target",
         |n| acceleration_figure(&n.samples, "true along-tether a_lab"),
+    ),
+    (
+        "acceleration-error.png",
+        "distance from the target, log scale",
+        |n| error_figure(&n.samples, n.params.crawler.trim_dead_band_g),
     ),
     ("crawler-position.png", "crawler position", |n| {
         position_figure(&n.samples, "")
@@ -110,103 +116,66 @@ fn profile_section(s: &mut String, run: &Nominal) {
         let _ = writeln!(s, "| {} |", cells.join(" | "));
     }
     let _ = writeln!(s);
-    match &run.result.metrics.crawl {
-        Some(r) => figures_table(s, run, r),
-        None => {
-            let _ = writeln!(s, "The run reports no crawler figures.\n");
-        }
+    if run.result.metrics.crawl.is_some() {
+        figures_table(s, run);
+    } else {
+        let _ = writeln!(s, "The run reports no crawler figures.\n");
     }
 }
 
+/// The crawler's figures of the page: what, its column in a campaign's `cases`, its unit.
+const CRAWL_FIGURES: [(&str, &str, &str); 15] = [
+    (
+        "slowest change of target to come within 1 % of its step",
+        "g_reach_1pct_s",
+        "s",
+    ),
+    ("the same within 5 %", "g_reach_5pct_s", "s"),
+    (
+        "largest overshoot past a target, of its step",
+        "g_overshoot_frac",
+        "",
+    ),
+    ("changes of target never within 1 %", "g_targets_missed", ""),
+    (
+        "largest error of a hold's mean level",
+        "g_level_error_g",
+        "g",
+    ),
+    (
+        "peak libration while crawling",
+        "crawl_theta_max_deg",
+        "deg",
+    ),
+    ("least tension while crawling", "crawl_tension_min_n", "N"),
+    ("slack onsets while crawling", "crawl_slack_events", ""),
+    ("least tension of the run, tether 1", "tension_min_1_n", "N"),
+    ("least tension of the run, tether 2", "tension_min_2_n", "N"),
+    ("distance crawled", "crawl_travel_m", "m"),
+    ("closed-loop moves of the trim", "trim_moves", ""),
+    ("the trim's last averaged error", "trim_residual_g", "g"),
+    (
+        "that error within the dead band (1 yes, 0 no)",
+        "trim_converged",
+        "",
+    ),
+    (
+        "residual micro-g at the end, RMS",
+        "residual_accel_rms_g",
+        "g",
+    ),
+];
+
 /// The crawler's figures of the run, each with its column in a campaign's `cases`.
-fn figures_table(s: &mut String, run: &Nominal, r: &CrawlReport) {
+fn figures_table(s: &mut String, run: &Nominal) {
     let m = &run.result.metrics;
-    let opt = |v: Option<f64>, unit: &str| {
-        v.map_or("—".into(), |v| {
-            format!("{} {unit}", number(v)).trim_end().to_string()
-        })
-    };
-    let (step_m, predicted_m) = excursion_move_m(run);
-    let rows = [
-        (
-            "slowest change of target to come within 1 % of its step",
-            opt(r.reach_1pct_s, "s"),
-            "g_reach_1pct_s",
-        ),
-        (
-            "the same within 5 %",
-            opt(r.reach_5pct_s, "s"),
-            "g_reach_5pct_s",
-        ),
-        (
-            "largest overshoot past a target, of its step",
-            opt(r.overshoot_frac, ""),
-            "g_overshoot_frac",
-        ),
-        (
-            "changes of target never within 1 %",
-            r.targets_missed.to_string(),
-            "g_targets_missed",
-        ),
-        (
-            "largest error of a hold's mean level",
-            opt(r.level_error_g, "g"),
-            "g_level_error_g",
-        ),
-        (
-            "peak libration while crawling",
-            opt(r.theta_max_deg, "deg"),
-            "crawl_theta_max_deg",
-        ),
-        (
-            "least tension while crawling",
-            opt(r.tension_min_n, "N"),
-            "crawl_tension_min_n",
-        ),
-        (
-            "slack onsets while crawling",
-            r.slack_events.to_string(),
-            "crawl_slack_events",
-        ),
-        (
-            "least tension of the run, tether 1 and 2",
-            format!(
-                "{} N, {} N",
-                number(m.tension_min_1_n),
-                number(m.tension_min_2_n)
-            ),
-            "tension_min_1_n, tension_min_2_n",
-        ),
-        (
-            "distance crawled",
-            format!("{} m", number(r.travel_m)),
-            "crawl_travel_m",
-        ),
-        (
-            "closed-loop moves of the trim",
-            r.trim_moves.to_string(),
-            "trim_moves",
-        ),
-        (
-            "the trim's last averaged error",
-            opt(r.trim_residual_g, "g"),
-            "trim_residual_g",
-        ),
-        (
-            "that error within the dead band",
-            if r.trim_converged { "yes" } else { "no" }.into(),
-            "trim_converged",
-        ),
-        (
-            "residual micro-g at the end, RMS",
-            format!("{} g", number(m.residual_accel_rms_g)),
-            "residual_accel_rms_g",
-        ),
-    ];
     let _ = writeln!(s, "| what | value | column |\n|---|---|---|");
-    for (what, value, column) in rows {
-        let _ = writeln!(s, "| {what} | {value} | `{column}` |");
+    for (what, column, unit) in CRAWL_FIGURES {
+        let value = m.columns().find(|(n, _)| *n == column).and_then(|(_, v)| v);
+        let value = value.map_or("—".into(), |v| format!("{} {unit}", number(v)));
+        let _ = writeln!(s, "| {what} | {} | `{column}` |", value.trim_end());
     }
+    let (step_m, predicted_m) = excursion_move_m(run);
     let _ = writeln!(
         s,
         "\nFor the excursion the crawler stands {} m farther toward the end platform at the end \
