@@ -176,11 +176,17 @@ fn figures_table(s: &mut String, run: &Nominal) {
         let _ = writeln!(s, "| {what} | {} | `{column}` |", value.trim_end());
     }
     let (step_m, predicted_m) = excursion_move_m(run);
+    let start_g = run
+        .samples
+        .first()
+        .map_or(f64::NAN, |x| x.accel_along_across_g[0]);
     let _ = writeln!(
         s,
-        "\nFor the excursion the crawler stands {} m farther toward the end platform at the end \
-         of the hold than before it; the model's first step, d a / G with G = 3 Omega^2 (1 - \
-         m2/M), is {} m.\n",
+        "\nAt the start the lab, at the C.M., feels {} g along the tether (exact gravity's floor, \
+         which the trim sets out to null). For the excursion the crawler stands {} m farther \
+         toward the end platform at the end of the hold than before it; the model's first step, \
+         d a / G with G = 3 Omega^2 (1 - m2/M), is {} m.\n",
+        number(start_g),
         number(step_m),
         number(predicted_m)
     );
