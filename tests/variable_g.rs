@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use tethermc::report::campaign::FLAG_SQL;
 use tethermc::report::plot::SIZE;
-use tethermc::report::variable_g::{readme, VariableGRuns, CRAWL_METRICS_SQL, SHIPPED};
+use tethermc::report::variable_g::{readme, speeds_sql, VariableGRuns, CRAWL_METRICS_SQL, SHIPPED};
 
 const FIGURES: [&str; 5] = [
     "acceleration.png",
@@ -119,13 +119,27 @@ fn the_command_writes_the_page_and_runs_the_campaigns_it_finds() {
     // Its tables are those of the same campaign run by `tethermc run`.
     let dir = tmp.path().join("run");
     run_campaign(&file, &dir);
-    for sql in [FLAG_SQL, CRAWL_METRICS_SQL] {
+    // crawl_speed_m_s being dispersed, the speeds of the cases that passed and of those that
+    // raised each flag.
+    let flags: Vec<String> = query_csv(&dir, FLAG_SQL)
+        .into_iter()
+        .map(|f| f[0].clone())
+        .collect();
+    for sql in [FLAG_SQL, CRAWL_METRICS_SQL, &speeds_sql(&flags)] {
         let rows = query_rows(&dir, sql);
         assert!(!rows.is_empty(), "{sql}");
         for r in rows {
             assert!(page.contains(&format!("{r}\n")), "{r}");
         }
     }
-    // The speeds of the cases that failed and passed, crawl_speed_m_s being dispersed.
-    assert!(page.contains("| failed | cases | slowest_m_s | fastest_m_s |"));
+    assert!(page.contains("| cases_with | cases | slowest_m_s | fastest_m_s |"));
+    // Every case that ran either passed or failed.
+    let speeds = &page[page.find("| cases_with |").unwrap()..];
+    let count = |label: &str| -> u64 {
+        let at = speeds.find(&format!("| {label} | ")).unwrap() + label.len() + 5;
+        speeds[at..at + speeds[at..].find(' ').unwrap()]
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(count("passed") + count("failed"), 2);
 }

@@ -1,6 +1,7 @@
 //! The shipped crawl campaigns on the page: each one in `campaigns/` run whole into a
 //! temporary directory, and what its tables say of the flags, the crawler's columns and, when
-//! the crawl speed is dispersed, the speeds of the cases that failed and passed.
+//! the crawl speed is dispersed, the speeds of the cases that passed and of those that raised
+//! each flag.
 
 use crate::campaign::runner::{run_campaign, RunSettings};
 use crate::campaign::spec::Campaign;
@@ -18,15 +19,25 @@ pub const CRAWL_METRICS_SQL: &str = "SELECT name, count, p05, p50, p95, max FROM
      'g_overshoot_frac', 'g_level_error_g', 'trim_residual_g', 'crawl_theta_max_deg', \
      'crawl_tension_min_n', 'crawl_slack_events', 'residual_accel_rms_g')";
 
-/// The crawl speeds of the cases that failed and of those that passed.
-pub const SPEEDS_SQL: &str = "SELECT failed, count(*) AS cases, min(crawl_speed_m_s) AS \
-     slowest_m_s, max(crawl_speed_m_s) AS fastest_m_s FROM cases WHERE status = 'ok' \
-     GROUP BY failed ORDER BY failed";
+/// The crawl speeds of the cases that passed and of those that raised each of `flags` (a
+/// flag column's name, or `failed`), as one query.
+pub fn speeds_sql(flags: &[String]) -> String {
+    let select = |label: &str, filter: &str| {
+        format!(
+            "SELECT '{label}' AS cases_with, count(*) AS cases, min(crawl_speed_m_s) AS \
+             slowest_m_s, max(crawl_speed_m_s) AS fastest_m_s FROM cases WHERE {filter}"
+        )
+    };
+    std::iter::once(select("passed", "status = 'ok' AND NOT failed"))
+        .chain(flags.iter().map(|f| select(f, f)))
+        .collect::<Vec<_>>()
+        .join(" UNION ALL ")
+}
 
 /// A query's result as text: its header and cells (numbers as the reports print them).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TextTable {
-    pub sql: &'static str,
+    pub sql: String,
     pub header: Vec<String>,
     pub rows: Vec<Vec<String>>,
 }
@@ -82,21 +93,27 @@ fn scratch_dir(name: &str) -> PathBuf {
 type Failure = Box<dyn std::error::Error + Send + Sync>;
 
 fn summarise(c: &Campaign, tables: &Tables) -> Result<CampaignResult, Failure> {
-    let table = |sql: &'static str| -> Result<TextTable, Failure> {
+    let table = |sql: &str| -> Result<TextTable, Failure> {
         let df = tables.query(sql)?;
         Ok(TextTable {
-            sql,
+            sql: sql.to_string(),
             header: df.columns().iter().map(|c| c.name().to_string()).collect(),
             rows: frame_cells(&df)?,
         })
     };
-    let speed_dispersed = tables.inputs.iter().any(|n| n == "crawl_speed_m_s");
+    let flags = table(FLAG_SQL)?;
+    let names: Vec<String> = flags.rows.iter().map(|r| r[0].clone()).collect();
+    let speeds = if tables.inputs.iter().any(|n| n == "crawl_speed_m_s") {
+        Some(table(&speeds_sql(&names))?)
+    } else {
+        None
+    };
     Ok(CampaignResult {
         name: c.name.clone(),
         cases: c.cases,
         seed: c.seed,
-        flags: table(FLAG_SQL)?,
+        flags,
         metrics: table(CRAWL_METRICS_SQL)?,
-        speeds: speed_dispersed.then(|| table(SPEEDS_SQL)).transpose()?,
+        speeds,
     })
 }

@@ -10,7 +10,7 @@ pub mod figures;
 mod readme;
 
 pub use self::campaigns::{
-    run_shipped, CampaignResult, TextTable, CRAWL_METRICS_SQL, SHIPPED, SPEEDS_SQL,
+    run_shipped, speeds_sql, CampaignResult, TextTable, CRAWL_METRICS_SQL, SHIPPED,
 };
 pub use self::readme::{profile_params, readme, write, VariableGRuns};
 

@@ -233,20 +233,15 @@ fn campaign_section(s: &mut String, file: &str, result: Option<&CampaignResult>)
          same tables, and each table below is what `tethermc query reports/{} \"SQL\"` gives.\n",
         r.cases, r.seed, r.name
     );
-    for (what, table) in [
-        (Some("Failure probability per flag"), Some(&r.flags)),
-        (
-            Some("The crawler's columns over the cases that ran"),
-            Some(&r.metrics),
-        ),
-        (
-            Some("Crawl speeds of the cases that failed and passed"),
-            r.speeds.as_ref(),
-        ),
-    ] {
-        if let (Some(what), Some(t)) = (what, table) {
-            markdown_table(s, what, t);
-        }
+    markdown_table(s, "Failure probability per flag", &r.flags);
+    markdown_table(
+        s,
+        "The crawler's columns over the cases that ran",
+        &r.metrics,
+    );
+    if let Some(t) = &r.speeds {
+        let what = "Crawl speeds of the cases that passed and of those that raised each flag";
+        markdown_table(s, what, t);
     }
 }
 
