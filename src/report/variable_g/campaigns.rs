@@ -54,6 +54,9 @@ pub struct CampaignResult {
     pub speeds: Option<TextTable>,
 }
 
+/// Why a campaign of the page could not be run or read.
+type Failure = Box<dyn std::error::Error + Send + Sync>;
+
 /// Each of [`SHIPPED`] with what it found, `None` for a file that is not in `dir`.
 pub fn run_shipped(dir: &Path) -> Result<Vec<(&'static str, Option<CampaignResult>)>, PageError> {
     SHIPPED
@@ -68,7 +71,7 @@ pub fn run_shipped(dir: &Path) -> Result<Vec<(&'static str, Option<CampaignResul
 
 /// Runs the campaign at `path` whole, in a temporary directory removed afterwards.
 fn run_one(path: &Path) -> Result<CampaignResult, PageError> {
-    let fail = |source: Box<dyn std::error::Error + Send + Sync>| PageError::Campaign {
+    let fail = |source: Failure| PageError::Campaign {
         path: path.to_path_buf(),
         source,
     };
@@ -89,8 +92,6 @@ fn run_one(path: &Path) -> Result<CampaignResult, PageError> {
 fn scratch_dir(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("tethermc-variable-g-{}-{name}", std::process::id()))
 }
-
-type Failure = Box<dyn std::error::Error + Send + Sync>;
 
 fn summarise(c: &Campaign, tables: &Tables) -> Result<CampaignResult, Failure> {
     let table = |sql: &str| -> Result<TextTable, Failure> {

@@ -9,10 +9,8 @@ mod campaigns;
 pub mod figures;
 mod readme;
 
-pub use self::campaigns::{
-    run_shipped, speeds_sql, CampaignResult, TextTable, CRAWL_METRICS_SQL, SHIPPED,
-};
-pub use self::readme::{profile_params, readme, write, VariableGRuns};
+pub use self::campaigns::{speeds_sql, CampaignResult, TextTable, CRAWL_METRICS_SQL, SHIPPED};
+pub use self::readme::{readme, write, VariableGRuns};
 
 /// What can go wrong writing `reports/variable-g/`.
 pub type VariableGError = crate::report::reference::PageError;

@@ -57,7 +57,7 @@ impl VariableGRuns {
 }
 
 /// The default profile's parameters: the crawl scenario's, with exact gravity.
-pub fn profile_params() -> Params {
+fn profile_params() -> Params {
     Params {
         exact_gravity: true,
         ..Params::nominal(Scenario::Crawl)
