@@ -5,7 +5,7 @@
 #[path = "common/binary.rs"]
 mod binary;
 
-use binary::{formatted, ok, query_csv, run_campaign, tethermc};
+use binary::{formatted, ok, query_csv, run_campaign, tethermc, CRAWL_CAMPAIGN};
 use tethermc::report::campaign::{CRAWL_SQL, FLAG_SQL, STATUS_SQL};
 use tethermc::report::number;
 use tethermc::report::plot::SIZE;
@@ -357,23 +357,6 @@ density_factor = { dist = "lognormal", median = 1.0, sigma = 0.7 }
     assert!(g("budget-crew-activity") > 1e-8);
     assert!(!html.contains("budget-eccentricity"), "e = 0 has no line");
 }
-
-/// Crawl cases under exact gravity, of dispersed crawl speed and accelerometer bias.
-const CRAWL_CAMPAIGN: &str = r#"
-name = "crawl-report"
-scenario = "crawl"
-cases = 3
-seed = 21
-[environment]
-exact_gravity = true
-[dispersions]
-crawl_speed_m_s = { dist = "uniform", low = 0.3, high = 0.6 }
-accel_bias_g = { dist = "normal", mean = 0, sd = 1e-9 }
-[traces]
-nominal = false
-failed_max = 0
-worst = 0
-"#;
 
 #[test]
 fn a_crawl_campaign_reports_its_crawler_panel() {

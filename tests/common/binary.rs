@@ -1,5 +1,6 @@
 //! Driving the real `tethermc` binary from the report tests: a command, its output, a
-//! campaign run and a query's rows with numbers as the reports print them.
+//! campaign run and a query's rows with numbers as the reports print them; a small crawl
+//! campaign.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -56,3 +57,20 @@ pub fn formatted(field: &str) -> String {
         _ => field.to_string(),
     }
 }
+
+/// Crawl cases under exact gravity, of dispersed crawl speed and accelerometer bias.
+pub const CRAWL_CAMPAIGN: &str = r#"
+name = "crawl-test"
+scenario = "crawl"
+cases = 3
+seed = 21
+[environment]
+exact_gravity = true
+[dispersions]
+crawl_speed_m_s = { dist = "uniform", low = 0.3, high = 0.6 }
+accel_bias_g = { dist = "normal", mean = 0, sd = 1e-9 }
+[traces]
+nominal = false
+failed_max = 0
+worst = 0
+"#;
