@@ -382,9 +382,11 @@ fn a_crawl_campaign_reports_its_crawler_panel() {
     let reach = metrics["g_reach_1pct_s"].as_f64().unwrap();
     let travel = metrics["crawl_travel_m"].as_f64().unwrap();
     assert!(reach > 0.0 && travel > 0.0, "{metrics}");
+    let missed = metrics["g_targets_missed"].as_f64().unwrap();
     let said = format!(
-        "every change of target within 1 % after at most {} s",
-        number(reach)
+        "every change of target that came within 1 % did so after at most {} s ({} never did",
+        number(reach),
+        number(missed)
     );
     assert!(html.contains(&said), "{said}");
     assert!(
@@ -400,4 +402,17 @@ fn a_crawl_campaign_reports_its_crawler_panel() {
     ] {
         assert!(html.contains(text), "{text}");
     }
+}
+
+/// The trim alone (station-keeping with `trim = 1`, no profile): the panel is there, and says
+/// there was no change of target instead of quoting reach times it does not have.
+#[test]
+fn a_trim_only_campaign_has_the_panel_without_targets() {
+    let (_tmp, html) = report_of(
+        "name = \"trim\"\nscenario = \"stationkeeping\"\ncases = 2\nseed = 4\n\
+         duration_s = 3000\n[set]\ntrim = 1\nm1_kg = 91506\n",
+    );
+    assert!(html.contains("<section id=\"crawl\">"));
+    assert!(html.contains("no change of target (the trim alone)"));
+    assert!(!html.contains("every change of target"));
 }

@@ -59,21 +59,35 @@ pub(super) fn crawl(
 
 /// What the nominal rerun did, in words.
 fn nominal_figures(nominal: &NominalRun) -> String {
-    let m = |name: &str| nominal.metric(name).map_or("—".to_string(), number);
+    let m = |name: &str, unit: &str| {
+        let v = nominal.metric(name);
+        v.map_or("—".to_string(), |v| {
+            format!("{} {unit}", number(v)).trim_end().to_string()
+        })
+    };
+    let missed = nominal.metric("g_targets_missed").unwrap_or(0.0);
+    let targets = if nominal.metric("g_reach_1pct_s").is_none() && missed == 0.0 {
+        "no change of target (the trim alone)".to_string()
+    } else {
+        format!(
+            "every change of target that came within 1 % did so after at most {} ({} never \
+             did; 5 %: {}), overshoot {} of the step, hold level within {} of its target",
+            m("g_reach_1pct_s", "s"),
+            number(missed),
+            m("g_reach_5pct_s", "s"),
+            m("g_overshoot_frac", ""),
+            m("g_level_error_g", "g"),
+        )
+    };
     format!(
-        "The nominal case (rerun, sampled every {} s): every change of target within 1 % after \
-         at most {} s (5 %: {} s), overshoot {} of the step, hold level within {} g of its \
-         target, the trim's last error {} g after {} moves; the crawler travels {} m, libration \
-         peaks at {} deg and the tensions fall to {} N while it moves.",
+        "The nominal case (rerun, sampled every {} s): {targets}; the trim's last error {} after \
+         {} moves; the crawler travels {}, libration peaks at {} and the tensions fall to {} \
+         while it moves.",
         number(NOMINAL_INTERVAL_S),
-        m("g_reach_1pct_s"),
-        m("g_reach_5pct_s"),
-        m("g_overshoot_frac"),
-        m("g_level_error_g"),
-        m("trim_residual_g"),
-        m("trim_moves"),
-        m("crawl_travel_m"),
-        m("crawl_theta_max_deg"),
-        m("crawl_tension_min_n"),
+        m("trim_residual_g", "g"),
+        m("trim_moves", ""),
+        m("crawl_travel_m", "m"),
+        m("crawl_theta_max_deg", "deg"),
+        m("crawl_tension_min_n", "N"),
     )
 }
