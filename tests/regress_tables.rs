@@ -88,7 +88,11 @@ fn added_since_0_5_0() -> Vec<&'static str> {
         .filter(|n| ["crawl_", "g_", "trim_"].iter().any(|p| n.starts_with(p)));
     let crawler_flags = ["flag_g_target", "flag_crawl_slack", "flag_trim"];
     let bands = Bands::EMPTY.columns().map(|(name, _)| name);
-    bands.into_iter().chain(crawler).chain(crawler_flags).collect()
+    bands
+        .into_iter()
+        .chain(crawler)
+        .chain(crawler_flags)
+        .collect()
 }
 
 /// The digest of the tables of the run directory `dir`, `wall_ms` and [`added_since_0_5_0`]
