@@ -20,8 +20,8 @@ use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
 pub struct SimArgs {
     /// deployment, stationkeeping or crawl (the crawler's variable-g profile)
     scenario: Scenario,
-    /// Simulated time [default: the scenario's, 20000 s for deployment, 14000 s for
-    /// stationkeeping]
+    /// Simulated time [default: the scenario's, 20000 s for deployment and crawl, 14000 s
+    /// for stationkeeping]
     #[arg(long, value_name = "S", value_parser = positive_finite)]
     duration_s: Option<f64>,
     /// Sets a parameter (see `tethermc params`); repeatable, or comma-separated
