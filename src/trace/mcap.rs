@@ -116,37 +116,25 @@ impl<W: Write + Seek> McapRecorder<W> {
             name: RUN_METADATA.to_string(),
             metadata: run.metadata(),
         })?;
-        let state_schema = writer.add_schema(
-            "tethermc.State",
-            "jsonschema",
-            &serde_json::to_vec(&state_schema())?,
-        )?;
-        let events_schema = writer.add_schema(
+        let state_channel =
+            json_channel(&mut writer, "tethermc.State", &state_schema(), STATE_TOPIC)?;
+        let events_channel = json_channel(
+            &mut writer,
             "tethermc.Event",
-            "jsonschema",
-            &serde_json::to_vec(&events_schema())?,
+            &events_schema(),
+            EVENTS_TOPIC,
         )?;
-        let microg_schema = writer.add_schema(
+        let microg_channel = json_channel(
+            &mut writer,
             "tethermc.Microg",
-            "jsonschema",
-            &serde_json::to_vec(&microg_schema())?,
+            &microg_schema(),
+            MICROG_TOPIC,
         )?;
-        let accelerometer_schema = writer.add_schema(
+        let accelerometer_channel = json_channel(
+            &mut writer,
             "tethermc.Accelerometer",
-            "jsonschema",
-            &serde_json::to_vec(&accelerometer_schema())?,
-        )?;
-        let no_metadata = BTreeMap::new();
-        let state_channel = writer.add_channel(state_schema, STATE_TOPIC, "json", &no_metadata)?;
-        let events_channel =
-            writer.add_channel(events_schema, EVENTS_TOPIC, "json", &no_metadata)?;
-        let microg_channel =
-            writer.add_channel(microg_schema, MICROG_TOPIC, "json", &no_metadata)?;
-        let accelerometer_channel = writer.add_channel(
-            accelerometer_schema,
+            &accelerometer_schema(),
             ACCELEROMETER_TOPIC,
-            "json",
-            &no_metadata,
         )?;
         Ok(McapRecorder {
             writer,
@@ -237,6 +225,17 @@ enum Topic {
     Events,
     Microg,
     Accelerometer,
+}
+
+/// Adds a channel of JSON messages on `topic` with its JSON schema, named `name`.
+fn json_channel<W: Write + Seek>(
+    writer: &mut Writer<W>,
+    name: &str,
+    schema: &serde_json::Value,
+    topic: &str,
+) -> Result<u16, TraceError> {
+    let schema_id = writer.add_schema(name, "jsonschema", &serde_json::to_vec(schema)?)?;
+    Ok(writer.add_channel(schema_id, topic, "json", &BTreeMap::new())?)
 }
 
 impl<W: Write + Seek> Recorder for McapRecorder<W> {
