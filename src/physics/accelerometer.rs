@@ -78,11 +78,6 @@ impl Accelerometer {
         ]
     }
 
-    /// The along-axis bias now.
-    pub fn bias_g(&self) -> f64 {
-        self.bias_g
-    }
-
     fn normal(&mut self) -> f64 {
         StandardNormal.sample(&mut self.rng)
     }

@@ -118,7 +118,6 @@ pub struct GControl {
     window: Option<Window>,
     moves_this_target: u32,
     next_sample: u64,
-    last_reading_g: [f64; 2],
     steps: Vec<Step>,
     report: CrawlReport,
 }
@@ -148,7 +147,6 @@ impl GControl {
             window: None,
             moves_this_target: 0,
             next_sample: 0,
-            last_reading_g: [f64::NAN; 2],
             steps: Vec::new(),
             report: CrawlReport::default(),
         })
@@ -162,18 +160,9 @@ impl GControl {
         self.open_window(t_s);
     }
 
-    pub fn is_started(&self) -> bool {
-        self.started
-    }
-
     /// The current target.
     pub fn target_g(&self) -> f64 {
         self.target_g
-    }
-
-    /// The last accelerometer reading (along, across); NaN before the first.
-    pub fn last_reading_g(&self) -> [f64; 2] {
-        self.last_reading_g
     }
 
     /// The next time the control decides something: the end of its window, the start of an
@@ -201,16 +190,16 @@ impl GControl {
     }
 
     /// Takes the sample due at [`Self::next_sample_s`], whose truth is `look`, the crawler
-    /// being `moving`.
-    pub fn take_sample(&mut self, look: &Look, moving: bool) {
+    /// being `moving`; returns what the accelerometer read (along, across).
+    pub fn take_sample(&mut self, look: &Look, moving: bool) -> [f64; 2] {
         let t_s = self.next_sample_s();
         let reading = self.accelerometer.read(self.next_sample, look.truth_g);
         self.next_sample += 1;
-        self.last_reading_g = reading;
         if let Some(w) = self.window.as_mut() {
             w.add(t_s, reading[0]);
         }
         self.watch(t_s, look, moving);
+        reading
     }
 
     /// The report's share of a sample: the step response, the hold's level, and the attitude

@@ -217,9 +217,10 @@ impl<'a> Stepper<'a> {
         match first {
             Some((t, Crossing::Slack(i))) => {
                 obs.toggle_slack(i, t);
-                let crawling = obs.mode.control.crawl.is_moving(t);
-                if let Some(g) = self.gc.as_mut().filter(|_| obs.mode.slack[i] && crawling) {
-                    g.slack_while_crawling();
+                if obs.mode.slack[i] && obs.mode.control.crawl.is_moving(t) {
+                    if let Some(g) = self.gc.as_mut() {
+                        g.slack_while_crawling();
+                    }
                 }
                 Some(!obs.mode.slack[i])
             }
@@ -308,8 +309,7 @@ impl<'a> Stepper<'a> {
                 theta_deg: attitude(&y).theta_rad.to_degrees(),
                 tension_n: ts.tension_n,
             };
-            gc.take_sample(&look, mode.control.crawl.is_moving(t));
-            let [along_g, across_g] = gc.last_reading_g();
+            let [along_g, across_g] = gc.take_sample(&look, mode.control.crawl.is_moving(t));
             let target_g = gc.target_g();
             self.obs.record_reading(&Reading {
                 t_s: t,
