@@ -79,6 +79,7 @@ fn run(command: Command) -> anyhow::Result<ExitCode> {
         Command::Columns(a) => cli::columns::run(&a)?,
         Command::Query(a) => cli::query::run(&a)?,
         Command::Failures(a) => cli::failures::run(&a)?,
+        Command::Reliability(a) => cli::reliability::run(&a)?,
         Command::Report(a) => cli::report::run(&a)?,
         Command::Paper(a) => cli::paper::run(&a)?,
         Command::Environment(a) => cli::paper::run_environment(&a)?,

@@ -107,6 +107,25 @@ pub struct CaseRow {
     pub error: Option<String>,
     /// Wall time of the case (the only column that differs between identical runs).
     pub wall_ms: f64,
+    /// Where the case sits in a subset simulation (`None` for other samplings).
+    pub chain: Option<ChainStep>,
+}
+
+/// A subset simulation's columns of a row: the case's place and its limit-state value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainStep {
+    pub level: u32,
+    /// `None` on level 0 (independent draws).
+    pub chain: Option<u64>,
+    pub step: u64,
+    /// g = min over `[reliability]`'s margins of margin / scale; NaN (null) when the case did
+    /// not run to the end, which counts as failing.
+    pub limit_state: f64,
+}
+
+impl ChainStep {
+    /// The columns after `wall_ms` in a subset simulation's `cases`.
+    pub const NAMES: [&'static str; 4] = ["level", "chain", "step", "limit_state"];
 }
 
 impl CaseRow {

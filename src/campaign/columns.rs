@@ -315,7 +315,7 @@ mod tests {
     /// The summary's columns are checked against a written summary in tests/tables.rs.
     #[test]
     fn every_column_of_cases_and_series_is_documented_in_order() {
-        let schema = case_schema(&[INPUTS_PLACEHOLDER.to_string()]).unwrap();
+        let schema = case_schema(&[INPUTS_PLACEHOLDER.to_string()], true).unwrap();
         let names: Vec<&str> = schema.iter_names().map(|n| n.as_str()).collect();
         assert_eq!(documented("cases"), names);
         let metrics: Vec<&str> = documented("cases")

@@ -236,6 +236,27 @@ pub enum RunError {
          clears what an earlier run left (traces/, cases.parquet, ...)", dir.display()
     )]
     Foreign { dir: PathBuf, example: String },
+    /// A subset simulation's level whose p0-quantile ties two different cases: a margin with
+    /// plateaus.
+    #[error(
+        "subset simulation in {} stopped at level {level}: its {rank}th and next smallest \
+         limit-state values are two cases with the same value {value}, so no threshold leaves \
+         p0 of the cases beyond it; the limit state needs a margin that varies continuously",
+        dir.display()
+    )]
+    Degenerate {
+        dir: PathBuf,
+        level: u32,
+        rank: u64,
+        value: f64,
+    },
+    /// Subset simulation runs its levels one after another, each from the one before.
+    #[error(
+        "{} is a subset simulation: its levels run one after another, each from the cases of \
+         the one before, so it cannot be split into shards; run it whole (its chains are \
+         spread over the threads)", dir.display()
+    )]
+    SubsetShards { dir: PathBuf },
 }
 
 impl RunError {
@@ -250,7 +271,9 @@ impl RunError {
             | RunError::Shards { .. }
             | RunError::ShardsCampaign { .. }
             | RunError::Foreign { .. }
-            | RunError::Stateless { .. } => ErrorKind::BadInput,
+            | RunError::Stateless { .. }
+            | RunError::Degenerate { .. }
+            | RunError::SubsetShards { .. } => ErrorKind::BadInput,
             RunError::Busy { .. } => ErrorKind::Busy,
             RunError::Interrupted { .. } => ErrorKind::Interrupted,
             RunError::Table(t) if t.kind() == ErrorKind::BadInput => ErrorKind::BadInput,

@@ -242,6 +242,7 @@ pub fn merge(dir: &Path, threads: usize) -> Result<RunReport, RunError> {
         merged_shards: Some(shards.len() as u64),
         shard_run: false,
         parts_dir: None,
+        subset: None,
     }
     .write(&case_files, &series_files)
     .map(|report| RunReport {

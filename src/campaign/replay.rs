@@ -135,7 +135,7 @@ pub fn replay(
         return Err(not_in_tables(dir, &c, case_id));
     }
     let (row, trace) = rerun(dir, &c, case_id, (trace, force))?;
-    let fresh = case_frame(std::slice::from_ref(&row), &c.input_names())?;
+    let fresh = case_frame(std::slice::from_ref(&row), &c.input_names(), c.chained())?;
     let (compared, differences) = compare(&stored, &fresh)?;
     Ok(Replay {
         row,

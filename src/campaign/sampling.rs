@@ -92,6 +92,12 @@ pub enum CaseError {
     /// A Latin hypercube has exactly `cases` strata.
     #[error("case {case_id} is outside the Latin hypercube of {cases} cases")]
     OutsideHypercube { case_id: u64, cases: u64 },
+    /// A subset simulation's case comes from its chain's standard normals
+    /// ([`Sampler::case_at`]), not from its id alone.
+    #[error(
+        "case {case_id} of a subset simulation depends on its chain: it has no inputs of its own"
+    )]
+    Chained { case_id: u64 },
     /// The sampled inputs are physically impossible: the reason is the row's `error`.
     #[error("{0}")]
     Rejected(String),
@@ -140,7 +146,7 @@ impl Sampler {
             }
         };
         let perms = match c.sampling {
-            Sampling::MonteCarlo => Vec::new(),
+            Sampling::MonteCarlo | Sampling::Subset => Vec::new(),
             Sampling::LatinHypercube => (0..inputs.len() as u64)
                 .map(|d| lhs_permutation(c.seed, c.cases, d))
                 .collect(),
@@ -162,6 +168,10 @@ impl Sampler {
     /// outside its parameter's range, inconsistent parameters, a non-positive estimated mass).
     pub fn case(&self, case_id: u64) -> Result<CaseInputs, CaseError> {
         let draw = self.draw(case_id)?;
+        self.inputs_of(case_id, draw)
+    }
+
+    fn inputs_of(&self, case_id: u64, draw: Draw) -> Result<CaseInputs, CaseError> {
         if let Some(reason) = draw.rejection {
             return Err(CaseError::Rejected(reason));
         }
@@ -175,6 +185,33 @@ impl Sampler {
             values: draw.values,
             sensor,
         })
+    }
+
+    /// The inputs of case `case_id` at the standard normal point `z` (one value per input):
+    /// each input is F^-1(Phi(z_i)) of its distribution (subset simulation).
+    pub fn case_at(&self, case_id: u64, z: &[f64]) -> Result<CaseInputs, CaseError> {
+        let x = self.from_standard_normals(z);
+        self.inputs_of(case_id, self.draw_from(x))
+    }
+
+    /// The input values at `z` ([`Sampler::case_at`]), also when they are rejected.
+    pub fn values_at(&self, z: &[f64]) -> Vec<f64> {
+        self.draw_from(self.from_standard_normals(z)).values
+    }
+
+    /// The number of sampled inputs: the dimension of a subset simulation's standard normal
+    /// space.
+    pub fn dimension(&self) -> usize {
+        self.inputs.len()
+    }
+
+    fn from_standard_normals(&self, z: &[f64]) -> Vec<f64> {
+        assert_eq!(z.len(), self.inputs.len(), "one standard normal per input");
+        self.inputs
+            .iter()
+            .zip(z)
+            .map(|(i, &z)| i.dist.from_standard_normal(z))
+            .collect()
     }
 
     /// The sampled input values of case `case_id` (order of `Campaign::input_names()`), also
@@ -193,6 +230,7 @@ impl Sampler {
                 .iter()
                 .map(|i| i.dist.sample(&mut rng))
                 .collect()),
+            Sampling::Subset => Err(CaseError::Chained { case_id }),
             Sampling::LatinHypercube => {
                 if case_id >= self.cases {
                     return Err(CaseError::OutsideHypercube {
@@ -218,7 +256,12 @@ impl Sampler {
     }
 
     fn draw(&self, case_id: u64) -> Result<Draw, CaseError> {
-        let x = self.unit_draws(case_id)?;
+        Ok(self.draw_from(self.unit_draws(case_id)?))
+    }
+
+    /// The parameters and input values of the raw draws `x`, and why they are impossible if
+    /// they are.
+    fn draw_from(&self, x: Vec<f64>) -> Draw {
         let mut params = self.base.clone();
         let mut values = Vec::with_capacity(x.len() + 1);
         let mut biases = [0.0; 3];
@@ -268,7 +311,7 @@ impl Sampler {
                 };
             }
         }
-        Ok(Draw {
+        Draw {
             params,
             values,
             biases: SensorBiases {
@@ -277,7 +320,7 @@ impl Sampler {
                 length_m: biases[2],
             },
             rejection,
-        })
+        }
     }
 }
 

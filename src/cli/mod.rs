@@ -9,6 +9,7 @@ pub mod hints;
 pub mod paper;
 pub mod params;
 pub mod query;
+pub mod reliability;
 pub mod replay;
 pub mod report;
 pub mod run;
@@ -42,6 +43,9 @@ pub enum Command {
     Query(query::QueryArgs),
     /// The failed cases of a campaign, worst first
     Failures(failures::FailuresArgs),
+    /// A campaign's failure probability: subset simulation's estimate, levels and design point,
+    /// or each flag's proportion (a one-sided bound when none failed)
+    Reliability(reliability::ReliabilityArgs),
     /// Run a dispersion campaign (or one shard of it) from a campaign file
     Run(run::RunArgs),
     /// Join the finished shards of a campaign directory into its tables and traces

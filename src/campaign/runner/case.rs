@@ -76,17 +76,35 @@ pub fn run_case(
     rec: &mut dyn Recorder,
     watch: &dyn Watchdog,
 ) -> CaseRun {
+    run_case_at(c, sampler, (case_id, None), rec, watch)
+}
+
+/// [`run_case`] of case `case_id`, at the standard normal point `at` when it is given (a
+/// subset simulation's case: [`Sampler::case_at`]).
+pub fn run_case_at(
+    c: &Campaign,
+    sampler: &Sampler,
+    (case_id, at): (u64, Option<&[f64]>),
+    rec: &mut dyn Recorder,
+    watch: &dyn Watchdog,
+) -> CaseRun {
     let started = Instant::now();
-    let (inputs, outcome) = match sampler.case(case_id) {
+    let inputs = match at {
+        Some(z) => sampler.case_at(case_id, z),
+        None => sampler.case(case_id),
+    };
+    let (inputs, outcome) = match inputs {
         Ok(ci) => {
             let values = ci.values.clone();
             (values, simulate_case(c, ci, rec, watch))
         }
         Err(reason) => (
             // The sampled values still show which one was impossible.
-            sampler
-                .values(case_id)
-                .unwrap_or_else(|_| vec![f64::NAN; c.input_names().len()]),
+            match at {
+                Some(z) => Ok(sampler.values_at(z)),
+                None => sampler.values(case_id),
+            }
+            .unwrap_or_else(|_| vec![f64::NAN; c.input_names().len()]),
             Err((Status::Rejected, reason.to_string())),
         ),
     };
@@ -99,6 +117,7 @@ pub fn run_case(
         status,
         error,
         wall_ms,
+        chain: None,
     };
     match outcome {
         Ok((result, flags)) => CaseRun {
@@ -118,6 +137,7 @@ pub(crate) fn run_with_history(
     c: &Campaign,
     sampler: &Sampler,
     case_id: u64,
+    at: Option<&[f64]>,
     cancel: &AtomicBool,
 ) -> Option<(CaseRow, Vec<Sample>)> {
     if cancel.load(Ordering::Relaxed) {
@@ -128,10 +148,10 @@ pub(crate) fn run_with_history(
     let (row, history) = if interval > 0.0 {
         let mut rec = MemoryRecorder::every(interval);
         rec.samples.reserve((c.duration_s / interval) as usize + 2);
-        let row = run_case(c, sampler, case_id, &mut rec, &watch).row;
+        let row = run_case_at(c, sampler, (case_id, at), &mut rec, &watch).row;
         (row, rec.samples)
     } else {
-        let row = run_case(c, sampler, case_id, &mut NullRecorder, &watch).row;
+        let row = run_case_at(c, sampler, (case_id, at), &mut NullRecorder, &watch).row;
         (row, Vec::new())
     };
     (!watch.cancelled()).then_some((row, history))

@@ -5,12 +5,14 @@ use super::clear::{mkdir, remove_if_there, remove_orphaned_temporaries};
 use super::traces::{chosen_traces, write_traces};
 use crate::campaign::case::Status;
 use crate::campaign::error::{polars_at, RunError, TableError};
+use crate::campaign::layout::RELIABILITY_FILE;
 use crate::campaign::layout::{
     CASES_FILE, MANIFEST_FILE, REPORT_FILE, SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE, TRACES_DIR,
 };
 use crate::campaign::lock::take_switch_over;
 use crate::campaign::manifest::{Manifest, RunReport, RunState};
 use crate::campaign::query::failed_expr;
+use crate::campaign::reliability::ReliabilityReport;
 use crate::campaign::shard::Shard;
 use crate::campaign::spec::Campaign;
 use crate::campaign::store::ledger::{FileDigest, UntrustedPart};
@@ -19,6 +21,7 @@ use crate::campaign::store::parts::keep_series_parts;
 use crate::campaign::store::schema::{case_schema, series_schema};
 use crate::campaign::store::summary::write_summary;
 use crate::campaign::usage::{peak_rss_mib, Start};
+use crate::uq::subset::SubsetResult;
 use polars::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -45,6 +48,8 @@ pub(crate) struct Finish<'a> {
     pub shard_run: bool,
     /// The part directory the tables were joined from, removed once the manifest is written.
     pub parts_dir: Option<&'a Path>,
+    /// A subset simulation's result, written into `reliability.json`.
+    pub subset: Option<&'a SubsetResult>,
 }
 
 impl Finish<'_> {
@@ -57,7 +62,7 @@ impl Finish<'_> {
         remove_orphaned_temporaries(dir)?;
         let joining = Instant::now();
         let cases_path = dir.join(CASES_FILE);
-        let schema = case_schema(&c.input_names()).map_err(polars_at(&cases_path))?;
+        let schema = case_schema(&c.input_names(), c.chained()).map_err(polars_at(&cases_path))?;
         concat(case_files, &cases_path, &schema, self.metadata)?;
         let mut files = BTreeMap::from([(CASES_FILE.to_string(), digest(&cases_path)?)]);
         let chosen = chosen_traces(c, &cases_path)?;
@@ -143,6 +148,16 @@ impl Finish<'_> {
             let path = dir.join(SERIES_FILE);
             let schema = series_schema().map_err(polars_at(&path))?;
             concat(series_files, &path, &schema, self.metadata)?;
+        }
+        if let (Some(result), Some(spec)) = (self.subset, &c.reliability) {
+            let path = dir.join(RELIABILITY_FILE);
+            ReliabilityReport::of(c, spec, result)
+                .write(dir)
+                .map_err(|source| RunError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+            files.insert(RELIABILITY_FILE.to_string(), digest(&path)?);
         }
         if !self.shard_run {
             write_summary(cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;

@@ -12,6 +12,7 @@
 mod case;
 mod clear;
 mod finish;
+mod subset;
 mod traces;
 
 pub use self::case::{run_case, simulate_case, CaseFailure, CaseRun, CaseWatch};
@@ -25,8 +26,9 @@ use super::case::CaseRow;
 use super::error::{Changes, ResumeRefusal, RunError, ShardsError, TableError};
 use super::inspect::foreign_entry;
 use super::layout::{
-    write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE,
-    SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE,
+    write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR,
+    RELIABILITY_FILE, REPORT_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE,
+    SUMMARY_FILE,
 };
 use super::lock::{lock, lock_shards, take_switch_over, writer_of, DirLock};
 use super::manifest::{Manifest, RunReport, RunState};
@@ -41,7 +43,7 @@ use rayon::prelude::*;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::sync_channel;
+use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -151,6 +153,9 @@ enum Earlier {
 
 /// What [`Run::execute`] leaves for [`Run::finish`].
 struct Executed {
+    /// The cases run: the range, or a subset simulation's levels.
+    ran: Range<u64>,
+    subset: Option<crate::uq::subset::SubsetResult>,
     pool: rayon::ThreadPool,
     metadata: Vec<(String, String)>,
     simulation_cpu_s: f64,
@@ -163,7 +168,10 @@ impl<'a> Run<'a> {
     fn new(c: &'a Campaign, settings: &'a RunSettings) -> Run<'a> {
         let shard = settings.shard.unwrap_or(Shard::WHOLE);
         let dir = settings.run_dir();
-        let range = shard.cases(c.cases);
+        let range = match c.reliability.as_ref().and_then(|r| r.layout(c.cases)) {
+            Some(layout) => 0..layout.max_runs(),
+            None => shard.cases(c.cases),
+        };
         Run {
             c,
             settings,
@@ -202,6 +210,11 @@ impl<'a> Run<'a> {
         }
         mkdir(top)?;
         if let Some(shard) = self.settings.shard {
+            if self.c.chained() {
+                return Err(RunError::SubsetShards {
+                    dir: top.to_path_buf(),
+                });
+            }
             self.shard_preflight(shard)?;
         }
         mkdir(dir)?;
@@ -300,11 +313,21 @@ impl<'a> Run<'a> {
             &self.dir.join(REJECTED_DIR),
         )?;
         let resumed: u64 = earlier.iter().map(|p| p.rows).sum();
-        let todo = missing(self.range.clone(), &earlier);
-        let (written, waited_s) = self.simulate(&pool, &todo, resumed, &metadata)?;
+        let (written, waited_s, subset) = match &self.c.reliability {
+            None => {
+                let todo = missing(self.range.clone(), &earlier);
+                let (written, waited_s) = self.simulate(&pool, &todo, resumed, &metadata)?;
+                (written, waited_s, None)
+            }
+            Some(spec) => self.simulate_subset(&pool, spec, &earlier, &metadata)?,
+        };
         let simulation_cpu_s = pool_cpu_s(&pool) - pool_cpu0_s;
         // A signal that came once every case was in finds nothing to stop: the run finishes.
-        if self.settings.cancel.load(Ordering::Relaxed) && resumed + written < self.total {
+        let unfinished = match (&self.c.reliability, &subset) {
+            (None, _) => resumed + written < self.total,
+            (Some(_), result) => result.is_none(),
+        };
+        if self.settings.cancel.load(Ordering::Relaxed) && unfinished {
             return Err(RunError::Interrupted {
                 dir: self.dir.clone(),
                 done: resumed + written,
@@ -313,6 +336,8 @@ impl<'a> Run<'a> {
             });
         }
         Ok(Executed {
+            ran: subset.as_ref().map_or(self.range.clone(), |r| 0..r.runs),
+            subset,
             pool,
             metadata,
             simulation_cpu_s,
@@ -331,13 +356,42 @@ impl<'a> Run<'a> {
         resumed: u64,
         metadata: &[(String, String)],
     ) -> Result<(u64, f64), RunError> {
-        let (c, settings) = (self.c, self.settings);
+        let c = self.c;
         let sampler = Sampler::new(c);
+        let cancel = &*self.settings.cancel;
+        self.with_writer(resumed, metadata, |out| {
+            for ids in todo.iter().flat_map(|gap| chunks(gap.clone())) {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                let done: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
+                    ids.into_par_iter()
+                        .filter_map(|id| {
+                            let run = run_with_history(c, &sampler, id, None, cancel)?;
+                            out.ran(&run.0);
+                            Some(run)
+                        })
+                        .collect()
+                });
+                if !out.send(done) {
+                    break; // The writer stopped on an error, which with_writer reports.
+                }
+            }
+        })
+        .map(|(written, waited_s, ())| (written, waited_s))
+    }
+
+    /// Runs `produce` with a writer thread streaming the rows it sends into part files; the
+    /// rows written, the seconds `produce` waited for the writer, and what it returned.
+    fn with_writer<T>(
+        &self,
+        resumed: u64,
+        metadata: &[(String, String)],
+        produce: impl FnOnce(&mut Output) -> T,
+    ) -> Result<(u64, f64, T), RunError> {
+        let (c, settings) = (self.c, self.settings);
         let progress = progress_bar(self.total, settings.progress);
         progress.set_position(resumed);
-        let failures = AtomicU64::new(0);
-        let cancel = &*settings.cancel;
-        let mut waited_s = 0.0;
         let mut writer = PartWriter::new(
             &self.parts_dir,
             c,
@@ -347,7 +401,7 @@ impl<'a> Run<'a> {
         );
         // The writer thread takes each chunk while the pool simulates the next one.
         let (send, receive) = sync_channel::<Vec<(CaseRow, Vec<Sample>)>>(WRITER_QUEUE_CHUNKS);
-        let written = std::thread::scope(|scope| -> Result<u64, RunError> {
+        let result = std::thread::scope(|scope| -> Result<(u64, f64, T), RunError> {
             let writing = scope.spawn(move || -> Result<u64, TableError> {
                 for chunk in receive {
                     for (row, history) in chunk {
@@ -357,41 +411,27 @@ impl<'a> Run<'a> {
                 writer.flush()?;
                 Ok(writer.written)
             });
-            'chunks: for ids in todo.iter().flat_map(|gap| chunks(gap.clone())) {
-                if cancel.load(Ordering::Relaxed) {
-                    break;
-                }
-                let done: Vec<(CaseRow, Vec<Sample>)> = pool.install(|| {
-                    ids.into_par_iter()
-                        .filter_map(|id| {
-                            let run = run_with_history(c, &sampler, id, cancel)?;
-                            if run.0.failed() {
-                                failures.fetch_add(1, Ordering::Relaxed);
-                            }
-                            progress.inc(1);
-                            Some(run)
-                        })
-                        .collect()
-                });
-                progress.set_message(format!("{} failing", failures.load(Ordering::Relaxed)));
-                let t = Instant::now();
-                if send.send(done).is_err() {
-                    break 'chunks; // The writer stopped on an error, which join() reports.
-                }
-                waited_s += t.elapsed().as_secs_f64();
-            }
-            drop(send);
-            Ok(writing.join().expect("writer thread panicked")?)
+            let mut out = Output {
+                send,
+                progress: &progress,
+                failures: AtomicU64::new(0),
+                waited_s: 0.0,
+            };
+            let produced = produce(&mut out);
+            let waited_s = out.waited_s;
+            drop(out);
+            let written = writing.join().expect("writer thread panicked")?;
+            Ok((written, waited_s, produced))
         })?;
         progress.finish_and_clear();
-        Ok((written, waited_s))
+        Ok(result)
     }
 
     /// Checks that the parts hold every case and joins them into the tables, the summary, the
     /// traces and the manifest ([`Finish`]).
     fn finish(&self, started: Start, done: &Executed) -> Result<RunReport, RunError> {
         let parts = scan_parts(&self.parts_dir, self.series)?;
-        let left = missing(self.range.clone(), &parts);
+        let left = missing(done.ran.clone(), &parts);
         if !left.is_empty() {
             return Err(RunError::Io {
                 path: self.parts_dir.clone(),
@@ -414,8 +454,37 @@ impl<'a> Run<'a> {
             merged_shards: None,
             shard_run: self.settings.shard.is_some(),
             parts_dir: Some(&self.parts_dir),
+            subset: done.subset.as_ref(),
         }
         .write(&case_files, &series_files)
+    }
+}
+
+/// Where the cases a run simulates go: the writer thread, and the progress bar.
+pub(crate) struct Output<'a> {
+    send: SyncSender<Vec<(CaseRow, Vec<Sample>)>>,
+    progress: &'a indicatif::ProgressBar,
+    failures: AtomicU64,
+    waited_s: f64,
+}
+
+impl Output<'_> {
+    /// Counts a finished case on the progress bar (from any thread).
+    pub(crate) fn ran(&self, row: &CaseRow) {
+        if row.failed() {
+            self.failures.fetch_add(1, Ordering::Relaxed);
+        }
+        self.progress.inc(1);
+    }
+
+    /// Hands a chunk of rows to the writer; false when it stopped (on an error it reports).
+    pub(crate) fn send(&mut self, rows: Vec<(CaseRow, Vec<Sample>)>) -> bool {
+        let failing = self.failures.load(Ordering::Relaxed);
+        self.progress.set_message(format!("{failing} failing"));
+        let t = Instant::now();
+        let sent = self.send.send(rows).is_ok();
+        self.waited_s += t.elapsed().as_secs_f64();
+        sent
     }
 }
 
@@ -503,7 +572,13 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
     let kept = clear_outputs(
         dir,
         &[PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
-        &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE],
+        &[
+            REPORT_FILE,
+            CASES_FILE,
+            SUMMARY_FILE,
+            SERIES_FILE,
+            RELIABILITY_FILE,
+        ],
     )?;
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;

@@ -97,6 +97,7 @@ mod diagnostics;
 mod dispersions;
 mod emit;
 mod raw;
+pub mod reliability;
 mod resolve;
 mod rules;
 mod validated;
@@ -105,9 +106,9 @@ pub use super::dist::Dispersion;
 pub use diagnostics::CampaignError;
 pub use emit::RESOLVED_HEADER;
 pub use validated::{
-    Campaign, Criteria, Sampling, SensorSpec, SkLengths, TraceSpec, DEFAULT_MAX_CASE_WALL_S,
-    DEPLOYMENT_TRIGGER_MARGIN_S, LHS_MAX_CASES, MASS_ERROR_NAMES, MAX_DURATION_S,
-    MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES, SENSOR_BIAS_NAMES, TRIMMED_NAMES,
+    Campaign, Criteria, ReliabilitySpec, Sampling, SensorSpec, SkLengths, TraceSpec,
+    DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, LHS_MAX_CASES, MASS_ERROR_NAMES,
+    MAX_DURATION_S, MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES, SENSOR_BIAS_NAMES, TRIMMED_NAMES,
 };
 
 use crate::physics::params::{ParamSpec, Params};
@@ -242,6 +243,12 @@ impl Campaign {
         // Unlocated ones (none expected) last.
         located.sort_by_key(|(at, _)| at.unwrap_or((usize::MAX, 0)));
         located.into_iter().map(|(_, line)| line).collect()
+    }
+
+    /// Whether the cases are a subset simulation's chains: `cases` has their columns
+    /// (`ChainStep`).
+    pub fn chained(&self) -> bool {
+        self.sampling == Sampling::Subset
     }
 
     /// Names of the sampled input columns.

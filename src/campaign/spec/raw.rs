@@ -28,6 +28,16 @@ pub(super) struct RawCampaign {
     pub(super) stationkeeping_lengths: Option<Spanned<RawSkLengths>>,
     pub(super) criteria: Option<Spanned<RawCriteria>>,
     pub(super) traces: Option<Spanned<RawTraces>>,
+    pub(super) reliability: Option<Spanned<RawReliability>>,
+}
+
+/// `[reliability]`: the margins of the limit state with their scales, and the levels.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawReliability {
+    pub(super) limit_state: Spanned<BTreeMap<Spanned<String>, Spanned<f64>>>,
+    pub(super) p0: Option<Spanned<f64>>,
+    pub(super) max_levels: Option<Spanned<u32>>,
 }
 
 #[derive(Deserialize)]

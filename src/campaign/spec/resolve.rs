@@ -9,11 +9,12 @@ use super::dispersions::{absolute_dist, resolve_dispersions, resolve_sk_lengths}
 use super::raw::{
     IsBool, Number, RawCampaign, RawCriteria, RawDistOrNumber, RawIntegrator, RawSensor, RawTraces,
 };
+use super::reliability::resolve_reliability;
 use super::rules::{
     known_param, opt, Problems, Rule, NON_NEGATIVE, POSITIVE, POSITIVE_OR_INF, RTOL,
 };
 use super::validated::{
-    cases_problem, Campaign, Criteria, Sampling, SensorSpec, SkLengths, TraceSpec,
+    cases_problem, Campaign, Criteria, ReliabilitySpec, Sampling, SensorSpec, SkLengths, TraceSpec,
     DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S, MAX_SERIES_SAMPLES,
     MAX_TRACE_SAMPLES,
 };
@@ -41,6 +42,7 @@ struct Sections {
     sensor: Option<Option<SensorSpec>>,
     criteria: Option<Criteria>,
     traces: Option<TraceSpec>,
+    reliability: Option<Option<ReliabilitySpec>>,
 }
 
 impl Sections {
@@ -64,6 +66,7 @@ impl Sections {
             sk_lengths: self.sk_lengths?,
             criteria: self.criteria?,
             traces: self.traces?,
+            reliability: self.reliability?,
         })
     }
 }
@@ -125,7 +128,9 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
     if let (Some(d), Some(Some(s)), Some(int)) = (duration_s, &sensor, &integrator) {
         p.take(check_sensor_rate(cx, raw, d, s, int.max_rhs_evals));
     }
+    let reliability = resolve_reliability(cx, raw, sampling(raw), p);
     Sections {
+        reliability,
         name,
         integrator,
         max_case_wall_s,

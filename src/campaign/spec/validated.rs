@@ -18,6 +18,19 @@ pub enum Sampling {
     MonteCarlo,
     /// One sample per stratum of each input: from (seed, cases, case).
     LatinHypercube,
+    /// Subset simulation of `[reliability]`'s limit state: `cases` per level.
+    Subset,
+}
+
+/// `[reliability]`: what subset simulation estimates the probability of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReliabilitySpec {
+    /// The limit state g = min over these of margin / scale (a `cases` margin column and its
+    /// scale, in the margin's units): g <= 0 fails.
+    pub limit_state: Vec<(String, f64)>,
+    pub p0: f64,
+    /// The most levels, level 0 included.
+    pub max_levels: u32,
 }
 
 impl SkLengths {
@@ -35,6 +48,7 @@ impl Sampling {
         match self {
             Sampling::MonteCarlo => "monte_carlo",
             Sampling::LatinHypercube => "latin_hypercube",
+            Sampling::Subset => "subset",
         }
     }
 }
@@ -161,6 +175,8 @@ pub struct Campaign {
     pub sk_lengths: SkLengths,
     pub criteria: Criteria,
     pub traces: TraceSpec,
+    /// With `sampling = "subset"` only.
+    pub reliability: Option<ReliabilitySpec>,
 }
 
 /// Most cases of a Latin hypercube: its permutations take 4 bytes per case and input.

@@ -160,6 +160,7 @@ impl FrameWriter {
 pub struct CaseTableWriter {
     frames: FrameWriter,
     input_names: Vec<String>,
+    chained: bool,
 }
 
 impl CaseTableWriter {
@@ -167,18 +168,21 @@ impl CaseTableWriter {
     pub fn create(
         path: &Path,
         input_names: &[String],
+        chained: bool,
         metadata: &[(String, String)],
     ) -> Result<Self, TableError> {
-        let schema = case_schema(input_names).map_err(polars_at(path))?;
+        let schema = case_schema(input_names, chained).map_err(polars_at(path))?;
         Ok(CaseTableWriter {
             frames: FrameWriter::create(path, &schema, metadata, FileRole::Table)?,
             input_names: input_names.to_vec(),
+            chained,
         })
     }
 
     /// Appends `rows` as one row group (nothing for an empty slice).
     pub fn write(&mut self, rows: &[CaseRow]) -> Result<(), TableError> {
-        let df = case_frame(rows, &self.input_names).map_err(polars_at(&self.frames.path))?;
+        let df = case_frame(rows, &self.input_names, self.chained)
+            .map_err(polars_at(&self.frames.path))?;
         self.frames.write(&df)
     }
 

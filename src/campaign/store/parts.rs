@@ -329,6 +329,7 @@ pub fn missing(range: Range<u64>, parts: &[Part]) -> Vec<Range<u64>> {
 pub struct PartWriter {
     dir: PathBuf,
     input_names: Vec<String>,
+    chained: bool,
     metadata: Vec<(String, String)>,
     series: bool,
     max_cases: usize,
@@ -352,6 +353,7 @@ impl PartWriter {
         PartWriter {
             dir: dir.to_path_buf(),
             input_names: c.input_names(),
+            chained: c.chained(),
             metadata: metadata.to_vec(),
             series: c.traces.series_interval_s > 0.0,
             max_cases: max_cases.max(1),
@@ -396,7 +398,8 @@ impl PartWriter {
             landed.push(("series", self.to_temp(&df, &path)?, path));
         }
         let path = self.dir.join(part_name("cases", first, n));
-        let df = case_frame(&self.rows, &self.input_names).map_err(polars_at(&path))?;
+        let df =
+            case_frame(&self.rows, &self.input_names, self.chained).map_err(polars_at(&path))?;
         landed.push(("cases", self.to_temp(&df, &path)?, path));
         let ledger = self.dir.join(LEDGER_FILE);
         // The ledger line before the rename: a file under a part's name always has its line,

@@ -6,7 +6,7 @@
 //! rows; NaN is written as null. `series`: `case_id`, then the columns of a history sample
 //! ([`SeriesColumns`]).
 
-use crate::campaign::case::{CaseRow, Flags, Status};
+use crate::campaign::case::{CaseRow, ChainStep, Flags, Status};
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::Sample;
 use crate::trace::{history_fields, HISTORY_FIELD_COUNT};
@@ -14,7 +14,11 @@ use polars::prelude::*;
 
 /// The `cases` rows of `rows` (see the module doc for the columns). Fails when a row does not
 /// have one input per name.
-pub fn case_frame(rows: &[CaseRow], input_names: &[String]) -> PolarsResult<DataFrame> {
+pub fn case_frame(
+    rows: &[CaseRow],
+    input_names: &[String],
+    chained: bool,
+) -> PolarsResult<DataFrame> {
     if let Some(r) = rows.iter().find(|r| r.inputs.len() != input_names.len()) {
         polars_bail!(ShapeMismatch: "case {} has {} inputs, the table has {} ({:?})",
             r.case_id, r.inputs.len(), input_names.len(), input_names);
@@ -66,7 +70,24 @@ pub fn case_frame(rows: &[CaseRow], input_names: &[String]) -> PolarsResult<Data
         "wall_ms",
         rows.iter().map(|r| Some(r.wall_ms)),
     ));
+    if chained {
+        columns.extend(chain_columns(rows));
+    }
     DataFrame::new(rows.len(), columns)
+}
+
+/// A subset simulation's `level`, `chain`, `step` and `limit_state` ([`ChainStep`]).
+fn chain_columns(rows: &[CaseRow]) -> [Column; 4] {
+    let [level, chain, step, g] = ChainStep::NAMES;
+    let of = |f: fn(&ChainStep) -> Option<u64>| -> Vec<Option<u64>> {
+        rows.iter().map(|r| r.chain.as_ref().and_then(f)).collect()
+    };
+    [
+        Column::new(level.into(), of(|c| Some(u64::from(c.level)))),
+        Column::new(chain.into(), of(|c| c.chain)),
+        Column::new(step.into(), of(|c| Some(c.step))),
+        float_column(g, rows.iter().map(|r| r.chain.map(|c| c.limit_state))),
+    ]
 }
 
 /// A Float64 column, NaN written as null.
@@ -85,9 +106,13 @@ pub fn input_names(cases: &Schema) -> Vec<String> {
         .collect()
 }
 
-/// The schema of the `cases` table of a campaign with these inputs.
-pub fn case_schema(input_names: &[String]) -> PolarsResult<Schema> {
-    Ok(case_frame(&[], input_names)?.schema().as_ref().clone())
+/// The schema of the `cases` table of a campaign with these inputs (and a subset
+/// simulation's columns when `chained`).
+pub fn case_schema(input_names: &[String], chained: bool) -> PolarsResult<Schema> {
+    Ok(case_frame(&[], input_names, chained)?
+        .schema()
+        .as_ref()
+        .clone())
 }
 
 /// The schema of the `series` table.

@@ -9,8 +9,7 @@ use crate::physics::metrics::Metrics;
 use polars::prelude::*;
 use std::path::Path;
 
-/// z of the two-sided 95 % normal interval, Phi^-1(0.975).
-pub const WILSON_Z_95: f64 = 1.959963984540054;
+pub use crate::uq::estimate::{wilson_interval, WILSON_Z_95};
 
 /// A statistic of the summary's input and metric rows.
 #[derive(Clone, Copy)]
@@ -49,27 +48,6 @@ const STATS: [(&str, Stat); 9] = [
     ("p99", Stat::Quantile(0.99)),
     ("max", Stat::Max),
 ];
-
-/// The 95 % Wilson score interval of a proportion, `None` without trials.
-pub fn wilson_interval(successes: u64, trials: u64) -> Option<(f64, f64)> {
-    if trials == 0 {
-        return None;
-    }
-    let n = trials as f64;
-    let p = successes as f64 / n;
-    let z2 = WILSON_Z_95 * WILSON_Z_95;
-    let denominator = 1.0 + z2 / n;
-    let centre = (p + z2 / (2.0 * n)) / denominator;
-    let half = WILSON_Z_95 / denominator * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    // Exact at the ends, where rounding would leave 1e-17 from 0 or 1.
-    let low = if successes == 0 { 0.0 } else { centre - half };
-    let high = if successes == trials {
-        1.0
-    } else {
-        centre + half
-    };
-    Some((low, high))
-}
 
 /// The rows of `summary.parquet`, column by column.
 #[derive(Default)]

@@ -1,0 +1,182 @@
+//! A subset simulation's run: the levels of [`crate::uq::subset`] with the campaign's cases
+//! as the model, each batch of chain steps run on the pool and streamed to the part files.
+//!
+//! A resumed run replays the levels from the limit-state values its parts hold and runs only
+//! the cases they miss: the proposals depend on (seed, id) and on earlier values alone.
+
+use super::case::run_with_history;
+use super::{Output, Run};
+use crate::campaign::case::{CaseRow, ChainStep, Status};
+use crate::campaign::error::{polars_at, RunError};
+use crate::campaign::margins;
+use crate::campaign::sampling::Sampler;
+use crate::campaign::spec::ReliabilitySpec;
+use crate::campaign::store::parquet::scan_files;
+use crate::campaign::store::parts::Part;
+use crate::physics::recorder::Sample;
+use crate::uq::subset::{self, Layout, LimitState, SubsetError, SubsetResult};
+use polars::prelude::*;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// g of a row: the smallest margin / scale of `spec`'s limit state; NaN for a case that did
+/// not run to the end (it counts as failing) or lacks a margin.
+pub fn limit_state(spec: &ReliabilitySpec, row: &CaseRow) -> f64 {
+    if row.status != Status::Ok {
+        return f64::NAN;
+    }
+    spec.limit_state
+        .iter()
+        .map(|(name, scale)| margins::of_row(row, name).map_or(f64::NAN, |m| m / scale))
+        .fold(f64::INFINITY, |g, x| {
+            if x.is_nan() || g.is_nan() {
+                f64::NAN
+            } else {
+                g.min(x)
+            }
+        })
+}
+
+/// The campaign as a limit state: runs the cases a batch misses, sends their rows on.
+struct CampaignModel<'a, 'o> {
+    run: &'a Run<'a>,
+    sampler: Sampler,
+    spec: &'a ReliabilitySpec,
+    layout: Layout,
+    pool: &'a rayon::ThreadPool,
+    cancel: &'a AtomicBool,
+    out: &'a mut Output<'o>,
+    /// The limit-state values of the cases the earlier parts hold.
+    known: HashMap<u64, f64>,
+}
+
+/// The run stopped: a signal, or the writer failed (which the writer thread reports).
+#[derive(Debug)]
+struct Stopped;
+
+impl LimitState for CampaignModel<'_, '_> {
+    type Error = Stopped;
+
+    fn evaluate(&mut self, first: u64, points: &[Vec<f64>]) -> Result<Vec<f64>, Stopped> {
+        let ids = first..first + points.len() as u64;
+        let todo: Vec<u64> = ids
+            .clone()
+            .filter(|id| !self.known.contains_key(id))
+            .collect();
+        let (c, sampler, cancel, out) = (self.run.c, &self.sampler, self.cancel, &*self.out);
+        let (spec, layout) = (self.spec, &self.layout);
+        let done: Vec<Option<(CaseRow, Vec<Sample>)>> = self.pool.install(|| {
+            todo.par_iter()
+                .map(|&id| {
+                    let z = &points[(id - first) as usize];
+                    let (mut row, history) = run_with_history(c, sampler, id, Some(z), cancel)?;
+                    row.chain = Some(chain_step(layout, id, limit_state(spec, &row)));
+                    out.ran(&row);
+                    Some((row, history))
+                })
+                .collect()
+        });
+        let done: Vec<(CaseRow, Vec<Sample>)> =
+            done.into_iter().collect::<Option<_>>().ok_or(Stopped)?;
+        for (row, _) in &done {
+            let g = row.chain.map_or(f64::NAN, |s| s.limit_state);
+            self.known.insert(row.case_id, g);
+        }
+        if !done.is_empty() && !self.out.send(done) {
+            return Err(Stopped);
+        }
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Stopped);
+        }
+        Ok(ids.map(|id| self.known[&id]).collect())
+    }
+}
+
+/// The chain columns of case `id` with limit-state value `g`.
+fn chain_step(layout: &Layout, id: u64, g: f64) -> ChainStep {
+    let at = layout
+        .locate(id)
+        .expect("a subset case lies within its levels");
+    ChainStep {
+        level: at.level,
+        chain: at.chain,
+        step: at.step,
+        limit_state: g,
+    }
+}
+
+impl Run<'_> {
+    /// Runs the levels of the subset simulation of `spec`, the cases in `earlier` taken as
+    /// they are; the rows written, the seconds waited for the writer, and the result (`None`
+    /// when the run was stopped).
+    pub(super) fn simulate_subset(
+        &self,
+        pool: &rayon::ThreadPool,
+        spec: &ReliabilitySpec,
+        earlier: &[Part],
+        metadata: &[(String, String)],
+    ) -> Result<(u64, f64, Option<SubsetResult>), RunError> {
+        let c = self.c;
+        let layout = spec
+            .layout(c.cases)
+            .expect("a validated [reliability] has a layout");
+        let settings = spec.settings(c.cases, c.seed);
+        let known = known_limit_states(&self.dir, earlier)?;
+        let resumed = known.len() as u64;
+        let (written, waited_s, result) = self.with_writer(resumed, metadata, |out| {
+            let sampler = Sampler::new(c);
+            let dim = sampler.dimension();
+            let mut model = CampaignModel {
+                run: self,
+                sampler,
+                spec,
+                layout,
+                pool,
+                cancel: &self.settings.cancel,
+                out,
+                known,
+            };
+            subset::run(&settings, &layout, dim, &mut model)
+        })?;
+        match result {
+            Ok(r) => Ok((written, waited_s, Some(r))),
+            Err(SubsetError::Model(Stopped)) => Ok((written, waited_s, None)),
+            Err(SubsetError::Degenerate { level, rank, value }) => Err(RunError::Degenerate {
+                dir: self.dir.clone(),
+                level,
+                rank,
+                value,
+            }),
+        }
+    }
+}
+
+/// The limit-state values of the cases of `parts` (null: NaN).
+fn known_limit_states(
+    dir: &std::path::Path,
+    parts: &[Part],
+) -> Result<HashMap<u64, f64>, RunError> {
+    if parts.is_empty() {
+        return Ok(HashMap::new());
+    }
+    let paths: Vec<_> = parts.iter().map(|p| p.cases.clone()).collect();
+    let (lf, _) = scan_files(dir, &paths)?;
+    let df = lf
+        .select([col("case_id"), col("limit_state")])
+        .collect()
+        .map_err(polars_at(dir))?;
+    let ids = df
+        .column("case_id")
+        .and_then(|c| c.u64().cloned())
+        .map_err(polars_at(dir))?;
+    let g = df
+        .column("limit_state")
+        .and_then(|c| c.f64().cloned())
+        .map_err(polars_at(dir))?;
+    Ok(ids
+        .iter()
+        .zip(g.iter())
+        .filter_map(|(id, g)| Some((id?, g.unwrap_or(f64::NAN))))
+        .collect())
+}
