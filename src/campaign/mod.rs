@@ -23,7 +23,6 @@ mod inspect;
 pub mod layout;
 mod lock;
 mod manifest;
-pub mod margins;
 pub mod merge;
 pub mod noise;
 mod query;

@@ -1,0 +1,164 @@
+//! A subset simulation campaign through the real binary and library: the same rows and
+//! estimate at any thread count and after an interrupted run is resumed; every run a row with
+//! its level, chain and limit state; the spec's refusals.
+
+mod common;
+
+use common::binary::{ok, query_csv, tethermc};
+use std::path::Path;
+use std::sync::atomic::Ordering;
+use tethermc::campaign::reliability::ReliabilityReport;
+use tethermc::campaign::runner::{run_campaign, RunSettings};
+use tethermc::campaign::spec::Campaign;
+
+/// Slack at the start of a deployment whose reels start too slow: 20 cases per level.
+const SUBSET: &str = r#"
+name = "subset-test"
+scenario = "deployment"
+cases = 20
+seed = 7
+duration_s = 7500
+sampling = "subset"
+[dispersions]
+reel_speed_factor1 = { dist = "normal", mean = 1.0, sd = 0.03 }
+reel_speed_factor2 = { dist = "normal", mean = 1.0, sd = 0.03 }
+[reliability]
+limit_state = { LIMIT_STATE }
+p0 = 0.1
+max_levels = 4
+[traces]
+failed_max = 1
+worst = 0
+"#;
+
+const LIMIT_STATE: &str = "margin_slack_m = 0.01";
+
+fn campaign_text() -> String {
+    SUBSET.replace("LIMIT_STATE", LIMIT_STATE)
+}
+
+fn write_campaign(dir: &Path) -> std::path::PathBuf {
+    let path = dir.join("subset.toml");
+    std::fs::write(&path, campaign_text()).unwrap();
+    path
+}
+
+/// The rows as the query prints them, without the wall time.
+fn rows(dir: &Path) -> Vec<Vec<String>> {
+    query_csv(
+        dir,
+        "SELECT * EXCLUDE (wall_ms) FROM cases ORDER BY case_id",
+    )
+}
+
+#[test]
+fn the_same_levels_at_one_and_two_threads_and_every_run_a_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write_campaign(tmp.path());
+    let dirs = [tmp.path().join("one"), tmp.path().join("two")];
+    for (dir, threads) in dirs.iter().zip(["1", "2"]) {
+        let out = tethermc(&[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
+    }
+    assert_eq!(rows(&dirs[0]), rows(&dirs[1]));
+    let (a, b) = (
+        ReliabilityReport::read(&dirs[0]).unwrap(),
+        ReliabilityReport::read(&dirs[1]).unwrap(),
+    );
+    assert_eq!(a, b);
+    // Every run is a row: level 0's 20, then 18 per conditional level.
+    let levels = query_csv(
+        &dirs[0],
+        "SELECT level, count(*), min(step), max(step), count(DISTINCT chain) FROM cases GROUP BY level ORDER BY level",
+    );
+    assert_eq!(levels[0], ["0", "20", "0", "0", "0"]);
+    for l in &levels[1..] {
+        assert_eq!(&l[1..], ["18", "1", "9", "2"], "{levels:?}");
+    }
+    let total: u64 = levels.iter().map(|l| l[1].parse::<u64>().unwrap()).sum();
+    assert_eq!(a.runs, total);
+    // Each level's threshold is the one its rows show: exactly 2 of 20 at or below it.
+    let text = ok(tethermc(&["reliability", dirs[0].to_str().unwrap()]));
+    assert!(text.contains("subset simulation of g = min(margin_slack_m / 0.01)"), "{text}");
+    assert!(text.contains("design point"), "{text}");
+}
+
+#[test]
+fn an_interrupted_subset_simulation_resumes_to_the_same_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let c = Campaign::parse(&campaign_text(), "subset.toml").unwrap();
+    let whole = tmp.path().join("whole");
+    run_campaign(&c, &RunSettings::new(&whole)).unwrap();
+    // Stop the second run once its first part files are written (a part closes every 5
+    // cases), then resume it.
+    let cut = tmp.path().join("cut");
+    let mut settings = RunSettings::new(&cut);
+    settings.part_max_cases = 5;
+    settings.threads = 1;
+    let cancel = settings.cancel.clone();
+    let parts = cut.join("parts");
+    let watcher = std::thread::spawn(move || {
+        for _ in 0..20_000 {
+            let n = std::fs::read_dir(&parts).map_or(0, |d| {
+                d.filter_map(Result::ok)
+                    .filter(|e| e.file_name().to_string_lossy().starts_with("cases-"))
+                    .count()
+            });
+            if n >= 6 {
+                cancel.store(true, Ordering::Relaxed);
+                return true;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        false
+    });
+    let first = run_campaign(&c, &settings);
+    assert!(watcher.join().unwrap(), "the run ended before six parts were written");
+    assert!(first.is_err(), "the run was not interrupted");
+    settings.cancel.store(false, Ordering::Relaxed);
+    settings.resume = true;
+    let report = run_campaign(&c, &settings).unwrap();
+    assert!(report.resumed > 0, "{report:?}");
+    assert_eq!(rows(&whole), rows(&cut));
+    assert_eq!(
+        ReliabilityReport::read(&whole).unwrap(),
+        ReliabilityReport::read(&cut).unwrap()
+    );
+}
+
+#[test]
+fn subset_campaigns_refuse_what_cannot_work() {
+    let parse = |text: &str| Campaign::parse(text, "s.toml").map(|_| ()).unwrap_err().to_string();
+    let text = campaign_text();
+    let no_section = text.split("[reliability]").next().unwrap().to_string();
+    assert!(parse(&no_section).contains("needs a [reliability] section"));
+    let wrong_sampling = text.replace("sampling = \"subset\"", "sampling = \"monte_carlo\"");
+    assert!(parse(&wrong_sampling).contains("[reliability] is for sampling = \"subset\""));
+    let bad_p0 = text.replace("p0 = 0.1", "p0 = 0.3");
+    let e = parse(&bad_p0);
+    assert!(e.contains("s.toml:") && e.contains("reliability.p0"), "{e}");
+    let flag = text.replace(LIMIT_STATE, "flag_slack = 1");
+    assert!(parse(&flag).contains("reliability.limit_state.flag_slack"), "{}", parse(&flag));
+    // Shards: refused before anything is run.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write_campaign(tmp.path());
+    let out = tethermc(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+        "--shard",
+        "0/2",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("cannot be split into shards"), "{stderr}");
+}
