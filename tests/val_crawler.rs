@@ -73,6 +73,7 @@ fn held_at(p: &Params, s_m: f64) -> (f64, f64) {
         recorder: &mut rec,
         watchdog: &Unwatched,
         case: CaseSeed::default(),
+        slack_grace_s: 0.0,
     }
     .run()
     .unwrap();
@@ -216,6 +217,7 @@ fn val_trim_with_a_biased_accelerometer_ends_at_its_bias() {
             recorder: &mut MemoryRecorder::events_only(),
             watchdog: &Unwatched,
             case: CaseSeed { seed: 7, case_id },
+            slack_grace_s: 0.0,
         }
         .run()
         .unwrap();

@@ -81,9 +81,9 @@ mod tests {
         let limit = c.libration_deg;
         // Counting from t = 100 s: a run that ends at 50 s never starts counting.
         let run = |t_end_s: f64| {
-            let mut acc = MetricsAccumulator::new(100.0);
+            let mut acc = MetricsAccumulator::new(100.0, 0.0);
             for t in [0.0, 50.0, t_end_s] {
-                acc.observe(t, [1.0, 1.0], || 2.0 * limit);
+                acc.observe(t, [1.0, 1.0], [1.0, 1.0], || 2.0 * limit);
             }
             acc.finish(t_end_s, 0.0, 0.0, Default::default())
         };
@@ -98,9 +98,9 @@ mod tests {
     /// The metrics of a quiet run (no other flag raised) with the crawler's report `crawl`.
     fn crawl_run(crawl: Option<CrawlReport>) -> Metrics {
         use crate::physics::metrics::MetricsAccumulator;
-        let mut acc = MetricsAccumulator::new(0.0);
+        let mut acc = MetricsAccumulator::new(0.0, 0.0);
         for t in [0.0, 100.0] {
-            acc.observe(t, [1.0, 1.0], || 0.0);
+            acc.observe(t, [1.0, 1.0], [1.0, 1.0], || 0.0);
         }
         let mut m = acc.finish(100.0, 0.0, 0.0, Default::default());
         m.settling_time_s = Some(0.0);

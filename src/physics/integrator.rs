@@ -128,6 +128,10 @@ impl<const N: usize> Dop853<N> {
     pub fn y_prev(&self) -> &[f64; N] {
         &self.y_old
     }
+    /// f at the start and at the end of the last accepted step (its first and last stages).
+    pub fn slopes(&self) -> (&[f64; N], &[f64; N]) {
+        (&self.k[0], &self.f_now)
+    }
     pub fn stats(&self) -> Stats {
         self.stats
     }

@@ -25,6 +25,11 @@ pub struct Metrics {
     pub tension_max_1_n: f64,
     pub tension_min_2_n: f64,
     pub tension_max_2_n: f64,
+    /// Least stretch l_ti of each tether (MODEL.md, "Stretch"; negative while slack) from the
+    /// campaign's `slack_grace_s` on, leaving out a slack episode that began before it (until
+    /// it ends); `None` when the run ends before the grace does.
+    pub stretch_min_1_m: Option<f64>,
+    pub stretch_min_2_m: Option<f64>,
     /// Last time any of |theta|, |eps|, |l_1 - l_1eq|/l_1eq exceeded its tolerance; `None` when
     /// it still exceeds at the end.
     pub settling_time_s: Option<f64>,
@@ -52,13 +57,16 @@ pub struct Metrics {
     pub rhs_evals: u64,
     pub steps: u64,
     pub rejected_steps: u64,
+    /// Least stretch of either tether while the crawler moves, leaving out a slack episode
+    /// that began while it did not (until it ends); `None` when it never moved.
+    pub crawl_stretch_min_m: Option<f64>,
     /// What the crawler's g-control did (MODEL.md, "The crawler"); `None` without it.
     pub crawl: Option<CrawlReport>,
 }
 
 impl Metrics {
     /// Every metric name, in column order (the field names).
-    pub const NAMES: [&'static str; 41] = [
+    pub const NAMES: [&'static str; 44] = [
         "decel_start_s",
         "transition_start_s",
         "transition_end_s",
@@ -72,6 +80,8 @@ impl Metrics {
         "tension_max_1_n",
         "tension_min_2_n",
         "tension_max_2_n",
+        "stretch_min_1_m",
+        "stretch_min_2_m",
         "settling_time_s",
         "residual_accel_peak_g",
         "residual_accel_rms_g",
@@ -91,6 +101,7 @@ impl Metrics {
         "crawl_travel_m",
         "crawl_theta_max_deg",
         "crawl_tension_min_n",
+        "crawl_stretch_min_m",
         "crawl_slack_events",
         "g_reach_1pct_s",
         "g_reach_5pct_s",
@@ -112,7 +123,7 @@ impl Metrics {
     ];
 
     /// The values in the order of [`Metrics::NAMES`], nulls as `None`.
-    pub fn values(&self) -> [Option<f64>; 41] {
+    pub fn values(&self) -> [Option<f64>; 44] {
         let c = self.crawl.as_ref();
         let crawl = |f: fn(&CrawlReport) -> Option<f64>| c.and_then(f);
         [
@@ -129,6 +140,8 @@ impl Metrics {
             Some(self.tension_max_1_n),
             Some(self.tension_min_2_n),
             Some(self.tension_max_2_n),
+            self.stretch_min_1_m,
+            self.stretch_min_2_m,
             self.settling_time_s,
             Some(self.residual_accel_peak_g),
             Some(self.residual_accel_rms_g),
@@ -148,6 +161,7 @@ impl Metrics {
             crawl(|r| Some(r.travel_m)),
             crawl(|r| r.theta_max_deg),
             crawl(|r| r.tension_min_n),
+            self.crawl_stretch_min_m,
             crawl(|r| Some(r.slack_events as f64)),
             crawl(|r| r.reach_1pct_s),
             crawl(|r| r.reach_5pct_s),
@@ -218,6 +232,52 @@ impl Residual {
     };
 }
 
+/// How many quantities the extremes search watches: the two tensions, the two stretches and
+/// theta (deg), in that order.
+pub const WATCHED: usize = 5;
+
+/// What a point inside a step must beat to move a record, per watched quantity: above
+/// `high`, below `low`; `None` where no record is kept of that side now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bars {
+    pub high: [Option<f64>; WATCHED],
+    pub low: [Option<f64>; WATCHED],
+}
+
+/// The least stretch of each tether over a span of the run, counting only the instants that
+/// can belong to a slack episode the span's flag judges: a taut tether, or one whose slack
+/// began inside the span (slack that began before it is left out until it ends).
+#[derive(Debug, Clone, Copy)]
+struct StretchLow {
+    min_m: [f64; 2],
+    ignored: [bool; 2],
+}
+
+impl StretchLow {
+    const EMPTY: StretchLow = StretchLow {
+        min_m: [f64::INFINITY; 2],
+        ignored: [false; 2],
+    };
+
+    fn observe(&mut self, counting: bool, stretch_m: [f64; 2]) {
+        for i in 0..2 {
+            if counting && !self.ignored[i] {
+                self.min_m[i] = self.min_m[i].min(stretch_m[i]);
+            }
+        }
+    }
+
+    /// The record a point of tether i must come below to move it; `None` when it would not
+    /// count.
+    fn bar(&self, counting: bool, i: usize) -> Option<f64> {
+        (counting && !self.ignored[i]).then_some(self.min_m[i])
+    }
+
+    fn least(&self, i: usize) -> Option<f64> {
+        Some(self.min_m[i]).filter(|m| *m < f64::INFINITY)
+    }
+}
+
 /// Accumulates [`Metrics`] from the points and events the simulation feeds it.
 #[derive(Debug, Clone)]
 pub struct MetricsAccumulator {
@@ -225,6 +285,11 @@ pub struct MetricsAccumulator {
     first_slack_s: Option<f64>,
     tension_min_n: [f64; 2],
     tension_max_n: [f64; 2],
+    /// The stretch from `grace_s` on, and while the crawler moves (`crawling`).
+    after_grace: StretchLow,
+    grace_s: f64,
+    while_crawling: StretchLow,
+    crawling: bool,
     /// Last instant the settling criteria were exceeded, and whether they are now.
     last_exceed_s: f64,
     exceeding: bool,
@@ -238,13 +303,18 @@ pub struct MetricsAccumulator {
 }
 
 impl MetricsAccumulator {
-    /// `theta_limit_from_s`: when max |theta| starts counting (end of transition, or 0).
-    pub fn new(theta_limit_from_s: f64) -> Self {
+    /// `theta_limit_from_s`: when max |theta| starts counting (end of transition, or 0);
+    /// `grace_s`: when the least stretch does.
+    pub fn new(theta_limit_from_s: f64, grace_s: f64) -> Self {
         MetricsAccumulator {
             slack: [SlackLog::default(); 2],
             first_slack_s: None,
             tension_min_n: [f64::INFINITY; 2],
             tension_max_n: [f64::NEG_INFINITY; 2],
+            after_grace: StretchLow::EMPTY,
+            grace_s,
+            while_crawling: StretchLow::EMPTY,
+            crawling: false,
             last_exceed_s: 0.0,
             exceeding: false,
             residual: Residual::EMPTY,
@@ -256,16 +326,52 @@ impl MetricsAccumulator {
         }
     }
 
-    /// A state the run passed through (step ends, events, samples).
+    /// A state the run passed through (step ends, events, samples, points inside steps).
     /// `theta_deg` is asked for only when max |theta| is being counted.
-    pub fn observe(&mut self, t_s: f64, tension_n: [f64; 2], theta_deg: impl FnOnce() -> f64) {
+    pub fn observe(
+        &mut self,
+        t_s: f64,
+        tension_n: [f64; 2],
+        stretch_m: [f64; 2],
+        theta_deg: impl FnOnce() -> f64,
+    ) {
         for (i, t) in tension_n.into_iter().enumerate() {
             self.tension_min_n[i] = self.tension_min_n[i].min(t);
             self.tension_max_n[i] = self.tension_max_n[i].max(t);
         }
+        self.after_grace.observe(t_s >= self.grace_s, stretch_m);
+        self.while_crawling.observe(self.crawling, stretch_m);
         if t_s >= self.theta_limit_from_s {
             let theta = theta_deg().abs();
             self.max_theta_deg = Some(self.max_theta_deg.map_or(theta, |m| m.max(theta)));
+        }
+    }
+
+    /// Whether the crawler moves at the points observed from now on (and at the slack onsets).
+    pub fn set_crawling(&mut self, moving: bool) {
+        self.crawling = moving;
+    }
+
+    /// The records a point observed at or before `t_s` must beat (see [`Bars`]).
+    pub fn bars(&self, t_s: f64) -> Bars {
+        let theta = (t_s >= self.theta_limit_from_s).then(|| {
+            let m = self.max_theta_deg.unwrap_or(f64::NEG_INFINITY);
+            (m, -m)
+        });
+        let stretch = |i: usize| {
+            let g = self.after_grace.bar(t_s >= self.grace_s, i);
+            let c = self.while_crawling.bar(self.crawling, i);
+            // The laxer of the two: a point that beats either counts.
+            match (g, c) {
+                (Some(g), Some(c)) => Some(g.max(c)),
+                (g, c) => g.or(c),
+            }
+        };
+        let t = self.tension_max_n;
+        let l = self.tension_min_n;
+        Bars {
+            high: [Some(t[0]), Some(t[1]), None, None, theta.map(|b| b.0)],
+            low: [Some(l[0]), Some(l[1]), stretch(0), stretch(1), theta.map(|b| b.1)],
         }
     }
 
@@ -314,12 +420,20 @@ impl MetricsAccumulator {
     pub fn event(&mut self, e: &Event) {
         match e.kind {
             EventKind::SlackOnset { tether } => {
-                let log = &mut self.slack[tether as usize - 1];
+                let i = tether as usize - 1;
+                let log = &mut self.slack[i];
                 log.events += 1;
                 log.onset_s = Some(e.t_s);
                 self.first_slack_s.get_or_insert(e.t_s);
+                self.after_grace.ignored[i] = e.t_s < self.grace_s;
+                self.while_crawling.ignored[i] = !self.crawling;
             }
-            EventKind::SlackEnd { tether } => self.slack[tether as usize - 1].close(e.t_s),
+            EventKind::SlackEnd { tether } => {
+                let i = tether as usize - 1;
+                self.slack[i].close(e.t_s);
+                self.after_grace.ignored[i] = false;
+                self.while_crawling.ignored[i] = false;
+            }
             EventKind::PhaseChange { .. } => {}
         }
     }
@@ -360,6 +474,8 @@ impl MetricsAccumulator {
             tension_max_1_n: self.tension_max_n[0],
             tension_min_2_n: self.tension_min_n[1],
             tension_max_2_n: self.tension_max_n[1],
+            stretch_min_1_m: self.after_grace.least(0),
+            stretch_min_2_m: self.after_grace.least(1),
             settling_time_s: (!self.exceeding).then_some(self.last_exceed_s),
             residual_accel_peak_g: peak_g,
             residual_accel_rms_g: rms_g,
@@ -376,6 +492,12 @@ impl MetricsAccumulator {
             rhs_evals: stats.rhs_evals,
             steps: stats.accepted_steps,
             rejected_steps: stats.rejected_steps,
+            crawl_stretch_min_m: self
+                .while_crawling
+                .least(0)
+                .into_iter()
+                .chain(self.while_crawling.least(1))
+                .reduce(f64::min),
             crawl: None,
         }
     }
@@ -398,7 +520,7 @@ mod tests {
             .collect();
         let window = Spectrum::of(0.0, 1.0, samples);
         let bands = window.bands();
-        let mut acc = MetricsAccumulator::new(0.0);
+        let mut acc = MetricsAccumulator::new(0.0, 0.0);
         acc.residual(&window);
         let m = acc.finish(1.0, 0.0, 0.0, Default::default());
         let names = bands.columns().map(|(name, _)| name);
@@ -408,7 +530,7 @@ mod tests {
 
     #[test]
     fn names_are_the_serialised_field_names_in_order() {
-        let m = MetricsAccumulator::new(0.0).finish(1.0, 0.0, 0.0, Default::default());
+        let m = MetricsAccumulator::new(0.0, 0.0).finish(1.0, 0.0, 0.0, Default::default());
         let json = serde_json::to_value(&m).unwrap();
         let keys: Vec<&str> = json
             .as_object()

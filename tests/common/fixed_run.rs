@@ -48,6 +48,7 @@ pub fn run_fixed(
         recorder: rec,
         watchdog: &Unwatched,
         case: CaseSeed::default(),
+        slack_grace_s: 0.0,
     }
     .run()
     .unwrap()

@@ -174,6 +174,7 @@ pub fn simulate_case(
                 seed: c.seed,
                 case_id: ci.case_id,
             },
+            slack_grace_s: c.criteria.slack_grace_s,
         }
         .run()
     }));

@@ -7,6 +7,7 @@
 //! loop); this file puts them together.
 
 mod events;
+mod extremes;
 mod hooks;
 mod observe;
 mod options;
@@ -61,6 +62,7 @@ pub fn simulate(
         recorder: rec,
         watchdog: &Unwatched,
         case: CaseSeed::default(),
+        slack_grace_s: 0.0,
     }
     .run()
 }

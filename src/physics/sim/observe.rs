@@ -2,6 +2,7 @@
 //! micro-g grid. Every mode change passes through here, so that each is reported as an event.
 
 use super::events::locate;
+use super::extremes::{search_step, Probe};
 use super::options::SimError;
 use crate::physics::constants::{damper, pos_x, STATE_LEN};
 use crate::physics::control::Phase;
@@ -83,6 +84,15 @@ fn sample_of(model: &Model, mode: &Mode, t: f64, y: &State, ts: &TetherState) ->
     }
 }
 
+/// Observes a point of the dense output, (t, y) with tether state `ts`: a taut tether past
+/// the root of its slack onset pulls nothing.
+fn see(acc: &mut MetricsAccumulator, t: f64, ts: &TetherState, y: &State) {
+    let tension_n = ts.tension_n.map(|v| v.max(0.0));
+    acc.observe(t, tension_n, ts.stretch_m, || {
+        attitude(y).theta_rad.to_degrees()
+    });
+}
+
 /// The mode of a run and its observers.
 pub(super) struct Observer<'a> {
     model: &'a Model,
@@ -94,15 +104,21 @@ pub(super) struct Observer<'a> {
     accel: Grid,
     /// a_lab (x, z) at the points of `accel`, for the window's spectrum.
     accel_window_g: Vec<[f64; 2]>,
+    /// The end of the last step as the extremes search saw it, while no discontinuity has
+    /// changed the quantities there.
+    start_probe: Option<Probe>,
+    /// When the least stretch starts counting (the campaign's `slack_grace_s`).
+    grace_s: f64,
 }
 
 impl<'a> Observer<'a> {
-    /// The observers of a run from `t0_s` to `t_end_s` in mode `mode`, not yet started.
+    /// The observers of a run from `t0_s` to `t_end_s` in mode `mode`, not yet started; the
+    /// least stretch counts from `grace_s` on.
     pub(super) fn new(
         model: &'a Model,
         p: &Params,
         mode: Mode,
-        (t0_s, t_end_s): (f64, f64),
+        (t0_s, t_end_s, grace_s): (f64, f64, f64),
         rec: &'a mut dyn Recorder,
     ) -> Self {
         let phase = mode.control.phase;
@@ -117,7 +133,7 @@ impl<'a> Observer<'a> {
         Observer {
             model,
             mode,
-            acc: MetricsAccumulator::new(theta_from),
+            acc: MetricsAccumulator::new(theta_from, grace_s),
             settling: Settling {
                 theta_rad: p.settle_theta_deg.to_radians(),
                 eps_m: p.settle_eps_m,
@@ -132,6 +148,8 @@ impl<'a> Observer<'a> {
                 k: 0,
             },
             accel_window_g: Vec::new(),
+            start_probe: None,
+            grace_s,
         }
     }
 
@@ -143,8 +161,9 @@ impl<'a> Observer<'a> {
                 .sample(&sample_of(self.model, &self.mode, t0, y0, ts0));
             grid.k = 1;
         }
-        self.acc
-            .observe(t0, ts0.tension_n, || attitude(y0).theta_rad.to_degrees());
+        self.acc.observe(t0, ts0.tension_n, ts0.stretch_m, || {
+            attitude(y0).theta_rad.to_degrees()
+        });
         let exceeding0 = self.settling.exceeded(|| attitude(y0), ts0.l_m[0]);
         self.acc.settle(t0, exceeding0, None);
     }
@@ -233,10 +252,14 @@ impl<'a> Observer<'a> {
             self.accel_window_g.push(a);
             self.accel.k += 1;
         }
+        self.observe_inside(ig, f, (t_hit, y_hit, ts));
+        self.acc
+            .set_crawling(self.mode.control.crawl.is_moving(t_hit));
         let mut att_once = None;
         let mut att = || *att_once.get_or_insert_with(|| attitude(y_hit));
-        self.acc
-            .observe(t_hit, ts.tension_n, || att().theta_rad.to_degrees());
+        self.acc.observe(t_hit, ts.tension_n, ts.stretch_m, || {
+            att().theta_rad.to_degrees()
+        });
         let exceeding = self.settling.exceeded(att, ts.l_m[0]);
         let crossing = if self.acc.is_exceeding() && !exceeding {
             let settle = &self.settling;
@@ -254,5 +277,54 @@ impl<'a> Observer<'a> {
             });
         }
         Ok(())
+    }
+
+    /// The discontinuity the last step ended on changed the quantities at its end: the next
+    /// step's start is probed anew.
+    pub(super) fn forget_probe(&mut self) {
+        self.start_probe = None;
+    }
+
+    /// Observes the extremes inside the last step of `ig`, from its start to the point it
+    /// ends on (`hit`), located on its dense output (see [`super::extremes`]); also the
+    /// start of a step that follows a discontinuity, and the grace time inside a step.
+    fn observe_inside<F>(
+        &mut self,
+        ig: &mut Dop853<STATE_LEN>,
+        f: &mut F,
+        (t_hit, y_hit, ts_hit): (f64, &State, &TetherState),
+    ) where
+        F: FnMut(f64, &State, &mut State) -> TetherState,
+    {
+        let (model, mode) = (self.model, self.mode);
+        let at = (model, &mode);
+        let (ta, tb) = (ig.t_prev(), ig.t());
+        let h = tb - ta;
+        let ya = *ig.y_prev();
+        let (dya, dyb) = (*ig.slopes().0, *ig.slopes().1);
+        self.acc
+            .set_crawling(mode.control.crawl.is_moving(0.5 * (ta + t_hit)));
+        let start = self.start_probe.take().unwrap_or_else(|| {
+            let ts_a = model.tethers(&mode, ta, &ya);
+            see(&mut self.acc, ta, &ts_a, &ya);
+            Probe::along(at, (ta, &ya, &ts_a), &dya, h)
+        });
+        let end = if t_hit == tb {
+            Probe::along(at, (tb, y_hit, ts_hit), &dyb, h)
+        } else {
+            let t2 = t_hit - 1e-3 * (t_hit - ta);
+            let y2 = ig.dense(f, t2);
+            Probe::beside(at, (t_hit, y_hit, ts_hit), (t2, &y2))
+        };
+        if ta < self.grace_s && self.grace_s <= t_hit {
+            let y = ig.dense(f, self.grace_s);
+            let ts = model.tethers(&mode, self.grace_s, &y);
+            see(&mut self.acc, self.grace_s, &ts, &y);
+        }
+        let bars = self.acc.bars(t_hit);
+        let acc = &mut self.acc;
+        let mut seen = |t: f64, ts: &TetherState, y: &State| see(acc, t, ts, y);
+        search_step(ig, f, at, (&start, &end), &bars, &mut seen);
+        self.start_probe = (t_hit == tb).then_some(end);
     }
 }

@@ -178,6 +178,9 @@ pub struct Simulation<'a> {
     pub watchdog: &'a dyn Watchdog,
     /// Which case of which campaign this is: the Station's random forcing is drawn from it.
     pub case: CaseSeed,
+    /// When the least stretch of each tether starts counting (`stretch_min_*_m`): the
+    /// campaign's `slack_grace_s`, 0 outside campaigns.
+    pub slack_grace_s: f64,
 }
 
 /// A case of a campaign: its seed and number, from which its random inputs are drawn. A run

@@ -73,7 +73,8 @@ impl<'a> Stepper<'a> {
             ts.lc_m[0].min(ts.lc_m[1])
         };
         let tol = tolerances(opts.rtol, l_short, model.omega_rad_s);
-        let mut obs = Observer::new(model, sim.params, ic.mode, (t0, t_end_s), sim.recorder);
+        let span = (t0, t_end_s, sim.slack_grace_s);
+        let mut obs = Observer::new(model, sim.params, ic.mode, span, sim.recorder);
         // Sensor errors due at the start apply before anything moves; a tether that starts
         // slack (stretch not positive under the first command) is reported as a slack onset
         // at t0.
@@ -333,6 +334,7 @@ impl<'a> Stepper<'a> {
         let discontinuity = change.is_some();
         if discontinuity {
             self.dips.start_m = None;
+            self.obs.forget_probe();
         }
         // The cap for the steps to come, from the commanded lengths as the (new) mode has
         // them: after a discontinuity, or once a length has moved by 1 % since the cap was set.
