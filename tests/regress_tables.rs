@@ -10,6 +10,7 @@
 use polars::prelude::*;
 use std::path::Path;
 use std::process::Command;
+use tethermc::campaign::margins::Margins;
 use tethermc::campaign::query;
 use tethermc::physics::metrics::Metrics;
 use tethermc::physics::microg::Bands;
@@ -79,10 +80,17 @@ fn hash_column(hasher: &mut blake3::Hasher, column: &Column) -> PolarsResult<()>
     Ok(())
 }
 
-/// The columns added since 0.5.0, issue 20's micro-g bands and issue 21's crawler metrics and
-/// flags: the digest leaves out their columns of `cases` and their rows of `summary`, so that
-/// every value 0.5.0 wrote stays pinned.
+/// The columns added since 0.5.0, issue 20's micro-g bands, issue 21's crawler metrics and
+/// flags, issue 22's least stretches, slack and settling figures and margins: the digest
+/// leaves out their columns of `cases` and their rows of `summary`, so that every value 0.5.0
+/// wrote stays pinned.
 fn added_since_0_5_0() -> Vec<&'static str> {
+    let issue_22 = [
+        "stretch_min_1_m",
+        "stretch_min_2_m",
+        "max_slack_after_grace_s",
+        "unsettled_since_s",
+    ];
     let crawler = Metrics::NAMES
         .into_iter()
         .filter(|n| ["crawl_", "g_", "trim_"].iter().any(|p| n.starts_with(p)));
@@ -92,6 +100,8 @@ fn added_since_0_5_0() -> Vec<&'static str> {
         .into_iter()
         .chain(crawler)
         .chain(crawler_flags)
+        .chain(issue_22)
+        .chain(Margins::NAMES)
         .collect()
 }
 

@@ -44,11 +44,15 @@ fn metrics(rms_g: f64) -> Metrics {
         slack_time_2_s: 0.0,
         first_slack_s: Some(100.0),
         max_slack_duration_s: 12.5,
+        max_slack_after_grace_s: 12.5,
         tension_min_1_n: 0.0,
         tension_max_1_n: 3.5,
         tension_min_2_n: 0.2,
         tension_max_2_n: 2.0,
+        stretch_min_1_m: Some(-0.02),
+        stretch_min_2_m: Some(0.01),
         settling_time_s: Some(12000.0),
+        unsettled_since_s: None,
         residual_accel_peak_g: 2.0 * rms_g,
         residual_accel_rms_g: rms_g,
         residual_accel_mean_g: 0.5 * rms_g,
@@ -64,6 +68,7 @@ fn metrics(rms_g: f64) -> Metrics {
         rhs_evals: 1000,
         steps: 80,
         rejected_steps: 3,
+        crawl_stretch_min_m: None,
         crawl: None,
     }
 }
@@ -95,6 +100,7 @@ fn rows() -> Vec<CaseRow> {
                 case_id: i as u64,
                 inputs: inputs.to_vec(),
                 metrics: (!error).then_some(m),
+                margins: None,
                 flags: Flags {
                     flag_microg: i == 1 || i == 5,
                     flag_slack: i == 2,

@@ -1,6 +1,7 @@
 //! A case's row: how it ended ([`Status`]), its failure flags ([`Flags`]) and the whole row
 //! of `cases.parquet` ([`CaseRow`]).
 
+use super::margins::Margins;
 use crate::physics::metrics::Metrics;
 
 /// How a case ended.
@@ -102,6 +103,8 @@ pub struct CaseRow {
     pub inputs: Vec<f64>,
     /// `None` when the case errored.
     pub metrics: Option<Metrics>,
+    /// The flags' margins; `None` when the case errored.
+    pub margins: Option<Margins>,
     pub flags: Flags,
     pub status: Status,
     pub error: Option<String>,

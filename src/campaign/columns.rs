@@ -13,7 +13,7 @@ pub struct ColumnDoc {
     pub meaning: &'static str,
 }
 
-const CASES: [(&str, &str); 55] = [
+const CASES: [(&str, &str); 67] = [
     (
         "case_id",
         "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
@@ -54,8 +54,13 @@ const CASES: [(&str, &str); 55] = [
         "longest single slack episode of either tether",
     ),
     (
+        "max_slack_after_grace_s",
+        "longest slack episode of either tether that began at or after slack_grace_s (0 if none)",
+    ),
+    (
         "tension_min_1_n",
-        "least tension of tether 1 over the run (0 while slack)",
+        "least tension of tether 1 over the run (0 while slack); extremes are located on the \
+         integrator's dense output inside each step, not read at step ends",
     ),
     (
         "tension_max_1_n",
@@ -67,10 +72,22 @@ const CASES: [(&str, &str); 55] = [
         "greatest tension of tether 2 over the run",
     ),
     (
+        "stretch_min_1_m",
+        "least stretch l_t1 = l_1 - l_d1 - l_c1 of tether 1 (MODEL.md, \"Stretch\"; negative while \
+         slack: the depth of the slack) from slack_grace_s on, leaving out a slack episode that \
+         began before it until it ends; null if the run ends before slack_grace_s",
+    ),
+    ("stretch_min_2_m", "the same for tether 2"),
+    (
         "settling_time_s",
         "last time any of |theta| > settle_theta_deg, |eps| > settle_eps_m, \
          |l_1 - l_1eq|/l_1eq > settle_length_frac (l_1eq: the station-keeping equilibrium, \
          918.01 m at nominal values); null if still exceeding at the end",
+    ),
+    (
+        "unsettled_since_s",
+        "for a run still outside its settling tolerances at the end: the last step end (or the \
+         start) at which it was within them; null if it settled",
     ),
     (
         "residual_accel_peak_g",
@@ -142,6 +159,11 @@ const CASES: [(&str, &str); 55] = [
         "crawler: least tension of either tether while it moves, at the samples",
     ),
     (
+        "crawl_stretch_min_m",
+        "crawler: least stretch of either tether while it moves, located on the dense output, \
+         leaving out slack that began while it did not (null if it never moved)",
+    ),
+    (
         "crawl_slack_events",
         "crawler: slack onsets while it moves",
     ),
@@ -172,9 +194,43 @@ const CASES: [(&str, &str); 55] = [
         "crawler: 1 when that last check was within trim_dead_band_g",
     ),
     (
+        "margin_slack_m",
+        "signed margin of flag_slack (every margin: negative exactly when its flag is raised, \
+         null exactly when the flag cannot be judged and is false, -inf when its figure cannot \
+         be computed): min(stretch_min_1_m, stretch_min_2_m); with slack_max_duration_s = D > 0 \
+         and slack after the grace, that depth times (D - max_slack_after_grace_s) / D (positive \
+         while every episode is shorter than D, zero at no slack and at exactly D: not monotone)",
+    ),
+    (
+        "margin_overtension_n",
+        "overtension_n - max(tension_max_1_n, tension_max_2_n)",
+    ),
+    (
+        "margin_libration_deg",
+        "libration_deg - max_theta_after_transition_deg; null when that is",
+    ),
+    (
+        "margin_unsettled_s",
+        "settled: the run's end - settling_time_s; unsettled: unsettled_since_s - the run's end \
+         (how long it has been outside its tolerances). Not continuous: runs unsettled from the \
+         start tie at minus the whole run",
+    ),
+    (
+        "margin_microg_dex",
+        "log10(microg_g / residual_accel_rms_g), decades",
+    ),
+    (
+        "margin_crawl_slack_m",
+        "crawler: crawl_stretch_min_m (flag_g_target, a count, has no margin)",
+    ),
+    (
+        "margin_trim_g",
+        "crawler: trim_dead_band_g - trim_residual_g; -inf if the trim never checked",
+    ),
+    (
         "flag_slack",
         "a slack episode starting after slack_grace_s (and, if slack_max_duration_s > 0, \
-         longer than it)",
+         longer than it): margin_slack_m < 0, as every flag is its margin's sign",
     ),
     ("flag_overtension", "either tension above overtension_n"),
     (
@@ -193,11 +249,12 @@ const CASES: [(&str, &str); 55] = [
     ),
     (
         "flag_crawl_slack",
-        "crawler: crawl_slack_events > 0, a tether went slack while the crawler moved",
+        "crawler: a tether went slack while the crawler moved, margin_crawl_slack_m < 0 (also \
+         at a stop, which crawl_slack_events does not count)",
     ),
     (
         "flag_trim",
-        "crawler: trim_converged = 0, the trim's last check outside trim_dead_band_g (or none)",
+        "crawler: margin_trim_g < 0, the trim's last check outside trim_dead_band_g (or none)",
     ),
     (
         "failed",

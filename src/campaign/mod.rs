@@ -22,6 +22,7 @@ pub mod guard;
 mod inspect;
 pub mod layout;
 mod lock;
+pub mod margins;
 mod manifest;
 pub mod merge;
 pub mod noise;

@@ -84,6 +84,8 @@ pub struct CrawlReport {
     /// |averaged reading - target| at the last check; whether it was inside the dead band.
     pub trim_residual_g: Option<f64>,
     pub trim_converged: bool,
+    /// The dead band the trim's checks are judged against (`trim_dead_band_g`).
+    pub trim_dead_band_g: f64,
 }
 
 /// What one accelerometer sample saw: the true specific force (along, across) and, for the
@@ -148,7 +150,10 @@ impl GControl {
             moves_this_target: 0,
             next_sample: 0,
             steps: Vec::new(),
-            report: CrawlReport::default(),
+            report: CrawlReport {
+                trim_dead_band_g: p.crawler.trim_dead_band_g,
+                ..CrawlReport::default()
+            },
         })
     }
 

@@ -21,6 +21,9 @@ pub struct Metrics {
     pub slack_time_2_s: f64,
     pub first_slack_s: Option<f64>,
     pub max_slack_duration_s: f64,
+    /// The longest slack episode of either tether that began at or after the campaign's
+    /// `slack_grace_s` (0 without one).
+    pub max_slack_after_grace_s: f64,
     pub tension_min_1_n: f64,
     pub tension_max_1_n: f64,
     pub tension_min_2_n: f64,
@@ -33,6 +36,10 @@ pub struct Metrics {
     /// Last time any of |theta|, |eps|, |l_1 - l_1eq|/l_1eq exceeded its tolerance; `None` when
     /// it still exceeds at the end.
     pub settling_time_s: Option<f64>,
+    /// The last point (a step end, or the start) at which the run was within its settling
+    /// tolerances before the excursion it ends in; `None` when it settled. The start when it
+    /// never was.
+    pub unsettled_since_s: Option<f64>,
     /// max and RMS of |a_lab| over the last `accel_window_s` of the run.
     pub residual_accel_peak_g: f64,
     pub residual_accel_rms_g: f64,
@@ -66,7 +73,7 @@ pub struct Metrics {
 
 impl Metrics {
     /// Every metric name, in column order (the field names).
-    pub const NAMES: [&'static str; 44] = [
+    pub const NAMES: [&'static str; 46] = [
         "decel_start_s",
         "transition_start_s",
         "transition_end_s",
@@ -76,6 +83,7 @@ impl Metrics {
         "slack_time_2_s",
         "first_slack_s",
         "max_slack_duration_s",
+        "max_slack_after_grace_s",
         "tension_min_1_n",
         "tension_max_1_n",
         "tension_min_2_n",
@@ -83,6 +91,7 @@ impl Metrics {
         "stretch_min_1_m",
         "stretch_min_2_m",
         "settling_time_s",
+        "unsettled_since_s",
         "residual_accel_peak_g",
         "residual_accel_rms_g",
         "residual_accel_mean_g",
@@ -123,7 +132,7 @@ impl Metrics {
     ];
 
     /// The values in the order of [`Metrics::NAMES`], nulls as `None`.
-    pub fn values(&self) -> [Option<f64>; 44] {
+    pub fn values(&self) -> [Option<f64>; 46] {
         let c = self.crawl.as_ref();
         let crawl = |f: fn(&CrawlReport) -> Option<f64>| c.and_then(f);
         [
@@ -136,6 +145,7 @@ impl Metrics {
             Some(self.slack_time_2_s),
             self.first_slack_s,
             Some(self.max_slack_duration_s),
+            Some(self.max_slack_after_grace_s),
             Some(self.tension_min_1_n),
             Some(self.tension_max_1_n),
             Some(self.tension_min_2_n),
@@ -143,6 +153,7 @@ impl Metrics {
             self.stretch_min_1_m,
             self.stretch_min_2_m,
             self.settling_time_s,
+            self.unsettled_since_s,
             Some(self.residual_accel_peak_g),
             Some(self.residual_accel_rms_g),
             Some(self.residual_accel_mean_g),
@@ -202,15 +213,20 @@ struct SlackLog {
     events: u32,
     total_s: f64,
     longest_s: f64,
+    /// The longest of the episodes that began at or after the grace time.
+    longest_after_grace_s: f64,
     onset_s: Option<f64>,
 }
 
 impl SlackLog {
-    fn close(&mut self, t_s: f64) {
+    fn close(&mut self, t_s: f64, grace_s: f64) {
         if let Some(t0) = self.onset_s.take() {
             let d = t_s - t0;
             self.total_s += d;
             self.longest_s = self.longest_s.max(d);
+            if t0 >= grace_s {
+                self.longest_after_grace_s = self.longest_after_grace_s.max(d);
+            }
         }
     }
 }
@@ -293,6 +309,10 @@ pub struct MetricsAccumulator {
     /// Last instant the settling criteria were exceeded, and whether they are now.
     last_exceed_s: f64,
     exceeding: bool,
+    /// The last point within the tolerances before the excursion in progress, and the
+    /// point of the last call.
+    exceed_since_s: f64,
+    settle_t_s: Option<f64>,
     /// The residual window's figures, once it is complete.
     residual: Residual,
     theta_limit_from_s: f64,
@@ -317,6 +337,8 @@ impl MetricsAccumulator {
             crawling: false,
             last_exceed_s: 0.0,
             exceeding: false,
+            exceed_since_s: 0.0,
+            settle_t_s: None,
             residual: Residual::EMPTY,
             theta_limit_from_s,
             max_theta_deg: None,
@@ -387,6 +409,10 @@ impl MetricsAccumulator {
         if let Some(tc) = crossing_s {
             self.last_exceed_s = tc;
         }
+        if exceeding && !self.exceeding {
+            self.exceed_since_s = self.settle_t_s.unwrap_or(t_s);
+        }
+        self.settle_t_s = Some(t_s);
         self.exceeding = exceeding;
         if self.exceeding {
             self.last_exceed_s = t_s;
@@ -430,7 +456,7 @@ impl MetricsAccumulator {
             }
             EventKind::SlackEnd { tether } => {
                 let i = tether as usize - 1;
-                self.slack[i].close(e.t_s);
+                self.slack[i].close(e.t_s, self.grace_s);
                 self.after_grace.ignored[i] = false;
                 self.while_crawling.ignored[i] = false;
             }
@@ -447,7 +473,7 @@ impl MetricsAccumulator {
         stats: super::integrator::Stats,
     ) -> Metrics {
         for log in &mut self.slack {
-            log.close(t_end_s);
+            log.close(t_end_s, self.grace_s);
         }
         let Residual {
             peak_g,
@@ -470,6 +496,9 @@ impl MetricsAccumulator {
             slack_time_2_s: self.slack[1].total_s,
             first_slack_s: self.first_slack_s,
             max_slack_duration_s: self.slack[0].longest_s.max(self.slack[1].longest_s),
+            max_slack_after_grace_s: self.slack[0]
+                .longest_after_grace_s
+                .max(self.slack[1].longest_after_grace_s),
             tension_min_1_n: self.tension_min_n[0],
             tension_max_1_n: self.tension_max_n[0],
             tension_min_2_n: self.tension_min_n[1],
@@ -477,6 +506,7 @@ impl MetricsAccumulator {
             stretch_min_1_m: self.after_grace.least(0),
             stretch_min_2_m: self.after_grace.least(1),
             settling_time_s: (!self.exceeding).then_some(self.last_exceed_s),
+            unsettled_since_s: self.exceeding.then_some(self.exceed_since_s),
             residual_accel_peak_g: peak_g,
             residual_accel_rms_g: rms_g,
             residual_accel_mean_g: mean_g,

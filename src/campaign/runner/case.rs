@@ -4,6 +4,7 @@
 
 use crate::campaign::case::{CaseRow, Flags, Status};
 use crate::campaign::flags::evaluate;
+use crate::campaign::margins::Margins;
 use crate::campaign::sampling::{CaseInputs, Sampler};
 use crate::campaign::spec::Campaign;
 use crate::physics::recorder::{MemoryRecorder, NullRecorder, Recorder, Sample};
@@ -11,7 +12,6 @@ use crate::physics::scenario::equilibrium_problem;
 use crate::physics::sim::{
     CaseSeed, Initial, PerfectSensor, RunResult, Sensor, SimError, Simulation, Watchdog,
 };
-use crate::trace::Tee;
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -91,10 +91,11 @@ pub fn run_case(
         ),
     };
     let wall_ms = started.elapsed().as_secs_f64() * 1e3;
-    let row = |metrics, flags, status, error| CaseRow {
+    let row = |metrics, margins, flags, status, error| CaseRow {
         case_id,
         inputs: inputs.clone(),
         metrics,
+        margins,
         flags,
         status,
         error,
@@ -102,11 +103,17 @@ pub fn run_case(
     };
     match outcome {
         Ok((result, flags)) => CaseRun {
-            row: row(Some(result.metrics.clone()), flags, Status::Ok, None),
+            row: row(
+                Some(result.metrics.clone()),
+                Some(Margins::of(&c.criteria, &result.metrics, result.final_t_s)),
+                flags,
+                Status::Ok,
+                None,
+            ),
             result: Some(result),
         },
         Err((status, message)) => CaseRun {
-            row: row(None, Flags::default(), status, Some(message)),
+            row: row(None, None, Flags::default(), status, Some(message)),
             result: None,
         },
     }
@@ -140,7 +147,7 @@ pub(crate) fn run_with_history(
 /// How a case that did not run to the end ended, and why.
 pub type CaseFailure = (Status, String);
 
-/// Simulates prepared inputs; the event list feeds the slack flag.
+/// Simulates prepared inputs and judges the run by the campaign's criteria.
 pub fn simulate_case(
     c: &Campaign,
     ci: CaseInputs,
@@ -153,7 +160,6 @@ pub fn simulate_case(
     if let Some(reason) = equilibrium_problem(&ci.params, c.scenario) {
         return Err((Status::Rejected, reason));
     }
-    let mut events = MemoryRecorder::events_only();
     let opts = c.sim_options();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         let mut perfect = PerfectSensor;
@@ -162,13 +168,12 @@ pub fn simulate_case(
             Some(s) => s,
             None => &mut perfect,
         };
-        let mut tee = Tee::new(vec![&mut events, rec]);
         Simulation {
             params: &ci.params,
             initial: Initial::Scenario(c.scenario),
             options: opts,
             sensor,
-            recorder: &mut tee,
+            recorder: rec,
             watchdog: watch,
             case: CaseSeed {
                 seed: c.seed,
@@ -180,12 +185,7 @@ pub fn simulate_case(
     }));
     match outcome {
         Ok(Ok(result)) => {
-            let flags = evaluate(
-                &c.criteria,
-                &result.metrics,
-                &events.events,
-                result.final_t_s,
-            );
+            let (flags, _) = evaluate(&c.criteria, &result.metrics, result.final_t_s);
             Ok((result, flags))
         }
         Ok(Err(e @ (SimError::Budget { .. } | SimError::Stopped { .. }))) => {

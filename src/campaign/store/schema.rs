@@ -1,12 +1,14 @@
 //! The frames of the tables and their columns.
 //!
 //! `cases` columns, in order: `case_id` (UInt64), one Float64 per input, one Float64 per
-//! metric ([`Metrics::NAMES`]), the Boolean flags ([`Flags::NAMES`]) and `failed`, then
-//! `status`, `error` (String) and `wall_ms` (Float64). Metrics and flags are null for error
-//! rows; NaN is written as null. `series`: `case_id`, then the columns of a history sample
+//! metric ([`Metrics::NAMES`]), one Float64 per margin ([`Margins::NAMES`]), the Boolean flags
+//! ([`Flags::NAMES`]) and `failed`, then `status`, `error` (String) and `wall_ms` (Float64).
+//! Metrics, margins and flags are null for error rows; NaN is written as null (a margin is
+//! never NaN: [`Margins::of`] makes a figure that cannot be computed -inf). `series`: `case_id`, then the columns of a history sample
 //! ([`SeriesColumns`]).
 
 use crate::campaign::case::{CaseRow, Flags, Status};
+use crate::campaign::margins::Margins;
 use crate::physics::metrics::Metrics;
 use crate::physics::recorder::Sample;
 use crate::trace::{history_fields, HISTORY_FIELD_COUNT};
@@ -47,6 +49,13 @@ pub fn case_frame(rows: &[CaseRow], input_names: &[String]) -> PolarsResult<Data
         } else {
             float_column(name, values)
         });
+    }
+    for (j, name) in Margins::NAMES.iter().enumerate() {
+        let values = rows.iter().zip(&ok).map(|(r, &ok)| {
+            let margins = r.margins.as_ref().filter(|_| ok);
+            margins.and_then(|m| m.values()[j])
+        });
+        columns.push(float_column(name, values));
     }
     for (j, name) in Flags::NAMES.iter().enumerate() {
         let values: Vec<Option<bool>> = flags.iter().map(|f| f.map(|f| f[j])).collect();

@@ -1,0 +1,155 @@
+//! Signed margins of the failure flags: how far a case is from raising each flag, in the
+//! flag's own units, negative when it is raised. The flags are derived from them
+//! ([`Margins::flags`]), so the two cannot disagree.
+//!
+//! A margin is `None` (null in the table) where its flag cannot be judged and is not raised:
+//! libration in a run that ended before its transition did, the crawler's margins without
+//! the crawler (or before it first moved). A margin whose figure cannot be computed (a NaN
+//! residual, a trim that never checked) is -inf: what cannot be shown to pass fails, by no
+//! known distance.
+
+use super::case::Flags;
+use super::spec::Criteria;
+use crate::physics::metrics::Metrics;
+
+/// The margins of one case (see the columns' documentation in `columns.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Margins {
+    /// The least stretch of either tether after the grace time (m); with
+    /// `slack_max_duration_s` D > 0 and a slack episode after the grace, that depth times
+    /// (D - longest such episode) / D.
+    pub margin_slack_m: Option<f64>,
+    /// `overtension_n` - the peak tension of either tether (N).
+    pub margin_overtension_n: Option<f64>,
+    /// `libration_deg` - max |theta| after the transition (deg).
+    pub margin_libration_deg: Option<f64>,
+    /// The run's end - the settling time; unsettled: -(how long it has been outside its
+    /// tolerances at the end) (s).
+    pub margin_unsettled_s: Option<f64>,
+    /// log10(`microg_g` / residual RMS micro-g) (decades).
+    pub margin_microg_dex: Option<f64>,
+    /// The least stretch of either tether while the crawler moves (m).
+    pub margin_crawl_slack_m: Option<f64>,
+    /// The trim's dead band - |averaged reading - target| at its last check (g).
+    pub margin_trim_g: Option<f64>,
+}
+
+impl Margins {
+    /// Column names, in order.
+    pub const NAMES: [&'static str; 7] = [
+        "margin_slack_m",
+        "margin_overtension_n",
+        "margin_libration_deg",
+        "margin_unsettled_s",
+        "margin_microg_dex",
+        "margin_crawl_slack_m",
+        "margin_trim_g",
+    ];
+
+    /// The margins that vary continuously with the inputs, which a rare-event method can
+    /// follow toward their flag's boundary. `margin_unsettled_s` is not: a run that never
+    /// settles from its start has the whole run as its margin, the same for all such runs
+    /// (ties), and the settling time jumps when a late excursion crosses a tolerance. The
+    /// flag `flag_g_target` (a count of changes of target never reached) has no margin.
+    pub const CONTINUOUS: [&'static str; 6] = [
+        "margin_slack_m",
+        "margin_overtension_n",
+        "margin_libration_deg",
+        "margin_microg_dex",
+        "margin_crawl_slack_m",
+        "margin_trim_g",
+    ];
+
+    /// Whether the margin `name` is continuous (see [`Margins::CONTINUOUS`]).
+    pub fn is_continuous(name: &str) -> bool {
+        Self::CONTINUOUS.contains(&name)
+    }
+
+    /// The margins of a run with metrics `m` judged by `c`, ended at `t_end_s`.
+    pub fn of(c: &Criteria, m: &Metrics, t_end_s: f64) -> Margins {
+        let least = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        let crawl = m.crawl.as_ref();
+        Margins {
+            margin_slack_m: least(m.stretch_min_1_m, m.stretch_min_2_m)
+                .map(|s| slack_margin_m(s, m.max_slack_after_grace_s, c.slack_max_duration_s)),
+            margin_overtension_n: Some(c.overtension_n - m.tension_max_1_n.max(m.tension_max_2_n)),
+            margin_libration_deg: m.max_theta_after_transition_deg.map(|t| c.libration_deg - t),
+            margin_unsettled_s: Some(match (m.settling_time_s, m.unsettled_since_s) {
+                (Some(settled_s), _) => t_end_s - settled_s,
+                (None, Some(since_s)) => since_s - t_end_s,
+                (None, None) => f64::NAN,
+            }),
+            margin_microg_dex: Some((c.microg_g / m.residual_accel_rms_g).log10()),
+            margin_crawl_slack_m: crawl.and(m.crawl_stretch_min_m),
+            margin_trim_g: crawl
+                .map(|r| r.trim_residual_g.map_or(f64::NAN, |e| r.trim_dead_band_g - e)),
+        }
+        .failing_nan()
+    }
+
+    /// Every NaN margin made -inf.
+    fn failing_nan(self) -> Margins {
+        let v = self.values().map(|m| m.map(|v| if v.is_nan() { f64::NEG_INFINITY } else { v }));
+        Margins {
+            margin_slack_m: v[0],
+            margin_overtension_n: v[1],
+            margin_libration_deg: v[2],
+            margin_unsettled_s: v[3],
+            margin_microg_dex: v[4],
+            margin_crawl_slack_m: v[5],
+            margin_trim_g: v[6],
+        }
+    }
+
+    /// The margins in the order of [`Margins::NAMES`].
+    pub fn values(&self) -> [Option<f64>; 7] {
+        [
+            self.margin_slack_m,
+            self.margin_overtension_n,
+            self.margin_libration_deg,
+            self.margin_unsettled_s,
+            self.margin_microg_dex,
+            self.margin_crawl_slack_m,
+            self.margin_trim_g,
+        ]
+    }
+
+    /// The margin called `name` (a column name); `None` for an unknown name or a null margin.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let k = Self::NAMES.iter().position(|n| *n == name)?;
+        self.values()[k]
+    }
+
+    /// The flags: each raised when its margin is negative, not when it is null;
+    /// `flag_g_target` from the crawler's count of targets missed.
+    pub fn flags(&self, m: &Metrics) -> Flags {
+        let raised = |margin: Option<f64>| margin.is_some_and(|v| !(v >= 0.0));
+        Flags {
+            flag_slack: raised(self.margin_slack_m),
+            flag_overtension: raised(self.margin_overtension_n),
+            flag_libration: raised(self.margin_libration_deg),
+            flag_unsettled: raised(self.margin_unsettled_s),
+            flag_microg: raised(self.margin_microg_dex),
+            flag_g_target: m.crawl.as_ref().is_some_and(|r| r.targets_missed > 0),
+            flag_crawl_slack: raised(self.margin_crawl_slack_m),
+            flag_trim: raised(self.margin_trim_g),
+        }
+    }
+}
+
+/// The slack margin from the least stretch after the grace time `least_m`, the longest slack
+/// episode begun after it `longest_s` and the allowed duration `allowed_s` (0: none allowed).
+/// With an allowed duration, a slack run's margin is its depth scaled by how much of the
+/// allowed duration its longest episode left: positive while every episode is shorter,
+/// negative once one is longer, zero on both boundaries (no slack; exactly the allowed
+/// duration).
+fn slack_margin_m(least_m: f64, longest_s: f64, allowed_s: f64) -> f64 {
+    if allowed_s > 0.0 && least_m < 0.0 {
+        -least_m * (allowed_s - longest_s) / allowed_s
+    } else {
+        least_m
+    }
+}
