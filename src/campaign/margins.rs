@@ -153,3 +153,88 @@ fn slack_margin_m(least_m: f64, longest_s: f64, allowed_s: f64) -> f64 {
         least_m
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::metrics::MetricsAccumulator;
+
+    /// A quiet run of 100 s whose least stretches are `stretch_m` (after a 0 s grace), with
+    /// longest slack episode `longest_s`.
+    fn run(stretch_m: [f64; 2], longest_s: f64) -> Metrics {
+        let mut acc = MetricsAccumulator::new(0.0, 0.0);
+        acc.settle(0.0, false, None);
+        for t in [0.0, 100.0] {
+            acc.observe(t, [1.0, 1.0], stretch_m, || 0.5);
+        }
+        let mut m = acc.finish(100.0, 0.0, 0.0, Default::default());
+        m.residual_accel_rms_g = 1e-10;
+        m.max_slack_after_grace_s = longest_s;
+        m
+    }
+
+    #[test]
+    fn each_margin_reads_its_figure_against_its_limit() {
+        let c = Criteria::default();
+        let m = run([0.3, 0.2], 0.0);
+        let g = Margins::of(&c, &m, 100.0);
+        assert_eq!(g.get("margin_slack_m"), Some(0.2));
+        assert_eq!(g.get("margin_overtension_n"), Some(c.overtension_n - 1.0));
+        assert_eq!(g.get("margin_libration_deg"), Some(c.libration_deg - 0.5));
+        assert_eq!(g.get("margin_unsettled_s"), Some(100.0));
+        assert_eq!(g.get("margin_microg_dex"), Some((c.microg_g / 1e-10).log10()));
+        assert_eq!(g.get("margin_trim_g"), None);
+        assert_eq!(g.get("no_such_margin"), None);
+        assert_eq!(g.flags(&m), Flags::default());
+        let names: Vec<_> = Margins::NAMES.iter().filter(|n| Margins::is_continuous(n)).collect();
+        assert_eq!(names.len(), Margins::CONTINUOUS.len());
+        assert!(!Margins::is_continuous("margin_unsettled_s"));
+    }
+
+    #[test]
+    fn slack_is_its_depth_or_with_an_allowed_duration_the_share_of_it_left() {
+        let mut c = Criteria::default();
+        let slack = run([-0.4, 0.1], 3.0);
+        let g = Margins::of(&c, &slack, 100.0);
+        assert_eq!(g.margin_slack_m, Some(-0.4));
+        assert!(g.flags(&slack).flag_slack);
+        c.slack_max_duration_s = 4.0;
+        // 3 s of the 4 allowed: a quarter of the depth left.
+        let g = Margins::of(&c, &slack, 100.0);
+        assert_eq!(g.margin_slack_m, Some(0.1));
+        assert!(!g.flags(&slack).flag_slack);
+        let long = run([-0.4, 0.1], 6.0);
+        let g = Margins::of(&c, &long, 100.0);
+        assert_eq!(g.margin_slack_m, Some(-0.2));
+        assert!(g.flags(&long).flag_slack);
+        // Exactly the allowed duration passes, as the flag always had it (longer fails).
+        let edge = run([-0.4, 0.1], 4.0);
+        assert!(!Margins::of(&c, &edge, 100.0).flags(&edge).flag_slack);
+        // Taut throughout: the least stretch, whatever is allowed.
+        let taut = run([0.3, 0.2], 0.0);
+        assert_eq!(Margins::of(&c, &taut, 100.0).margin_slack_m, Some(0.2));
+    }
+
+    #[test]
+    fn an_unsettled_run_s_margin_is_minus_its_time_outside_and_a_nan_fails() {
+        let c = Criteria::default();
+        let mut acc = MetricsAccumulator::new(0.0, 0.0);
+        for (t, exceeding) in [(0.0, true), (10.0, false), (60.0, false), (70.0, true)] {
+            acc.settle(t, exceeding, None);
+        }
+        let mut m = acc.finish(100.0, 0.0, 0.0, Default::default());
+        assert_eq!((m.settling_time_s, m.unsettled_since_s), (None, Some(60.0)));
+        let g = Margins::of(&c, &m, 100.0);
+        assert_eq!(g.margin_unsettled_s, Some(-40.0));
+        assert!(g.flags(&m).flag_unsettled);
+        // Exceeding from the start and never within: the whole run.
+        let mut acc = MetricsAccumulator::new(0.0, 0.0);
+        acc.settle(5.0, true, None);
+        let m_start = acc.finish(100.0, 0.0, 0.0, Default::default());
+        assert_eq!(Margins::of(&c, &m_start, 100.0).margin_unsettled_s, Some(-95.0));
+        m.residual_accel_rms_g = f64::NAN;
+        let g = Margins::of(&c, &m, 100.0);
+        assert_eq!(g.margin_microg_dex, Some(f64::NEG_INFINITY));
+        assert!(g.flags(&m).flag_microg);
+    }
+}

@@ -579,4 +579,64 @@ mod tests {
             }
         }
     }
+
+    fn slack(t_s: f64, tether: u8, onset: bool) -> Event {
+        let kind = if onset {
+            EventKind::SlackOnset { tether }
+        } else {
+            EventKind::SlackEnd { tether }
+        };
+        Event { t_s, kind }
+    }
+
+    #[test]
+    fn the_least_stretch_leaves_out_slack_that_began_before_the_grace_time() {
+        let mut acc = MetricsAccumulator::new(0.0, 10.0);
+        let mut at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
+            acc.observe(t, [1.0, 1.0], s, || 0.0)
+        };
+        // Tether 1 slack from 5 s (before the grace) to 20 s, again from 30 s (after it).
+        at(&mut acc, 4.0, [-0.9, 0.5]);
+        acc.event(&slack(5.0, 1, true));
+        at(&mut acc, 15.0, [-0.7, 0.6]);
+        acc.event(&slack(20.0, 1, false));
+        at(&mut acc, 25.0, [0.2, 0.7]);
+        at(&mut acc, 30.0, [-0.001, 0.8]);
+        acc.event(&slack(30.0, 1, true));
+        at(&mut acc, 33.0, [-0.05, 0.8]);
+        let m = acc.finish(36.0, 0.0, 0.0, Default::default());
+        assert_eq!(m.stretch_min_1_m, Some(-0.05));
+        assert_eq!(m.stretch_min_2_m, Some(0.6));
+        // The episode after the grace, closed at the end: 6 s; the longest of all is 15 s.
+        assert_eq!(m.max_slack_after_grace_s, 6.0);
+        assert_eq!(m.max_slack_duration_s, 15.0);
+        // Before the grace nothing counts.
+        let short = MetricsAccumulator::new(0.0, 10.0).finish(5.0, 0.0, 0.0, Default::default());
+        assert_eq!(short.stretch_min_1_m, None);
+    }
+
+    #[test]
+    fn the_stretch_while_crawling_counts_only_slack_that_began_while_it_moved() {
+        let mut acc = MetricsAccumulator::new(0.0, 0.0);
+        let mut at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
+            acc.observe(t, [1.0, 1.0], s, || 0.0)
+        };
+        at(&mut acc, 0.0, [-0.5, 0.5]);
+        acc.event(&slack(1.0, 2, true));
+        acc.set_crawling(true);
+        // Tether 2 went slack before the move: its slack is left out until it ends.
+        at(&mut acc, 2.0, [0.4, -0.3]);
+        acc.event(&slack(3.0, 2, false));
+        at(&mut acc, 4.0, [0.3, 0.2]);
+        acc.event(&slack(5.0, 1, true));
+        at(&mut acc, 6.0, [-0.01, 0.2]);
+        acc.set_crawling(false);
+        at(&mut acc, 7.0, [-0.6, 0.2]);
+        let bars = acc.bars(7.0);
+        assert_eq!(bars.low[2], Some(-0.6), "after the grace, not crawling");
+        let m = acc.finish(8.0, 0.0, 0.0, Default::default());
+        assert_eq!(m.crawl_stretch_min_m, Some(-0.01));
+        let idle = MetricsAccumulator::new(0.0, 0.0).finish(1.0, 0.0, 0.0, Default::default());
+        assert_eq!(idle.crawl_stretch_min_m, None);
+    }
 }

@@ -19,20 +19,28 @@ use crate::physics::metrics::{Bars, WATCHED};
 const SLOPE_DT_FRAC: f64 = 1e-3;
 
 /// Brent's search stops when the bracket is this fraction of the step (the value is then
-/// within about q'' (1e-8 h)^2 of the extremum's).
-const SEARCH_X_TOL: f64 = 1e-8;
+/// within about q'' (1e-6 h)^2 / 2 of the extremum's: 1e-12 of q's change over the step).
+const SEARCH_X_TOL: f64 = 1e-6;
 
 /// The watched quantities at a point, in the order of [`WATCHED`]: the tensions as the
-/// model gives them (zero in a slack tether), the stretches and theta (deg).
-pub(super) fn watched(ts: &TetherState, y: &State) -> [f64; WATCHED] {
+/// model gives them (zero in a slack tether), the stretches and theta (deg; 0 unless
+/// `with_theta`, when no record of it is kept, which saves its arctangent).
+pub(super) fn watched(ts: &TetherState, y: &State, with_theta: bool) -> [f64; WATCHED] {
     [
         ts.tension_n[0],
         ts.tension_n[1],
         ts.stretch_m[0],
         ts.stretch_m[1],
-        attitude(y).theta_rad.to_degrees(),
+        if with_theta {
+            attitude(y).theta_rad.to_degrees()
+        } else {
+            0.0
+        },
     ]
 }
+
+/// The model and mode of a step, and whether theta is watched in it.
+pub(super) type Watch<'m> = (&'m Model, &'m Mode, bool);
 
 /// A step end seen by the search: its time, the watched quantities and their rates.
 #[derive(Debug, Clone, Copy)]
@@ -44,14 +52,14 @@ pub(super) struct Probe {
 
 impl Probe {
     /// The probe at (t, y) with tether state `ts`, from the quantities at a point beside it,
-    /// (t2, y2).
+    /// (t2, y2); theta is probed `with_theta` only.
     pub(super) fn beside(
-        (model, mode): (&Model, &Mode),
+        (model, mode, with_theta): Watch<'_>,
         (t, y, ts): (f64, &State, &TetherState),
         (t2, y2): (f64, &State),
     ) -> Probe {
-        let q = watched(ts, y);
-        let q2 = watched(&model.tethers(mode, t2, y2), y2);
+        let q = watched(ts, y, with_theta);
+        let q2 = watched(&model.tethers(mode, t2, y2), y2, with_theta);
         let dt = t2 - t;
         Probe {
             t_s: t,
@@ -62,7 +70,7 @@ impl Probe {
 
     /// The probe at (t, y) from the state's rate `dy` there; `h` is the step's length.
     pub(super) fn along(
-        at: (&Model, &Mode),
+        at: Watch<'_>,
         (t, y, ts): (f64, &State, &TetherState),
         dy: &State,
         h: f64,
@@ -75,8 +83,8 @@ impl Probe {
 
 /// Where the cubic Hermite through (0, s0, m0) and (1, s1, m1) (slopes per unit x) has its
 /// interior extrema: each x in (0, 1) with its value and whether it is a maximum.
-fn hermite_extrema(s0: f64, m0: f64, s1: f64, m1: f64) -> Vec<(f64, f64, bool)> {
-    let value = |x: f64| {
+fn hermite_extrema(s0: f64, m0: f64, s1: f64, m1: f64) -> impl Iterator<Item = (f64, f64, bool)> {
+    let value = move |x: f64| {
         let (x2, x3) = (x * x, x * x * x);
         (2.0 * x3 - 3.0 * x2 + 1.0) * s0
             + (x3 - 2.0 * x2 + x) * m0
@@ -87,24 +95,17 @@ fn hermite_extrema(s0: f64, m0: f64, s1: f64, m1: f64) -> Vec<(f64, f64, bool)> 
     let qa = 6.0 * (s0 - s1) + 3.0 * (m0 + m1);
     let qb = 6.0 * (s1 - s0) - 4.0 * m0 - 2.0 * m1;
     let qc = m0;
+    // NaN stands for no root; the filter drops it.
     let roots = if qa.abs() <= 1e-12 * (qb.abs() + qc.abs()) {
-        if qb == 0.0 {
-            return Vec::new();
-        }
-        vec![-qc / qb]
+        [-qc / qb, f64::NAN]
     } else {
-        let disc = qb * qb - 4.0 * qa * qc;
-        if !(disc >= 0.0) {
-            return Vec::new();
-        }
-        let r = disc.sqrt();
-        vec![(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)]
+        let r = (qb * qb - 4.0 * qa * qc).sqrt();
+        [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)]
     };
     roots
         .into_iter()
         .filter(|x| *x > 0.0 && *x < 1.0)
-        .map(|x| (x, value(x), 2.0 * qa * x + qb < 0.0))
-        .collect()
+        .map(move |x| (x, value(x), 2.0 * qa * x + qb < 0.0))
 }
 
 /// Brent's minimisation (Brent 1973, "localmin") of `g` on [a, b] from the inner point x0,
@@ -176,7 +177,7 @@ fn brent_min(mut g: impl FnMut(f64) -> f64, (mut a, mut b): (f64, f64), x0: f64,
 pub(super) fn search_step<F>(
     ig: &mut Dop853<STATE_LEN>,
     f: &mut F,
-    (model, mode): (&Model, &Mode),
+    (model, mode, with_theta): Watch<'_>,
     (a, b): (&Probe, &Probe),
     bars: &Bars,
     seen: &mut dyn FnMut(f64, &TetherState, &State),
@@ -205,7 +206,7 @@ pub(super) fn search_step<F>(
                 let y = ig.dense(f, t);
                 let ts = model.tethers(mode, t, &y);
                 seen(t, &ts, &y);
-                sign * watched(&ts, &y)[k]
+                sign * watched(&ts, &y, with_theta)[k]
             };
             brent_min(g, (0.0, 1.0), x, SEARCH_X_TOL);
         }
@@ -220,13 +221,15 @@ mod tests {
     fn the_hermite_places_the_extremum_of_a_cubic_it_reproduces() {
         // q(x) = x (1 - x) (x + 1) = -x^3 + x: q(0) = 0, q'(0) = 1, q(1) = 0, q'(1) = -2; its
         // maximum is at x = 1/sqrt(3), 2 / (3 sqrt(3)).
-        let e = hermite_extrema(0.0, 1.0, 0.0, -2.0);
+        let e: Vec<_> = hermite_extrema(0.0, 1.0, 0.0, -2.0).collect();
         assert_eq!(e.len(), 1);
         let (x, v, is_max) = e[0];
         assert!((x - 3f64.sqrt().recip()).abs() < 1e-15 && is_max);
         assert!((v - 2.0 / (3.0 * 3f64.sqrt())).abs() < 1e-15);
         // A monotone step has none.
-        assert!(hermite_extrema(0.0, 1.0, 1.0, 1.0).is_empty());
+        assert_eq!(hermite_extrema(0.0, 1.0, 1.0, 1.0).count(), 0);
+        // Flat (a slack tether's zero tension): none.
+        assert_eq!(hermite_extrema(0.0, 0.0, 0.0, 0.0).count(), 0);
     }
 
     #[test]

@@ -297,7 +297,8 @@ impl<'a> Observer<'a> {
         F: FnMut(f64, &State, &mut State) -> TetherState,
     {
         let (model, mode) = (self.model, self.mode);
-        let at = (model, &mode);
+        let with_theta = self.acc.bars(t_hit).high[4].is_some();
+        let at = (model, &mode, with_theta);
         let (ta, tb) = (ig.t_prev(), ig.t());
         let h = tb - ta;
         let ya = *ig.y_prev();
