@@ -17,19 +17,22 @@ use tethermc::physics::microg::Bands;
 
 /// The digest of each shipped campaign's tables at `--cases 40`, from tethermc 0.5.0, but the
 /// quickstart's: issue 21 turned its crawler's trim on and dispersed the accelerometer's bias,
-/// a deliberate change of its results (digest from the commit that did it).
+/// a deliberate change of its results (digest from the commit that did it). Issue 22 located
+/// the extremes inside the steps: `tension_min_*`/`tension_max_*` and
+/// `max_theta_after_transition_deg` (and their summary rows) moved, every other value stayed
+/// (digests from the commit that did it).
 const PINNED: [(&str, &str); 3] = [
     (
         "quickstart",
-        "198d6c387fcd0d0661501409ef87868e76903c99d43dafaf7e651bf7cb4d04cc",
+        "e52da1f2f2d8303b5bf2788a049ccecb03dfca7f7050f614f848f86032a0d104",
     ),
     (
         "slack-hunt",
-        "015553dc3f84bd56dbdd7704bc0e9e200a3b388e3564369bbd443a4784881d2e",
+        "79bb4362fc3eefd8d4b2aed0659ba936a332a4e0bd59bee4d5bf03dc52b6e5c6",
     ),
     (
         "stationkeeping-noise",
-        "0d95cf5d4fa87a76515d6e967008ea437df4ab1bbe57d3f478b4489d09227530",
+        "4c7e5b487afcd9753f41d3d1149dbfdaddd8d9a54839f2487c0484f70efe7f29",
     ),
 ];
 
