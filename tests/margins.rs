@@ -57,11 +57,13 @@ fn every_flag_is_its_margin_s_sign_in_real_campaign_rows() {
     for (name, cases) in [("quickstart", 40), ("slack-hunt", 40), ("variable-g", 6)] {
         let dir = tmp.path().join(name);
         run(&shipped(name), cases, &dir);
-        assert_eq!(count(&dir, "SELECT count(*) FROM cases WHERE status <> 'ok'"), 0);
+        assert_eq!(
+            count(&dir, "SELECT count(*) FROM cases WHERE status <> 'ok'"),
+            0
+        );
         for (k, (flag, margin)) in PAIRS.iter().enumerate() {
-            let sql = format!(
-                "SELECT count(*) FROM cases WHERE {flag} <> coalesce({margin} < 0, false)"
-            );
+            let sql =
+                format!("SELECT count(*) FROM cases WHERE {flag} <> coalesce({margin} < 0, false)");
             assert_eq!(count(&dir, &sql), 0, "{name}: {flag} against {margin}");
             raised[k] += count(&dir, &format!("SELECT count(*) FROM cases WHERE {flag}"));
         }
@@ -83,7 +85,12 @@ fn every_flag_is_its_margin_s_sign_in_real_campaign_rows() {
     // Slack (slack-hunt), micro-g and the trim (quickstart, variable-g) are raised in some
     // rows and not in others: the equality above is not that of two constants.
     for k in [0, 4, 6] {
-        assert!(raised[k] > 0 && raised[k] < 86, "{}: {}", PAIRS[k].0, raised[k]);
+        assert!(
+            raised[k] > 0 && raised[k] < 86,
+            "{}: {}",
+            PAIRS[k].0,
+            raised[k]
+        );
     }
 }
 
@@ -102,10 +109,7 @@ fn the_slack_flag_is_the_one_the_events_gave_and_the_margin_its_depth() {
     assert!(count(&dir, "SELECT count(*) FROM cases WHERE flag_slack") >= 5);
     // With an allowed duration of 20 s only the longer episodes fail, and the margin follows.
     let text = std::fs::read_to_string(shipped("slack-hunt")).unwrap();
-    let allowed = text.replace(
-        "slack_max_duration_s = 0.0",
-        "slack_max_duration_s = 20.0",
-    );
+    let allowed = text.replace("slack_max_duration_s = 0.0", "slack_max_duration_s = 20.0");
     assert_ne!(allowed, text);
     let file = tmp.path().join("allowed.toml");
     std::fs::write(&file, allowed).unwrap();
@@ -158,7 +162,12 @@ fn val_extremes_on_the_dense_output_do_not_move_with_the_step() {
     for other in [fine, short] {
         for k in 0..7 {
             let d = (other[k] - coarse[k]).abs();
-            assert!(d < tol[k], "extreme {k}: {} against {}", other[k], coarse[k]);
+            assert!(
+                d < tol[k],
+                "extreme {k}: {} against {}",
+                other[k],
+                coarse[k]
+            );
         }
     }
 }

@@ -11,13 +11,43 @@ use crate::physics::metrics::Metrics;
 /// in a run without the g-control (`m.crawl` is `None`).
 pub fn evaluate(c: &Criteria, m: &Metrics, t_end_s: f64) -> (Flags, Margins) {
     let margins = Margins::of(c, m, t_end_s);
-    (margins.flags(m), margins)
+    (of_margins(&margins, m), margins)
+}
+
+/// The flags: each raised when its margin is negative (or NaN), not when it is null;
+/// `flag_g_target` from the crawler's count of targets missed, which has no margin.
+pub fn of_margins(g: &Margins, m: &Metrics) -> Flags {
+    let raised = |margin: Option<f64>| margin.is_some_and(|v| v < 0.0 || v.is_nan());
+    Flags {
+        flag_slack: raised(g.margin_slack_m),
+        flag_overtension: raised(g.margin_overtension_n),
+        flag_libration: raised(g.margin_libration_deg),
+        flag_unsettled: raised(g.margin_unsettled_s),
+        flag_microg: raised(g.margin_microg_dex),
+        flag_g_target: m.crawl.as_ref().is_some_and(|r| r.targets_missed > 0),
+        flag_crawl_slack: raised(g.margin_crawl_slack_m),
+        flag_trim: raised(g.margin_trim_g),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::physics::gcontrol::CrawlReport;
+
+    #[test]
+    fn a_flag_is_raised_by_a_negative_or_nan_margin_and_not_by_zero_or_null() {
+        let m = crawl_run(None, None);
+        let with = |v: Option<f64>| Margins {
+            margin_slack_m: v,
+            margin_microg_dex: Some(1.0),
+            ..Margins::default()
+        };
+        let slack = |v| of_margins(&with(v), &m).flag_slack;
+        assert!(slack(Some(-1e-300)) && slack(Some(f64::NEG_INFINITY)) && slack(Some(f64::NAN)));
+        assert!(!slack(Some(0.0)) && !slack(Some(-0.0)) && !slack(Some(2.0)) && !slack(None));
+        assert_eq!(of_margins(&with(None), &m).raised(), "none");
+    }
 
     #[test]
     fn libration_is_judged_only_after_a_transition_that_ended() {
@@ -83,7 +113,10 @@ mod tests {
         };
         assert_eq!(flags(Some(missed), Some(0.5)).raised(), "g_target");
         assert_eq!(flags(Some(good), Some(-0.01)).raised(), "crawl_slack");
-        assert_eq!(judge(Some(good), Some(-0.01)).1.margin_crawl_slack_m, Some(-0.01));
+        assert_eq!(
+            judge(Some(good), Some(-0.01)).1.margin_crawl_slack_m,
+            Some(-0.01)
+        );
         assert_eq!(flags(Some(unconverged), Some(0.5)).raised(), "trim");
         let trim_margin = judge(Some(unconverged), Some(0.5)).1.margin_trim_g.unwrap();
         assert!((trim_margin + 1e-9).abs() < 1e-24, "{trim_margin}");
@@ -93,6 +126,9 @@ mod tests {
             ..unconverged
         };
         assert!(flags(Some(never), Some(0.5)).flag_trim);
-        assert_eq!(judge(Some(never), Some(0.5)).1.margin_trim_g, Some(f64::NEG_INFINITY));
+        assert_eq!(
+            judge(Some(never), Some(0.5)).1.margin_trim_g,
+            Some(f64::NEG_INFINITY)
+        );
     }
 }

@@ -1,6 +1,6 @@
 //! Signed margins of the failure flags: how far a case is from raising each flag, in the
 //! flag's own units, negative when it is raised. The flags are derived from them
-//! ([`Margins::flags`]), so the two cannot disagree.
+//! (`flags::evaluate`), so the two cannot disagree.
 //!
 //! A margin is `None` (null in the table) where its flag cannot be judged and is not raised:
 //! libration in a run that ended before its transition did, the crawler's margins without
@@ -8,7 +8,6 @@
 //! residual, a trim that never checked) is -inf: what cannot be shown to pass fails, by no
 //! known distance.
 
-use super::case::Flags;
 use super::spec::Criteria;
 use crate::physics::metrics::Metrics;
 
@@ -76,7 +75,9 @@ impl Margins {
             margin_slack_m: least(m.stretch_min_1_m, m.stretch_min_2_m)
                 .map(|s| slack_margin_m(s, m.max_slack_after_grace_s, c.slack_max_duration_s)),
             margin_overtension_n: Some(c.overtension_n - m.tension_max_1_n.max(m.tension_max_2_n)),
-            margin_libration_deg: m.max_theta_after_transition_deg.map(|t| c.libration_deg - t),
+            margin_libration_deg: m
+                .max_theta_after_transition_deg
+                .map(|t| c.libration_deg - t),
             margin_unsettled_s: Some(match (m.settling_time_s, m.unsettled_since_s) {
                 (Some(settled_s), _) => t_end_s - settled_s,
                 (None, Some(since_s)) => since_s - t_end_s,
@@ -84,15 +85,19 @@ impl Margins {
             }),
             margin_microg_dex: Some((c.microg_g / m.residual_accel_rms_g).log10()),
             margin_crawl_slack_m: crawl.and(m.crawl_stretch_min_m),
-            margin_trim_g: crawl
-                .map(|r| r.trim_residual_g.map_or(f64::NAN, |e| r.trim_dead_band_g - e)),
+            margin_trim_g: crawl.map(|r| {
+                r.trim_residual_g
+                    .map_or(f64::NAN, |e| r.trim_dead_band_g - e)
+            }),
         }
         .failing_nan()
     }
 
     /// Every NaN margin made -inf.
     fn failing_nan(self) -> Margins {
-        let v = self.values().map(|m| m.map(|v| if v.is_nan() { f64::NEG_INFINITY } else { v }));
+        let v = self
+            .values()
+            .map(|m| m.map(|v| if v.is_nan() { f64::NEG_INFINITY } else { v }));
         Margins {
             margin_slack_m: v[0],
             margin_overtension_n: v[1],
@@ -121,22 +126,6 @@ impl Margins {
     pub fn get(&self, name: &str) -> Option<f64> {
         let k = Self::NAMES.iter().position(|n| *n == name)?;
         self.values()[k]
-    }
-
-    /// The flags: each raised when its margin is negative, not when it is null;
-    /// `flag_g_target` from the crawler's count of targets missed.
-    pub fn flags(&self, m: &Metrics) -> Flags {
-        let raised = |margin: Option<f64>| margin.is_some_and(|v| !(v >= 0.0));
-        Flags {
-            flag_slack: raised(self.margin_slack_m),
-            flag_overtension: raised(self.margin_overtension_n),
-            flag_libration: raised(self.margin_libration_deg),
-            flag_unsettled: raised(self.margin_unsettled_s),
-            flag_microg: raised(self.margin_microg_dex),
-            flag_g_target: m.crawl.as_ref().is_some_and(|r| r.targets_missed > 0),
-            flag_crawl_slack: raised(self.margin_crawl_slack_m),
-            flag_trim: raised(self.margin_trim_g),
-        }
     }
 }
 
@@ -182,11 +171,17 @@ mod tests {
         assert_eq!(g.get("margin_overtension_n"), Some(c.overtension_n - 1.0));
         assert_eq!(g.get("margin_libration_deg"), Some(c.libration_deg - 0.5));
         assert_eq!(g.get("margin_unsettled_s"), Some(100.0));
-        assert_eq!(g.get("margin_microg_dex"), Some((c.microg_g / 1e-10).log10()));
+        assert_eq!(
+            g.get("margin_microg_dex"),
+            Some((c.microg_g / 1e-10).log10())
+        );
         assert_eq!(g.get("margin_trim_g"), None);
         assert_eq!(g.get("no_such_margin"), None);
-        assert_eq!(g.flags(&m), Flags::default());
-        let names: Vec<_> = Margins::NAMES.iter().filter(|n| Margins::is_continuous(n)).collect();
+        assert!(g.values().iter().flatten().all(|v| *v > 0.0), "{g:?}");
+        let names: Vec<_> = Margins::NAMES
+            .iter()
+            .filter(|n| Margins::is_continuous(n))
+            .collect();
         assert_eq!(names.len(), Margins::CONTINUOUS.len());
         assert!(!Margins::is_continuous("margin_unsettled_s"));
     }
@@ -197,19 +192,17 @@ mod tests {
         let slack = run([-0.4, 0.1], 3.0);
         let g = Margins::of(&c, &slack, 100.0);
         assert_eq!(g.margin_slack_m, Some(-0.4));
-        assert!(g.flags(&slack).flag_slack);
         c.slack_max_duration_s = 4.0;
         // 3 s of the 4 allowed: a quarter of the depth left.
         let g = Margins::of(&c, &slack, 100.0);
         assert_eq!(g.margin_slack_m, Some(0.1));
-        assert!(!g.flags(&slack).flag_slack);
         let long = run([-0.4, 0.1], 6.0);
         let g = Margins::of(&c, &long, 100.0);
         assert_eq!(g.margin_slack_m, Some(-0.2));
-        assert!(g.flags(&long).flag_slack);
-        // Exactly the allowed duration passes, as the flag always had it (longer fails).
+        // Exactly the allowed duration passes (zero is not negative), as the flag always had
+        // it: longer fails.
         let edge = run([-0.4, 0.1], 4.0);
-        assert!(!Margins::of(&c, &edge, 100.0).flags(&edge).flag_slack);
+        assert_eq!(Margins::of(&c, &edge, 100.0).margin_slack_m, Some(0.0));
         // Taut throughout: the least stretch, whatever is allowed.
         let taut = run([0.3, 0.2], 0.0);
         assert_eq!(Margins::of(&c, &taut, 100.0).margin_slack_m, Some(0.2));
@@ -226,15 +219,16 @@ mod tests {
         assert_eq!((m.settling_time_s, m.unsettled_since_s), (None, Some(60.0)));
         let g = Margins::of(&c, &m, 100.0);
         assert_eq!(g.margin_unsettled_s, Some(-40.0));
-        assert!(g.flags(&m).flag_unsettled);
         // Exceeding from the start and never within: the whole run.
         let mut acc = MetricsAccumulator::new(0.0, 0.0);
         acc.settle(5.0, true, None);
         let m_start = acc.finish(100.0, 0.0, 0.0, Default::default());
-        assert_eq!(Margins::of(&c, &m_start, 100.0).margin_unsettled_s, Some(-95.0));
+        assert_eq!(
+            Margins::of(&c, &m_start, 100.0).margin_unsettled_s,
+            Some(-95.0)
+        );
         m.residual_accel_rms_g = f64::NAN;
         let g = Margins::of(&c, &m, 100.0);
         assert_eq!(g.margin_microg_dex, Some(f64::NEG_INFINITY));
-        assert!(g.flags(&m).flag_microg);
     }
 }

@@ -276,9 +276,9 @@ impl StretchLow {
     };
 
     fn observe(&mut self, counting: bool, stretch_m: [f64; 2]) {
-        for i in 0..2 {
+        for (i, s) in stretch_m.into_iter().enumerate() {
             if counting && !self.ignored[i] {
-                self.min_m[i] = self.min_m[i].min(stretch_m[i]);
+                self.min_m[i] = self.min_m[i].min(s);
             }
         }
     }
@@ -393,7 +393,13 @@ impl MetricsAccumulator {
         let l = self.tension_min_n;
         Bars {
             high: [Some(t[0]), Some(t[1]), None, None, theta.map(|b| b.0)],
-            low: [Some(l[0]), Some(l[1]), stretch(0), stretch(1), theta.map(|b| b.1)],
+            low: [
+                Some(l[0]),
+                Some(l[1]),
+                stretch(0),
+                stretch(1),
+                theta.map(|b| b.1),
+            ],
         }
     }
 
@@ -592,7 +598,7 @@ mod tests {
     #[test]
     fn the_least_stretch_leaves_out_slack_that_began_before_the_grace_time() {
         let mut acc = MetricsAccumulator::new(0.0, 10.0);
-        let mut at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
+        let at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
             acc.observe(t, [1.0, 1.0], s, || 0.0)
         };
         // Tether 1 slack from 5 s (before the grace) to 20 s, again from 30 s (after it).
@@ -618,7 +624,7 @@ mod tests {
     #[test]
     fn the_stretch_while_crawling_counts_only_slack_that_began_while_it_moved() {
         let mut acc = MetricsAccumulator::new(0.0, 0.0);
-        let mut at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
+        let at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
             acc.observe(t, [1.0, 1.0], s, || 0.0)
         };
         at(&mut acc, 0.0, [-0.5, 0.5]);

@@ -146,7 +146,11 @@ fn brent_min(mut g: impl FnMut(f64) -> f64, (mut a, mut b): (f64, f64), x0: f64,
             e = if x < m { b - x } else { a - x };
             d = GOLD * e;
         }
-        let u = if d.abs() >= tol { x + d } else { x + tol.copysign(d) };
+        let u = if d.abs() >= tol {
+            x + d
+        } else {
+            x + tol.copysign(d)
+        };
         let fu = g(u);
         if fu <= fx {
             if u < x {
@@ -185,7 +189,7 @@ pub(super) fn search_step<F>(
     F: FnMut(f64, &State, &mut State) -> TetherState,
 {
     let h = b.t_s - a.t_s;
-    if !(h > 0.0) {
+    if h.is_nan() || h <= 0.0 {
         return;
     }
     for k in 0..WATCHED {
