@@ -586,6 +586,11 @@ mod tests {
         }
     }
 
+    /// A point at `t` with unit tensions, stretches `s` and theta 0.
+    fn at(acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]) {
+        acc.observe(t, [1.0, 1.0], s, || 0.0)
+    }
+
     fn slack(t_s: f64, tether: u8, onset: bool) -> Event {
         let kind = if onset {
             EventKind::SlackOnset { tether }
@@ -598,9 +603,6 @@ mod tests {
     #[test]
     fn the_least_stretch_leaves_out_slack_that_began_before_the_grace_time() {
         let mut acc = MetricsAccumulator::new(0.0, 10.0);
-        let at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
-            acc.observe(t, [1.0, 1.0], s, || 0.0)
-        };
         // Tether 1 slack from 5 s (before the grace) to 20 s, again from 30 s (after it).
         at(&mut acc, 4.0, [-0.9, 0.5]);
         acc.event(&slack(5.0, 1, true));
@@ -624,9 +626,6 @@ mod tests {
     #[test]
     fn the_stretch_while_crawling_counts_only_slack_that_began_while_it_moved() {
         let mut acc = MetricsAccumulator::new(0.0, 0.0);
-        let at = |acc: &mut MetricsAccumulator, t: f64, s: [f64; 2]| {
-            acc.observe(t, [1.0, 1.0], s, || 0.0)
-        };
         at(&mut acc, 0.0, [-0.5, 0.5]);
         acc.event(&slack(1.0, 2, true));
         acc.set_crawling(true);

@@ -4,6 +4,7 @@
 //! change of the law's trigger function (Eq. 42). Each is located by Illinois on the dense output
 //! so that the integration can restart at it.
 
+use super::extremes::hermite_extrema;
 use super::options::EVENT_TIME_TOL_S;
 use crate::physics::constants::STATE_LEN;
 use crate::physics::control::Phase;
@@ -157,33 +158,10 @@ where
     if !(s0 >= 0.0 && s1 > 0.0 && m0.is_finite() && m1.is_finite()) {
         return None;
     }
-    let hermite = |x: f64| {
-        let x2 = x * x;
-        let x3 = x2 * x;
-        (2.0 * x3 - 3.0 * x2 + 1.0) * s0
-            + (x3 - 2.0 * x2 + x) * m0
-            + (3.0 * x2 - 2.0 * x3) * s1
-            + (x3 - x2) * m1
-    };
-    // Its derivative, A x^2 + B x + C, vanishes at the extrema.
-    let qa = 6.0 * (s0 - s1) + 3.0 * (m0 + m1);
-    let qb = 6.0 * (s1 - s0) - 4.0 * m0 - 2.0 * m1;
-    let qc = m0;
-    let roots = if qa.abs() < 1e-300 {
-        [-qc / qb, f64::NAN]
-    } else {
-        let disc = qb * qb - 4.0 * qa * qc;
-        if disc < 0.0 {
-            return None;
-        }
-        let r = disc.sqrt();
-        [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)]
-    };
-    let x_min = roots
-        .into_iter()
-        .filter(|x| *x > 0.0 && *x < 1.0)
-        .min_by(|x, y| hermite(*x).total_cmp(&hermite(*y)))?;
-    if hermite(x_min) > 0.25 * s0.min(s1) {
+    let (x_min, least) = hermite_extrema(s0, m0, s1, m1)
+        .map(|(x, value, _)| (x, value))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    if least > 0.25 * s0.min(s1) {
         return None;
     }
     [x_min - 0.2, x_min, x_min + 0.2]

@@ -82,8 +82,14 @@ impl Probe {
 }
 
 /// Where the cubic Hermite through (0, s0, m0) and (1, s1, m1) (slopes per unit x) has its
-/// interior extrema: each x in (0, 1) with its value and whether it is a maximum.
-fn hermite_extrema(s0: f64, m0: f64, s1: f64, m1: f64) -> impl Iterator<Item = (f64, f64, bool)> {
+/// interior extrema: each x in (0, 1) with its value and whether it is a maximum. Also where
+/// the slack search looks for a dip inside a step ([`super::events`]).
+pub(super) fn hermite_extrema(
+    s0: f64,
+    m0: f64,
+    s1: f64,
+    m1: f64,
+) -> impl Iterator<Item = (f64, f64, bool)> {
     let value = move |x: f64| {
         let (x2, x3) = (x * x, x * x * x);
         (2.0 * x3 - 3.0 * x2 + 1.0) * s0
@@ -95,8 +101,8 @@ fn hermite_extrema(s0: f64, m0: f64, s1: f64, m1: f64) -> impl Iterator<Item = (
     let qa = 6.0 * (s0 - s1) + 3.0 * (m0 + m1);
     let qb = 6.0 * (s1 - s0) - 4.0 * m0 - 2.0 * m1;
     let qc = m0;
-    // NaN stands for no root; the filter drops it.
-    let roots = if qa.abs() <= 1e-12 * (qb.abs() + qc.abs()) {
+    // NaN stands for no root (a negative discriminant gives two); the filter drops it.
+    let roots = if qa.abs() < 1e-300 {
         [-qc / qb, f64::NAN]
     } else {
         let r = (qb * qb - 4.0 * qa * qc).sqrt();

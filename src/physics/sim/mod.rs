@@ -3,8 +3,8 @@
 //!
 //! The kinks are slack onset and end, phase switches, the end of the transition and sensor
 //! updates. Read from the bottom: `options` and `hooks` (what a run is given and returns),
-//! `events` (the crossing search), `observe` (the mode and what watches it), `stepper` (the
-//! loop); this file puts them together.
+//! `extremes` (peaks and troughs inside a step), `events` (the crossing search), `observe` (the
+//! mode and what watches it), `stepper` (the loop); this file puts them together.
 
 mod events;
 mod extremes;
