@@ -19,7 +19,9 @@ const SETTINGS: Settings = Settings {
 };
 
 fn main() -> std::io::Result<()> {
-    let out = std::env::args().nth(1).unwrap_or("reports/reliability/README.md".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or("reports/reliability/README.md".into());
     let mut page = String::from(HEADER);
     page += "| problem | exact P | bias | CoV measured | CoV reported | runs (most) | 95 % coverage |\n";
     page += "|---|---|---|---|---|---|---|\n";

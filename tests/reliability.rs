@@ -20,13 +20,22 @@ const SETTINGS: Settings = Settings {
 #[test]
 fn subset_simulation_finds_one_in_a_million_on_the_known_problems() {
     for p in problems() {
-        assert!((p.exact / 1e-6 - 1.0).abs() < 3e-4, "{}: {}", p.name, p.exact);
+        assert!(
+            (p.exact / 1e-6 - 1.0).abs() < 3e-4,
+            "{}: {}",
+            p.name,
+            p.exact
+        );
         let r = repeat(&p, &SETTINGS, 1000, 50);
         println!("{}: {r:?}", p.name);
         assert!(r.bias.abs() < 0.25, "{}: {r:?}", p.name);
         assert!(r.runs_max <= 6400, "{}: {r:?}", p.name);
         assert!(r.coverage >= 0.7, "{}: {r:?}", p.name);
-        assert!(r.cov_reported > 0.2 && r.cov_reported < 0.6, "{}: {r:?}", p.name);
+        assert!(
+            r.cov_reported > 0.2 && r.cov_reported < 0.6,
+            "{}: {r:?}",
+            p.name
+        );
     }
 }
 
@@ -73,7 +82,10 @@ fn a_flag_without_a_continuous_margin_is_refused() {
     let layout = Layout::of(&s).unwrap();
     let err = run(&s, &layout, 2, &mut Func(|u: &[f64]| f64::from(u[0] < 3.0))).unwrap_err();
     let text = err.to_string();
-    assert!(text.contains("level 0 is degenerate") && text.contains("10th"), "{text}");
+    assert!(
+        text.contains("level 0 is degenerate") && text.contains("10th"),
+        "{text}"
+    );
 }
 
 /// Every id of the layout is located where the batches put it, and the levels tile the ids.
@@ -93,8 +105,16 @@ fn the_layout_places_each_case_of_each_level() {
     }
     assert_eq!(layout.locate(999).unwrap().chain, None);
     assert_eq!(layout.locate(layout.max_runs()), None);
-    assert!(Layout::of(&Settings { p0: 0.3, ..SETTINGS }).is_none());
-    assert!(Layout::of(&Settings { per_level: 1005, ..SETTINGS }).is_none());
+    assert!(Layout::of(&Settings {
+        p0: 0.3,
+        ..SETTINGS
+    })
+    .is_none());
+    assert!(Layout::of(&Settings {
+        per_level: 1005,
+        ..SETTINGS
+    })
+    .is_none());
 }
 
 /// Au & Beck's gamma: 0 for independent states in expectation, Ns - 1 for chains that never
@@ -108,10 +128,14 @@ fn the_chain_correlation_factor_has_its_limits() {
     // Independent indicators with p = 0.1 from a fixed pseudo-random sequence.
     let mut x: u64 = 12345;
     let mut coin = || {
-        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (x >> 33) % 10 == 0
     };
-    let free: Vec<Vec<bool>> = (0..1000).map(|_| (0..10).map(|_| coin()).collect()).collect();
+    let free: Vec<Vec<bool>> = (0..1000)
+        .map(|_| (0..10).map(|_| coin()).collect())
+        .collect();
     let p = free.iter().flatten().filter(|&&b| b).count() as f64 / 1e4;
     let (gamma, _) = level_cov(&free, p, true);
     assert!(gamma.abs() < 0.15, "{gamma}");
@@ -126,7 +150,12 @@ fn plain_monte_carlo_without_failures_reports_the_one_sided_bound() {
     };
     assert!((upper - (1.0 - 0.05f64.powf(1e-3))).abs() < 1e-15);
     assert!((upper * 1000.0 - 3.0).abs() < 0.01);
-    let Some(Estimate::Value { probability, low, high, .. }) = Estimate::monte_carlo(5, 1000)
+    let Some(Estimate::Value {
+        probability,
+        low,
+        high,
+        ..
+    }) = Estimate::monte_carlo(5, 1000)
     else {
         panic!("no estimate")
     };
@@ -138,15 +167,29 @@ fn plain_monte_carlo_without_failures_reports_the_one_sided_bound() {
 fn standard_normals_map_to_each_distribution_through_its_cdf() {
     let dists = [
         Distribution::Normal { mean: 1.0, sd: 0.1 },
-        Distribution::LogNormal { median: 2.0, sigma: 0.3 },
-        Distribution::Uniform { low: -1.0, high: 3.0 },
-        Distribution::TruncatedNormal { mean: 0.0, sd: 1.0, low: -1.0, high: 2.0 },
+        Distribution::LogNormal {
+            median: 2.0,
+            sigma: 0.3,
+        },
+        Distribution::Uniform {
+            low: -1.0,
+            high: 3.0,
+        },
+        Distribution::TruncatedNormal {
+            mean: 0.0,
+            sd: 1.0,
+            low: -1.0,
+            high: 2.0,
+        },
     ];
     for d in dists {
         for k in -40..=40 {
             let z = f64::from(k) / 10.0;
             let (via_u, direct) = (d.quantile(normal_cdf(z)), d.from_standard_normal(z));
-            assert!((via_u - direct).abs() < 1e-9 * via_u.abs().max(1.0), "{d:?} at {z}");
+            assert!(
+                (via_u - direct).abs() < 1e-9 * via_u.abs().max(1.0),
+                "{d:?} at {z}"
+            );
         }
         // Far out the map keeps rising (or sits at the top of a bounded support).
         let (a, b) = (d.from_standard_normal(8.0), d.from_standard_normal(9.0));
@@ -155,6 +198,9 @@ fn standard_normals_map_to_each_distribution_through_its_cdf() {
     }
     // The uniform's upper tail from the survival function: 6.2e-16 below the top at z = 8,
     // to the spacing of doubles below 1 (1.1e-16); through Phi(8) it would be 1 - 1.1e-16.
-    let u = Distribution::Uniform { low: 0.0, high: 1.0 };
+    let u = Distribution::Uniform {
+        low: 0.0,
+        high: 1.0,
+    };
     assert!((1.0 - u.from_standard_normal(8.0) - normal_sf(8.0)).abs() < 1.2e-16);
 }

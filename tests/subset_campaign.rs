@@ -87,7 +87,10 @@ fn the_same_levels_at_one_and_two_threads_and_every_run_a_row() {
     assert_eq!(a.runs, total);
     // Each level's threshold is the one its rows show: exactly 2 of 20 at or below it.
     let text = ok(tethermc(&["reliability", dirs[0].to_str().unwrap()]));
-    assert!(text.contains("subset simulation of g = min(margin_slack_m / 0.01)"), "{text}");
+    assert!(
+        text.contains("subset simulation of g = min(margin_slack_m / 0.01)"),
+        "{text}"
+    );
     assert!(text.contains("design point"), "{text}");
 }
 
@@ -121,7 +124,10 @@ fn an_interrupted_subset_simulation_resumes_to_the_same_result() {
         false
     });
     let first = run_campaign(&c, &settings);
-    assert!(watcher.join().unwrap(), "the run ended before six parts were written");
+    assert!(
+        watcher.join().unwrap(),
+        "the run ended before six parts were written"
+    );
     assert!(first.is_err(), "the run was not interrupted");
     settings.cancel.store(false, Ordering::Relaxed);
     settings.resume = true;
@@ -136,7 +142,12 @@ fn an_interrupted_subset_simulation_resumes_to_the_same_result() {
 
 #[test]
 fn subset_campaigns_refuse_what_cannot_work() {
-    let parse = |text: &str| Campaign::parse(text, "s.toml").map(|_| ()).unwrap_err().to_string();
+    let parse = |text: &str| {
+        Campaign::parse(text, "s.toml")
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
     let text = campaign_text();
     let no_section = text.split("[reliability]").next().unwrap().to_string();
     assert!(parse(&no_section).contains("needs a [reliability] section"));
@@ -146,7 +157,11 @@ fn subset_campaigns_refuse_what_cannot_work() {
     let e = parse(&bad_p0);
     assert!(e.contains("s.toml:") && e.contains("reliability.p0"), "{e}");
     let flag = text.replace(LIMIT_STATE, "flag_slack = 1");
-    assert!(parse(&flag).contains("reliability.limit_state.flag_slack"), "{}", parse(&flag));
+    assert!(
+        parse(&flag).contains("reliability.limit_state.flag_slack"),
+        "{}",
+        parse(&flag)
+    );
     // Shards: refused before anything is run.
     let tmp = tempfile::tempdir().unwrap();
     let file = write_campaign(tmp.path());

@@ -8,7 +8,6 @@ use super::case::run_with_history;
 use super::{Output, Run};
 use crate::campaign::case::{CaseRow, ChainStep, Status};
 use crate::campaign::error::{polars_at, RunError};
-use crate::campaign::margins;
 use crate::campaign::sampling::Sampler;
 use crate::campaign::spec::ReliabilitySpec;
 use crate::campaign::store::parquet::scan_files;
@@ -21,21 +20,18 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// g of a row: the smallest margin / scale of `spec`'s limit state; NaN for a case that did
-/// not run to the end (it counts as failing) or lacks a margin.
+/// not run to the end (it counts as failing).
+///
+/// A margin that is null (a flag that cannot be judged, and is not raised: libration before
+/// a transition) does not count; a margin of -inf (a figure that cannot be computed) fails.
 pub fn limit_state(spec: &ReliabilitySpec, row: &CaseRow) -> f64 {
-    if row.status != Status::Ok {
+    let Some(m) = row.margins.as_ref().filter(|_| row.status == Status::Ok) else {
         return f64::NAN;
-    }
+    };
     spec.limit_state
         .iter()
-        .map(|(name, scale)| margins::of_row(row, name).map_or(f64::NAN, |m| m / scale))
-        .fold(f64::INFINITY, |g, x| {
-            if x.is_nan() || g.is_nan() {
-                f64::NAN
-            } else {
-                g.min(x)
-            }
-        })
+        .filter_map(|(name, scale)| m.get(name).map(|v| v / scale))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The campaign as a limit state: runs the cases a batch misses, sends their rows on.

@@ -4,7 +4,7 @@ use super::diagnostics::Cx;
 use super::raw::{RawCampaign, RawReliability};
 use super::rules::{check, Problems, POSITIVE};
 use super::validated::{ReliabilitySpec, Sampling};
-use crate::campaign::margins;
+use crate::campaign::margins::Margins;
 use crate::uq::subset::{Layout, Settings};
 
 /// The default conditional probability of a level (Au & Beck 2001).
@@ -58,7 +58,7 @@ fn resolve_section(
     let mut limit_state = Vec::new();
     for (name, scale) in r.limit_state.get_ref() {
         let path = format!("reliability.limit_state.{}", name.get_ref());
-        if let Some(problem) = margins::unfit_for_levels(name.get_ref()) {
+        if let Some(problem) = unfit_for_levels(name.get_ref()) {
             p.0.push(cx.err(name.span(), path.clone(), problem));
         }
         if let Some(s) = p.take(check(cx, scale, &path, POSITIVE)) {
@@ -111,4 +111,18 @@ impl ReliabilitySpec {
     pub fn layout(&self, cases: u64) -> Option<Layout> {
         Layout::of(&self.settings(cases, 0))
     }
+}
+
+/// Why the column `name` cannot define subset levels, if it cannot: it is no margin, or a
+/// margin with plateaus (whose ties leave a level without a threshold).
+fn unfit_for_levels(name: &str) -> Option<String> {
+    let continuous = Margins::CONTINUOUS.join(", ");
+    if !Margins::NAMES.contains(&name) {
+        return Some(format!(
+            "{name} is not a margin; the limit state takes margins (continuous, negative when the flag is raised): {continuous}"
+        ));
+    }
+    (!Margins::is_continuous(name)).then(|| {
+        format!("{name} has plateaus (equal values for many cases), so subset levels cannot be cut by it; use one of {continuous}")
+    })
 }
