@@ -2,9 +2,10 @@
 //! estimate at any thread count and after an interrupted run is resumed; every run a row with
 //! its level, chain and limit state; the spec's refusals.
 
-mod common;
+#[path = "common/binary.rs"]
+mod binary;
 
-use common::binary::{ok, query_csv, tethermc};
+use binary::{ok, query_csv, tethermc};
 use std::path::Path;
 use std::sync::atomic::Ordering;
 use tethermc::campaign::reliability::ReliabilityReport;
@@ -77,7 +78,7 @@ fn the_same_levels_at_one_and_two_threads_and_every_run_a_row() {
     // Every run is a row: level 0's 20, then 18 per conditional level.
     let levels = query_csv(
         &dirs[0],
-        "SELECT level, count(*), min(step), max(step), count(DISTINCT chain) FROM cases GROUP BY level ORDER BY level",
+        "SELECT level, count(*) AS n, min(step) AS lo, max(step) AS hi, count(DISTINCT chain) AS chains FROM cases GROUP BY level ORDER BY level",
     );
     assert_eq!(levels[0], ["0", "20", "0", "0", "0"]);
     for l in &levels[1..] {
