@@ -13,7 +13,7 @@ pub struct ColumnDoc {
     pub meaning: &'static str,
 }
 
-const CASES: [(&str, &str); 67] = [
+const CASES: [(&str, &str); 71] = [
     (
         "case_id",
         "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
@@ -268,6 +268,22 @@ const CASES: [(&str, &str); 67] = [
     (
         "wall_ms",
         "wall time of the case (the one column a re-run does not reproduce)",
+    ),
+    (
+        "level",
+        "subset simulation only: the level the run belongs to (0: independent draws)",
+    ),
+    (
+        "chain",
+        "subset simulation only: the Markov chain of its level (null on level 0)",
+    ),
+    (
+        "step",
+        "subset simulation only: the step along its chain, 1 to 1/p0 - 1 (step 0 is the seed, a run of the level before; 0 on level 0)",
+    ),
+    (
+        "limit_state",
+        "subset simulation only: g = min over [reliability] limit_state of margin / scale, failing at or below 0; null for a run that did not finish (it counts as failing)",
     ),
 ];
 
