@@ -1,7 +1,8 @@
 //! tethermc: dispersion campaigns for the three-mass tethered micro-g laboratory.
 //! [`physics`] is the model and its integrator (no I/O); [`trace`] writes a run's history;
 //! [`report`] turns campaigns and the nominal runs into figures and pages; `suggest` guesses
-//! what a mistyped name means; [`error_kind`] sorts every error by whose it is to fix.
+//! what a mistyped name means; [`error_kind`] sorts every error by whose it is to fix; [`uq`]
+//! is the pure mathematics of sampling and sensitivity (Sobol' points and indices).
 
 pub mod campaign;
 pub mod error_kind;
@@ -9,3 +10,4 @@ pub mod physics;
 pub mod report;
 mod suggest;
 pub mod trace;
+pub mod uq;

@@ -1,0 +1,1 @@
+//! Saltelli designs and Sobol' indices.
