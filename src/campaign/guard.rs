@@ -9,7 +9,7 @@
 use super::inspect::is_run_dir;
 use super::layout::{
     CAMPAIGN_FILE, CASES_FILE, LOCK_FILE, MANIFEST_FILE, PARTS_DIR, READ_LOCK_FILE, REJECTED_DIR,
-    REPORT_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, SUMMARY_FILE,
+    REPORT_FILE, SENSITIVITY_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, SUMMARY_FILE,
 };
 use super::store::parquet::parquet_metadata_value;
 use crate::error_kind::ErrorKind;
@@ -20,10 +20,11 @@ use std::path::{Component, Path, PathBuf};
 
 /// The entries of a campaign directory that its runs, merges and replays write: nothing else
 /// may write there.
-const CAMPAIGN_ENTRIES: [&str; 13] = [
+const CAMPAIGN_ENTRIES: [&str; 14] = [
     CASES_FILE,
     SUMMARY_FILE,
     SERIES_FILE,
+    SENSITIVITY_FILE,
     CAMPAIGN_FILE,
     MANIFEST_FILE,
     REPORT_FILE,

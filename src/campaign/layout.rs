@@ -14,6 +14,8 @@ pub const CAMPAIGN_FILE: &str = "campaign.toml";
 pub const CASES_FILE: &str = "cases.parquet";
 pub const SUMMARY_FILE: &str = "summary.parquet";
 pub const SERIES_FILE: &str = "series.parquet";
+/// The Sobol' indices of a campaign with a `[sensitivity]` section.
+pub const SENSITIVITY_FILE: &str = "sensitivity.parquet";
 /// Where a finished shard keeps its series: the part files as written, which `tethermc merge`
 /// joins with the other shards' (a shard does not join them itself: that would write the
 /// largest table twice).

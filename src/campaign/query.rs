@@ -8,7 +8,7 @@ use super::error::{io_at, polars_at, TableError};
 use super::inspect::{finished_shards, unfinished_run, unfinished_shard_runs, unfinished_shards};
 use super::layout::{
     CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, READ_LOCK_FILE, SERIES_FILE, SHARD_SERIES_DIR,
-    SUMMARY_FILE,
+    SENSITIVITY_FILE, SUMMARY_FILE,
 };
 use super::lock::{read_lock, writer_of, ReadLock};
 use super::manifest::recorded_files;
@@ -67,6 +67,8 @@ pub struct Tables {
     /// `DIR/series.parquet` (every case's coarse history), when it exists; before the shards
     /// are merged, the series parts the finished ones keep in `shards/*/series/`.
     pub series: Option<LazyFrame>,
+    /// `DIR/sensitivity.parquet`, the Sobol' indices of a finished `[sensitivity]` campaign.
+    pub sensitivity: Option<LazyFrame>,
     /// The directory and its shards held in the state they were opened in: the files above
     /// are read lazily, and a run that finishes meanwhile must not remove them.
     _held: Vec<ReadLock>,
@@ -149,6 +151,7 @@ pub fn open_tables(dir: &Path) -> Result<Tables, TableError> {
         inputs: input_names(&schema),
         summary: optional(SUMMARY_FILE)?,
         series: optional(SERIES_FILE)?,
+        sensitivity: optional(SENSITIVITY_FILE)?,
         _held: held,
     })
 }
@@ -216,6 +219,7 @@ fn computed_tables(
         inputs,
         summary: Some(summary.lazy()),
         series,
+        sensitivity: None,
         _held: held,
     })
 }
@@ -230,7 +234,8 @@ const QUERY_STACK_BYTES: usize = 64 * 1024 * 1024;
 type QueryOutcome = Result<PolarsResult<DataFrame>, Refusal>;
 
 impl Tables {
-    /// Runs a polars SQL query over the tables `cases`, `summary` and `series`, however long
+    /// Runs a polars SQL query over the tables `cases`, `summary`, `series` and
+    /// `sensitivity`, however long
     /// it takes ([`query_within`](Self::query_within)).
     pub fn query(&self, sql: &str) -> Result<DataFrame, TableError> {
         self.query_within(sql, None)
@@ -249,6 +254,7 @@ impl Tables {
             ("cases", Some(&self.cases)),
             ("summary", self.summary.as_ref()),
             ("series", self.series.as_ref()),
+            ("sensitivity", self.sensitivity.as_ref()),
         ]
         .into_iter()
         .filter_map(|(name, lf)| Some((name, lf?.clone())))
@@ -300,6 +306,13 @@ impl Tables {
                 self.series.is_none(),
                 "no series.parquet, nor a finished shard's series parts; a campaign \
              keeps none when its [traces] series_interval_s is 0"
+                    .to_string(),
+            ),
+            (
+                "sensitivity",
+                self.sensitivity.is_none(),
+                "no sensitivity.parquet: only a finished campaign with a [sensitivity] section \
+                 has one"
                     .to_string(),
             ),
         ];

@@ -8,12 +8,23 @@
 //! the mass estimate errors (m1, m3). Monte Carlo draws each input from that stream; Latin
 //! hypercube takes u = (perm_d[i] + jitter) / cases with perm_d a permutation of 0..cases from
 //! (seed, d) alone and the jitter from the case's stream, and the input is the quantile at u.
-//! The sensor noise has a stream of its own ([`super::noise`]).
+//! Sobol' sampling takes the quantiles at scrambled Sobol' point i ([`crate::uq::sobol`],
+//! scrambled from `seed ^ SOBOL_SEED_SALT`). The sensor noise has a stream of its own
+//! ([`super::noise`]).
+//!
+//! Under `[sensitivity]` case i is run i of a Saltelli design ([`SaltelliDesign`]): base row
+//! j = i / (d + 2) draws 2d unit coordinates, scrambled Sobol' point j (Sobol' sampling) or 2d
+//! uniforms of stream j of `seed ^ SALTELLI_SEED_SALT` (Monte Carlo); the d varied inputs
+//! take the quantiles of A's, B's or AB_k's coordinates, a fixed input its value. The runs of
+//! a base row share their random streams (sensor noise, Station forcing, accelerometer):
+//! [`CaseInputs::noise_id`] is j, so that f_A - f_ABk differs by input k alone.
 
 use super::dist::Distribution;
 use super::noise::{NoisySensor, SensorBiases};
 use super::spec::{Campaign, Sampling, SensorSpec, SkLengths};
 use crate::physics::params::{ParamSpec, Params};
+use crate::uq::sensitivity::SaltelliDesign;
+use crate::uq::sobol::ScrambledSobol;
 use rand::distr::Open01;
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
@@ -26,6 +37,13 @@ pub const NOMINAL_CASE_ID: u64 = u64::MAX;
 /// dimension d.
 pub const LHS_SEED_SALT: u64 = 0x6c68_735f_7065_726d;
 
+/// XORed into the seed for the Sobol' scramble ("sobol_pt" in ASCII).
+pub const SOBOL_SEED_SALT: u64 = 0x736f_626f_6c5f_7074;
+
+/// XORed into the seed for a Monte Carlo Saltelli design's base rows ("saltelli" in ASCII);
+/// stream j is base row j.
+pub const SALTELLI_SEED_SALT: u64 = 0x7361_6c74_656c_6c69;
+
 /// Everything one case needs to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseInputs {
@@ -37,6 +55,9 @@ pub struct CaseInputs {
     pub values: Vec<f64>,
     /// `None` without a `[sensor]` (perfect measurements).
     pub sensor: Option<NoisySensor>,
+    /// The id the case's random streams are drawn from (sensor noise, Station forcing,
+    /// accelerometer): `case_id`, or under a Saltelli design the case's base row.
+    pub noise_id: u64,
 }
 
 /// Where a sampled number goes.
@@ -73,6 +94,10 @@ pub struct Sampler {
     trimmed: bool,
     /// Latin hypercube: one permutation of 0..cases per input.
     perms: Vec<Vec<u32>>,
+    /// Sobol' sampling: the scrambled points (2d dimensions under a Saltelli design).
+    sobol: Option<ScrambledSobol>,
+    /// `[sensitivity]`: the design and the positions in `inputs` of its varied inputs.
+    design: Option<(SaltelliDesign, Vec<usize>)>,
 }
 
 impl fmt::Debug for Sampler {
@@ -92,6 +117,9 @@ pub enum CaseError {
     /// A Latin hypercube has exactly `cases` strata.
     #[error("case {case_id} is outside the Latin hypercube of {cases} cases")]
     OutsideHypercube { case_id: u64, cases: u64 },
+    /// A Saltelli design has exactly `cases` runs; Sobol' points, at most 2^32.
+    #[error("case {case_id} is outside the design of {cases} cases")]
+    OutsideDesign { case_id: u64, cases: u64 },
     /// The sampled inputs are physically impossible: the reason is the row's `error`.
     #[error("{0}")]
     Rejected(String),
@@ -140,21 +168,37 @@ impl Sampler {
             }
         };
         let perms = match c.sampling {
-            Sampling::MonteCarlo => Vec::new(),
+            Sampling::MonteCarlo | Sampling::Sobol => Vec::new(),
             Sampling::LatinHypercube => (0..inputs.len() as u64)
                 .map(|d| lhs_permutation(c.seed, c.cases, d))
                 .collect(),
         };
+        let names = c.input_names();
+        let design = c.saltelli_design().map(|d| {
+            let varied = c.sensitivity_inputs();
+            let at = varied
+                .iter()
+                .map(|v| names.iter().position(|n| n == v).expect("an input name"))
+                .collect();
+            (d, at)
+        });
+        let dimensions = design.as_ref().map_or(inputs.len(), |(d, _)| 2 * d.inputs);
+        let sobol = (c.sampling == Sampling::Sobol).then(|| {
+            ScrambledSobol::new(dimensions, c.seed ^ SOBOL_SEED_SALT)
+                .expect("a validated campaign has few enough Sobol' dimensions")
+        });
         Sampler {
             seed: c.seed,
             cases: c.cases,
             sampling: c.sampling,
             base: c.base.clone(),
             inputs,
-            names: c.input_names(),
+            names,
             sensor: c.sensor.clone(),
             trimmed,
             perms,
+            sobol,
+            design,
         }
     }
 
@@ -165,15 +209,20 @@ impl Sampler {
         if let Some(reason) = draw.rejection {
             return Err(CaseError::Rejected(reason));
         }
+        let noise_id = match &self.design {
+            Some((d, _)) => case_id / d.runs_per_row(),
+            None => case_id,
+        };
         let sensor = self
             .sensor
             .as_ref()
-            .map(|s| NoisySensor::new(s, draw.biases, self.seed, case_id));
+            .map(|s| NoisySensor::new(s, draw.biases, self.seed, noise_id));
         Ok(CaseInputs {
             case_id,
             params: draw.params,
             values: draw.values,
             sensor,
+            noise_id,
         })
     }
 
@@ -185,6 +234,9 @@ impl Sampler {
 
     /// The raw draws of case `case_id`, one per input (factors for relative dispersions).
     fn unit_draws(&self, case_id: u64) -> Result<Vec<f64>, CaseError> {
+        if let Some((design, varied)) = &self.design {
+            return self.saltelli_draws(design, varied, case_id);
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         rng.set_stream(case_id);
         match self.sampling {
@@ -214,7 +266,55 @@ impl Sampler {
                     })
                     .collect())
             }
+            Sampling::Sobol => {
+                let point = self.sobol_point(case_id, case_id)?;
+                Ok(self
+                    .inputs
+                    .iter()
+                    .zip(point)
+                    .map(|(input, u)| input.dist.quantile(u))
+                    .collect())
+            }
         }
+    }
+
+    /// Scrambled Sobol' point `index`, for case `case_id`.
+    fn sobol_point(&self, case_id: u64, index: u64) -> Result<Vec<f64>, CaseError> {
+        let sobol = self.sobol.as_ref().expect("Sobol' sampling has its points");
+        let index = u32::try_from(index).map_err(|_| CaseError::OutsideDesign {
+            case_id,
+            cases: self.cases,
+        })?;
+        Ok(sobol.point(index))
+    }
+
+    /// Run `case_id` of the Saltelli `design`: its varied inputs (at positions `varied`) from
+    /// its base row's coordinates, the others at their fixed values.
+    fn saltelli_draws(
+        &self,
+        design: &SaltelliDesign,
+        varied: &[usize],
+        case_id: u64,
+    ) -> Result<Vec<f64>, CaseError> {
+        let (row, role) = design.locate(case_id).ok_or(CaseError::OutsideDesign {
+            case_id,
+            cases: self.cases,
+        })?;
+        let coordinates = match self.sampling {
+            Sampling::Sobol => self.sobol_point(case_id, row)?,
+            _ => {
+                let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ SALTELLI_SEED_SALT);
+                rng.set_stream(row);
+                (0..2 * design.inputs).map(|_| rng.sample(Open01)).collect()
+            }
+        };
+        let u = design.unit_point(role, &coordinates);
+        // A fixed distribution's quantile is its value at any u.
+        let mut x: Vec<f64> = self.inputs.iter().map(|i| i.dist.quantile(0.5)).collect();
+        for (&at, u) in varied.iter().zip(u) {
+            x[at] = self.inputs[at].dist.quantile(u);
+        }
+        Ok(x)
     }
 
     fn draw(&self, case_id: u64) -> Result<Draw, CaseError> {
@@ -332,5 +432,6 @@ pub fn nominal_inputs(c: &Campaign) -> CaseInputs {
         params: c.base.clone(),
         values,
         sensor: None,
+        noise_id: NOMINAL_CASE_ID,
     }
 }

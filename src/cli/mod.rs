@@ -12,6 +12,7 @@ pub mod query;
 pub mod replay;
 pub mod report;
 pub mod run;
+mod sensitivity;
 pub mod sim;
 mod table;
 

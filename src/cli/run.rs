@@ -3,13 +3,16 @@
 
 use super::exit::{self, FAILED_EXIT};
 use super::hints::{self, CONTINUE};
+use super::sensitivity;
 use super::UsageError;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use tethermc::campaign::layout::{CAMPAIGN_FILE, MANIFEST_FILE, SERIES_FILE, TRACES_DIR};
+use tethermc::campaign::layout::{
+    CAMPAIGN_FILE, MANIFEST_FILE, SENSITIVITY_FILE, SERIES_FILE, TRACES_DIR,
+};
 use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
 use tethermc::campaign::spec::{Campaign, Sampling};
 use tethermc::campaign::store::ledger::UntrustedPart;
@@ -142,6 +145,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     if !args.quiet {
         print_summary(&report, &campaign, &what, &out_dir, args.shard.is_some());
+        if campaign.sensitivity.is_some() && args.shard.is_none() {
+            sensitivity::print_indices(&run_dir)?;
+        }
     }
     Ok(exit_code(&report))
 }
@@ -153,6 +159,9 @@ fn load_campaign(args: &RunArgs) -> anyhow::Result<Campaign> {
     let text = std::fs::read_to_string(&args.campaign).unwrap_or_default();
     for warning in campaign.warnings_at(&args.campaign.display().to_string(), &text) {
         eprintln!("warning: {warning}");
+    }
+    if !args.quiet {
+        sensitivity::print_design(&campaign);
     }
     match args.cases {
         Some(n) => {
@@ -320,6 +329,11 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
         "series.parquet, "
     } else {
         ""
+    };
+    let series = if report.out_dir.join(SENSITIVITY_FILE).is_file() {
+        format!("{series}sensitivity.parquet, ")
+    } else {
+        series.to_string()
     };
     println!(
         "  results in {}/ ({})",

@@ -172,7 +172,7 @@ pub fn simulate_case(
             watchdog: watch,
             case: CaseSeed {
                 seed: c.seed,
-                case_id: ci.case_id,
+                case_id: ci.noise_id,
             },
         }
         .run()

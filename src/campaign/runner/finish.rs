@@ -6,7 +6,8 @@ use super::traces::{chosen_traces, write_traces};
 use crate::campaign::case::Status;
 use crate::campaign::error::{polars_at, RunError, TableError};
 use crate::campaign::layout::{
-    CASES_FILE, MANIFEST_FILE, REPORT_FILE, SERIES_FILE, SHARD_SERIES_DIR, SUMMARY_FILE, TRACES_DIR,
+    CASES_FILE, MANIFEST_FILE, REPORT_FILE, SENSITIVITY_FILE, SERIES_FILE, SHARD_SERIES_DIR,
+    SUMMARY_FILE, TRACES_DIR,
 };
 use crate::campaign::lock::take_switch_over;
 use crate::campaign::manifest::{Manifest, RunReport, RunState};
@@ -17,6 +18,7 @@ use crate::campaign::store::ledger::{FileDigest, UntrustedPart};
 use crate::campaign::store::parquet::{concat, scan};
 use crate::campaign::store::parts::keep_series_parts;
 use crate::campaign::store::schema::{case_schema, series_schema};
+use crate::campaign::store::sensitivity::write_sensitivity;
 use crate::campaign::store::summary::write_summary;
 use crate::campaign::usage::{peak_rss_mib, Start};
 use polars::prelude::*;
@@ -122,8 +124,8 @@ impl Finish<'_> {
     }
 
     /// Joins the series parts into `series.parquet` (a shard keeps them, recording each in
-    /// `files`) and writes the summary of `cases_path` (a shard writes none), recording both
-    /// in `files`; returns the
+    /// `files`) and writes the summary of `cases_path` and a `[sensitivity]` campaign's
+    /// indices (a shard writes neither), recording them in `files`; returns the
     /// counts of the case table and the seconds it took.
     fn join_series_and_summary(
         &self,
@@ -148,6 +150,11 @@ impl Finish<'_> {
             write_summary(cases_path, &dir.join(SUMMARY_FILE), self.metadata)?;
             for name in [SUMMARY_FILE, SERIES_FILE].iter().take(1 + series as usize) {
                 files.insert(name.to_string(), digest(&dir.join(name))?);
+            }
+            if c.sensitivity.is_some() {
+                let path = dir.join(SENSITIVITY_FILE);
+                write_sensitivity(c, cases_path, &path, self.metadata)?;
+                files.insert(SENSITIVITY_FILE.to_string(), digest(&path)?);
             }
         }
         Ok((Counts::of(cases_path)?, started.elapsed().as_secs_f64()))

@@ -26,7 +26,7 @@ use super::error::{Changes, ResumeRefusal, RunError, ShardsError, TableError};
 use super::inspect::foreign_entry;
 use super::layout::{
     write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR, REPORT_FILE,
-    SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE,
+    SENSITIVITY_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE, SUMMARY_FILE,
 };
 use super::lock::{lock, lock_shards, take_switch_over, writer_of, DirLock};
 use super::manifest::{Manifest, RunReport, RunState};
@@ -503,7 +503,7 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
     let kept = clear_outputs(
         dir,
         &[PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
-        &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE],
+        &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE, SENSITIVITY_FILE],
     )?;
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;

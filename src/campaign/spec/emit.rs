@@ -26,6 +26,8 @@ enum Value {
     Whole(u64),
     Real(f64),
     Flag(bool),
+    /// An array of strings.
+    Texts(Vec<String>),
     /// An inline distribution table; `relative` is left out when `None`.
     Dist(Distribution, Option<bool>),
 }
@@ -54,6 +56,10 @@ impl fmt::Display for Value {
             Value::Whole(n) => write!(f, "{n}"),
             Value::Real(x) => f.write_str(&fmt_f64(*x)),
             Value::Flag(b) => write!(f, "{b}"),
+            Value::Texts(items) => {
+                let quoted: Vec<String> = items.iter().map(|s| format!("\"{s}\"")).collect();
+                write!(f, "[{}]", quoted.join(", "))
+            }
             Value::Dist(d, relative) => {
                 write!(f, "{{ dist = \"{}\"", d.kind())?;
                 for (key, v) in d.fields() {
@@ -120,6 +126,14 @@ impl Campaign {
             ("series_interval_s", Value::Real(t.series_interval_s)),
         ]);
         sections.push((Some("traces"), traces));
+        // Only when given: campaigns without it keep their text and hash.
+        if let Some(s) = &self.sensitivity {
+            let sensitivity = entries([
+                ("metrics", Value::Texts(s.metrics.clone())),
+                ("base_samples", Value::Whole(s.base_samples)),
+            ]);
+            sections.push((Some("sensitivity"), sensitivity));
+        }
         sections
     }
 

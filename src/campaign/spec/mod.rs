@@ -15,7 +15,9 @@
 //! duration_s = 20000         # default: the scenario's nominal duration (20,000 s / 14,000 s
 //!                            #   / 20,000 s); deployment: >= t_E + 1000 s + transition_s,
 //!                            #   stationkeeping and crawl: > accel_window_s
-//! sampling = "monte_carlo"   # or "latin_hypercube" (at most 10,000,000 cases); default monte_carlo
+//! sampling = "monte_carlo"   # or "latin_hypercube" (at most 10,000,000 cases) or "sobol"
+//!                            #   (scrambled Sobol' points, at most 2^32 cases, balanced in
+//!                            #   sets of 2^m); default monte_carlo
 //!
 //! [integrator]               # optional; defaults shown
 //! rtol = 1e-9                # in [2.5e-14, 1)
@@ -66,6 +68,11 @@
 //! failed_max = 20            # trace at most this many failed cases, worst first (`failures`)
 //! worst = 3                  # and the worst N by residual accel and the worst N by settling time
 //! series_interval_s = 100    # coarse history of every case in series.parquet (0: none)
+//!
+//! [sensitivity]              # optional: the cases become a Saltelli design
+//! metrics = ["residual_accel_rms_g"]   # numeric columns of cases
+//! base_samples = 64          # N >= 2 (a power of two with sobol); cases must be N (d + 2)
+//!                            #   for the d varied inputs (`Campaign::sensitivity_inputs`)
 //! ```
 //!
 //! # Distributions
@@ -89,6 +96,7 @@
 //! - `raw`: the serde structs the file is read into;
 //! - `rules`: the problems found so far, the rules numbers obey, known parameter names;
 //! - `dispersions`: distributions resolved (`[dispersions]`, biases, mass estimate errors);
+//! - `sensitivity`: Sobol' sampling's dimensions and `[sensitivity]`'s design checked;
 //! - `resolve`: the whole file validated into a [`Campaign`];
 //! - `emit`: the resolved TOML written from one list of settings, its hash, what changed;
 //! - this file: the API the rest of the crate uses.
@@ -99,15 +107,17 @@ mod emit;
 mod raw;
 mod resolve;
 mod rules;
+mod sensitivity;
 mod validated;
 
 pub use super::dist::Dispersion;
 pub use diagnostics::CampaignError;
 pub use emit::RESOLVED_HEADER;
 pub use validated::{
-    Campaign, Criteria, Sampling, SensorSpec, SkLengths, TraceSpec, DEFAULT_MAX_CASE_WALL_S,
-    DEPLOYMENT_TRIGGER_MARGIN_S, LHS_MAX_CASES, MASS_ERROR_NAMES, MAX_DURATION_S,
-    MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES, SENSOR_BIAS_NAMES, TRIMMED_NAMES,
+    Campaign, Criteria, Sampling, SensorSpec, Sensitivity, SkLengths, TraceSpec,
+    DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, LHS_MAX_CASES, MASS_ERROR_NAMES,
+    MAX_DURATION_S, MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES, SENSOR_BIAS_NAMES, SOBOL_MAX_CASES,
+    TRIMMED_NAMES,
 };
 
 use crate::physics::params::{ParamSpec, Params};
@@ -135,9 +145,18 @@ impl Campaign {
     /// The campaign with `cases` cases instead of its own number (`tethermc run --cases`).
     ///
     /// Under Monte Carlo sampling its cases are the first `cases` of this one, case for case:
-    /// case i depends on the seed and i only. A Latin hypercube is drawn anew for `cases`.
+    /// case i depends on the seed and i only (Sobol': the first `cases` points). A Latin
+    /// hypercube is drawn anew for `cases`. A Saltelli design (`[sensitivity]`) keeps its
+    /// size.
     pub fn with_cases(mut self, cases: u64) -> Result<Campaign, String> {
-        match cases_problem(cases, self.sampling) {
+        let design = self.saltelli_design().map(|d| d.runs());
+        let problem = match design {
+            Some(runs) if runs != cases => Some(format!(
+                "the [sensitivity] design has base_samples x (d + 2) = {runs} cases; change                  base_samples to change it, got {cases}"
+            )),
+            _ => cases_problem(cases, self.sampling),
+        };
+        match problem {
             Some(problem) => Err(problem),
             None => {
                 self.cases = cases;
@@ -197,6 +216,7 @@ impl Campaign {
             }
         }
         out.extend(self.aliasing_warning());
+        out.extend(self.sobol_warning());
         out
     }
 

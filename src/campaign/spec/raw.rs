@@ -28,6 +28,7 @@ pub(super) struct RawCampaign {
     pub(super) stationkeeping_lengths: Option<Spanned<RawSkLengths>>,
     pub(super) criteria: Option<Spanned<RawCriteria>>,
     pub(super) traces: Option<Spanned<RawTraces>>,
+    pub(super) sensitivity: Option<Spanned<RawSensitivity>>,
 }
 
 #[derive(Deserialize)]
@@ -170,6 +171,13 @@ pub(super) struct RawCriteria {
     pub(super) overtension_n: Option<Spanned<f64>>,
     pub(super) libration_deg: Option<Spanned<f64>>,
     pub(super) microg_g: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSensitivity {
+    pub(super) metrics: Spanned<Vec<Spanned<String>>>,
+    pub(super) base_samples: Spanned<u64>,
 }
 
 #[derive(Deserialize)]

@@ -9,11 +9,12 @@ use super::dispersions::{absolute_dist, resolve_dispersions, resolve_sk_lengths}
 use super::raw::{
     IsBool, Number, RawCampaign, RawCriteria, RawDistOrNumber, RawIntegrator, RawSensor, RawTraces,
 };
+use super::sensitivity::resolve_sensitivity;
 use super::rules::{
     known_param, opt, Problems, Rule, NON_NEGATIVE, POSITIVE, POSITIVE_OR_INF, RTOL,
 };
 use super::validated::{
-    cases_problem, Campaign, Criteria, Sampling, SensorSpec, SkLengths, TraceSpec,
+    cases_problem, Campaign, Criteria, Sampling, SensorSpec, Sensitivity, SkLengths, TraceSpec,
     DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S, MAX_SERIES_SAMPLES,
     MAX_TRACE_SAMPLES,
 };
@@ -41,6 +42,7 @@ struct Sections {
     sensor: Option<Option<SensorSpec>>,
     criteria: Option<Criteria>,
     traces: Option<TraceSpec>,
+    sensitivity: Option<Option<Sensitivity>>,
 }
 
 impl Sections {
@@ -64,6 +66,7 @@ impl Sections {
             sk_lengths: self.sk_lengths?,
             criteria: self.criteria?,
             traces: self.traces?,
+            sensitivity: self.sensitivity?,
         })
     }
 }
@@ -119,6 +122,12 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
         None => Some(TraceSpec::default()),
         Some(t) => resolve_traces(cx, t.get_ref(), p),
     };
+    let sensitivity = match (&dispersions, &sensor, &sk_lengths) {
+        (Some(d), Some(s), Some(sk)) => {
+            resolve_sensitivity(cx, raw, sampling(raw), d, s.as_ref(), sk, p)
+        }
+        _ => None,
+    };
     if let (Some(d), Some(t)) = (duration_s, &traces) {
         p.take(check_output_sizes(cx, raw, d, t));
     }
@@ -136,6 +145,7 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
         sensor,
         criteria,
         traces,
+        sensitivity,
     }
 }
 

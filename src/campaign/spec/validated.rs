@@ -18,6 +18,8 @@ pub enum Sampling {
     MonteCarlo,
     /// One sample per stratum of each input: from (seed, cases, case).
     LatinHypercube,
+    /// Case i at the quantiles of scrambled Sobol' point i: from (seed, case).
+    Sobol,
 }
 
 impl SkLengths {
@@ -35,6 +37,7 @@ impl Sampling {
         match self {
             Sampling::MonteCarlo => "monte_carlo",
             Sampling::LatinHypercube => "latin_hypercube",
+            Sampling::Sobol => "sobol",
         }
     }
 }
@@ -161,7 +164,21 @@ pub struct Campaign {
     pub sk_lengths: SkLengths,
     pub criteria: Criteria,
     pub traces: TraceSpec,
+    /// `[sensitivity]`: the cases are a Saltelli design.
+    pub sensitivity: Option<Sensitivity>,
 }
+
+/// A `[sensitivity]` section: Sobol' indices of `metrics` from a Saltelli design of
+/// `base_samples` rows over the varied inputs ([`Campaign::sensitivity_inputs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensitivity {
+    /// Numeric `cases` columns, in the file's order.
+    pub metrics: Vec<String>,
+    pub base_samples: u64,
+}
+
+/// Most cases of Sobol' sampling: its points have 32 bits.
+pub const SOBOL_MAX_CASES: u64 = 1 << 32;
 
 /// Most cases of a Latin hypercube: its permutations take 4 bytes per case and input.
 pub const LHS_MAX_CASES: u64 = 10_000_000;
@@ -201,6 +218,10 @@ pub(super) fn cases_problem(n: u64, sampling: Sampling) -> Option<String> {
         Some(format!(
             "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation of \
              the cases per input), got {n}; use monte_carlo"
+        ))
+    } else if sampling == Sampling::Sobol && n > SOBOL_MAX_CASES {
+        Some(format!(
+            "sobol supports at most 2^32 = {SOBOL_MAX_CASES} cases, got {n}; use monte_carlo"
         ))
     } else {
         None

@@ -85,6 +85,19 @@ pub fn input_names(cases: &Schema) -> Vec<String> {
         .collect()
 }
 
+/// The numeric metric columns of `cases` a `[sensitivity]` section may name: every Float64
+/// or UInt64 column but `case_id`, the inputs and `wall_ms` (the machine's, not the model's).
+pub fn metric_columns() -> Vec<String> {
+    let schema = case_schema(&[]).expect("the cases schema builds");
+    schema
+        .iter()
+        .filter(|(name, dtype)| {
+            dtype.is_primitive_numeric() && !["case_id", "wall_ms"].contains(&name.as_str())
+        })
+        .map(|(name, _)| name.to_string())
+        .collect()
+}
+
 /// The schema of the `cases` table of a campaign with these inputs.
 pub fn case_schema(input_names: &[String]) -> PolarsResult<Schema> {
     Ok(case_frame(&[], input_names)?.schema().as_ref().clone())
