@@ -6,9 +6,11 @@
 //! A's row with coordinate i taken from B. The runs of row j are contiguous: run
 //! j (d + 2) is A, j (d + 2) + 1 is B, j (d + 2) + 2 + i is AB_i ([`SaltelliDesign`]).
 //!
-//! With V the variance of the outputs of A and B together, the estimators are
-//! S_i = mean(f_B (f_ABi - f_A)) / V and ST_i = mean((f_A - f_ABi)^2) / (2 V), each mean over
-//! the complete base rows (every run of the row gave an output). The 95 % intervals are the
+//! With m and V the mean and variance of the outputs of A and B together, the estimators are
+//! S_i = mean((f_B - m) (f_ABi - f_A)) / V and ST_i = mean((f_A - f_ABi)^2) / (2 V), each mean
+//! over the complete base rows (every run of the row gave an output). Centring on m, as SALib
+//! does, matters: at finite N the first-order estimator moves by c mean(f_ABi - f_A) when the
+//! outputs move by c, and a large mean (a tension of 300 N varying by 1 N) would swamp it. The 95 % intervals are the
 //! 2.5 and 97.5 % percentiles of [`BOOTSTRAP_RESAMPLES`] estimates from base rows resampled
 //! with replacement, seeded.
 
@@ -202,9 +204,9 @@ fn quantile(xs: &[f64], q: f64) -> f64 {
 
 /// The Sobol' indices of complete `rows` with bootstrap intervals seeded by `seed`.
 ///
-/// `None` when there are fewer than two rows or the outputs do not vary. The mean of the
-/// outputs is taken out before the products (the estimators' values do not change, their
-/// rounding does).
+/// `None` when there are fewer than two rows or the outputs do not vary. The outputs are
+/// centred on the mean of A and B first (see the module doc); each bootstrap resample uses
+/// that same centre.
 pub fn indices(rows: &[RowOutputs], seed: u64) -> Option<Indices> {
     if rows.len() < 2 {
         return None;

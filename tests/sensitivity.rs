@@ -1,0 +1,282 @@
+//! Sobol' sampling and `[sensitivity]` campaigns end to end through the real binary: inputs
+//! read back from cases.parquet are the quantiles of the scrambled points, the same at 1 and
+//! 2 threads and over 2 shards; the Saltelli design's layout; sensitivity.parquet against a
+//! direct computation from cases.parquet; an input the runs do not read gets zero indices;
+//! base rows with a rejected case are left out and counted; what the campaign file may say.
+
+use polars::prelude::*;
+use std::path::Path;
+use tethermc::campaign::query;
+use tethermc::campaign::sampling::{Sampler, SOBOL_SEED_SALT};
+use tethermc::campaign::spec::Campaign;
+use tethermc::uq::sobol::ScrambledSobol;
+
+/// Station-keeping, 3 varied inputs; `sigma_m` is read by the deployment only, so the runs
+/// cannot depend on it.
+fn campaign_text(sampling: &str, cases: u64, sensitivity: &str) -> String {
+    format!(
+        r#"name = "sens"
+scenario = "stationkeeping"
+cases = {cases}
+seed = 7
+duration_s = 3000
+sampling = "{sampling}"
+[dispersions]
+m1_kg = {{ dist = "normal", sd = 0.01, relative = true }}
+ea_n = {{ dist = "uniform", low = 0.9, high = 1.1, relative = true }}
+sigma_m = {{ dist = "uniform", low = 0.5, high = 1.5, relative = true }}
+theta_i_deg = {{ dist = "fixed", value = 0.5 }}
+[traces]
+failed_max = 0
+worst = 0
+nominal = false
+{sensitivity}"#
+    )
+}
+
+const SENSITIVITY: &str = "[sensitivity]\nmetrics = [\"residual_accel_rms_g\", \
+                           \"tension_max_1_n\"]\nbase_samples = 16\n";
+
+fn tethermc(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// `tethermc run` of `text` into `dir/out` with `extra` options; its stdout and stderr.
+fn run(dir: &Path, text: &str, extra: &[&str]) -> (String, String) {
+    let file = dir.join("c.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    args.extend(extra);
+    let o = tethermc(&args);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout).to_string(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    );
+    assert!(o.status.code().is_some_and(|c| c <= 1), "{stderr}");
+    (stdout, stderr)
+}
+
+fn f64s(df: &DataFrame, name: &str) -> Vec<Option<f64>> {
+    let c = df.column(name).unwrap().cast(&DataType::Float64).unwrap();
+    c.f64().unwrap().iter().collect()
+}
+
+fn rows(dir: &Path, sql: &str) -> DataFrame {
+    query(&dir.join("out"), sql).unwrap()
+}
+
+#[test]
+fn sobol_inputs_are_the_quantiles_of_the_scrambled_points_at_any_thread_count() {
+    let text = campaign_text("sobol", 32, "");
+    let c = Campaign::parse(&text, "c.toml").unwrap();
+    let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run(one.path(), &text, &["--threads", "1", "--quiet"]);
+    run(two.path(), &text, &["--threads", "2", "--quiet"]);
+    let sql = "SELECT * EXCLUDE (wall_ms) FROM cases ORDER BY case_id";
+    let df = rows(one.path(), sql);
+    assert!(df.equals_missing(&rows(two.path(), sql)));
+    // By hand: input k of case i is the quantile of coordinate k of scrambled point i, times
+    // the nominal for a relative dispersion.
+    let points = ScrambledSobol::new(4, c.seed ^ SOBOL_SEED_SALT).unwrap();
+    for (k, d) in c.dispersions.iter().enumerate() {
+        let nominal = if d.relative { c.base.get(&d.name).unwrap() } else { 1.0 };
+        let column = f64s(&df, &d.name);
+        for (i, x) in column.iter().enumerate() {
+            let u = points.point(i as u32)[k];
+            assert_eq!(*x, Some(nominal * d.dist.quantile(u)), "case {i}, {}", d.name);
+        }
+        // 32 points of a (0, 5, s)-net: one in each 1/32 of each varied input's range.
+        if d.name == "ea_n" {
+            let mut strata: Vec<usize> = column
+                .iter()
+                .map(|x| ((x.unwrap() / nominal - 0.9) / 0.2 * 32.0) as usize)
+                .collect();
+            strata.sort();
+            assert_eq!(strata, (0..32).collect::<Vec<_>>());
+        }
+    }
+}
+
+#[test]
+fn a_saltelli_run_takes_one_input_from_b_and_the_rest_from_a() {
+    let c = Campaign::parse(&campaign_text("sobol", 80, SENSITIVITY), "c.toml").unwrap();
+    assert_eq!(c.sensitivity_inputs(), ["ea_n", "m1_kg", "sigma_m"]);
+    let s = Sampler::new(&c);
+    let at = |name: &str| c.input_names().iter().position(|n| n == name).unwrap();
+    for row in [0, 5, 15] {
+        let case = |k: u64| s.case(row * 5 + k).unwrap();
+        let (a, b) = (case(0), case(1));
+        assert!((a.noise_id, b.noise_id) == (row, row));
+        for (i, name) in ["ea_n", "m1_kg", "sigma_m"].iter().enumerate() {
+            let ab = case(2 + i as u64);
+            for other in ["ea_n", "m1_kg", "sigma_m"] {
+                let from = if other == *name { &b } else { &a };
+                assert_eq!(ab.values[at(other)], from.values[at(other)], "{name}, {other}");
+            }
+            assert_eq!(ab.values[at("theta_i_deg")], 0.5);
+        }
+        assert!(a.values[at("ea_n")] != b.values[at("ea_n")]);
+    }
+    assert!(s.case(80).is_err());
+}
+
+/// The indices of `metric` computed here from cases.parquet: (S_i, ST_i) per input, with
+/// S_i = mean((f_B - m)(f_ABi - f_A)) / V.
+fn direct(cases: &DataFrame, metric: &str, d: usize) -> Vec<(f64, f64)> {
+    let y: Vec<f64> = f64s(cases, metric).into_iter().map(Option::unwrap).collect();
+    let rows: Vec<&[f64]> = y.chunks(d + 2).collect();
+    let n = rows.len() as f64;
+    let ab: Vec<f64> = rows.iter().flat_map(|r| [r[0], r[1]]).collect();
+    let mean = ab.iter().sum::<f64>() / ab.len() as f64;
+    let v = ab.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / ab.len() as f64;
+    (0..d)
+        .map(|i| {
+            let s: f64 = rows.iter().map(|r| (r[1] - mean) * (r[2 + i] - r[0])).sum();
+            let st: f64 = rows.iter().map(|r| (r[0] - r[2 + i]).powi(2)).sum();
+            (s / n / v, st / n / (2.0 * v))
+        })
+        .collect()
+}
+
+#[test]
+fn the_sensitivity_table_matches_a_direct_computation_and_an_unread_input_gets_zero() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (stdout, _) = run(tmp.path(), &campaign_text("sobol", 80, SENSITIVITY), &[]);
+    assert!(
+        stdout.contains("16 base rows x (3 inputs + 2) = 80 cases"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("Sobol' indices of tension_max_1_n (16 base rows)"));
+    let cases = rows(tmp.path(), "SELECT * FROM cases ORDER BY case_id");
+    let table = rows(tmp.path(), "SELECT * FROM sensitivity");
+    assert_eq!(table.height(), 6);
+    let (first, total) = (f64s(&table, "first_order"), f64s(&table, "total"));
+    let (low, high) = (f64s(&table, "total_low"), f64s(&table, "total_high"));
+    for (m, metric) in ["residual_accel_rms_g", "tension_max_1_n"].iter().enumerate() {
+        for (i, (s, st)) in direct(&cases, metric, 3).into_iter().enumerate() {
+            let r = 3 * m + i;
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+            assert!(close(first[r].unwrap(), s), "{metric} {i}: {first:?} vs {s}");
+            assert!(close(total[r].unwrap(), st), "{metric} {i}: {total:?} vs {st}");
+            assert!(low[r].unwrap() <= high[r].unwrap());
+        }
+        // sigma_m, third: the station-keeping runs never read it.
+        let r = 3 * m + 2;
+        assert_eq!((first[r], total[r]), (Some(0.0), Some(0.0)));
+        assert_eq!((low[r], high[r]), (Some(0.0), Some(0.0)));
+        // m1_kg matters to both.
+        assert!(total[3 * m + 1].unwrap() > 0.1, "{total:?}");
+    }
+    // In the manifest, like the other tables.
+    let manifest = std::fs::read_to_string(tmp.path().join("out/manifest.json")).unwrap();
+    assert!(manifest.contains("\"sensitivity.parquet\""), "{manifest}");
+}
+
+#[test]
+fn two_shards_merged_give_the_single_run_s_sensitivity_table() {
+    let text = campaign_text("sobol", 80, SENSITIVITY);
+    let (whole, sharded) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run(whole.path(), &text, &["--quiet"]);
+    for shard in ["0/2", "1/2"] {
+        run(sharded.path(), &text, &["--shard", shard, "--quiet"]);
+    }
+    assert!(!sharded.path().join("out/shards/0-of-2/sensitivity.parquet").exists());
+    let merged = sharded.path().join("out");
+    let o = tethermc(&["merge", merged.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let sql = "SELECT * FROM sensitivity";
+    assert!(rows(whole.path(), sql).equals_missing(&rows(sharded.path(), sql)));
+}
+
+#[test]
+fn base_rows_with_a_rejected_case_are_counted_and_left_out() {
+    // Monte Carlo base rows (any count); m1_kg factors below 0 are rejected (a mass <= 0).
+    let text = campaign_text("monte_carlo", 50, SENSITIVITY)
+        .replace("base_samples = 16", "base_samples = 10")
+        .replace(
+            "{ dist = \"normal\", sd = 0.01, relative = true }",
+            "{ dist = \"uniform\", low = -0.3, high = 1.5, relative = true }",
+        );
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, stderr) = run(tmp.path(), &text, &[]);
+    let cases = rows(tmp.path(), "SELECT case_id, status FROM cases ORDER BY case_id");
+    let ids: Vec<u64> = cases.column("case_id").unwrap().u64().unwrap().into_no_null_iter().collect();
+    let status = cases.column("status").unwrap().str().unwrap().clone();
+    let mut bad_rows: Vec<u64> = ids
+        .iter()
+        .zip(status.iter())
+        .filter(|(_, s)| *s != Some("ok"))
+        .map(|(id, _)| id / 5)
+        .collect();
+    bad_rows.dedup();
+    assert!(!bad_rows.is_empty() && bad_rows.len() < 9, "{bad_rows:?}");
+    let table = rows(
+        tmp.path(),
+        "SELECT DISTINCT complete_rows, incomplete_rows FROM sensitivity",
+    );
+    assert_eq!(table.height(), 1);
+    let got = |name: &str| table.column(name).unwrap().u64().unwrap().get(0).unwrap();
+    assert_eq!(got("incomplete_rows"), bad_rows.len() as u64);
+    assert_eq!(got("complete_rows"), 10 - bad_rows.len() as u64);
+    let warning = format!("{} of 10 base rows have a case without a value", bad_rows.len());
+    assert!(stderr.contains(&warning), "{stderr}");
+}
+
+fn problem(text: &str) -> String {
+    Campaign::parse(text, "c.toml").unwrap_err().to_string()
+}
+
+#[test]
+fn the_campaign_file_says_what_a_design_needs() {
+    let e = problem(&campaign_text("sobol", 81, SENSITIVITY));
+    assert!(e.contains("c.toml:3:9: cases: with [sensitivity], cases must be base_samples x (d + 2) = 16 x 5 = 80 for the d = 3 varied inputs (ea_n, m1_kg, sigma_m), got 81"), "{e}");
+    let e = problem(&campaign_text("sobol", 60, &SENSITIVITY.replace("16", "12")));
+    assert!(e.contains("base_samples must be a power of two with sampling = \"sobol\""), "{e}");
+    assert!(e.contains("8 or 16 would do"), "{e}");
+    // Monte Carlo base rows need no power of two.
+    assert!(Campaign::parse(&campaign_text("monte_carlo", 60, &SENSITIVITY.replace("16", "12")), "c.toml").is_ok());
+    let e = problem(&campaign_text("latin_hypercube", 80, SENSITIVITY));
+    assert!(e.contains("sampling: a [sensitivity] section takes sampling = \"sobol\""), "{e}");
+    let e = problem(&campaign_text("sobol", 80, &SENSITIVITY.replace("tension_max_1_n", "tension_max_n")));
+    assert!(e.contains("metrics: tension_max_n is not a numeric column of cases; one of: "), "{e}");
+    assert!(e.contains("residual_accel_rms_g"));
+    let e = problem(&campaign_text("sobol", 80, &SENSITIVITY.replace("tension_max_1_n", "residual_accel_rms_g")));
+    assert!(e.contains("residual_accel_rms_g is named twice"), "{e}");
+    let e = problem(&campaign_text("sobol", 80, &SENSITIVITY.replace("[\"residual_accel_rms_g\", \"tension_max_1_n\"]", "[]")));
+    assert!(e.contains("metrics must name at least one"), "{e}");
+    let e = problem(&campaign_text("sobol", 80, &format!("{SENSITIVITY}extra = 1\n")));
+    assert!(e.contains("unknown field"), "{e}");
+}
+
+#[test]
+fn sobol_cases_other_than_a_power_of_two_are_warned_of() {
+    let c = Campaign::parse(&campaign_text("sobol", 24, ""), "c.toml").unwrap();
+    let w = c.warnings().join("\n");
+    assert!(w.contains("cases: 24 Sobol' points are not a power of two: the points are balanced (each input's quantiles evenly covered) only in sets of 2^m; 16 or 32 would be"), "{w}");
+    for (sampling, cases) in [("sobol", 32), ("monte_carlo", 24)] {
+        let c = Campaign::parse(&campaign_text(sampling, cases, ""), "c.toml").unwrap();
+        assert!(!c.warnings().join("\n").contains("power of two"), "{sampling}");
+    }
+    // A Saltelli design's N (d + 2) cases are fine: the base rows are 2^m.
+    let c = Campaign::parse(&campaign_text("sobol", 80, SENSITIVITY), "c.toml").unwrap();
+    assert!(!c.warnings().join("\n").contains("power of two"));
+}
+
+#[test]
+fn a_sensitivity_campaign_reads_back_from_its_resolved_toml() {
+    let c = Campaign::parse(&campaign_text("sobol", 80, SENSITIVITY), "c.toml").unwrap();
+    let toml = c.to_toml();
+    assert!(toml.contains("\n[sensitivity]\nmetrics = [\"residual_accel_rms_g\", \"tension_max_1_n\"]\nbase_samples = 16\n"), "{toml}");
+    assert_eq!(Campaign::parse(&toml, "resolved.toml").unwrap(), c);
+    let plain = Campaign::parse(&campaign_text("sobol", 80, ""), "c.toml").unwrap();
+    assert!(!plain.to_toml().contains("sensitivity"));
+    assert_ne!(plain.hash(), c.hash());
+    // --cases cannot resize a design.
+    let e = c.clone().with_cases(40).unwrap_err();
+    assert!(e.contains("base_samples x (d + 2) = 80"), "{e}");
+    assert_eq!(c.clone().with_cases(80).unwrap(), c);
+}
