@@ -9,6 +9,8 @@ use std::path::Path;
 use tethermc::campaign::query;
 use tethermc::campaign::sampling::{Sampler, SOBOL_SEED_SALT};
 use tethermc::campaign::spec::Campaign;
+use tethermc::report::campaign::SENSITIVITY_SQL;
+use tethermc::report::number;
 use tethermc::uq::sobol::ScrambledSobol;
 
 /// Station-keeping, 3 varied inputs; `sigma_m` is read by the deployment only, so the runs
@@ -174,6 +176,46 @@ fn the_sensitivity_table_matches_a_direct_computation_and_an_unread_input_gets_z
     // In the manifest, like the other tables.
     let manifest = std::fs::read_to_string(tmp.path().join("out/manifest.json")).unwrap();
     assert!(manifest.contains("\"sensitivity.parquet\""), "{manifest}");
+    report_shows_the_table(&tmp.path().join("out"));
+}
+
+/// `tethermc report DIR` has a section whose table is the query's, row for row, as the
+/// report formats numbers.
+fn report_shows_the_table(dir: &Path) {
+    let o = tethermc(&["report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("id=\"sensitivity\""));
+    // The page's text, tags and runs of blanks as one space.
+    let mut text = String::new();
+    let mut in_tag = false;
+    for ch in html.chars() {
+        match ch {
+            '<' => in_tag = true,
+            '>' => {
+                in_tag = false;
+                text.push(' ');
+            }
+            _ if !in_tag => text.push(ch),
+            _ => {}
+        }
+    }
+    let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    let df = query(dir, SENSITIVITY_SQL).unwrap();
+    assert_eq!(df.height(), 6);
+    for i in 0..df.height() {
+        let cells: Vec<String> = df
+            .columns()
+            .iter()
+            .map(|c| match c.get(i).unwrap() {
+                AnyValue::Float64(x) => number(x),
+                AnyValue::String(s) => s.to_string(),
+                other => other.to_string(),
+            })
+            .collect();
+        let row = cells.join(" ");
+        assert!(text.contains(&row), "row {i} not on the page: {row}");
+    }
 }
 
 #[test]

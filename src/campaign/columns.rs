@@ -1,6 +1,6 @@
-//! What every column of the campaign tables means (`tethermc columns`): `cases`, `summary` and
-//! `series`, with the conventions of MODEL.md (x along the flight direction, z toward the
-//! Earth, theta and eps of Eqs. 24-25).
+//! What every column of the campaign tables means (`tethermc columns`): `cases`, `summary`,
+//! `series` and a `[sensitivity]` campaign's `sensitivity`, with the conventions of MODEL.md
+//! (x along the flight direction, z toward the Earth, theta and eps of Eqs. 24-25).
 
 /// Stands for the sampled input columns, whose names are the campaign's.
 pub const INPUTS_PLACEHOLDER: &str = "<input>";
@@ -251,6 +251,43 @@ const SUMMARY: [(&str, &str); 16] = [
     ("wilson_high", "upper end of the 95 % Wilson score interval"),
 ];
 
+const SENSITIVITY: [(&str, &str); 11] = [
+    ("metric", "the column of cases the indices are of ([sensitivity] metrics)"),
+    (
+        "input",
+        "a varied input (dispersed, biased or estimated, its distribution not fixed)",
+    ),
+    (
+        "first_order",
+        "Sobol' first-order index S_i, Saltelli 2010: mean((f_B - m)(f_ABi - f_A)) / V; null \
+         with fewer than 2 complete base rows or a metric that does not vary",
+    ),
+    (
+        "first_order_low",
+        "lower end of the 95 % bootstrap interval of first_order (base rows resampled, \
+         percentile)",
+    ),
+    ("first_order_high", "upper end of that interval"),
+    (
+        "total",
+        "Sobol' total index ST_i, Jansen 1999: mean((f_A - f_ABi)^2) / 2V",
+    ),
+    ("total_low", "lower end of the 95 % bootstrap interval of total"),
+    ("total_high", "upper end of that interval"),
+    (
+        "variance",
+        "V, the variance of the metric over the A and B runs of the complete base rows",
+    ),
+    (
+        "complete_rows",
+        "base rows whose d + 2 runs all have a value of the metric: those the indices use",
+    ),
+    (
+        "incomplete_rows",
+        "base rows left out: a run errored, timed out, was rejected or has a null value",
+    ),
+];
+
 const SERIES: [(&str, &str); 17] = [
     ("case_id", "the case of cases.parquet"),
     ("t_s", "time since the start of the run"),
@@ -280,7 +317,7 @@ const SERIES: [(&str, &str); 17] = [
     ("accel_lab_z_g", "a_lab along z, toward the Earth"),
 ];
 
-/// Every column of `cases`, `summary` and `series`, in table order.
+/// Every column of `cases`, `summary`, `series` and `sensitivity`, in table order.
 pub fn column_docs() -> Vec<ColumnDoc> {
     let doc = |table| {
         move |&(name, meaning): &(&'static str, &'static str)| ColumnDoc {
@@ -294,6 +331,7 @@ pub fn column_docs() -> Vec<ColumnDoc> {
         .map(doc("cases"))
         .chain(SUMMARY.iter().map(doc("summary")))
         .chain(SERIES.iter().map(doc("series")))
+        .chain(SENSITIVITY.iter().map(doc("sensitivity")))
         .collect()
 }
 
@@ -302,6 +340,7 @@ mod tests {
     use super::*;
     use crate::campaign::case::Flags;
     use crate::campaign::store::schema::{case_schema, series_schema};
+    use crate::campaign::store::sensitivity::sensitivity_frame;
     use crate::physics::metrics::Metrics;
 
     fn documented(table: &str) -> Vec<&'static str> {
@@ -327,5 +366,12 @@ mod tests {
         let series = series_schema().unwrap();
         let names: Vec<&str> = series.iter_names().map(|n| n.as_str()).collect();
         assert_eq!(documented("series"), names);
+        let sensitivity = sensitivity_frame(&[], &[]).unwrap();
+        let names: Vec<&str> = sensitivity
+            .get_column_names()
+            .into_iter()
+            .map(|n| n.as_str())
+            .collect();
+        assert_eq!(documented("sensitivity"), names);
     }
 }

@@ -1,4 +1,5 @@
-//! `tethermc columns`: what every column of `cases`, `summary` and `series` means.
+//! `tethermc columns`: what every column of `cases`, `summary`, `series` and `sensitivity`
+//! means.
 
 use super::table;
 use tethermc::campaign::columns::column_docs;
@@ -6,7 +7,7 @@ use tethermc::campaign::columns::column_docs;
 #[derive(Debug, clap::Args)]
 pub struct ColumnsArgs {
     /// Only this table
-    #[arg(long, value_parser = ["cases", "summary", "series"])]
+    #[arg(long, value_parser = ["cases", "summary", "series", "sensitivity"])]
     table: Option<String>,
     /// Prints a JSON array of {table, name, meaning}
     #[arg(long)]

@@ -37,9 +37,9 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// List every parameter that `sim --set` accepts
     Params(params::ParamsArgs),
-    /// What every column of a campaign's tables (cases, summary, series) means
+    /// What every column of a campaign's tables (cases, summary, series, sensitivity) means
     Columns(columns::ColumnsArgs),
-    /// SQL over a campaign's tables `cases`, `summary` and `series` (when kept)
+    /// SQL over a campaign's tables `cases`, `summary`, `series` and `sensitivity` (when there)
     Query(query::QueryArgs),
     /// The failed cases of a campaign, worst first
     Failures(failures::FailuresArgs),

@@ -1,5 +1,5 @@
-//! `tethermc query`: polars SQL over a campaign's tables `cases`, `summary` and `series` (when
-//! kept), printed as a table, CSV or JSON, or written to a Parquet file.
+//! `tethermc query`: polars SQL over a campaign's tables `cases`, `summary`, `series` and
+//! `sensitivity` (when there), printed as a table, CSV or JSON, or written to a Parquet file.
 
 use super::UsageError;
 use polars::prelude::{AnyValue, DataFrame, DataType, IntoColumn, PolarsResult, StringChunked};
@@ -14,7 +14,8 @@ use tethermc::campaign::store::parquet::{write_parquet, FileRole};
 
 #[derive(Debug, clap::Args)]
 pub struct QueryArgs {
-    /// The campaign directory (cases.parquet, summary.parquet, series.parquet)
+    /// The campaign directory (cases.parquet, summary.parquet, series.parquet,
+    /// sensitivity.parquet)
     dir: PathBuf,
     /// The query, e.g. "SELECT count(*) FROM cases WHERE failed"
     sql: String,

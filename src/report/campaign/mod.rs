@@ -1,12 +1,13 @@
 //! The campaign report, `DIR/report.html`: the campaign at a glance, failure probabilities,
 //! metric histograms, the nominal case's micro-g budget, the crawler's panel, what drives the
-//! failures and the time histories, read from a campaign directory (`campaign.toml`,
-//! `manifest.json`, the `cases`, `summary` and `series` tables) and reruns of the nominal
+//! failures, a `[sensitivity]` campaign's Sobol' indices and the time histories, read from a
+//! campaign directory (`campaign.toml`, `manifest.json`, the `cases`, `summary`, `series` and
+//! `sensitivity` tables) and reruns of the nominal
 //! case. The tables are printed from the same SQL that `tethermc query` runs, formatted with
 //! [`number`], so the page and a query agree digit for digit.
 //!
 //! One file a section ([`glance`], [`failures`], [`histograms`], [`budget`], [`crawl`],
-//! [`drivers`], [`histories`]), above what they draw from ([`cases`]) and the page helpers
+//! [`drivers`], [`sensitivity`], [`histories`]), above what they draw from ([`cases`]) and the page helpers
 //! ([`page`]); this file puts them in order and writes the page.
 
 mod budget;
@@ -19,6 +20,7 @@ mod glance;
 mod histograms;
 mod histories;
 mod page;
+mod sensitivity;
 
 pub use self::cases::NOMINAL_INTERVAL_S;
 pub use self::crawl::CRAWL_SQL;
@@ -27,6 +29,7 @@ pub use self::failures::FLAG_SQL;
 pub use self::glance::STATUS_SQL;
 pub use self::histograms::HISTOGRAM_BINS;
 pub use self::histories::WORST_CASES;
+pub use self::sensitivity::SENSITIVITY_SQL;
 pub(crate) use self::page::frame_cells;
 pub use crate::campaign::layout::REPORT_FILE;
 
@@ -69,6 +72,7 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
     budget::budget(&mut page, &campaign)?;
     crawl::crawl(&mut page, &campaign, &tables, &nominal)?;
     drivers::drivers(&mut page, &cases, &nominal)?;
+    sensitivity::sensitivity(&mut page, &campaign, &tables)?;
     histories::histories(&mut page, &campaign, &tables, &cases, &nominal)?;
     Ok(page.finish())
 }
