@@ -235,6 +235,23 @@ fn two_shards_merged_give_the_single_run_s_sensitivity_table() {
 }
 
 #[test]
+fn cases_fewer_than_the_design_use_the_base_rows_all_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = campaign_text("sobol", 80, SENSITIVITY);
+    let (stdout, stderr) = run(tmp.path(), &text, &["--cases", "12"]);
+    assert!(stdout.contains("= 80 cases, of which the first 12 run"), "{stdout}");
+    assert!(!stderr.contains("without a value"), "{stderr}");
+    let table = rows(tmp.path(), "SELECT DISTINCT complete_rows, incomplete_rows FROM sensitivity");
+    let got = |name: &str| table.column(name).unwrap().u64().unwrap().get(0).unwrap();
+    assert_eq!((table.height(), got("complete_rows"), got("incomplete_rows")), (1, 2, 0));
+    // The cases are the whole run's first 12.
+    let whole = tempfile::tempdir().unwrap();
+    run(whole.path(), &text, &["--quiet"]);
+    let sql = "SELECT * EXCLUDE (wall_ms) FROM cases WHERE case_id < 12 ORDER BY case_id";
+    assert!(rows(tmp.path(), sql).equals_missing(&rows(whole.path(), sql)));
+}
+
+#[test]
 fn base_rows_with_a_rejected_case_are_counted_and_left_out() {
     // Monte Carlo base rows (any count); m1_kg factors below 0 are rejected (a mass <= 0).
     let text = campaign_text("monte_carlo", 50, SENSITIVITY)
@@ -275,7 +292,7 @@ fn problem(text: &str) -> String {
 #[test]
 fn the_campaign_file_says_what_a_design_needs() {
     let e = problem(&campaign_text("sobol", 81, SENSITIVITY));
-    assert!(e.contains("c.toml:3:9: cases: with [sensitivity], cases must be base_samples x (d + 2) = 16 x 5 = 80 for the d = 3 varied inputs (ea_n, m1_kg, sigma_m), got 81"), "{e}");
+    assert!(e.contains("c.toml:3:9: cases: with [sensitivity], cases must be at most base_samples x (d + 2) = 16 x 5 = 80 (the whole design) for the d = 3 varied inputs (ea_n, m1_kg, sigma_m), got 81"), "{e}");
     let e = problem(&campaign_text("sobol", 60, &SENSITIVITY.replace("16", "12")));
     assert!(e.contains("base_samples must be a power of two with sampling = \"sobol\""), "{e}");
     assert!(e.contains("8 or 16 would do"), "{e}");
@@ -304,8 +321,15 @@ fn sobol_cases_other_than_a_power_of_two_are_warned_of() {
         assert!(!c.warnings().join("\n").contains("power of two"), "{sampling}");
     }
     // A Saltelli design's N (d + 2) cases are fine: the base rows are 2^m.
+    // (sigma_m, which station-keeping does not read, has its own warning.)
+    let on_cases = |c: &Campaign| -> Vec<String> {
+        c.warnings().into_iter().filter(|w| w.starts_with("cases:")).collect()
+    };
     let c = Campaign::parse(&campaign_text("sobol", 80, SENSITIVITY), "c.toml").unwrap();
-    assert!(!c.warnings().join("\n").contains("power of two"));
+    assert_eq!(on_cases(&c), Vec::<String>::new());
+    // Part of one is warned of.
+    let c = Campaign::parse(&campaign_text("sobol", 52, SENSITIVITY), "c.toml").unwrap();
+    assert_eq!(on_cases(&c), ["cases: 52 of the Saltelli design's 80 runs: the indices use only the 10 base rows whose 5 runs are all among them; cases = 80 runs the whole design"]);
 }
 
 #[test]
@@ -317,8 +341,11 @@ fn a_sensitivity_campaign_reads_back_from_its_resolved_toml() {
     let plain = Campaign::parse(&campaign_text("sobol", 80, ""), "c.toml").unwrap();
     assert!(!plain.to_toml().contains("sensitivity"));
     assert_ne!(plain.hash(), c.hash());
-    // --cases cannot resize a design.
-    let e = c.clone().with_cases(40).unwrap_err();
-    assert!(e.contains("base_samples x (d + 2) = 80"), "{e}");
+    // --cases runs the design's first runs, at most all of them.
+    let e = c.clone().with_cases(81).unwrap_err();
+    assert!(e.contains("at most base_samples x (d + 2) = 16 x 5 = 80"), "{e}");
     assert_eq!(c.clone().with_cases(80).unwrap(), c);
+    let part = c.clone().with_cases(12).unwrap();
+    assert_eq!((part.complete_base_rows(), c.complete_base_rows()), (Some(2), Some(16)));
+    assert_eq!(Campaign::parse(&part.to_toml(), "resolved.toml").unwrap(), part);
 }

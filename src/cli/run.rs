@@ -105,6 +105,9 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = load_campaign(args)?;
+    if !args.quiet {
+        sensitivity::print_design(&campaign);
+    }
     check_parts(args)?;
     let out_dir = out_dir(args, &campaign);
     let settings = settings(args, &out_dir)?;
@@ -159,9 +162,6 @@ fn load_campaign(args: &RunArgs) -> anyhow::Result<Campaign> {
     let text = std::fs::read_to_string(&args.campaign).unwrap_or_default();
     for warning in campaign.warnings_at(&args.campaign.display().to_string(), &text) {
         eprintln!("warning: {warning}");
-    }
-    if !args.quiet {
-        sensitivity::print_design(&campaign);
     }
     match args.cases {
         Some(n) => {

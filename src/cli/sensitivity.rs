@@ -10,9 +10,14 @@ use tethermc::campaign::store::sensitivity::read_sensitivity;
 /// The Saltelli design's count of cases, before the run.
 pub fn print_design(c: &Campaign) {
     if let (Some(d), Some(s)) = (c.saltelli_design(), &c.sensitivity) {
+        let part = if c.cases < d.runs() {
+            format!(", of which the first {} run", c.cases)
+        } else {
+            String::new()
+        };
         println!(
-            "sensitivity: a Saltelli design of {} base rows x ({} inputs + 2) = {} cases ({}), \
-             indices of {}",
+            "sensitivity: a Saltelli design of {} base rows x ({} inputs + 2) = {} cases{part} \
+             ({}), indices of {}",
             s.base_samples,
             d.inputs,
             d.runs(),

@@ -145,17 +145,11 @@ impl Campaign {
     /// The campaign with `cases` cases instead of its own number (`tethermc run --cases`).
     ///
     /// Under Monte Carlo sampling its cases are the first `cases` of this one, case for case:
-    /// case i depends on the seed and i only (Sobol': the first `cases` points). A Latin
-    /// hypercube is drawn anew for `cases`. A Saltelli design (`[sensitivity]`) keeps its
-    /// size.
+    /// case i depends on the seed and i only (Sobol': the first `cases` points; a Saltelli
+    /// design: its first `cases` runs, at most the whole design). A Latin hypercube is drawn
+    /// anew for `cases`.
     pub fn with_cases(mut self, cases: u64) -> Result<Campaign, String> {
-        let design = self.saltelli_design().map(|d| d.runs());
-        let problem = match design {
-            Some(runs) if runs != cases => Some(format!(
-                "the [sensitivity] design has base_samples x (d + 2) = {runs} cases; change                  base_samples to change it, got {cases}"
-            )),
-            _ => cases_problem(cases, self.sampling),
-        };
+        let problem = cases_problem(cases, self.sampling).or_else(|| self.design_problem(cases));
         match problem {
             Some(problem) => Err(problem),
             None => {

@@ -2,8 +2,9 @@
 //! Saltelli design's size, the metrics named.
 //!
 //! A `[sensitivity]` section makes the campaign a Saltelli design of `base_samples` rows over
-//! the varied inputs (those whose distribution is not fixed): `cases` must be
-//! base_samples x (d + 2), and with Sobol' sampling base_samples a power of two.
+//! the varied inputs (those whose distribution is not fixed): `cases` is at most
+//! base_samples x (d + 2), the whole design (fewer are its first runs, with a warning, as
+//! `--cases` runs), and with Sobol' sampling base_samples is a power of two.
 
 use super::diagnostics::{CampaignError, Cx};
 use super::raw::RawCampaign;
@@ -55,8 +56,34 @@ impl Campaign {
         })
     }
 
-    /// Sobol' sampling of a number of cases other than a power of two.
+    /// What `--cases` may not exceed: the whole Saltelli design, if any.
+    pub(super) fn design_problem(&self, cases: u64) -> Option<String> {
+        let s = self.sensitivity.as_ref()?;
+        let varied = self.sensitivity_inputs();
+        let varied: Vec<&str> = varied.iter().map(String::as_str).collect();
+        beyond_design(cases, s.base_samples, &varied)
+    }
+
+    /// The base rows of the Saltelli design whose runs are all among the cases.
+    pub fn complete_base_rows(&self) -> Option<u64> {
+        let d = self.saltelli_design()?;
+        Some((self.cases / d.runs_per_row()).min(d.base_samples))
+    }
+
+    /// A Saltelli design run in part, or Sobol' sampling of a number of cases other than a
+    /// power of two.
     pub(super) fn sobol_warning(&self) -> Option<String> {
+        if let Some(d) = self.saltelli_design().filter(|d| self.cases < d.runs()) {
+            return Some(format!(
+                "cases: {} of the Saltelli design's {} runs: the indices use only the {} base \
+                 rows whose {} runs are all among them; cases = {} runs the whole design",
+                self.cases,
+                d.runs(),
+                self.complete_base_rows().unwrap_or(0),
+                d.runs_per_row(),
+                d.runs()
+            ));
+        }
         let plain = self.sampling == Sampling::Sobol && self.sensitivity.is_none();
         (plain && !self.cases.is_power_of_two()).then(|| {
             format!(
@@ -130,20 +157,9 @@ pub(super) fn resolve_sensitivity(
             "a [sensitivity] section needs at least one dispersed input (none varies)",
         ));
     } else if p.0.len() == before {
-        let runs = n * (varied.len() as u64 + 2);
         let cases = *raw.cases.get_ref();
-        if cases != runs {
-            p.0.push(cx.err(
-                raw.cases.span(),
-                "cases",
-                format!(
-                    "with [sensitivity], cases must be base_samples x (d + 2) = {n} x {} = \
-                     {runs} for the d = {} varied inputs ({}), got {cases}",
-                    varied.len() + 2,
-                    varied.len(),
-                    varied.join(", ")
-                ),
-            ));
+        if let Some(message) = beyond_design(cases, n, &varied) {
+            p.0.push(cx.err(raw.cases.span(), "cases", message));
         }
     }
     p.unless_since(
@@ -153,6 +169,20 @@ pub(super) fn resolve_sensitivity(
             base_samples: n,
         }),
     )
+}
+
+/// Why `cases` do not fit a design of `n` base rows over `varied`, if they do not.
+fn beyond_design(cases: u64, n: u64, varied: &[&str]) -> Option<String> {
+    let runs = n * (varied.len() as u64 + 2);
+    (cases > runs).then(|| {
+        format!(
+            "with [sensitivity], cases must be at most base_samples x (d + 2) = {n} x {} = \
+             {runs} (the whole design) for the d = {} varied inputs ({}), got {cases}",
+            varied.len() + 2,
+            varied.len(),
+            varied.join(", ")
+        )
+    })
 }
 
 fn too_many(n: usize, what: &str) -> String {

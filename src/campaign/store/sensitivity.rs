@@ -120,7 +120,12 @@ pub fn write_sensitivity(
     out: &Path,
     metadata: &[(String, String)],
 ) -> Result<(), TableError> {
-    let design = c.saltelli_design().expect("a [sensitivity] campaign");
+    let whole = c.saltelli_design().expect("a [sensitivity] campaign");
+    // A design run in part (`--cases`): the base rows whose runs are all among the cases.
+    let design = SaltelliDesign {
+        base_samples: c.complete_base_rows().unwrap_or(0),
+        ..whole
+    };
     let results = sensitivity_of(c, &design, cases)?;
     let df = sensitivity_frame(&results, &c.sensitivity_inputs()).map_err(polars_at(out))?;
     write_parquet(&df, out, metadata, FileRole::Table)
