@@ -51,7 +51,12 @@ fn run(dir: &Path, text: &str, extra: &[&str]) -> (String, String) {
     let file = dir.join("c.toml");
     std::fs::write(&file, text).unwrap();
     let out = dir.join("out");
-    let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    let mut args = vec![
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
     args.extend(extra);
     let o = tethermc(&args);
     let (stdout, stderr) = (
@@ -85,11 +90,20 @@ fn sobol_inputs_are_the_quantiles_of_the_scrambled_points_at_any_thread_count() 
     // the nominal for a relative dispersion.
     let points = ScrambledSobol::new(4, c.seed ^ SOBOL_SEED_SALT).unwrap();
     for (k, d) in c.dispersions.iter().enumerate() {
-        let nominal = if d.relative { c.base.get(&d.name).unwrap() } else { 1.0 };
+        let nominal = if d.relative {
+            c.base.get(&d.name).unwrap()
+        } else {
+            1.0
+        };
         let column = f64s(&df, &d.name);
         for (i, x) in column.iter().enumerate() {
             let u = points.point(i as u32)[k];
-            assert_eq!(*x, Some(nominal * d.dist.quantile(u)), "case {i}, {}", d.name);
+            assert_eq!(
+                *x,
+                Some(nominal * d.dist.quantile(u)),
+                "case {i}, {}",
+                d.name
+            );
         }
         // 32 points of a (0, 5, s)-net: one in each 1/32 of each varied input's range.
         if d.name == "ea_n" {
@@ -117,7 +131,11 @@ fn a_saltelli_run_takes_one_input_from_b_and_the_rest_from_a() {
             let ab = case(2 + i as u64);
             for other in ["ea_n", "m1_kg", "sigma_m"] {
                 let from = if other == *name { &b } else { &a };
-                assert_eq!(ab.values[at(other)], from.values[at(other)], "{name}, {other}");
+                assert_eq!(
+                    ab.values[at(other)],
+                    from.values[at(other)],
+                    "{name}, {other}"
+                );
             }
             assert_eq!(ab.values[at("theta_i_deg")], 0.5);
         }
@@ -129,7 +147,10 @@ fn a_saltelli_run_takes_one_input_from_b_and_the_rest_from_a() {
 /// The indices of `metric` computed here from cases.parquet: (S_i, ST_i) per input, with
 /// S_i = mean((f_B - m)(f_ABi - f_A)) / V.
 fn direct(cases: &DataFrame, metric: &str, d: usize) -> Vec<(f64, f64)> {
-    let y: Vec<f64> = f64s(cases, metric).into_iter().map(Option::unwrap).collect();
+    let y: Vec<f64> = f64s(cases, metric)
+        .into_iter()
+        .map(Option::unwrap)
+        .collect();
     let rows: Vec<&[f64]> = y.chunks(d + 2).collect();
     let n = rows.len() as f64;
     let ab: Vec<f64> = rows.iter().flat_map(|r| [r[0], r[1]]).collect();
@@ -158,12 +179,21 @@ fn the_sensitivity_table_matches_a_direct_computation_and_an_unread_input_gets_z
     assert_eq!(table.height(), 6);
     let (first, total) = (f64s(&table, "first_order"), f64s(&table, "total"));
     let (low, high) = (f64s(&table, "total_low"), f64s(&table, "total_high"));
-    for (m, metric) in ["residual_accel_rms_g", "tension_max_1_n"].iter().enumerate() {
+    for (m, metric) in ["residual_accel_rms_g", "tension_max_1_n"]
+        .iter()
+        .enumerate()
+    {
         for (i, (s, st)) in direct(&cases, metric, 3).into_iter().enumerate() {
             let r = 3 * m + i;
             let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
-            assert!(close(first[r].unwrap(), s), "{metric} {i}: {first:?} vs {s}");
-            assert!(close(total[r].unwrap(), st), "{metric} {i}: {total:?} vs {st}");
+            assert!(
+                close(first[r].unwrap(), s),
+                "{metric} {i}: {first:?} vs {s}"
+            );
+            assert!(
+                close(total[r].unwrap(), st),
+                "{metric} {i}: {total:?} vs {st}"
+            );
             assert!(low[r].unwrap() <= high[r].unwrap());
         }
         // sigma_m, third: the station-keeping runs never read it.
@@ -226,7 +256,10 @@ fn two_shards_merged_give_the_single_run_s_sensitivity_table() {
     for shard in ["0/2", "1/2"] {
         run(sharded.path(), &text, &["--shard", shard, "--quiet"]);
     }
-    assert!(!sharded.path().join("out/shards/0-of-2/sensitivity.parquet").exists());
+    assert!(!sharded
+        .path()
+        .join("out/shards/0-of-2/sensitivity.parquet")
+        .exists());
     let merged = sharded.path().join("out");
     let o = tethermc(&["merge", merged.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -239,11 +272,20 @@ fn cases_fewer_than_the_design_use_the_base_rows_all_run() {
     let tmp = tempfile::tempdir().unwrap();
     let text = campaign_text("sobol", 80, SENSITIVITY);
     let (stdout, stderr) = run(tmp.path(), &text, &["--cases", "12"]);
-    assert!(stdout.contains("= 80 cases, of which the first 12 run"), "{stdout}");
+    assert!(
+        stdout.contains("= 80 cases, of which the first 12 run"),
+        "{stdout}"
+    );
     assert!(!stderr.contains("without a value"), "{stderr}");
-    let table = rows(tmp.path(), "SELECT DISTINCT complete_rows, incomplete_rows FROM sensitivity");
+    let table = rows(
+        tmp.path(),
+        "SELECT DISTINCT complete_rows, incomplete_rows FROM sensitivity",
+    );
     let got = |name: &str| table.column(name).unwrap().u64().unwrap().get(0).unwrap();
-    assert_eq!((table.height(), got("complete_rows"), got("incomplete_rows")), (1, 2, 0));
+    assert_eq!(
+        (table.height(), got("complete_rows"), got("incomplete_rows")),
+        (1, 2, 0)
+    );
     // The cases are the whole run's first 12.
     let whole = tempfile::tempdir().unwrap();
     run(whole.path(), &text, &["--quiet"]);
@@ -262,8 +304,17 @@ fn base_rows_with_a_rejected_case_are_counted_and_left_out() {
         );
     let tmp = tempfile::tempdir().unwrap();
     let (_, stderr) = run(tmp.path(), &text, &[]);
-    let cases = rows(tmp.path(), "SELECT case_id, status FROM cases ORDER BY case_id");
-    let ids: Vec<u64> = cases.column("case_id").unwrap().u64().unwrap().into_no_null_iter().collect();
+    let cases = rows(
+        tmp.path(),
+        "SELECT case_id, status FROM cases ORDER BY case_id",
+    );
+    let ids: Vec<u64> = cases
+        .column("case_id")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
     let status = cases.column("status").unwrap().str().unwrap().clone();
     let mut bad_rows: Vec<u64> = ids
         .iter()
@@ -281,7 +332,10 @@ fn base_rows_with_a_rejected_case_are_counted_and_left_out() {
     let got = |name: &str| table.column(name).unwrap().u64().unwrap().get(0).unwrap();
     assert_eq!(got("incomplete_rows"), bad_rows.len() as u64);
     assert_eq!(got("complete_rows"), 10 - bad_rows.len() as u64);
-    let warning = format!("{} of 10 base rows have a case without a value", bad_rows.len());
+    let warning = format!(
+        "{} of 10 base rows have a case without a value",
+        bad_rows.len()
+    );
     assert!(stderr.contains(&warning), "{stderr}");
 }
 
@@ -293,21 +347,54 @@ fn problem(text: &str) -> String {
 fn the_campaign_file_says_what_a_design_needs() {
     let e = problem(&campaign_text("sobol", 81, SENSITIVITY));
     assert!(e.contains("c.toml:3:9: cases: with [sensitivity], cases must be at most base_samples x (d + 2) = 16 x 5 = 80 (the whole design) for the d = 3 varied inputs (ea_n, m1_kg, sigma_m), got 81"), "{e}");
-    let e = problem(&campaign_text("sobol", 60, &SENSITIVITY.replace("16", "12")));
-    assert!(e.contains("base_samples must be a power of two with sampling = \"sobol\""), "{e}");
+    let e = problem(&campaign_text(
+        "sobol",
+        60,
+        &SENSITIVITY.replace("16", "12"),
+    ));
+    assert!(
+        e.contains("base_samples must be a power of two with sampling = \"sobol\""),
+        "{e}"
+    );
     assert!(e.contains("8 or 16 would do"), "{e}");
     // Monte Carlo base rows need no power of two.
-    assert!(Campaign::parse(&campaign_text("monte_carlo", 60, &SENSITIVITY.replace("16", "12")), "c.toml").is_ok());
+    assert!(Campaign::parse(
+        &campaign_text("monte_carlo", 60, &SENSITIVITY.replace("16", "12")),
+        "c.toml"
+    )
+    .is_ok());
     let e = problem(&campaign_text("latin_hypercube", 80, SENSITIVITY));
-    assert!(e.contains("sampling: a [sensitivity] section takes sampling = \"sobol\""), "{e}");
-    let e = problem(&campaign_text("sobol", 80, &SENSITIVITY.replace("tension_max_1_n", "tension_max_n")));
-    assert!(e.contains("metrics: tension_max_n is not a numeric column of cases; one of: "), "{e}");
+    assert!(
+        e.contains("sampling: a [sensitivity] section takes sampling = \"sobol\""),
+        "{e}"
+    );
+    let e = problem(&campaign_text(
+        "sobol",
+        80,
+        &SENSITIVITY.replace("tension_max_1_n", "tension_max_n"),
+    ));
+    assert!(
+        e.contains("metrics: tension_max_n is not a numeric column of cases; one of: "),
+        "{e}"
+    );
     assert!(e.contains("residual_accel_rms_g"));
-    let e = problem(&campaign_text("sobol", 80, &SENSITIVITY.replace("tension_max_1_n", "residual_accel_rms_g")));
+    let e = problem(&campaign_text(
+        "sobol",
+        80,
+        &SENSITIVITY.replace("tension_max_1_n", "residual_accel_rms_g"),
+    ));
     assert!(e.contains("residual_accel_rms_g is named twice"), "{e}");
-    let e = problem(&campaign_text("sobol", 80, &SENSITIVITY.replace("[\"residual_accel_rms_g\", \"tension_max_1_n\"]", "[]")));
+    let e = problem(&campaign_text(
+        "sobol",
+        80,
+        &SENSITIVITY.replace("[\"residual_accel_rms_g\", \"tension_max_1_n\"]", "[]"),
+    ));
     assert!(e.contains("metrics must name at least one"), "{e}");
-    let e = problem(&campaign_text("sobol", 80, &format!("{SENSITIVITY}extra = 1\n")));
+    let e = problem(&campaign_text(
+        "sobol",
+        80,
+        &format!("{SENSITIVITY}extra = 1\n"),
+    ));
     assert!(e.contains("unknown field"), "{e}");
 }
 
@@ -318,12 +405,18 @@ fn sobol_cases_other_than_a_power_of_two_are_warned_of() {
     assert!(w.contains("cases: 24 Sobol' points are not a power of two: the points are balanced (each input's quantiles evenly covered) only in sets of 2^m; 16 or 32 would be"), "{w}");
     for (sampling, cases) in [("sobol", 32), ("monte_carlo", 24)] {
         let c = Campaign::parse(&campaign_text(sampling, cases, ""), "c.toml").unwrap();
-        assert!(!c.warnings().join("\n").contains("power of two"), "{sampling}");
+        assert!(
+            !c.warnings().join("\n").contains("power of two"),
+            "{sampling}"
+        );
     }
     // A Saltelli design's N (d + 2) cases are fine: the base rows are 2^m.
     // (sigma_m, which station-keeping does not read, has its own warning.)
     let on_cases = |c: &Campaign| -> Vec<String> {
-        c.warnings().into_iter().filter(|w| w.starts_with("cases:")).collect()
+        c.warnings()
+            .into_iter()
+            .filter(|w| w.starts_with("cases:"))
+            .collect()
     };
     let c = Campaign::parse(&campaign_text("sobol", 80, SENSITIVITY), "c.toml").unwrap();
     assert_eq!(on_cases(&c), Vec::<String>::new());
@@ -343,9 +436,18 @@ fn a_sensitivity_campaign_reads_back_from_its_resolved_toml() {
     assert_ne!(plain.hash(), c.hash());
     // --cases runs the design's first runs, at most all of them.
     let e = c.clone().with_cases(81).unwrap_err();
-    assert!(e.contains("at most base_samples x (d + 2) = 16 x 5 = 80"), "{e}");
+    assert!(
+        e.contains("at most base_samples x (d + 2) = 16 x 5 = 80"),
+        "{e}"
+    );
     assert_eq!(c.clone().with_cases(80).unwrap(), c);
     let part = c.clone().with_cases(12).unwrap();
-    assert_eq!((part.complete_base_rows(), c.complete_base_rows()), (Some(2), Some(16)));
-    assert_eq!(Campaign::parse(&part.to_toml(), "resolved.toml").unwrap(), part);
+    assert_eq!(
+        (part.complete_base_rows(), c.complete_base_rows()),
+        (Some(2), Some(16))
+    );
+    assert_eq!(
+        Campaign::parse(&part.to_toml(), "resolved.toml").unwrap(),
+        part
+    );
 }

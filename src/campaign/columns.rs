@@ -252,7 +252,10 @@ const SUMMARY: [(&str, &str); 16] = [
 ];
 
 const SENSITIVITY: [(&str, &str); 11] = [
-    ("metric", "the column of cases the indices are of ([sensitivity] metrics)"),
+    (
+        "metric",
+        "the column of cases the indices are of ([sensitivity] metrics)",
+    ),
     (
         "input",
         "a varied input (dispersed, biased or estimated, its distribution not fixed)",
@@ -272,7 +275,10 @@ const SENSITIVITY: [(&str, &str); 11] = [
         "total",
         "Sobol' total index ST_i, Jansen 1999: mean((f_A - f_ABi)^2) / 2V",
     ),
-    ("total_low", "lower end of the 95 % bootstrap interval of total"),
+    (
+        "total_low",
+        "lower end of the 95 % bootstrap interval of total",
+    ),
     ("total_high", "upper end of that interval"),
     (
         "variance",

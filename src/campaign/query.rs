@@ -7,8 +7,8 @@ use super::case::{Flags, Status};
 use super::error::{io_at, polars_at, TableError};
 use super::inspect::{finished_shards, unfinished_run, unfinished_shard_runs, unfinished_shards};
 use super::layout::{
-    CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, READ_LOCK_FILE, SERIES_FILE, SHARD_SERIES_DIR,
-    SENSITIVITY_FILE, SUMMARY_FILE,
+    CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, READ_LOCK_FILE, SENSITIVITY_FILE, SERIES_FILE,
+    SHARD_SERIES_DIR, SUMMARY_FILE,
 };
 use super::lock::{read_lock, writer_of, ReadLock};
 use super::manifest::recorded_files;

@@ -44,9 +44,18 @@ pub fn print_indices(dir: &Path) -> anyhow::Result<()> {
                 complete + incomplete
             );
         }
+        if of.iter().all(|r| r.numbers[0].is_none()) {
+            println!(
+                "Sobol' indices of {metric}: none ({complete} complete base rows; they need at \
+                 least 2 and a metric that varies)"
+            );
+            continue;
+        }
         let shown = |v: Option<f64>| v.map_or("-".to_string(), |v| significant(v, 3));
         let interval = |lo: Option<f64>, hi: Option<f64>| format!("[{}, {}]", shown(lo), shown(hi));
-        let mut table = vec![["input", "S1", "95 %", "ST", "95 %"].map(String::from).to_vec()];
+        let mut table = vec![["input", "S1", "95 %", "ST", "95 %"]
+            .map(String::from)
+            .to_vec()];
         for r in &of {
             let n = r.numbers;
             table.push(vec![

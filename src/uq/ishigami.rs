@@ -116,7 +116,12 @@ mod tests {
     /// intervals are wide.
     #[test]
     fn bootstrap_intervals_cover_the_exact_indices() {
-        let covered: usize = (0..20).map(|seed| ishigami_check(seed, 1 << 10).covered()).sum();
-        assert!(covered >= 96, "{covered} of 120 intervals cover the exact value");
+        let covered: usize = (0..20)
+            .map(|seed| ishigami_check(seed, 1 << 10).covered())
+            .sum();
+        assert!(
+            covered >= 96,
+            "{covered} of 120 intervals cover the exact value"
+        );
     }
 }

@@ -173,7 +173,7 @@ fn point_estimates(rows: &[RowOutputs], picks: &[usize]) -> Option<Vec<(f64, f64
     let n = picks.len() as f64;
     let d = rows[0].ab.len();
     let variance = variance(rows, picks);
-    if !(variance > 0.0) {
+    if variance.is_nan() || variance <= 0.0 {
         return None;
     }
     let mut first = vec![0.0; d];

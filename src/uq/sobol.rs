@@ -51,7 +51,12 @@ fn all_directions() -> &'static [Directions] {
                 .map(|t| t.parse().expect("the Joe-Kuo file holds whole numbers"))
                 .collect();
             let (s, a, m) = (numbers[1] as usize, numbers[2], &numbers[3..]);
-            assert_eq!(m.len(), s, "dimension {}: s = {s} initial numbers", numbers[0]);
+            assert_eq!(
+                m.len(),
+                s,
+                "dimension {}: s = {s} initial numbers",
+                numbers[0]
+            );
             table.push(directions(s, a, m));
         }
         table

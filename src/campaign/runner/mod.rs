@@ -503,7 +503,13 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
     let kept = clear_outputs(
         dir,
         &[PARTS_DIR, SHARD_SERIES_DIR, SHARDS_DIR],
-        &[REPORT_FILE, CASES_FILE, SUMMARY_FILE, SERIES_FILE, SENSITIVITY_FILE],
+        &[
+            REPORT_FILE,
+            CASES_FILE,
+            SUMMARY_FILE,
+            SERIES_FILE,
+            SENSITIVITY_FILE,
+        ],
     )?;
     let parts = dir.join(PARTS_DIR);
     mkdir(&parts)?;

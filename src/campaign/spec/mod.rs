@@ -114,7 +114,7 @@ pub use super::dist::Dispersion;
 pub use diagnostics::CampaignError;
 pub use emit::RESOLVED_HEADER;
 pub use validated::{
-    Campaign, Criteria, Sampling, SensorSpec, Sensitivity, SkLengths, TraceSpec,
+    Campaign, Criteria, Sampling, Sensitivity, SensorSpec, SkLengths, TraceSpec,
     DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, LHS_MAX_CASES, MASS_ERROR_NAMES,
     MAX_DURATION_S, MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES, SENSOR_BIAS_NAMES, SOBOL_MAX_CASES,
     TRIMMED_NAMES,

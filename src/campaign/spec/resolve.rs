@@ -9,12 +9,12 @@ use super::dispersions::{absolute_dist, resolve_dispersions, resolve_sk_lengths}
 use super::raw::{
     IsBool, Number, RawCampaign, RawCriteria, RawDistOrNumber, RawIntegrator, RawSensor, RawTraces,
 };
-use super::sensitivity::resolve_sensitivity;
 use super::rules::{
     known_param, opt, Problems, Rule, NON_NEGATIVE, POSITIVE, POSITIVE_OR_INF, RTOL,
 };
+use super::sensitivity::resolve_sensitivity;
 use super::validated::{
-    cases_problem, Campaign, Criteria, Sampling, SensorSpec, Sensitivity, SkLengths, TraceSpec,
+    cases_problem, Campaign, Criteria, Sampling, Sensitivity, SensorSpec, SkLengths, TraceSpec,
     DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S, MAX_SERIES_SAMPLES,
     MAX_TRACE_SAMPLES,
 };

@@ -9,9 +9,7 @@
 use super::diagnostics::{CampaignError, Cx};
 use super::raw::RawCampaign;
 use super::rules::Problems;
-use super::validated::{
-    Campaign, Sampling, SensorSpec, Sensitivity, SkLengths, MASS_ERROR_NAMES,
-};
+use super::validated::{Campaign, Sampling, Sensitivity, SensorSpec, SkLengths, MASS_ERROR_NAMES};
 use crate::campaign::dist::{Dispersion, Distribution};
 use crate::campaign::store::schema::metric_columns;
 use crate::uq::sensitivity::SaltelliDesign;
@@ -33,7 +31,11 @@ fn drawn_inputs(
         out.extend(s.biases().iter().map(|(n, d)| (n.to_string(), varies(d))));
     }
     if let SkLengths::Trimmed { mass_error } = sk_lengths {
-        out.extend(MASS_ERROR_NAMES.iter().map(|n| (n.to_string(), varies(mass_error))));
+        out.extend(
+            MASS_ERROR_NAMES
+                .iter()
+                .map(|n| (n.to_string(), varies(mass_error))),
+        );
     }
     out
 }
@@ -143,7 +145,10 @@ pub(super) fn resolve_sensitivity(
             n.next_power_of_two()
         ))
     } else if sampling == Sampling::Sobol && 2 * varied.len() > MAX_DIMENSIONS {
-        Some(too_many(2 * varied.len(), "dimensions (2 per varied input)"))
+        Some(too_many(
+            2 * varied.len(),
+            "dimensions (2 per varied input)",
+        ))
     } else {
         None
     };
@@ -186,7 +191,9 @@ fn beyond_design(cases: u64, n: u64, varied: &[&str]) -> Option<String> {
 }
 
 fn too_many(n: usize, what: &str) -> String {
-    format!("sobol sampling has at most {MAX_DIMENSIONS} dimensions, this campaign needs {n} {what}")
+    format!(
+        "sobol sampling has at most {MAX_DIMENSIONS} dimensions, this campaign needs {n} {what}"
+    )
 }
 
 /// `metrics`: one or more numeric `cases` columns, each once.
@@ -195,7 +202,11 @@ fn check_metrics(
     metrics: &toml::Spanned<Vec<toml::Spanned<String>>>,
 ) -> Result<Vec<String>, CampaignError> {
     let known = metric_columns();
-    let names: Vec<String> = metrics.get_ref().iter().map(|m| m.get_ref().clone()).collect();
+    let names: Vec<String> = metrics
+        .get_ref()
+        .iter()
+        .map(|m| m.get_ref().clone())
+        .collect();
     if names.is_empty() {
         return Err(cx.err(
             metrics.span(),

@@ -34,10 +34,18 @@ pub fn sensitivity_of(
     design: &SaltelliDesign,
     cases: &Path,
 ) -> Result<Vec<MetricIndices>, TableError> {
-    let metrics = &c.sensitivity.as_ref().expect("a [sensitivity] campaign").metrics;
+    let metrics = &c
+        .sensitivity
+        .as_ref()
+        .expect("a [sensitivity] campaign")
+        .metrics;
     let (lf, _) = scan(cases, false)?;
     let mut select = vec![col("case_id")];
-    select.extend(metrics.iter().map(|m| col(m.as_str()).cast(DataType::Float64)));
+    select.extend(
+        metrics
+            .iter()
+            .map(|m| col(m.as_str()).cast(DataType::Float64)),
+    );
     let df = lf.select(select).collect().map_err(polars_at(cases))?;
     let ids: Vec<u64> = df
         .column("case_id")
@@ -149,7 +157,9 @@ pub fn read_sensitivity(path: &Path) -> Result<Vec<SensitivityRow>, TableError> 
     let read = || -> PolarsResult<Vec<SensitivityRow>> {
         let text = |name: &str| -> PolarsResult<Vec<String>> {
             let c = df.column(name)?.str()?;
-            Ok(c.iter().map(|s| s.unwrap_or_default().to_string()).collect())
+            Ok(c.iter()
+                .map(|s| s.unwrap_or_default().to_string())
+                .collect())
         };
         let whole = |name: &str| -> PolarsResult<Vec<u64>> {
             Ok(df.column(name)?.u64()?.into_no_null_iter().collect())

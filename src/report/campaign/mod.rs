@@ -29,8 +29,8 @@ pub use self::failures::FLAG_SQL;
 pub use self::glance::STATUS_SQL;
 pub use self::histograms::HISTOGRAM_BINS;
 pub use self::histories::WORST_CASES;
-pub use self::sensitivity::SENSITIVITY_SQL;
 pub(crate) use self::page::frame_cells;
+pub use self::sensitivity::SENSITIVITY_SQL;
 pub use crate::campaign::layout::REPORT_FILE;
 
 use self::cases::{Cases, NominalRun};

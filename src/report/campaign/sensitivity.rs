@@ -14,7 +14,11 @@ pub const SENSITIVITY_SQL: &str = "SELECT metric, input, first_order, first_orde
      sensitivity ORDER BY metric, total DESC";
 
 /// The section, when the campaign has a `[sensitivity]` section and its table is there.
-pub(super) fn sensitivity(page: &mut Page, c: &Campaign, tables: &Tables) -> Result<(), ReportError> {
+pub(super) fn sensitivity(
+    page: &mut Page,
+    c: &Campaign,
+    tables: &Tables,
+) -> Result<(), ReportError> {
     let (Some(design), Some(s)) = (c.saltelli_design(), &c.sensitivity) else {
         return Ok(());
     };
