@@ -438,8 +438,8 @@ fn wrong_types() {
     let text = BASE.replace("\"deployment\"", "\"orbit\"");
     let m = invalid(&text, "\"orbit\"", "scenario");
     assert!(m.contains("stationkeeping"), "{m}");
-    let text = format!("{BASE}sampling = \"sobol\"\n");
-    invalid(&text, "\"sobol\"", "sampling");
+    let text = format!("{BASE}sampling = \"halton\"\n");
+    invalid(&text, "\"halton\"", "sampling");
 }
 
 #[test]

@@ -339,63 +339,73 @@ fn base_rows_with_a_rejected_case_are_counted_and_left_out() {
     assert!(stderr.contains(&warning), "{stderr}");
 }
 
-fn problem(text: &str) -> String {
-    Campaign::parse(text, "c.toml").unwrap_err().to_string()
+/// The error of the test campaign with `sampling`, `cases` and `[sensitivity]` edited
+/// (`from` replaced by `to`).
+fn problem(sampling: &str, cases: u64, from: &str, to: &str) -> String {
+    let text = campaign_text(sampling, cases, &SENSITIVITY.replace(from, to));
+    Campaign::parse(&text, "c.toml").unwrap_err().to_string()
 }
 
 #[test]
 fn the_campaign_file_says_what_a_design_needs() {
-    let e = problem(&campaign_text("sobol", 81, SENSITIVITY));
-    assert!(e.contains("c.toml:3:9: cases: with [sensitivity], cases must be at most base_samples x (d + 2) = 16 x 5 = 80 (the whole design) for the d = 3 varied inputs (ea_n, m1_kg, sigma_m), got 81"), "{e}");
-    let e = problem(&campaign_text(
-        "sobol",
-        60,
-        &SENSITIVITY.replace("16", "12"),
-    ));
-    assert!(
-        e.contains("base_samples must be a power of two with sampling = \"sobol\""),
-        "{e}"
-    );
-    assert!(e.contains("8 or 16 would do"), "{e}");
+    let metrics = "[\"residual_accel_rms_g\", \"tension_max_1_n\"]";
+    for (sampling, cases, from, to, expected) in [
+        (
+            "sobol",
+            81,
+            "",
+            "",
+            "c.toml:3:9: cases: with [sensitivity], cases must be at most \
+          base_samples x (d + 2) = 16 x 5 = 80 (the whole design) for the d = 3 varied inputs \
+          (ea_n, m1_kg, sigma_m), got 81",
+        ),
+        (
+            "sobol",
+            60,
+            "16",
+            "12",
+            "base_samples must be a power of two with sampling = \
+          \"sobol\" (the base rows are balanced only in sets of 2^m), got 12; 8 or 16 would do",
+        ),
+        (
+            "latin_hypercube",
+            80,
+            "",
+            "",
+            "sampling: a [sensitivity] section takes sampling = \
+          \"sobol\"",
+        ),
+        (
+            "sobol",
+            80,
+            "tension_max_1_n",
+            "tension_max_n",
+            "metrics: tension_max_n is not a \
+          numeric column of cases; one of: ",
+        ),
+        (
+            "sobol",
+            80,
+            "tension_max_1_n",
+            "residual_accel_rms_g",
+            "residual_accel_rms_g is \
+          named twice",
+        ),
+        ("sobol", 80, metrics, "[]", "metrics must name at least one"),
+        (
+            "sobol",
+            80,
+            "base_samples",
+            "extra = 1\nbase_samples",
+            "unknown field",
+        ),
+    ] {
+        let e = problem(sampling, cases, from, to);
+        assert!(e.contains(expected), "{sampling}, {to}: {e}");
+    }
     // Monte Carlo base rows need no power of two.
-    assert!(Campaign::parse(
-        &campaign_text("monte_carlo", 60, &SENSITIVITY.replace("16", "12")),
-        "c.toml"
-    )
-    .is_ok());
-    let e = problem(&campaign_text("latin_hypercube", 80, SENSITIVITY));
-    assert!(
-        e.contains("sampling: a [sensitivity] section takes sampling = \"sobol\""),
-        "{e}"
-    );
-    let e = problem(&campaign_text(
-        "sobol",
-        80,
-        &SENSITIVITY.replace("tension_max_1_n", "tension_max_n"),
-    ));
-    assert!(
-        e.contains("metrics: tension_max_n is not a numeric column of cases; one of: "),
-        "{e}"
-    );
-    assert!(e.contains("residual_accel_rms_g"));
-    let e = problem(&campaign_text(
-        "sobol",
-        80,
-        &SENSITIVITY.replace("tension_max_1_n", "residual_accel_rms_g"),
-    ));
-    assert!(e.contains("residual_accel_rms_g is named twice"), "{e}");
-    let e = problem(&campaign_text(
-        "sobol",
-        80,
-        &SENSITIVITY.replace("[\"residual_accel_rms_g\", \"tension_max_1_n\"]", "[]"),
-    ));
-    assert!(e.contains("metrics must name at least one"), "{e}");
-    let e = problem(&campaign_text(
-        "sobol",
-        80,
-        &format!("{SENSITIVITY}extra = 1\n"),
-    ));
-    assert!(e.contains("unknown field"), "{e}");
+    let text = campaign_text("monte_carlo", 60, &SENSITIVITY.replace("16", "12"));
+    assert!(Campaign::parse(&text, "c.toml").is_ok());
 }
 
 #[test]

@@ -17,7 +17,8 @@ const CASES: [(&str, &str); 55] = [
     (
         "case_id",
         "case number i; its inputs and noise come from (seed, i) alone (Latin hypercube: and \
-         the number of cases)",
+         the number of cases; a [sensitivity] design: run i mod (d + 2) of base row \
+         i / (d + 2), A, B, then AB_1..AB_d, whose noise it shares)",
     ),
     (
         INPUTS_PLACEHOLDER,
