@@ -248,6 +248,27 @@ fn report_shows_the_table(dir: &Path) {
     }
 }
 
+/// With sensor noise, an input the runs do not read still gets exactly zero: the runs of a
+/// base row share their noise (with a stream per run, f_A - f_AB would be noise).
+#[test]
+fn the_runs_of_a_base_row_share_their_noise() {
+    let noise = "[sensor]\nrate_hz = 0.5\ntheta_sd_deg = 0.01\neps_sd_m = 0.002\n";
+    let text = campaign_text("sobol", 40, &SENSITIVITY.replace("16", "8"))
+        .replace("[traces]", &format!("{noise}[traces]"));
+    let tmp = tempfile::tempdir().unwrap();
+    run(tmp.path(), &text, &["--quiet"]);
+    let table = rows(
+        tmp.path(),
+        "SELECT input, first_order, total FROM sensitivity ORDER BY metric, input",
+    );
+    let (first, total) = (f64s(&table, "first_order"), f64s(&table, "total"));
+    for m in 0..2 {
+        // ea_n, m1_kg, sigma_m by name: sigma_m third.
+        assert_eq!((first[3 * m + 2], total[3 * m + 2]), (Some(0.0), Some(0.0)));
+        assert!(total[3 * m + 1].unwrap() > 0.0);
+    }
+}
+
 #[test]
 fn two_shards_merged_give_the_single_run_s_sensitivity_table() {
     let text = campaign_text("sobol", 80, SENSITIVITY);
