@@ -8,10 +8,11 @@ use polars::prelude::*;
 use std::path::Path;
 use tethermc::campaign::query;
 use tethermc::campaign::sampling::{Sampler, SOBOL_SEED_SALT};
-use tethermc::campaign::spec::Campaign;
+use tethermc::campaign::spec::{Campaign, MASS_ERROR_NAMES, SENSOR_BIAS_NAMES};
+use tethermc::physics::params::Params;
 use tethermc::report::campaign::SENSITIVITY_SQL;
 use tethermc::report::number;
-use tethermc::uq::sobol::ScrambledSobol;
+use tethermc::uq::sobol::{ScrambledSobol, MAX_DIMENSIONS};
 
 /// Station-keeping, 3 varied inputs; `sigma_m` is read by the deployment only, so the runs
 /// cannot depend on it.
@@ -115,6 +116,14 @@ fn sobol_inputs_are_the_quantiles_of_the_scrambled_points_at_any_thread_count() 
             assert_eq!(strata, (0..32).collect::<Vec<_>>());
         }
     }
+}
+
+/// The direction numbers hold any campaign's Sobol' points: a Saltelli design over every
+/// parameter, sensor bias and mass estimate error needs 2 dimensions each.
+#[test]
+fn the_direction_numbers_cover_every_campaign() {
+    let inputs = Params::table().len() + SENSOR_BIAS_NAMES.len() + MASS_ERROR_NAMES.len();
+    assert!(2 * inputs <= MAX_DIMENSIONS, "{inputs} inputs");
 }
 
 #[test]
@@ -424,6 +433,14 @@ fn the_campaign_file_says_what_a_design_needs() {
         let e = problem(sampling, cases, from, to);
         assert!(e.contains(expected), "{sampling}, {to}: {e}");
     }
+    // 32-bit points: at most 2^32 cases.
+    let text = campaign_text("sobol", (1 << 32) + 1, "");
+    let e = Campaign::parse(&text, "c.toml").unwrap_err().to_string();
+    assert!(
+        e.contains("cases: sobol supports at most 2^32 = 4294967296 cases, got 4294967297"),
+        "{e}"
+    );
+    assert!(Campaign::parse(&campaign_text("sobol", 1 << 32, ""), "c.toml").is_ok());
     // Monte Carlo base rows need no power of two.
     let text = campaign_text("monte_carlo", 60, &SENSITIVITY.replace("16", "12"));
     assert!(Campaign::parse(&text, "c.toml").is_ok());

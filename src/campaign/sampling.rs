@@ -184,8 +184,9 @@ impl Sampler {
         });
         let dimensions = design.as_ref().map_or(inputs.len(), |(d, _)| 2 * d.inputs);
         let sobol = (c.sampling == Sampling::Sobol).then(|| {
-            ScrambledSobol::new(dimensions, c.seed ^ SOBOL_SEED_SALT)
-                .expect("a validated campaign has few enough Sobol' dimensions")
+            ScrambledSobol::new(dimensions, c.seed ^ SOBOL_SEED_SALT).expect(
+                "the direction numbers cover 2 dimensions per parameter (tests/sensitivity.rs)",
+            )
         });
         Sampler {
             seed: c.seed,

@@ -1,5 +1,6 @@
-//! `sampling = "sobol"` and `[sensitivity]` validated: the Sobol' points' dimensions, the
-//! Saltelli design's size, the metrics named.
+//! `[sensitivity]` validated: the Saltelli design's size and sampling, the metrics named.
+//! (The Sobol' points' 1,000 dimensions hold any campaign's: at most 2 per parameter, sensor
+//! bias and mass estimate error, which tests/sensitivity.rs checks.)
 //!
 //! A `[sensitivity]` section makes the campaign a Saltelli design of `base_samples` rows over
 //! the varied inputs (those whose distribution is not fixed): `cases` is at most
@@ -13,7 +14,6 @@ use super::validated::{Campaign, Sampling, Sensitivity, SensorSpec, SkLengths, M
 use crate::campaign::dist::{Dispersion, Distribution};
 use crate::campaign::store::schema::metric_columns;
 use crate::uq::sensitivity::SaltelliDesign;
-use crate::uq::sobol::MAX_DIMENSIONS;
 
 /// The drawn inputs in draw order, each with whether it varies (its distribution is not
 /// fixed); the derived `l_sk2_m` of trimmed lengths is not drawn.
@@ -99,8 +99,8 @@ impl Campaign {
     }
 }
 
-/// Checks the Sobol' points' dimensions and resolves `[sensitivity]` (`None` when a problem
-/// was found, `Some(None)` without the section).
+/// Resolves `[sensitivity]` (`None` when a problem was found, `Some(None)` without the
+/// section).
 pub(super) fn resolve_sensitivity(
     cx: &Cx,
     raw: &RawCampaign,
@@ -117,11 +117,7 @@ pub(super) fn resolve_sensitivity(
         .collect();
     let before = p.0.len();
     let Some(section) = &raw.sensitivity else {
-        if sampling == Sampling::Sobol && drawn.len() > MAX_DIMENSIONS {
-            let at = raw.sampling.as_ref().map_or(raw.cases.span(), |s| s.span());
-            p.0.push(cx.err(at, "sampling", too_many(drawn.len(), "inputs")));
-        }
-        return p.unless_since(before, None);
+        return Some(None);
     };
     let s = section.get_ref();
     if sampling == Sampling::LatinHypercube {
@@ -143,11 +139,6 @@ pub(super) fn resolve_sensitivity(
              balanced only in sets of 2^m), got {n}; {} or {} would do",
             n.next_power_of_two() / 2,
             n.next_power_of_two()
-        ))
-    } else if sampling == Sampling::Sobol && 2 * varied.len() > MAX_DIMENSIONS {
-        Some(too_many(
-            2 * varied.len(),
-            "dimensions (2 per varied input)",
         ))
     } else {
         None
@@ -188,12 +179,6 @@ fn beyond_design(cases: u64, n: u64, varied: &[&str]) -> Option<String> {
             varied.join(", ")
         )
     })
-}
-
-fn too_many(n: usize, what: &str) -> String {
-    format!(
-        "sobol sampling has at most {MAX_DIMENSIONS} dimensions, this campaign needs {n} {what}"
-    )
 }
 
 /// `metrics`: one or more numeric `cases` columns, each once.
