@@ -291,8 +291,18 @@ fn two_shards_merged_give_the_single_run_s_sensitivity_table() {
         .join("out/shards/0-of-2/sensitivity.parquet")
         .exists());
     let merged = sharded.path().join("out");
-    let o = tethermc(&["merge", merged.to_str().unwrap(), "--quiet"]);
+    // Before the merge the report says the indices are still to come.
+    let o = tethermc(&["report", merged.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(merged.join("report.html")).unwrap();
+    assert!(html.contains("there is no sensitivity.parquet yet"));
+    let o = tethermc(&["merge", merged.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains("Sobol' indices of tension_max_1_n (16 base rows):"),
+        "{said}"
+    );
     let sql = "SELECT * FROM sensitivity";
     assert!(rows(whole.path(), sql).equals_missing(&rows(sharded.path(), sql)));
 }

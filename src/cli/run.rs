@@ -375,6 +375,9 @@ pub fn merge_shards(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     if !args.quiet {
         println!("merged {} cases in {:.2} s", report.cases, report.wall_s);
         print_outcome(&report, &args.dir, false);
+        if args.dir.join(SENSITIVITY_FILE).is_file() {
+            sensitivity::print_indices(&args.dir)?;
+        }
     }
     Ok(exit_code(&report))
 }
