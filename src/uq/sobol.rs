@@ -235,6 +235,28 @@ mod tests {
         }
     }
 
+    /// Dimensions 0 and 1 of Sobol' points are a (0, m, 2)-net, and an Owen scramble keeps it
+    /// one: every box [k 2^-a, (k + 1) 2^-a) x [l 2^-(m-a), (l + 1) 2^-(m-a)) holds one point.
+    #[test]
+    fn scrambled_dimensions_0_and_1_stay_a_0_m_2_net() {
+        let m = 8;
+        for seed in [0, 1, 99] {
+            let s = ScrambledSobol::new(2, seed).unwrap();
+            let points: Vec<Vec<f64>> = (0..1u32 << m).map(|i| s.point(i)).collect();
+            for a in 0..=m {
+                let mut seen = vec![false; 1 << m];
+                for p in &points {
+                    let k = (p[0] * f64::from(1u32 << a)) as usize;
+                    let l = (p[1] * f64::from(1u32 << (m - a))) as usize;
+                    assert!(
+                        !std::mem::replace(&mut seen[k << (m - a) | l], true),
+                        "{seed} {a}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn scrambled_points_are_inside_the_open_cube_with_mean_one_half() {
         let s = ScrambledSobol::new(10, 7).unwrap();
