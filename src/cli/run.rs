@@ -3,13 +3,16 @@
 
 use super::exit::{self, FAILED_EXIT};
 use super::hints::{self, CONTINUE};
+use super::sensitivity;
 use super::UsageError;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use tethermc::campaign::layout::{CAMPAIGN_FILE, MANIFEST_FILE, SERIES_FILE, TRACES_DIR};
+use tethermc::campaign::layout::{
+    CAMPAIGN_FILE, MANIFEST_FILE, SENSITIVITY_FILE, SERIES_FILE, TRACES_DIR,
+};
 use tethermc::campaign::runner::{run_campaign, RunSettings, PART_MAX_CASES, PART_MAX_S};
 use tethermc::campaign::spec::{Campaign, Sampling};
 use tethermc::campaign::store::ledger::UntrustedPart;
@@ -102,6 +105,9 @@ fn stop_on_signals() -> anyhow::Result<Arc<AtomicBool>> {
 /// rejected), 130 when stopped by a signal.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let campaign = load_campaign(args)?;
+    if !args.quiet {
+        sensitivity::print_design(&campaign);
+    }
     check_parts(args)?;
     let out_dir = out_dir(args, &campaign);
     let settings = settings(args, &out_dir)?;
@@ -142,6 +148,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     }
     if !args.quiet {
         print_summary(&report, &campaign, &what, &out_dir, args.shard.is_some());
+        if campaign.sensitivity.is_some() && args.shard.is_none() {
+            sensitivity::print_indices(&run_dir)?;
+        }
     }
     Ok(exit_code(&report))
 }
@@ -321,6 +330,11 @@ fn print_outcome(report: &RunReport, out_dir: &Path, shard: bool) {
     } else {
         ""
     };
+    let series = if report.out_dir.join(SENSITIVITY_FILE).is_file() {
+        format!("{series}sensitivity.parquet, ")
+    } else {
+        series.to_string()
+    };
     println!(
         "  results in {}/ ({})",
         report.out_dir.display(),
@@ -361,6 +375,9 @@ pub fn merge_shards(args: &MergeArgs) -> anyhow::Result<ExitCode> {
     if !args.quiet {
         println!("merged {} cases in {:.2} s", report.cases, report.wall_s);
         print_outcome(&report, &args.dir, false);
+        if args.dir.join(SENSITIVITY_FILE).is_file() {
+            sensitivity::print_indices(&args.dir)?;
+        }
     }
     Ok(exit_code(&report))
 }

@@ -27,8 +27,8 @@ use super::error::{Changes, ResumeRefusal, RunError, ShardsError, TableError};
 use super::inspect::foreign_entry;
 use super::layout::{
     write_text, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE, PARTS_DIR, REJECTED_DIR,
-    RELIABILITY_FILE, REPORT_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR, STATE_FILE,
-    SUMMARY_FILE,
+    RELIABILITY_FILE, REPORT_FILE, SENSITIVITY_FILE, SERIES_FILE, SHARDS_DIR, SHARD_SERIES_DIR,
+    STATE_FILE, SUMMARY_FILE,
 };
 use super::lock::{lock, lock_shards, take_switch_over, writer_of, DirLock};
 use super::manifest::{Manifest, RunReport, RunState};
@@ -578,6 +578,7 @@ fn start_fresh(dir: &Path, state: &RunState) -> Result<Vec<String>, RunError> {
             SUMMARY_FILE,
             SERIES_FILE,
             RELIABILITY_FILE,
+            SENSITIVITY_FILE,
         ],
     )?;
     let parts = dir.join(PARTS_DIR);

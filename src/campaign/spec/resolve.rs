@@ -13,10 +13,11 @@ use super::reliability::resolve_reliability;
 use super::rules::{
     known_param, opt, Problems, Rule, NON_NEGATIVE, POSITIVE, POSITIVE_OR_INF, RTOL,
 };
+use super::sensitivity::resolve_sensitivity;
 use super::validated::{
-    cases_problem, Campaign, Criteria, ReliabilitySpec, Sampling, SensorSpec, SkLengths, TraceSpec,
-    DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S, MAX_SERIES_SAMPLES,
-    MAX_TRACE_SAMPLES,
+    cases_problem, Campaign, Criteria, ReliabilitySpec, Sampling, Sensitivity, SensorSpec,
+    SkLengths, TraceSpec, DEFAULT_MAX_CASE_WALL_S, DEPLOYMENT_TRIGGER_MARGIN_S, MAX_DURATION_S,
+    MAX_SERIES_SAMPLES, MAX_TRACE_SAMPLES,
 };
 use crate::campaign::dist::{Dispersion, Distribution};
 use crate::physics::params::{ParamSpec, Params, Scenario, ENVIRONMENT};
@@ -43,6 +44,7 @@ struct Sections {
     criteria: Option<Criteria>,
     traces: Option<TraceSpec>,
     reliability: Option<Option<ReliabilitySpec>>,
+    sensitivity: Option<Option<Sensitivity>>,
 }
 
 impl Sections {
@@ -67,6 +69,7 @@ impl Sections {
             criteria: self.criteria?,
             traces: self.traces?,
             reliability: self.reliability?,
+            sensitivity: self.sensitivity?,
         })
     }
 }
@@ -122,6 +125,12 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
         None => Some(TraceSpec::default()),
         Some(t) => resolve_traces(cx, t.get_ref(), p),
     };
+    let sensitivity = match (&dispersions, &sensor, &sk_lengths) {
+        (Some(d), Some(s), Some(sk)) => {
+            resolve_sensitivity(cx, raw, sampling(raw), d, s.as_ref(), sk, p)
+        }
+        _ => None,
+    };
     if let (Some(d), Some(t)) = (duration_s, &traces) {
         p.take(check_output_sizes(cx, raw, d, t));
     }
@@ -141,6 +150,7 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
         sensor,
         criteria,
         traces,
+        sensitivity,
     }
 }
 

@@ -18,6 +18,8 @@ pub enum Sampling {
     MonteCarlo,
     /// One sample per stratum of each input: from (seed, cases, case).
     LatinHypercube,
+    /// Case i at the quantiles of scrambled Sobol' point i: from (seed, case).
+    Sobol,
     /// Subset simulation of `[reliability]`'s limit state: `cases` per level.
     Subset,
 }
@@ -49,6 +51,7 @@ impl Sampling {
             Sampling::MonteCarlo => "monte_carlo",
             Sampling::LatinHypercube => "latin_hypercube",
             Sampling::Subset => "subset",
+            Sampling::Sobol => "sobol",
         }
     }
 }
@@ -177,7 +180,21 @@ pub struct Campaign {
     pub traces: TraceSpec,
     /// With `sampling = "subset"` only.
     pub reliability: Option<ReliabilitySpec>,
+    /// `[sensitivity]`: the cases are a Saltelli design.
+    pub sensitivity: Option<Sensitivity>,
 }
+
+/// A `[sensitivity]` section: Sobol' indices of `metrics` from a Saltelli design of
+/// `base_samples` rows over the varied inputs ([`Campaign::sensitivity_inputs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensitivity {
+    /// Numeric `cases` columns, in the file's order.
+    pub metrics: Vec<String>,
+    pub base_samples: u64,
+}
+
+/// Most cases of Sobol' sampling: its points have 32 bits.
+pub const SOBOL_MAX_CASES: u64 = 1 << 32;
 
 /// Most cases of a Latin hypercube: its permutations take 4 bytes per case and input.
 pub const LHS_MAX_CASES: u64 = 10_000_000;
@@ -217,6 +234,10 @@ pub(super) fn cases_problem(n: u64, sampling: Sampling) -> Option<String> {
         Some(format!(
             "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation of \
              the cases per input), got {n}; use monte_carlo"
+        ))
+    } else if sampling == Sampling::Sobol && n > SOBOL_MAX_CASES {
+        Some(format!(
+            "sobol supports at most 2^32 = {SOBOL_MAX_CASES} cases, got {n}; use monte_carlo"
         ))
     } else {
         None
