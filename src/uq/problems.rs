@@ -104,7 +104,8 @@ pub struct Repeats {
     pub cov_reported: f64,
     /// The fraction of runs whose 95 % interval holds the exact value.
     pub coverage: f64,
-    /// The most model runs of one repeat.
+    /// The mean and the most model runs of one repeat.
+    pub runs_mean: f64,
     pub runs_max: u64,
 }
 
@@ -139,6 +140,7 @@ pub fn repeat(problem: &Problem, settings: &Settings, seed0: u64, repeats: usize
             .filter(|r| r.estimate.covers(problem.exact))
             .count() as f64
             / n,
+        runs_mean: results.iter().map(|r| r.runs as f64).sum::<f64>() / n,
         runs_max: results.iter().map(|r| r.runs).max().unwrap_or(0),
     }
 }
