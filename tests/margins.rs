@@ -107,6 +107,23 @@ fn the_slack_flag_is_the_one_the_events_gave_and_the_margin_its_depth() {
     let sql = "SELECT count(*) FROM cases WHERE flag_slack AND NOT margin_slack_m < 0";
     assert_eq!(count(&dir, sql), 0);
     assert!(count(&dir, "SELECT count(*) FROM cases WHERE flag_slack") >= 5);
+    // `failures` gives the margins of the flags raised.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .arg("failures")
+        .arg(&dir)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let listed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let listed = listed.as_array().unwrap();
+    assert!(listed.len() >= 5);
+    for f in listed {
+        assert_eq!(f["flags"], serde_json::json!(["flag_slack"]), "{f}");
+        let margins = f["margins"].as_object().unwrap();
+        assert_eq!(margins.len(), 1, "{f}");
+        assert!(margins["margin_slack_m"].as_f64().unwrap() < 0.0, "{f}");
+    }
     // With an allowed duration of 20 s only the longer episodes fail, and the margin follows.
     let text = std::fs::read_to_string(shipped("slack-hunt")).unwrap();
     let allowed = text.replace("slack_max_duration_s = 0.0", "slack_max_duration_s = 20.0");

@@ -50,6 +50,16 @@ mod tests {
     }
 
     #[test]
+    fn every_flag_but_g_target_has_its_margin_in_order() {
+        let names: Vec<_> = Flags::NAMES
+            .iter()
+            .filter_map(|f| Margins::of_flag(f))
+            .collect();
+        assert_eq!(names, Margins::NAMES);
+        assert_eq!(Margins::of_flag("flag_g_target"), None);
+    }
+
+    #[test]
     fn libration_is_judged_only_after_a_transition_that_ended() {
         use crate::physics::metrics::MetricsAccumulator;
         let c = Criteria::default();

@@ -59,6 +59,16 @@ impl Margins {
         "margin_trim_g",
     ];
 
+    /// The margin of the flag `flag` (`flag_slack` -> `margin_slack_m`); `None` for a flag
+    /// without one.
+    pub fn of_flag(flag: &str) -> Option<&'static str> {
+        let stem = flag.strip_prefix("flag_")?;
+        Self::NAMES.into_iter().find(|n| {
+            let rest = n.strip_prefix("margin_");
+            rest.and_then(|r| r.rsplit_once('_')).map(|(s, _unit)| s) == Some(stem)
+        })
+    }
+
     /// Whether the margin `name` is continuous (see [`Margins::CONTINUOUS`]).
     pub fn is_continuous(name: &str) -> bool {
         Self::CONTINUOUS.contains(&name)
@@ -184,6 +194,12 @@ mod tests {
             .collect();
         assert_eq!(names.len(), Margins::CONTINUOUS.len());
         assert!(!Margins::is_continuous("margin_unsettled_s"));
+        assert_eq!(
+            Margins::of_flag("flag_crawl_slack"),
+            Some("margin_crawl_slack_m")
+        );
+        assert_eq!(Margins::of_flag("flag_slack"), Some("margin_slack_m"));
+        assert_eq!(Margins::of_flag("flag_g_target"), None);
     }
 
     #[test]

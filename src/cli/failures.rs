@@ -9,6 +9,7 @@ use super::table;
 use polars::prelude::*;
 use serde_json::json;
 use std::path::{Path, PathBuf};
+use tethermc::campaign::margins::Margins;
 use tethermc::campaign::runner::find_trace;
 use tethermc::campaign::Flags;
 use tethermc::campaign::{failed_expr, failures_worst_first, open_tables};
@@ -33,8 +34,8 @@ pub struct FailuresArgs {
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum Format {
     Table,
-    /// One JSON array of {case_id, status, error, flags, slack_time_1_s, slack_time_2_s,
-    /// residual_accel_rms_g, inputs, trace}
+    /// One JSON array of {case_id, status, error, flags, margins (of the flags raised),
+    /// slack_time_1_s, slack_time_2_s, residual_accel_rms_g, inputs, trace}
     Json,
 }
 
@@ -55,6 +56,8 @@ struct Failure {
     error: Option<String>,
     /// The names of the flags raised.
     flags: Vec<&'static str>,
+    /// The margins of those flags that have one (a table of an earlier tethermc has none).
+    margins: serde_json::Map<String, serde_json::Value>,
     /// Each tether's slack time, as in `cases` (null for a case that did not run).
     slack_s: [Option<f64>; 2],
     rank_metric: Option<f64>,
@@ -140,6 +143,10 @@ fn failures(
         .iter()
         .map(|f| Ok(worst.column(f)?.bool()?.iter().collect()))
         .collect::<PolarsResult<_>>()?;
+    let margins: Vec<Option<Vec<Option<f64>>>> = Margins::NAMES
+        .iter()
+        .map(|n| Some(worst.column(n).ok()?.f64().ok()?.iter().collect()))
+        .collect();
     let input_values: Vec<Vec<Option<f64>>> = inputs
         .iter()
         .map(|n| floats(n))
@@ -162,16 +169,24 @@ fn failures(
                 .collect();
             standouts.sort_by(|a, b| b.z.abs().total_cmp(&a.z.abs()));
             standouts.truncate(STANDOUT_INPUTS);
+            let raised: Vec<&'static str> = Flags::NAMES
+                .iter()
+                .zip(&flags)
+                .filter(|(_, raised)| raised[i] == Some(true))
+                .map(|(name, _)| *name)
+                .collect();
+            let margins = Margins::NAMES
+                .iter()
+                .zip(&margins)
+                .filter(|(n, _)| raised.iter().any(|f| Margins::of_flag(f) == Some(**n)))
+                .filter_map(|(n, values)| Some(((*n).to_string(), json!(values.as_ref()?[i]?))))
+                .collect();
             Failure {
                 case_id: case_ids[i],
                 status: status[i].clone().unwrap_or_default(),
                 error: error[i].clone(),
-                flags: Flags::NAMES
-                    .iter()
-                    .zip(&flags)
-                    .filter(|(_, raised)| raised[i] == Some(true))
-                    .map(|(name, _)| *name)
-                    .collect(),
+                flags: raised,
+                margins,
                 slack_s: [slack[0][i], slack[1][i]],
                 rank_metric: rank_metric[i],
                 standouts,
@@ -239,6 +254,7 @@ fn to_json(failures: &[Failure]) -> serde_json::Value {
                 "status": f.status,
                 "error": f.error,
                 "flags": f.flags,
+                "margins": f.margins,
                 SLACK_TIME_COLUMNS[0]: f.slack_s[0],
                 SLACK_TIME_COLUMNS[1]: f.slack_s[1],
                 RANK_METRIC: f.rank_metric,
