@@ -175,12 +175,7 @@ fn failures(
                 .filter(|(_, raised)| raised[i] == Some(true))
                 .map(|(name, _)| *name)
                 .collect();
-            let margins = Margins::NAMES
-                .iter()
-                .zip(&margins)
-                .filter(|(n, _)| raised.iter().any(|f| Margins::of_flag(f) == Some(**n)))
-                .filter_map(|(n, values)| Some(((*n).to_string(), json!(values.as_ref()?[i]?))))
-                .collect();
+            let margins = margins_of(&raised, &margins, i);
             Failure {
                 case_id: case_ids[i],
                 status: status[i].clone().unwrap_or_default(),
@@ -194,6 +189,21 @@ fn failures(
             }
         })
         .collect())
+}
+
+/// The margins of case `i` (row `i` of each margin's column, `None` for a column the table
+/// does not have) of the flags `raised`, by name.
+fn margins_of(
+    raised: &[&str],
+    margins: &[Option<Vec<Option<f64>>>],
+    i: usize,
+) -> serde_json::Map<String, serde_json::Value> {
+    Margins::NAMES
+        .iter()
+        .zip(margins)
+        .filter(|(n, _)| raised.iter().any(|f| Margins::of_flag(f) == Some(**n)))
+        .filter_map(|(n, values)| Some(((*n).to_string(), json!(values.as_ref()?[i]?))))
+        .collect()
 }
 
 /// Four significant digits, scientific notation below 1e-3 and from 1e6.
