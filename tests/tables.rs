@@ -9,6 +9,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use tethermc::campaign::layout::{CASES_FILE, SUMMARY_FILE};
+use tethermc::campaign::margins::Margins;
 use tethermc::campaign::store::parquet::CaseTableWriter;
 use tethermc::campaign::store::schema::case_frame;
 use tethermc::campaign::store::summary::{self, wilson_interval};
@@ -100,7 +101,10 @@ fn rows() -> Vec<CaseRow> {
                 case_id: i as u64,
                 inputs: inputs.to_vec(),
                 metrics: (!error).then_some(m),
-                margins: None,
+                margins: (!error).then(|| Margins {
+                    margin_microg_dex: Some((1e-8 / rms).log10()),
+                    ..Margins::default()
+                }),
                 flags: Flags {
                     flag_microg: i == 1 || i == 5,
                     flag_slack: i == 2,
@@ -147,6 +151,7 @@ fn expected_columns() -> Vec<String> {
     let mut names = vec!["case_id".to_string()];
     names.extend(input_names());
     names.extend(Metrics::NAMES.map(String::from));
+    names.extend(Margins::NAMES.map(String::from));
     names.extend(Flags::NAMES.map(String::from));
     names.extend(["failed", "status", "error", "wall_ms"].map(String::from));
     names
@@ -180,9 +185,13 @@ fn cases_read_back_unchanged_with_types_nulls_and_provenance() {
     let bool_at = |col: &str, i: usize| df.column(col).unwrap().bool().unwrap().get(i);
     assert_eq!(f64_at("residual_accel_rms_g", 1), Some(5e-8));
     assert_eq!(f64_at("m1_kg", 3), Some(90500.0));
-    for m in Metrics::NAMES {
+    for m in Metrics::NAMES.into_iter().chain(Margins::NAMES) {
         assert_eq!(df.column(m).unwrap().get(3).unwrap(), AnyValue::Null, "{m}");
     }
+    assert_eq!(
+        f64_at("margin_microg_dex", 1),
+        Some((1e-8 / 5e-8_f64).log10())
+    );
     let u64_at = |col: &str, i: usize| df.column(col).unwrap().u64().unwrap().get(i);
     assert_eq!(
         (u64_at("slack_events_1", 0), u64_at("rhs_evals", 0)),
