@@ -225,7 +225,8 @@ const CASES: [(&str, &str); 67] = [
     ),
     (
         "margin_trim_g",
-        "crawler: trim_dead_band_g - trim_residual_g; -inf if the trim never checked",
+        "crawler: trim_dead_band_g - trim_residual_g; -inf if the trim never checked. Not \
+         continuous: it jumps where the trim makes one move more or less",
     ),
     (
         "flag_slack",

@@ -46,17 +46,18 @@ impl Margins {
     ];
 
     /// The margins that vary continuously with the inputs, which a rare-event method can
-    /// follow toward their flag's boundary. `margin_unsettled_s` is not: a run that never
+    /// follow toward their flag's boundary. Not `margin_unsettled_s`: a run that never
     /// settles from its start has the whole run as its margin, the same for all such runs
-    /// (ties), and the settling time jumps when a late excursion crosses a tolerance. The
-    /// flag `flag_g_target` (a count of changes of target never reached) has no margin.
-    pub const CONTINUOUS: [&'static str; 6] = [
+    /// (ties), and the settling time jumps when a late excursion crosses a tolerance. Not
+    /// `margin_trim_g` either: the trim's last check jumps where it makes one move more or
+    /// less. The flag `flag_g_target` (a count of changes of target never reached) has no
+    /// margin.
+    pub const CONTINUOUS: [&'static str; 5] = [
         "margin_slack_m",
         "margin_overtension_n",
         "margin_libration_deg",
         "margin_microg_dex",
         "margin_crawl_slack_m",
-        "margin_trim_g",
     ];
 
     /// The margin of the flag `flag` (`flag_slack` -> `margin_slack_m`); `None` for a flag
@@ -194,6 +195,7 @@ mod tests {
             .collect();
         assert_eq!(names.len(), Margins::CONTINUOUS.len());
         assert!(!Margins::is_continuous("margin_unsettled_s"));
+        assert!(!Margins::is_continuous("margin_trim_g"));
         assert_eq!(
             Margins::of_flag("flag_crawl_slack"),
             Some("margin_crawl_slack_m")
