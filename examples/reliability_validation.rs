@@ -92,7 +92,11 @@ fn ishigami_table() -> String {
         let worst = checks.iter().map(|c| c.max_error()).fold(0.0, f64::max);
         let mean = checks.iter().map(|c| c.max_error()).sum::<f64>() / seeds as f64;
         let covered: usize = checks.iter().map(|c| c.covered()).sum();
-        let mark = if n == 1 << 13 && worst > 0.02 { " (misses)" } else { "" };
+        let mark = if n == 1 << 13 && worst > 0.02 {
+            " (misses)"
+        } else {
+            ""
+        };
         writeln!(
             t,
             "| 2^{} | {seeds} | {worst:.4}{mark} | {mean:.4} | {covered} of {} |",

@@ -3,6 +3,7 @@
 //! its level, chain and limit state; the spec's refusals.
 
 #[path = "common/binary.rs"]
+#[allow(dead_code)] // the report tests' helpers: this file uses three of them
 mod binary;
 
 use binary::{ok, query_csv, tethermc};

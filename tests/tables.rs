@@ -114,6 +114,7 @@ fn rows() -> Vec<CaseRow> {
                 status: if error { Status::Error } else { Status::Ok },
                 error: error.then(|| "diverged at t = 812.5 s".to_string()),
                 wall_ms: 10.0 + i as f64,
+                chain: None,
             }
         })
         .collect()
@@ -134,7 +135,7 @@ fn campaign_dir() -> tempfile::TempDir {
 }
 
 fn write_cases(path: &Path, rows: &[CaseRow]) {
-    let mut w = CaseTableWriter::create(path, &input_names(), &metadata()).unwrap();
+    let mut w = CaseTableWriter::create(path, &input_names(), false, &metadata()).unwrap();
     for batch in rows.chunks(4) {
         w.write(batch).unwrap();
     }
@@ -178,7 +179,7 @@ fn cases_read_back_unchanged_with_types_nulls_and_provenance() {
         };
         assert_eq!(c.dtype(), &want, "{}", c.name());
     }
-    assert!(df.equals_missing(&case_frame(&rows(), &input_names()).unwrap()));
+    assert!(df.equals_missing(&case_frame(&rows(), &input_names(), false).unwrap()));
 
     // Nulls: the error row has no metrics and no flags; NaN became null.
     let f64_at = |col: &str, i: usize| df.column(col).unwrap().f64().unwrap().get(i);
@@ -997,8 +998,13 @@ fn a_query_out_of_time_stops_with_exit_1() {
             ..rows()[(i % 6) as usize].clone()
         })
         .collect();
-    let mut cases =
-        CaseTableWriter::create(&dir.path().join(CASES_FILE), &input_names(), &metadata()).unwrap();
+    let mut cases = CaseTableWriter::create(
+        &dir.path().join(CASES_FILE),
+        &input_names(),
+        false,
+        &metadata(),
+    )
+    .unwrap();
     cases.write(&many).unwrap();
     cases.finish().unwrap();
     let sql = "SELECT count(*) AS n FROM cases a CROSS JOIN cases b \
