@@ -5,6 +5,7 @@ mod python_env;
 #[path = "common/shipped.rs"]
 mod shipped;
 
+use polars::prelude::DataType;
 use std::path::Path;
 use tethermc::campaign::query;
 use tethermc::campaign::runner::{run_campaign, run_case, RunSettings};
@@ -974,8 +975,8 @@ fn the_crawler_s_flags_follow_its_columns_and_count_in_failed() {
     assert_eq!(raised.column("n").unwrap().u32().unwrap().get(0), Some(0));
 }
 
-/// Every shipped campaign runs: its first cases (2; a Latin hypercube drawn anew for them)
-/// all run to their end.
+/// Every shipped campaign runs: its first cases (2; a Latin hypercube drawn anew for them;
+/// a subset simulation 10 per level, at least 10 runs) all run to their end.
 #[test]
 fn every_shipped_campaign_runs_its_first_cases() {
     let tmp = tempfile::tempdir().unwrap();
@@ -984,11 +985,15 @@ fn every_shipped_campaign_runs_its_first_cases() {
     for file in &files {
         let name = file.file_stem().unwrap().to_string_lossy();
         let out_dir = tmp.path().join(name.as_ref());
+        let subset = std::fs::read_to_string(file)
+            .unwrap()
+            .contains("sampling = \"subset\"");
+        let cases = if subset { "10" } else { "2" };
         let out = tethermc(&[
             "run".as_ref(),
             file.as_os_str(),
             "--cases".as_ref(),
-            "2".as_ref(),
+            cases.as_ref(),
             "--out".as_ref(),
             out_dir.as_os_str(),
             "--quiet".as_ref(),
@@ -998,15 +1003,18 @@ fn every_shipped_campaign_runs_its_first_cases() {
             "{name}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let ok = query(
+        let counts = query(
             &out_dir,
-            "SELECT count(*) AS n FROM cases WHERE status = 'ok'",
+            "SELECT count(*) AS n, sum(CAST(status = 'ok' AS INT)) AS ok FROM cases",
         )
         .unwrap();
-        assert_eq!(
-            ok.column("n").unwrap().u32().unwrap().get(0),
-            Some(2),
-            "{name}"
-        );
+        let n = counts.column("n").unwrap().u32().unwrap().get(0).unwrap();
+        let ok = counts
+            .column("ok")
+            .unwrap()
+            .cast(&DataType::UInt32)
+            .unwrap();
+        assert_eq!(ok.u32().unwrap().get(0), Some(n), "{name}");
+        assert!(if subset { n >= 10 } else { n == 2 }, "{name}: {n} cases");
     }
 }

@@ -13,7 +13,7 @@ use tethermc::campaign::margins::Margins;
 use tethermc::campaign::store::parquet::CaseTableWriter;
 use tethermc::campaign::store::schema::case_frame;
 use tethermc::campaign::store::summary::{self, wilson_interval};
-use tethermc::campaign::{open_tables, query, CaseRow, ErrorKind, Flags, Status};
+use tethermc::campaign::{open_tables, query, CaseRow, ChainStep, ErrorKind, Flags, Status};
 use tethermc::physics::metrics::Metrics;
 
 const INPUTS: [&str; 2] = ["m1_kg", "reel_speed_m_s"];
@@ -1149,5 +1149,10 @@ fn columns_documents_every_column_of_the_written_tables() {
             names.push(n.to_string());
         }
     }
-    assert_eq!(documented("cases"), names);
+    // A subset simulation's columns are documented too; this campaign has none.
+    let documented_cases: Vec<_> = documented("cases")
+        .into_iter()
+        .filter(|n| !ChainStep::NAMES.contains(&n.as_str()))
+        .collect();
+    assert_eq!(documented_cases, names);
 }

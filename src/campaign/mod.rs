@@ -37,7 +37,7 @@ pub mod spec;
 pub mod store;
 pub mod usage;
 
-pub use self::case::{CaseRow, Flags, Status};
+pub use self::case::{CaseRow, ChainStep, Flags, Status};
 pub use self::error::{
     Changes, ErrorKind, ResumeRefusal, RunError, ShardsError, ShardsLeft, TableError,
 };

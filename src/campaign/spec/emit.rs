@@ -28,6 +28,8 @@ enum Value {
     Flag(bool),
     /// An array of strings.
     Texts(Vec<String>),
+    /// An inline table of numbers by key.
+    Numbers(Vec<(String, f64)>),
     /// An inline distribution table; `relative` is left out when `None`.
     Dist(Distribution, Option<bool>),
 }
@@ -59,6 +61,13 @@ impl fmt::Display for Value {
             Value::Texts(items) => {
                 let quoted: Vec<String> = items.iter().map(|s| format!("\"{s}\"")).collect();
                 write!(f, "[{}]", quoted.join(", "))
+            }
+            Value::Numbers(items) => {
+                let pairs: Vec<String> = items
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {}", fmt_f64(*v)))
+                    .collect();
+                write!(f, "{{ {} }}", pairs.join(", "))
             }
             Value::Dist(d, relative) => {
                 write!(f, "{{ dist = \"{}\"", d.kind())?;
@@ -133,6 +142,14 @@ impl Campaign {
                 ("base_samples", Value::Whole(s.base_samples)),
             ]);
             sections.push((Some("sensitivity"), sensitivity));
+        }
+        if let Some(r) = &self.reliability {
+            let reliability = entries([
+                ("limit_state", Value::Numbers(r.limit_state.clone())),
+                ("p0", Value::Real(r.p0)),
+                ("max_levels", Value::Whole(u64::from(r.max_levels))),
+            ]);
+            sections.push((Some("reliability"), reliability));
         }
         sections
     }

@@ -150,7 +150,9 @@ impl Campaign {
     /// design: its first `cases` runs, at most the whole design). A Latin hypercube is drawn
     /// anew for `cases`.
     pub fn with_cases(mut self, cases: u64) -> Result<Campaign, String> {
-        let problem = cases_problem(cases, self.sampling).or_else(|| self.design_problem(cases));
+        let problem = cases_problem(cases, self.sampling)
+            .or_else(|| self.design_problem(cases))
+            .or_else(|| self.levels_problem(cases));
         match problem {
             Some(problem) => Err(problem),
             None => {

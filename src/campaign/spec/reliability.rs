@@ -96,6 +96,20 @@ fn resolve_section(
     p.unless_since(before, spec)
 }
 
+impl super::Campaign {
+    /// What is wrong with `cases` per level of this subset simulation, if anything.
+    pub(super) fn levels_problem(&self, cases: u64) -> Option<String> {
+        let r = self.reliability.as_ref()?;
+        r.layout(cases).is_none().then(|| {
+            format!(
+                "cases = {cases} per level with p0 = {}: p0 x cases must be a whole number of chains >= 1 (e.g. {})",
+                r.p0,
+                (1.0 / r.p0).round() as u64 * 10
+            )
+        })
+    }
+}
+
 impl ReliabilitySpec {
     /// The subset simulation's settings for `cases` per level and `seed`.
     pub fn settings(&self, cases: u64, seed: u64) -> Settings {
