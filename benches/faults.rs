@@ -148,7 +148,8 @@ fn overheads(cases: u64) {
 fn plain_run(c: &Campaign, sampler: &Sampler, pool: &rayon::ThreadPool, out: &Path) {
     std::fs::create_dir_all(out).expect("dir");
     let cases_path = out.join("cases.parquet");
-    let mut cases = CaseTableWriter::create(&cases_path, &c.input_names(), &[]).expect("cases");
+    let mut cases =
+        CaseTableWriter::create(&cases_path, &c.input_names(), c.chained(), &[]).expect("cases");
     let schema = series_schema().expect("series schema");
     let mut series =
         FrameWriter::create(&out.join("series.parquet"), &schema, &[], FileRole::Table)

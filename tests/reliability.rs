@@ -131,7 +131,7 @@ fn the_chain_correlation_factor_has_its_limits() {
         x = x
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        (x >> 33) % 10 == 0
+        (x >> 33).is_multiple_of(10)
     };
     let free: Vec<Vec<bool>> = (0..1000)
         .map(|_| (0..10).map(|_| coin()).collect())

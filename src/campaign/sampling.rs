@@ -240,13 +240,13 @@ impl Sampler {
     /// The inputs of case `case_id` at the standard normal point `z` (one value per input):
     /// each input is F^-1(Phi(z_i)) of its distribution (subset simulation).
     pub fn case_at(&self, case_id: u64, z: &[f64]) -> Result<CaseInputs, CaseError> {
-        let x = self.from_standard_normals(z);
+        let x = self.raw_at(z);
         self.inputs_of(case_id, self.draw_from(x))
     }
 
     /// The input values at `z` ([`Sampler::case_at`]), also when they are rejected.
     pub fn values_at(&self, z: &[f64]) -> Vec<f64> {
-        self.draw_from(self.from_standard_normals(z)).values
+        self.draw_from(self.raw_at(z)).values
     }
 
     /// The number of sampled inputs: the dimension of a subset simulation's standard normal
@@ -255,7 +255,8 @@ impl Sampler {
         self.inputs.len()
     }
 
-    fn from_standard_normals(&self, z: &[f64]) -> Vec<f64> {
+    /// The raw draws at the standard normal point `z`: F^-1(Phi(z_i)) per input.
+    fn raw_at(&self, z: &[f64]) -> Vec<f64> {
         assert_eq!(z.len(), self.inputs.len(), "one standard normal per input");
         self.inputs
             .iter()

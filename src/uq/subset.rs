@@ -10,9 +10,10 @@
 //! v_i = rho_i u_i + sqrt(1 - rho_i^2) z_i, z_i standard normal, which leaves the standard
 //! normal invariant component by component, and it is accepted when g(v) <= b_k (else the
 //! chain stays). sigma_i = sqrt(1 - rho_i^2) = min(1, lambda s_i), with s_i the sample
-//! standard deviation of the seeds' component i; lambda starts at 0.6 and is adapted between
-//! levels towards an acceptance rate of 0.44 (their Section 4.1, done once per level here so
-//! that the kernel is fixed within a level).
+//! standard deviation of the seeds' component i; lambda starts at 0.6 and is adapted after
+//! each step of the chains towards an acceptance rate of 0.44, and a level starts with the
+//! lambda the last one ended with. Adapting on whole steps keeps the result independent of
+//! how the chains are spread over threads.
 //!
 //! Case ids ([`Layout`]): level 0 runs 0..N; level k >= 1 runs N - Nc ids from
 //! [`Layout::start`], step-major: id = start(k) + (t - 1) Nc + j for step t = 1..Ns-1 of chain
@@ -73,12 +74,13 @@ impl Layout {
         let steps = (1.0 / s.p0).round();
         let chains = s.p0 * s.per_level as f64;
         let whole = |x: f64, exact: f64| (x - exact).abs() <= 1e-9 * exact && x >= 1.0;
-        if !(s.p0 > 0.0 && s.p0 < 1.0)
-            || !whole(steps, 1.0 / s.p0)
-            || !whole(chains.round(), chains)
-            || steps < 2.0
-            || s.max_levels == 0
-        {
+        let fits = s.p0 > 0.0
+            && s.p0 < 1.0
+            && whole(steps, 1.0 / s.p0)
+            && whole(chains.round(), chains)
+            && steps >= 2.0
+            && s.max_levels > 0;
+        if !fits {
             return None;
         }
         Some(Layout {
@@ -253,11 +255,10 @@ pub fn run<L: LimitState>(
         let split = split(level, &states, layout.chains)?;
         out.close(level, split.indicator, split.threshold, s.per_level);
         let threshold = split.threshold;
-        let (chains, acceptance) =
-            walk(s, layout, level + 1, split.seeds, threshold, lambda, model)?;
-        out.walk = Some((acceptance, lambda));
-        lambda = (lambda * (acceptance - TARGET_ACCEPTANCE).exp()).clamp(0.05, 1.0);
-        samples = chains;
+        let walked = walk(s, layout, level + 1, split.seeds, threshold, lambda, model)?;
+        out.walk = Some((walked.acceptance, lambda));
+        lambda = walked.lambda;
+        samples = walked.chains;
     }
     unreachable!("the last level returns")
 }
@@ -314,8 +315,20 @@ fn split<E>(level: u32, states: &[&[Sample]], nc: u64) -> Result<Split, SubsetEr
     })
 }
 
-/// Runs the chains of `level` from `seeds`: the chains' states (seed first) and the
-/// acceptance rate.
+/// What the chains of a level did.
+struct Walk {
+    /// Each chain's states, its seed first.
+    chains: Vec<Vec<Sample>>,
+    /// Accepted candidates over runs.
+    acceptance: f64,
+    /// The proposal scale factor after the level's last step: the next level's first.
+    lambda: f64,
+}
+
+/// Runs the chains of `level` from `seeds`, starting with the proposal scale factor
+/// `lambda` and adapting it after each step: lambda exp((a - 0.44) / sqrt(step)), a the
+/// step's acceptance rate (the adaptation of Papaioannou et al. 2015, with each step of all
+/// chains as one of their groups of chains).
 fn walk<L: LimitState>(
     s: &Settings,
     layout: &Layout,
@@ -324,9 +337,10 @@ fn walk<L: LimitState>(
     threshold: f64,
     lambda: f64,
     model: &mut L,
-) -> Result<(Vec<Vec<Sample>>, f64), SubsetError<L::Error>> {
+) -> Result<Walk, SubsetError<L::Error>> {
     let mut lambda = lambda;
-    let mut sigma = proposal_sd(&seeds, lambda);
+    let spread = seed_spread(&seeds);
+    let mut sigma = proposal_sd(&spread, lambda);
     let mut chains: Vec<Vec<Sample>> = seeds.into_iter().map(|x| vec![x]).collect();
     let mut accepted = 0u64;
     for step in 1..layout.steps {
@@ -361,25 +375,31 @@ fn walk<L: LimitState>(
         let rate = (accepted - before) as f64 / layout.chains as f64;
         lambda =
             (lambda * ((rate - TARGET_ACCEPTANCE) / (step as f64).sqrt()).exp()).clamp(0.05, 1.0);
-        sigma = proposal_sd(
-            &chains.iter().map(|c| c[0].clone()).collect::<Vec<_>>(),
-            lambda,
-        );
+        sigma = proposal_sd(&spread, lambda);
     }
-    Ok((chains, accepted as f64 / layout.new_runs() as f64))
+    Ok(Walk {
+        chains,
+        acceptance: accepted as f64 / layout.new_runs() as f64,
+        lambda,
+    })
 }
 
-/// sigma_i = min(1, lambda s_i), s_i the sample standard deviation of the seeds' component i.
-fn proposal_sd(seeds: &[Sample], lambda: f64) -> Vec<f64> {
+/// The sample standard deviation of the seeds' components.
+fn seed_spread(seeds: &[Sample]) -> Vec<f64> {
     let n = seeds.len() as f64;
     let dim = seeds.first().map_or(0, |x| x.u.len());
     (0..dim)
         .map(|i| {
             let mean = seeds.iter().map(|x| x.u[i]).sum::<f64>() / n;
             let var = seeds.iter().map(|x| (x.u[i] - mean).powi(2)).sum::<f64>() / (n - 1.0);
-            (lambda * var.sqrt()).min(1.0)
+            var.sqrt()
         })
         .collect()
+}
+
+/// sigma_i = min(1, lambda s_i), s_i the seeds' spread in component i.
+fn proposal_sd(spread: &[f64], lambda: f64) -> Vec<f64> {
+    spread.iter().map(|s| (lambda * s).min(1.0)).collect()
 }
 
 /// The conditional-sampling candidate from `u`: rho u + sigma z per component.
