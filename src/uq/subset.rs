@@ -31,6 +31,10 @@ pub const SUBSET_SEED_SALT: u64 = 0x7375_6273_6574;
 
 /// The proposal scale factor of the first conditional level (Papaioannou et al. 2015).
 pub const LAMBDA_START: f64 = 0.6;
+/// The range lambda is kept in: sigma_i = min(1, lambda s_i) reaches 1 (independent
+/// proposals) for seeds spread as little as s_i = 0.1.
+pub const LAMBDA_MIN: f64 = 0.05;
+pub const LAMBDA_MAX: f64 = 10.0;
 /// The acceptance rate the proposal scale is adapted towards (Papaioannou et al. 2015).
 pub const TARGET_ACCEPTANCE: f64 = 0.44;
 
@@ -373,8 +377,8 @@ fn walk<L: LimitState>(
             chain.push(next);
         }
         let rate = (accepted - before) as f64 / layout.chains as f64;
-        lambda =
-            (lambda * ((rate - TARGET_ACCEPTANCE) / (step as f64).sqrt()).exp()).clamp(0.05, 1.0);
+        lambda = (lambda * ((rate - TARGET_ACCEPTANCE) / (step as f64).sqrt()).exp())
+            .clamp(LAMBDA_MIN, LAMBDA_MAX);
         sigma = proposal_sd(&spread, lambda);
     }
     Ok(Walk {
