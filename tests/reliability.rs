@@ -204,3 +204,39 @@ fn standard_normals_map_to_each_distribution_through_its_cdf() {
     };
     assert!((1.0 - u.from_standard_normal(8.0) - normal_sf(8.0)).abs() < 1.2e-16);
 }
+
+/// On the tether: `campaigns/slack-rare.toml` by subset simulation agrees with the 10^6-case
+/// Monte Carlo run kept in `reports/reliability/` (intervals overlapping), from at most 1 % of
+/// its runs.
+#[test]
+fn slack_rare_agrees_with_the_kept_monte_carlo_run_from_one_percent_of_its_runs() {
+    use tethermc::campaign::reliability::ReliabilityReport;
+    let kept: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string("reports/reliability/slack-rare-monte-carlo.json").unwrap(),
+    )
+    .unwrap();
+    let mc_cases = kept["cases"].as_u64().unwrap();
+    let Some(Estimate::Value { low, high, .. }) =
+        Estimate::monte_carlo(kept["slack"].as_u64().unwrap(), mc_cases)
+    else {
+        panic!("the kept run has no slack case")
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("slack-rare");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .args(["run", "campaigns/slack-rare.toml", "--quiet", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
+    let r = ReliabilityReport::read(&dir).unwrap();
+    let (lo, hi) = r
+        .interval_95
+        .expect("the subset simulation reached failure");
+    println!(
+        "subset {:?} in [{lo:.3e}, {hi:.3e}] from {} runs; Monte Carlo [{low:.3e}, {high:.3e}]",
+        r.probability, r.runs
+    );
+    assert!(lo <= high && low <= hi, "the intervals do not overlap");
+    assert!(r.runs * 100 <= mc_cases, "{} runs", r.runs);
+}
