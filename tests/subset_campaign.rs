@@ -179,3 +179,54 @@ fn subset_campaigns_refuse_what_cannot_work() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("cannot be split into shards"), "{stderr}");
 }
+
+/// A case deep in the chains replays bit for bit (its point comes from the levels replayed
+/// from the table), and the failing cases traced are the table's.
+#[test]
+fn a_chain_case_replays_exactly_and_failing_cases_are_traced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = write_campaign(tmp.path());
+    let dir = tmp.path().join("run");
+    let out = tethermc(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
+    let last = query_csv(
+        &dir,
+        "SELECT max(case_id) AS id, max(level) AS l FROM cases",
+    );
+    let (id, level) = (&last[0][0], &last[0][1]);
+    assert!(level.parse::<u32>().unwrap() >= 1, "{last:?}");
+    let text = ok(tethermc(&["replay", dir.to_str().unwrap(), "--case", id]));
+    assert!(text.contains("reproduced bit for bit"), "{text}");
+    // The cases traced are failing ones of the table, and replay like the rest.
+    let traced: Vec<String> = std::fs::read_dir(dir.join("traces"))
+        .unwrap()
+        .filter_map(|e| {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            name.strip_prefix("case-")?
+                .strip_suffix(".mcap")
+                .map(str::to_string)
+        })
+        .collect();
+    assert!(!traced.is_empty());
+    for id in &traced {
+        let sql = format!("SELECT failed FROM cases WHERE case_id = {id}");
+        assert_eq!(query_csv(&dir, &sql), [["true"]]);
+    }
+    let id: u64 = traced[0].parse().unwrap();
+    let text = ok(tethermc(&[
+        "replay",
+        dir.to_str().unwrap(),
+        "--case",
+        &id.to_string(),
+    ]));
+    assert!(text.contains("reproduced bit for bit"), "{text}");
+    let out = tethermc(&["replay", dir.to_str().unwrap(), "--case", "100000"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("the campaign has cases 0 to"));
+}

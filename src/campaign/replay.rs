@@ -5,10 +5,9 @@ use super::case::CaseRow;
 use super::error::{ErrorKind, RunError, TableError};
 use super::guard::{Output, OutputError, OutputKind};
 use super::inspect::unfinished_run;
-use super::layout::{trace_path, CAMPAIGN_FILE, MANIFEST_FILE};
+use super::layout::{trace_path, CAMPAIGN_FILE, CASES_FILE, MANIFEST_FILE};
 use super::query::query;
-use super::runner::{mkdir, run_case, trace_case, CaseWatch};
-use super::sampling::Sampler;
+use super::runner::{mkdir, run_case, sampler_of, trace_case, with_chain, CaseWatch};
 use super::shard::{shards_in, Shard};
 use super::spec::{Campaign, CampaignError};
 use super::store::schema::case_frame;
@@ -120,7 +119,8 @@ pub fn replay(
     force: bool,
 ) -> Result<Replay, ReplayError> {
     let c = Campaign::load(&dir.join(CAMPAIGN_FILE))?;
-    if case_id >= c.cases {
+    // A subset simulation's cases run past `cases` (its cases per level): the table says.
+    if case_id >= c.cases && !c.chained() {
         return Err(ReplayError::NoSuchCase {
             case_id,
             cases: c.cases,
@@ -131,6 +131,16 @@ pub fn replay(
         dir,
         &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
     )?;
+    if stored.height() != 1 && c.chained() {
+        // A subset simulation runs as many cases as its levels needed: the table's rows.
+        let rows = query(dir, "SELECT count(*) AS n FROM cases")?;
+        let n = rows.column("n").ok().and_then(|n| n.u32().ok()?.get(0));
+        return Err(ReplayError::NoSuchCase {
+            case_id,
+            cases: n.map_or(0, u64::from),
+            dir: dir.to_path_buf(),
+        });
+    }
     if stored.height() != 1 {
         return Err(not_in_tables(dir, &c, case_id));
     }
@@ -190,13 +200,13 @@ fn rerun(
     case_id: u64,
     (trace, force): (Option<&Path>, bool),
 ) -> Result<(CaseRow, Option<PathBuf>), ReplayError> {
-    let sampler = Sampler::new(c);
+    let sampler = sampler_of(c, &dir.join(CASES_FILE))?;
     if sampler.case(case_id).is_err() {
         // Rejected before it ran: its row again, and nothing to trace.
         let never = AtomicBool::new(false);
         let watch = CaseWatch::start(c.max_case_wall_s, &never);
         let run = run_case(c, &sampler, case_id, &mut NullRecorder, &watch);
-        return Ok((run.row, None));
+        return Ok((with_chain(c, run.row), None));
     }
     let own = trace_path(&trace_home(dir, c.cases, case_id), case_id);
     // Written where the links lead; reported as given.
@@ -217,7 +227,7 @@ fn rerun(
         mkdir(parent)?;
     }
     let row = trace_case(c, &sampler, Some(case_id), &target)?.expect("a campaign case has a row");
-    Ok((row, Some(shown)))
+    Ok((with_chain(c, row), Some(shown)))
 }
 
 /// The columns compared (all of `stored`'s but `wall_ms`) and those whose one value differs

@@ -28,6 +28,7 @@ use crate::uq::sobol::ScrambledSobol;
 use rand::distr::Open01;
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
+use std::collections::HashMap;
 use std::fmt;
 
 /// The `case_id` of [`nominal_inputs`]: not a case of the campaign.
@@ -94,6 +95,8 @@ pub struct Sampler {
     trimmed: bool,
     /// Latin hypercube: one permutation of 0..cases per input.
     perms: Vec<Vec<u32>>,
+    /// Subset simulation: the standard normal point of each case run ([`Sampler::with_points`]).
+    points: HashMap<u64, Vec<f64>>,
     /// Sobol' sampling: the scrambled points (2d dimensions under a Saltelli design).
     sobol: Option<ScrambledSobol>,
     /// `[sensitivity]`: the design and the positions in `inputs` of its varied inputs.
@@ -204,6 +207,7 @@ impl Sampler {
             sensor: c.sensor.clone(),
             trimmed,
             perms,
+            points: HashMap::new(),
             sobol,
             design,
         }
@@ -235,6 +239,13 @@ impl Sampler {
             sensor,
             noise_id,
         })
+    }
+
+    /// The sampler of a subset simulation whose cases were run at `points` (by case id), so
+    /// that [`Sampler::case`] gives them again (a trace, a replay).
+    pub fn with_points(mut self, points: HashMap<u64, Vec<f64>>) -> Sampler {
+        self.points = points;
+        self
     }
 
     /// The inputs of case `case_id` at the standard normal point `z` (one value per input):
@@ -284,7 +295,11 @@ impl Sampler {
                 .iter()
                 .map(|i| i.dist.sample(&mut rng))
                 .collect()),
-            Sampling::Subset => Err(CaseError::Chained { case_id }),
+            Sampling::Subset => self
+                .points
+                .get(&case_id)
+                .map(|z| self.raw_at(z))
+                .ok_or(CaseError::Chained { case_id }),
             Sampling::LatinHypercube => {
                 if case_id >= self.cases {
                     return Err(CaseError::OutsideHypercube {

@@ -18,6 +18,7 @@ mod traces;
 pub use self::case::{run_case, simulate_case, CaseFailure, CaseRun, CaseWatch};
 pub(crate) use self::clear::{clear_outputs, mkdir};
 pub(crate) use self::finish::Finish;
+pub(crate) use self::subset::{sampler_of, with_chain};
 pub use self::traces::{find_trace, trace_case, traced};
 
 use self::case::run_with_history;

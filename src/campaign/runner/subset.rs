@@ -9,7 +9,7 @@ use super::{Output, Run};
 use crate::campaign::case::{CaseRow, ChainStep, Status};
 use crate::campaign::error::{polars_at, RunError};
 use crate::campaign::sampling::Sampler;
-use crate::campaign::spec::ReliabilitySpec;
+use crate::campaign::spec::{Campaign, ReliabilitySpec};
 use crate::campaign::store::parquet::scan_files;
 use crate::campaign::store::parts::Part;
 use crate::physics::recorder::Sample;
@@ -17,6 +17,7 @@ use crate::uq::subset::{self, Layout, LimitState, SubsetError, SubsetResult};
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// g of a row: the smallest margin / scale of `spec`'s limit state; NaN for a case that did
@@ -89,6 +90,19 @@ impl LimitState for CampaignModel<'_, '_> {
     }
 }
 
+/// `row` with its chain columns when `c` is a subset simulation (a re-run's row: a trace, a
+/// replay).
+pub(crate) fn with_chain(c: &Campaign, mut row: CaseRow) -> CaseRow {
+    let spec = c.reliability.as_ref();
+    if let Some(layout) = spec.and_then(|r| r.layout(c.cases)) {
+        let g = limit_state(spec.expect("a layout comes from [reliability]"), &row);
+        row.chain = layout
+            .locate(row.case_id)
+            .map(|_| chain_step(&layout, row.case_id, g));
+    }
+    row
+}
+
 /// The chain columns of case `id` with limit-state value `g`.
 fn chain_step(layout: &Layout, id: u64, g: f64) -> ChainStep {
     let at = layout
@@ -149,15 +163,18 @@ impl Run<'_> {
 }
 
 /// The limit-state values of the cases of `parts` (null: NaN).
-fn known_limit_states(
-    dir: &std::path::Path,
-    parts: &[Part],
-) -> Result<HashMap<u64, f64>, RunError> {
-    if parts.is_empty() {
+fn known_limit_states(dir: &Path, parts: &[Part]) -> Result<HashMap<u64, f64>, RunError> {
+    let paths: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
+    limit_states(dir, &paths)
+}
+
+/// The limit-state values of the cases in the `cases` files `paths` (null: NaN); errors
+/// name `dir`.
+fn limit_states(dir: &Path, paths: &[PathBuf]) -> Result<HashMap<u64, f64>, RunError> {
+    if paths.is_empty() {
         return Ok(HashMap::new());
     }
-    let paths: Vec<_> = parts.iter().map(|p| p.cases.clone()).collect();
-    let (lf, _) = scan_files(dir, &paths)?;
+    let (lf, _) = scan_files(dir, paths)?;
     let df = lf
         .select([col("case_id"), col("limit_state")])
         .collect()
@@ -175,4 +192,54 @@ fn known_limit_states(
         .zip(g.iter())
         .filter_map(|(id, g)| Some((id?, g.unwrap_or(f64::NAN))))
         .collect())
+}
+
+/// The sampler of campaign `c` whose `cases` table is `cases`: for a subset simulation, with
+/// the point of every case, the levels replayed from the table's limit-state values (the
+/// proposals depend on (seed, id) and those values alone).
+pub(crate) fn sampler_of(c: &Campaign, cases: &Path) -> Result<Sampler, RunError> {
+    let sampler = Sampler::new(c);
+    let Some(spec) = c.reliability.as_ref() else {
+        return Ok(sampler);
+    };
+    let known = limit_states(cases, &[cases.to_path_buf()])?;
+    let layout = spec
+        .layout(c.cases)
+        .expect("a validated [reliability] has a layout");
+    let mut replayed = Replayed {
+        known: &known,
+        points: HashMap::new(),
+    };
+    let dim = sampler.dimension();
+    match subset::run(&spec.settings(c.cases, c.seed), &layout, dim, &mut replayed) {
+        Ok(_) | Err(SubsetError::Model(_)) => Ok(sampler.with_points(replayed.points)),
+        Err(SubsetError::Degenerate { level, rank, value }) => Err(RunError::Degenerate {
+            dir: cases.to_path_buf(),
+            level,
+            rank,
+            value,
+        }),
+    }
+}
+
+/// The levels again from the limit-state values a table holds, keeping each case's point.
+struct Replayed<'a> {
+    known: &'a HashMap<u64, f64>,
+    points: HashMap<u64, Vec<f64>>,
+}
+
+/// The first case the table lacks: where the replay stops.
+struct Missing;
+
+impl LimitState for Replayed<'_> {
+    type Error = Missing;
+
+    fn evaluate(&mut self, first: u64, points: &[Vec<f64>]) -> Result<Vec<f64>, Missing> {
+        let mut g = Vec::with_capacity(points.len());
+        for (id, point) in (first..).zip(points) {
+            g.push(*self.known.get(&id).ok_or(Missing)?);
+            self.points.insert(id, point.clone());
+        }
+        Ok(g)
+    }
 }

@@ -4,7 +4,9 @@
 use super::case::{run_case, simulate_case, CaseFailure, CaseWatch};
 use crate::campaign::case::{CaseRow, Flags, Status};
 use crate::campaign::error::{polars_at, RunError, TableError};
-use crate::campaign::layout::{nominal_trace_path, trace_path, write_atomic, SHARDS_DIR};
+use crate::campaign::layout::{
+    nominal_trace_path, trace_path, write_atomic, CASES_FILE, SHARDS_DIR,
+};
 use crate::campaign::query::failures_worst_first;
 use crate::campaign::sampling::{nominal_inputs, Sampler};
 use crate::campaign::spec::{Campaign, SensorSpec};
@@ -228,7 +230,7 @@ pub(crate) fn write_traces(
     dir: &Path,
     pool: &rayon::ThreadPool,
 ) -> Result<(Vec<PathBuf>, f64), RunError> {
-    let sampler = Sampler::new(c);
+    let sampler = super::subset::sampler_of(c, &dir.join(CASES_FILE))?;
     let mut jobs: Vec<(PathBuf, Option<u64>)> = chosen
         .iter()
         .map(|&id| (trace_path(dir, id), Some(id)))
