@@ -3,14 +3,14 @@
 //! its level, chain and limit state; the spec's refusals.
 
 #[path = "common/binary.rs"]
-#[allow(dead_code)] // the report tests' helpers: this file uses three of them
+#[allow(dead_code)] // the report tests' helpers: this file uses four of them
 mod binary;
 
-use binary::{ok, query_csv, tethermc};
+use binary::{ok, query_csv, run_campaign, tethermc};
 use std::path::Path;
 use std::sync::atomic::Ordering;
 use tethermc::campaign::reliability::ReliabilityReport;
-use tethermc::campaign::runner::{run_campaign, RunSettings};
+use tethermc::campaign::runner::{self, RunSettings};
 use tethermc::campaign::spec::Campaign;
 
 /// Slack at the start of a deployment whose reels start too slow: 20 cases per level.
@@ -101,7 +101,7 @@ fn an_interrupted_subset_simulation_resumes_to_the_same_result() {
     let tmp = tempfile::tempdir().unwrap();
     let c = Campaign::parse(&campaign_text(), "subset.toml").unwrap();
     let whole = tmp.path().join("whole");
-    run_campaign(&c, &RunSettings::new(&whole)).unwrap();
+    runner::run_campaign(&c, &RunSettings::new(&whole)).unwrap();
     // Stop the second run once its first part files are written (a part closes every 5
     // cases), then resume it.
     let cut = tmp.path().join("cut");
@@ -125,7 +125,7 @@ fn an_interrupted_subset_simulation_resumes_to_the_same_result() {
         }
         false
     });
-    let first = run_campaign(&c, &settings);
+    let first = runner::run_campaign(&c, &settings);
     assert!(
         watcher.join().unwrap(),
         "the run ended before six parts were written"
@@ -133,7 +133,7 @@ fn an_interrupted_subset_simulation_resumes_to_the_same_result() {
     assert!(first.is_err(), "the run was not interrupted");
     settings.cancel.store(false, Ordering::Relaxed);
     settings.resume = true;
-    let report = run_campaign(&c, &settings).unwrap();
+    let report = runner::run_campaign(&c, &settings).unwrap();
     assert!(report.resumed > 0, "{report:?}");
     assert_eq!(rows(&whole), rows(&cut));
     assert_eq!(
@@ -187,14 +187,7 @@ fn a_chain_case_replays_exactly_and_failing_cases_are_traced() {
     let tmp = tempfile::tempdir().unwrap();
     let file = write_campaign(tmp.path());
     let dir = tmp.path().join("run");
-    let out = tethermc(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
+    run_campaign(&file, &dir);
     let last = query_csv(
         &dir,
         "SELECT max(case_id) AS id, max(level) AS l FROM cases",

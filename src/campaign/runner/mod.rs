@@ -12,6 +12,7 @@
 mod case;
 mod clear;
 mod finish;
+mod output;
 mod subset;
 mod traces;
 
@@ -23,6 +24,7 @@ pub use self::traces::{find_trace, trace_case, traced};
 
 use self::case::run_with_history;
 use self::clear::remove_if_there;
+use self::output::Output;
 use super::case::CaseRow;
 use super::error::{Changes, ResumeRefusal, RunError, ShardsError, TableError};
 use super::inspect::foreign_entry;
@@ -35,18 +37,19 @@ use super::lock::{lock, lock_shards, take_switch_over, writer_of, DirLock};
 use super::manifest::{Manifest, RunReport, RunState};
 use super::sampling::Sampler;
 use super::shard::{shards_in, Shard};
-use super::spec::Campaign;
+use super::spec::{Campaign, ReliabilitySpec};
 use super::store::ledger::UntrustedPart;
-use super::store::parts::{missing, resume_parts, scan_parts, PartWriter};
+use super::store::parts::{missing, resume_parts, scan_parts, Part, PartWriter};
 use super::usage::{pool_cpu_s, Start};
 use crate::physics::recorder::Sample;
+use crate::uq::subset::{SubsetError, SubsetResult};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Cases per chunk: the unit of parallel work handed to the writer.
 pub const CHUNK_CASES: u64 = 512;
@@ -156,7 +159,7 @@ enum Earlier {
 struct Executed {
     /// The cases run: the range, or a subset simulation's levels.
     ran: Range<u64>,
-    subset: Option<crate::uq::subset::SubsetResult>,
+    subset: Option<SubsetResult>,
     pool: rayon::ThreadPool,
     metadata: Vec<(String, String)>,
     simulation_cpu_s: f64,
@@ -382,6 +385,34 @@ impl<'a> Run<'a> {
         .map(|(written, waited_s, ())| (written, waited_s))
     }
 
+    /// Runs the levels of the subset simulation of `spec`, the cases in `earlier` taken as
+    /// they are; the rows written, the seconds waited for the writer, and the result (`None`
+    /// when the run was stopped).
+    fn simulate_subset(
+        &self,
+        pool: &rayon::ThreadPool,
+        spec: &ReliabilitySpec,
+        earlier: &[Part],
+        metadata: &[(String, String)],
+    ) -> Result<(u64, f64, Option<SubsetResult>), RunError> {
+        let known = subset::known_limit_states(&self.dir, earlier)?;
+        let resumed = known.len() as u64;
+        let cancel = &*self.settings.cancel;
+        let (written, waited_s, result) = self.with_writer(resumed, metadata, |out| {
+            subset::run_levels(self.c, spec, (pool, cancel), out, known)
+        })?;
+        match result {
+            Ok(r) => Ok((written, waited_s, Some(r))),
+            Err(SubsetError::Model(subset::Stopped)) => Ok((written, waited_s, None)),
+            Err(SubsetError::Degenerate { level, rank, value }) => Err(RunError::Degenerate {
+                dir: self.dir.clone(),
+                level,
+                rank,
+                value,
+            }),
+        }
+    }
+
     /// Runs `produce` with a writer thread streaming the rows it sends into part files; the
     /// rows written, the seconds `produce` waited for the writer, and what it returned.
     fn with_writer<T>(
@@ -412,12 +443,7 @@ impl<'a> Run<'a> {
                 writer.flush()?;
                 Ok(writer.written)
             });
-            let mut out = Output {
-                send,
-                progress: &progress,
-                failures: AtomicU64::new(0),
-                waited_s: 0.0,
-            };
+            let mut out = Output::new(send, &progress);
             let produced = produce(&mut out);
             let waited_s = out.waited_s;
             drop(out);
@@ -458,34 +484,6 @@ impl<'a> Run<'a> {
             subset: done.subset.as_ref(),
         }
         .write(&case_files, &series_files)
-    }
-}
-
-/// Where the cases a run simulates go: the writer thread, and the progress bar.
-pub(crate) struct Output<'a> {
-    send: SyncSender<Vec<(CaseRow, Vec<Sample>)>>,
-    progress: &'a indicatif::ProgressBar,
-    failures: AtomicU64,
-    waited_s: f64,
-}
-
-impl Output<'_> {
-    /// Counts a finished case on the progress bar (from any thread).
-    pub(crate) fn ran(&self, row: &CaseRow) {
-        if row.failed() {
-            self.failures.fetch_add(1, Ordering::Relaxed);
-        }
-        self.progress.inc(1);
-    }
-
-    /// Hands a chunk of rows to the writer; false when it stopped (on an error it reports).
-    pub(crate) fn send(&mut self, rows: Vec<(CaseRow, Vec<Sample>)>) -> bool {
-        let failing = self.failures.load(Ordering::Relaxed);
-        self.progress.set_message(format!("{failing} failing"));
-        let t = Instant::now();
-        let sent = self.send.send(rows).is_ok();
-        self.waited_s += t.elapsed().as_secs_f64();
-        sent
     }
 }
 

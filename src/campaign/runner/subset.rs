@@ -5,7 +5,7 @@
 //! the cases they miss: the proposals depend on (seed, id) and on earlier values alone.
 
 use super::case::run_with_history;
-use super::{Output, Run};
+use super::output::Output;
 use crate::campaign::case::{CaseRow, ChainStep, Status};
 use crate::campaign::error::{polars_at, RunError};
 use crate::campaign::sampling::Sampler;
@@ -37,7 +37,7 @@ pub fn limit_state(spec: &ReliabilitySpec, row: &CaseRow) -> f64 {
 
 /// The campaign as a limit state: runs the cases a batch misses, sends their rows on.
 struct CampaignModel<'a, 'o> {
-    run: &'a Run<'a>,
+    c: &'a Campaign,
     sampler: Sampler,
     spec: &'a ReliabilitySpec,
     layout: Layout,
@@ -50,7 +50,7 @@ struct CampaignModel<'a, 'o> {
 
 /// The run stopped: a signal, or the writer failed (which the writer thread reports).
 #[derive(Debug)]
-struct Stopped;
+pub(super) struct Stopped;
 
 impl LimitState for CampaignModel<'_, '_> {
     type Error = Stopped;
@@ -61,7 +61,7 @@ impl LimitState for CampaignModel<'_, '_> {
             .clone()
             .filter(|id| !self.known.contains_key(id))
             .collect();
-        let (c, sampler, cancel, out) = (self.run.c, &self.sampler, self.cancel, &*self.out);
+        let (c, sampler, cancel, out) = (self.c, &self.sampler, self.cancel, &*self.out);
         let (spec, layout) = (self.spec, &self.layout);
         let done: Vec<Option<(CaseRow, Vec<Sample>)>> = self.pool.install(|| {
             todo.par_iter()
@@ -116,54 +116,38 @@ fn chain_step(layout: &Layout, id: u64, g: f64) -> ChainStep {
     }
 }
 
-impl Run<'_> {
-    /// Runs the levels of the subset simulation of `spec`, the cases in `earlier` taken as
-    /// they are; the rows written, the seconds waited for the writer, and the result (`None`
-    /// when the run was stopped).
-    pub(super) fn simulate_subset(
-        &self,
-        pool: &rayon::ThreadPool,
-        spec: &ReliabilitySpec,
-        earlier: &[Part],
-        metadata: &[(String, String)],
-    ) -> Result<(u64, f64, Option<SubsetResult>), RunError> {
-        let c = self.c;
-        let layout = spec
-            .layout(c.cases)
-            .expect("a validated [reliability] has a layout");
-        let settings = spec.settings(c.cases, c.seed);
-        let known = known_limit_states(&self.dir, earlier)?;
-        let resumed = known.len() as u64;
-        let (written, waited_s, result) = self.with_writer(resumed, metadata, |out| {
-            let sampler = Sampler::new(c);
-            let dim = sampler.dimension();
-            let mut model = CampaignModel {
-                run: self,
-                sampler,
-                spec,
-                layout,
-                pool,
-                cancel: &self.settings.cancel,
-                out,
-                known,
-            };
-            subset::run(&settings, &layout, dim, &mut model)
-        })?;
-        match result {
-            Ok(r) => Ok((written, waited_s, Some(r))),
-            Err(SubsetError::Model(Stopped)) => Ok((written, waited_s, None)),
-            Err(SubsetError::Degenerate { level, rank, value }) => Err(RunError::Degenerate {
-                dir: self.dir.clone(),
-                level,
-                rank,
-                value,
-            }),
-        }
-    }
+/// Runs the levels of the subset simulation of `spec` on `pool` (stopping when `cancel` is
+/// set), the rows to `out`; the cases in `known` (id and limit-state value) are not run again.
+pub(super) fn run_levels(
+    c: &Campaign,
+    spec: &ReliabilitySpec,
+    (pool, cancel): (&rayon::ThreadPool, &AtomicBool),
+    out: &mut Output,
+    known: HashMap<u64, f64>,
+) -> Result<SubsetResult, SubsetError<Stopped>> {
+    let layout = spec
+        .layout(c.cases)
+        .expect("a validated [reliability] has a layout");
+    let sampler = Sampler::new(c);
+    let dim = sampler.dimension();
+    let mut model = CampaignModel {
+        c,
+        sampler,
+        spec,
+        layout,
+        pool,
+        cancel,
+        out,
+        known,
+    };
+    subset::run(&spec.settings(c.cases, c.seed), &layout, dim, &mut model)
 }
 
 /// The limit-state values of the cases of `parts` (null: NaN).
-fn known_limit_states(dir: &Path, parts: &[Part]) -> Result<HashMap<u64, f64>, RunError> {
+pub(super) fn known_limit_states(
+    dir: &Path,
+    parts: &[Part],
+) -> Result<HashMap<u64, f64>, RunError> {
     let paths: Vec<PathBuf> = parts.iter().map(|p| p.cases.clone()).collect();
     limit_states(dir, &paths)
 }
