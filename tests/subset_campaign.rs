@@ -219,6 +219,20 @@ fn a_chain_case_replays_exactly_and_failing_cases_are_traced() {
         &id.to_string(),
     ]));
     assert!(text.contains("reproduced bit for bit"), "{text}");
+    // The report has the estimate, each level and the design point, as reliability.json.
+    let r = ReliabilityReport::read(&dir).unwrap();
+    ok(tethermc(&["report", dir.to_str().unwrap()]));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("Failure probability (subset simulation)"));
+    let shown = r
+        .probability
+        .or(r.upper_bound)
+        .map(tethermc::report::number)
+        .unwrap();
+    assert!(html.contains(&shown), "{shown}");
+    assert!(html.matches("<tr").count() > r.levels.len());
+    let design = r.design_point.as_ref().unwrap();
+    assert!(html.contains(&format!("Design point: case {}", design.case_id)));
     let out = tethermc(&["replay", dir.to_str().unwrap(), "--case", "100000"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("the campaign has cases 0 to"));

@@ -1,13 +1,14 @@
 //! The campaign report, `DIR/report.html`: the campaign at a glance, failure probabilities,
 //! metric histograms, the nominal case's micro-g budget, the crawler's panel, what drives the
-//! failures, a `[sensitivity]` campaign's Sobol' indices and the time histories, read from a
-//! campaign directory (`campaign.toml`, `manifest.json`, the `cases`, `summary`, `series` and
-//! `sensitivity` tables) and reruns of the nominal
+//! failures, a subset simulation's estimate, a `[sensitivity]` campaign's Sobol' indices and
+//! the time histories, read from a campaign directory (`campaign.toml`, `manifest.json`,
+//! `reliability.json`, the `cases`, `summary`, `series` and `sensitivity` tables) and reruns
+//! of the nominal
 //! case. The tables are printed from the same SQL that `tethermc query` runs, formatted with
 //! [`number`], so the page and a query agree digit for digit.
 //!
 //! One file a section ([`glance`], [`failures`], [`histograms`], [`budget`], [`crawl`],
-//! [`drivers`], [`sensitivity`], [`histories`]), above what they draw from ([`cases`]) and the page helpers
+//! [`drivers`], [`reliability`], [`sensitivity`], [`histories`]), above what they draw from ([`cases`]) and the page helpers
 //! ([`page`]); this file puts them in order and writes the page.
 
 mod budget;
@@ -20,6 +21,7 @@ mod glance;
 mod histograms;
 mod histories;
 mod page;
+mod reliability;
 mod sensitivity;
 
 pub use self::cases::NOMINAL_INTERVAL_S;
@@ -72,6 +74,7 @@ pub fn render(dir: &Path) -> Result<String, ReportError> {
     budget::budget(&mut page, &campaign)?;
     crawl::crawl(&mut page, &campaign, &tables, &nominal)?;
     drivers::drivers(&mut page, &cases, &nominal)?;
+    reliability::reliability(&mut page, &campaign, dir)?;
     sensitivity::sensitivity(&mut page, &campaign, &tables)?;
     histories::histories(&mut page, &campaign, &tables, &cases, &nominal)?;
     Ok(page.finish())
