@@ -221,6 +221,24 @@ fn a_chain_case_replays_exactly_and_failing_cases_are_traced() {
     assert!(text.contains("reproduced bit for bit"), "{text}");
     // The report has the estimate, each level and the design point, as reliability.json.
     let r = ReliabilityReport::read(&dir).unwrap();
+    // `run` ends with the estimate (here from a resume that finds the run complete).
+    let again = tethermc(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--resume",
+    ]);
+    let text = String::from_utf8_lossy(&again.stdout);
+    let shown = r
+        .probability
+        .map_or("no level reached failure".to_string(), |p| {
+            format!("P(failure) = {p:.3e}")
+        });
+    assert!(
+        text.contains(&shown) && text.contains("reliability"),
+        "{text}"
+    );
     ok(tethermc(&["report", dir.to_str().unwrap()]));
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(html.contains("Failure probability (subset simulation)"));

@@ -30,6 +30,21 @@ pub fn run(args: &ReliabilityArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// After a subset simulation's run: its estimate (the first two lines of [`subset_text`])
+/// and the command that shows the rest.
+pub fn print_estimate(run_dir: &std::path::Path, out_dir: &std::path::Path) {
+    if let Ok(r) = ReliabilityReport::read(run_dir) {
+        for line in subset_text(&r).lines().take(2) {
+            println!("  {line}");
+        }
+        let me = super::hints::program();
+        println!(
+            "    {me} reliability {}   # levels and design point",
+            out_dir.display()
+        );
+    }
+}
+
 /// The estimate, the levels and the design point of a subset simulation.
 fn subset_text(r: &ReliabilityReport) -> String {
     let g: Vec<String> = r

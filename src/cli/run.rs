@@ -151,6 +151,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         if campaign.sensitivity.is_some() && args.shard.is_none() {
             sensitivity::print_indices(&run_dir)?;
         }
+        if campaign.chained() {
+            super::reliability::print_estimate(&run_dir, &out_dir);
+        }
     }
     Ok(exit_code(&report))
 }
