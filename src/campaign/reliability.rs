@@ -104,6 +104,36 @@ impl ReliabilityReport {
         }
     }
 
+    /// The limit state as `min(margin / scale, ...)`.
+    pub fn limit_state_text(&self) -> String {
+        let terms: Vec<String> = self
+            .limit_state
+            .iter()
+            .map(|(m, s)| format!("{m} / {s}"))
+            .collect();
+        format!("min({})", terms.join(", "))
+    }
+
+    /// What the run shows: the estimate with its interval, or the bound (`None` when the
+    /// file holds neither).
+    pub fn estimate(&self) -> Option<Estimate> {
+        match (
+            self.probability,
+            self.cov,
+            self.interval_95,
+            self.upper_bound,
+        ) {
+            (Some(probability), Some(cov), Some((low, high)), _) => Some(Estimate::Value {
+                probability,
+                cov,
+                low,
+                high,
+            }),
+            (_, _, _, Some(upper)) => Some(Estimate::Below { upper }),
+            _ => None,
+        }
+    }
+
     /// Writes `dir/reliability.json`.
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
         let json = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;

@@ -119,11 +119,11 @@ pub fn replay(
     force: bool,
 ) -> Result<Replay, ReplayError> {
     let c = Campaign::load(&dir.join(CAMPAIGN_FILE))?;
-    // A subset simulation's cases run past `cases` (its cases per level): the table says.
-    if case_id >= c.cases && !c.chained() {
+    let cases = campaign_cases(dir, &c)?;
+    if case_id >= cases {
         return Err(ReplayError::NoSuchCase {
             case_id,
-            cases: c.cases,
+            cases,
             dir: dir.to_path_buf(),
         });
     }
@@ -131,16 +131,6 @@ pub fn replay(
         dir,
         &format!("SELECT * FROM cases WHERE case_id = {case_id}"),
     )?;
-    if stored.height() != 1 && c.chained() {
-        // A subset simulation runs as many cases as its levels needed: the table's rows.
-        let rows = query(dir, "SELECT count(*) AS n FROM cases")?;
-        let n = rows.column("n").ok().and_then(|n| n.u32().ok()?.get(0));
-        return Err(ReplayError::NoSuchCase {
-            case_id,
-            cases: n.map_or(0, u64::from),
-            dir: dir.to_path_buf(),
-        });
-    }
     if stored.height() != 1 {
         return Err(not_in_tables(dir, &c, case_id));
     }
@@ -153,6 +143,17 @@ pub fn replay(
         differences,
         trace,
     })
+}
+
+/// The number of cases of `c`: its `cases`, or the rows of a subset simulation, which runs
+/// as many as its levels need (`cases` is per level).
+fn campaign_cases(dir: &Path, c: &Campaign) -> Result<u64, ReplayError> {
+    if !c.chained() {
+        return Ok(c.cases);
+    }
+    let rows = query(dir, "SELECT count(*) AS n FROM cases")?;
+    let n = rows.column("n").ok().and_then(|n| n.u32().ok()?.get(0));
+    Ok(n.map_or(0, u64::from))
 }
 
 /// Why case `case_id` of `c`, within its range, is not in the tables of `dir`: an unfinished

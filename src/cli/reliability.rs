@@ -47,27 +47,27 @@ pub fn print_estimate(run_dir: &std::path::Path, out_dir: &std::path::Path) {
 
 /// The estimate, the levels and the design point of a subset simulation.
 fn subset_text(r: &ReliabilityReport) -> String {
-    let g: Vec<String> = r
-        .limit_state
-        .iter()
-        .map(|(m, s)| format!("{m} / {s}"))
-        .collect();
     let mut out = format!(
-        "subset simulation of g = min({}), p0 = {}, {} cases per level: {} runs ({} did not finish, counted as failing)\n",
-        g.join(", "),
+        "subset simulation of g = {}, p0 = {}, {} cases per level: {} runs ({} did not finish, counted as failing)\n",
+        r.limit_state_text(),
         r.p0,
         r.cases_per_level,
         r.runs,
         r.errored
     );
-    out += &match (r.probability, r.cov, r.interval_95, r.upper_bound) {
-        (Some(p), Some(cov), Some((lo, hi)), _) => {
+    out += &match r.estimate() {
+        Some(Estimate::Value {
+            probability: p,
+            cov,
+            low: lo,
+            high: hi,
+        }) => {
             format!("P(failure) = {p:.3e}, coefficient of variation {cov:.2}, 95 % interval [{lo:.2e}, {hi:.2e}]\n")
         }
-        (_, _, _, Some(bound)) => format!(
+        Some(Estimate::Below { upper: bound }) => format!(
             "no level reached failure: P(failure) < {bound:.1e} (p0^levels); a bound, not an estimate\n"
         ),
-        _ => "no estimate\n".to_string(),
+        None => "no estimate\n".to_string(),
     };
     out += "level  threshold     P(next|this)  gamma  cov    acceptance  runs\n";
     for l in &r.levels {

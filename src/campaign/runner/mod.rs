@@ -157,8 +157,6 @@ enum Earlier {
 
 /// What [`Run::execute`] leaves for [`Run::finish`].
 struct Executed {
-    /// The cases run: the range, or a subset simulation's levels.
-    ran: Range<u64>,
     subset: Option<SubsetResult>,
     pool: rayon::ThreadPool,
     metadata: Vec<(String, String)>,
@@ -340,7 +338,6 @@ impl<'a> Run<'a> {
             });
         }
         Ok(Executed {
-            ran: subset.as_ref().map_or(self.range.clone(), |r| 0..r.runs),
             subset,
             pool,
             metadata,
@@ -458,7 +455,12 @@ impl<'a> Run<'a> {
     /// traces and the manifest ([`Finish`]).
     fn finish(&self, started: Start, done: &Executed) -> Result<RunReport, RunError> {
         let parts = scan_parts(&self.parts_dir, self.series)?;
-        let left = missing(done.ran.clone(), &parts);
+        // The cases run: the range, or the runs a subset simulation's levels took.
+        let ran = done
+            .subset
+            .as_ref()
+            .map_or(self.range.clone(), |r| 0..r.runs);
+        let left = missing(ran, &parts);
         if !left.is_empty() {
             return Err(RunError::Io {
                 path: self.parts_dir.clone(),

@@ -13,7 +13,7 @@ use crate::campaign::spec::{Campaign, ReliabilitySpec};
 use crate::campaign::store::parquet::scan_files;
 use crate::campaign::store::parts::Part;
 use crate::physics::recorder::Sample;
-use crate::uq::subset::{self, Layout, LimitState, SubsetError, SubsetResult};
+use crate::uq::subset::{self, LimitState, SubsetError, SubsetResult};
 use polars::prelude::*;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -39,8 +39,6 @@ pub fn limit_state(spec: &ReliabilitySpec, row: &CaseRow) -> f64 {
 struct CampaignModel<'a, 'o> {
     c: &'a Campaign,
     sampler: Sampler,
-    spec: &'a ReliabilitySpec,
-    layout: Layout,
     pool: &'a rayon::ThreadPool,
     cancel: &'a AtomicBool,
     out: &'a mut Output<'o>,
@@ -62,13 +60,12 @@ impl LimitState for CampaignModel<'_, '_> {
             .filter(|id| !self.known.contains_key(id))
             .collect();
         let (c, sampler, cancel, out) = (self.c, &self.sampler, self.cancel, &*self.out);
-        let (spec, layout) = (self.spec, &self.layout);
         let done: Vec<Option<(CaseRow, Vec<Sample>)>> = self.pool.install(|| {
             todo.par_iter()
                 .map(|&id| {
                     let z = &points[(id - first) as usize];
-                    let (mut row, history) = run_with_history(c, sampler, id, Some(z), cancel)?;
-                    row.chain = Some(chain_step(layout, id, limit_state(spec, &row)));
+                    let (row, history) = run_with_history(c, sampler, id, Some(z), cancel)?;
+                    let row = with_chain(c, row);
                     out.ran(&row);
                     Some((row, history))
                 })
@@ -90,30 +87,20 @@ impl LimitState for CampaignModel<'_, '_> {
     }
 }
 
-/// `row` with its chain columns when `c` is a subset simulation (a re-run's row: a trace, a
-/// replay).
+/// `row` with its chain columns (its place in the levels and its limit-state value) when
+/// `c` is a subset simulation.
 pub(crate) fn with_chain(c: &Campaign, mut row: CaseRow) -> CaseRow {
-    let spec = c.reliability.as_ref();
-    if let Some(layout) = spec.and_then(|r| r.layout(c.cases)) {
-        let g = limit_state(spec.expect("a layout comes from [reliability]"), &row);
-        row.chain = layout
-            .locate(row.case_id)
-            .map(|_| chain_step(&layout, row.case_id, g));
-    }
-    row
-}
-
-/// The chain columns of case `id` with limit-state value `g`.
-fn chain_step(layout: &Layout, id: u64, g: f64) -> ChainStep {
-    let at = layout
-        .locate(id)
-        .expect("a subset case lies within its levels");
-    ChainStep {
+    let Some(spec) = c.reliability.as_ref() else {
+        return row;
+    };
+    let at = spec.layout(c.cases).and_then(|l| l.locate(row.case_id));
+    row.chain = at.map(|at| ChainStep {
         level: at.level,
         chain: at.chain,
         step: at.step,
-        limit_state: g,
-    }
+        limit_state: limit_state(spec, &row),
+    });
+    row
 }
 
 /// Runs the levels of the subset simulation of `spec` on `pool` (stopping when `cancel` is
@@ -133,8 +120,6 @@ pub(super) fn run_levels(
     let mut model = CampaignModel {
         c,
         sampler,
-        spec,
-        layout,
         pool,
         cancel,
         out,

@@ -85,13 +85,9 @@ fn resolve_section(
         p0: p0?,
         max_levels,
     };
-    if spec.layout(cases).is_none() {
+    if let Some(problem) = spec.layout_problem(cases) {
         let at = r.p0.as_ref().map_or(r.limit_state.span(), |v| v.span());
-        p.0.push(cx.err(
-            at,
-            "reliability.p0",
-            format!("p0 = {} with cases = {cases} per level and max_levels = {max_levels}: 1/p0 and p0 x cases must be whole numbers >= 2 and 1, and max_levels >= 1 (e.g. p0 = 0.1 with cases = 1000)", spec.p0),
-        ));
+        p.0.push(cx.err(at, "reliability.p0", problem));
     }
     p.unless_since(before, spec)
 }
@@ -99,18 +95,21 @@ fn resolve_section(
 impl super::Campaign {
     /// What is wrong with `cases` per level of this subset simulation, if anything.
     pub(super) fn levels_problem(&self, cases: u64) -> Option<String> {
-        let r = self.reliability.as_ref()?;
-        r.layout(cases).is_none().then(|| {
-            format!(
-                "cases = {cases} per level with p0 = {}: p0 x cases must be a whole number of chains >= 1 (e.g. {})",
-                r.p0,
-                (1.0 / r.p0).round() as u64 * 10
-            )
-        })
+        self.reliability.as_ref()?.layout_problem(cases)
     }
 }
 
 impl ReliabilitySpec {
+    /// What keeps `cases` per level from making whole chains, if anything.
+    fn layout_problem(&self, cases: u64) -> Option<String> {
+        self.layout(cases).is_none().then(|| {
+            format!(
+                "p0 = {} with cases = {cases} per level and max_levels = {}: 1/p0 and p0 x cases must be whole numbers >= 2 and 1, and max_levels >= 1 (e.g. p0 = 0.1 with cases = 1000)",
+                self.p0, self.max_levels
+            )
+        })
+    }
+
     /// The subset simulation's settings for `cases` per level and `seed`.
     pub fn settings(&self, cases: u64, seed: u64) -> Settings {
         Settings {

@@ -7,6 +7,7 @@ use crate::campaign::reliability::ReliabilityReport;
 use crate::campaign::spec::Campaign;
 use crate::report::html::{Page, Row};
 use crate::report::number;
+use crate::uq::estimate::Estimate;
 use std::path::Path;
 
 /// The section, when the campaign is a subset simulation and its estimate is there.
@@ -73,21 +74,21 @@ pub(super) fn reliability(page: &mut Page, c: &Campaign, dir: &Path) -> Result<(
 
 /// The estimate in one sentence, or the bound when no level reached failure.
 fn estimate_text(r: &ReliabilityReport) -> String {
-    let g: Vec<String> = r
-        .limit_state
-        .iter()
-        .map(|(m, s)| format!("{m} / {s}"))
-        .collect();
     let of = format!(
-        "g = min({}), p0 = {}, {} cases per level, {} runs ({} did not finish, counted as failing)",
-        g.join(", "),
+        "g = {}, p0 = {}, {} cases per level, {} runs ({} did not finish, counted as failing)",
+        r.limit_state_text(),
         r.p0,
         r.cases_per_level,
         r.runs,
         r.errored
     );
-    match (r.probability, r.cov, r.interval_95, r.upper_bound) {
-        (Some(p), Some(cov), Some((lo, hi)), _) => format!(
+    match r.estimate() {
+        Some(Estimate::Value {
+            probability: p,
+            cov,
+            low: lo,
+            high: hi,
+        }) => format!(
             "P(g <= 0) = {}, coefficient of variation {} (with the chains' correlation; the \
              levels' correlation, left out, makes the true spread larger), 95 % interval [{}, {}]; {of}.",
             number(p),
@@ -95,10 +96,10 @@ fn estimate_text(r: &ReliabilityReport) -> String {
             number(lo),
             number(hi)
         ),
-        (_, _, _, Some(bound)) => format!(
+        Some(Estimate::Below { upper: bound }) => format!(
             "No level reached failure: P(g <= 0) < {} (p0^levels), a bound, not an estimate; {of}.",
             number(bound)
         ),
-        _ => format!("No estimate; {of}."),
+        None => format!("No estimate; {of}."),
     }
 }
