@@ -158,6 +158,8 @@ fn subset_campaigns_refuse_what_cannot_work() {
     let bad_p0 = text.replace("p0 = 0.1", "p0 = 0.3");
     let e = parse(&bad_p0);
     assert!(e.contains("s.toml:") && e.contains("reliability.p0"), "{e}");
+    let huge = text.replace("cases = 20\n", "cases = 1000000000000\n");
+    assert!(parse(&huge).contains("at most 1000000 cases per level"), "{}", parse(&huge));
     let flag = text.replace(LIMIT_STATE, "flag_slack = 1");
     assert!(
         parse(&flag).contains("reliability.limit_state.flag_slack"),

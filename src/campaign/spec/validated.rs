@@ -226,6 +226,10 @@ pub const MAX_SERIES_SAMPLES: f64 = 1e5;
 /// At most this many `/state` messages per MCAP trace (duration_s x traces.rate_hz).
 pub const MAX_TRACE_SAMPLES: f64 = 1e6;
 
+/// Most cases per level of a subset simulation: a level's points and limit-state values are
+/// held in memory (about 130 MB for 10 inputs at this many).
+pub const SUBSET_MAX_CASES_PER_LEVEL: u64 = 1_000_000;
+
 /// What is wrong with `n` cases under `sampling`, if anything.
 pub(super) fn cases_problem(n: u64, sampling: Sampling) -> Option<String> {
     if n == 0 {
@@ -234,6 +238,11 @@ pub(super) fn cases_problem(n: u64, sampling: Sampling) -> Option<String> {
         Some(format!(
             "latin_hypercube supports at most {LHS_MAX_CASES} cases (it holds a permutation of \
              the cases per input), got {n}; use monte_carlo"
+        ))
+    } else if sampling == Sampling::Subset && n > SUBSET_MAX_CASES_PER_LEVEL {
+        Some(format!(
+            "subset sampling supports at most {SUBSET_MAX_CASES_PER_LEVEL} cases per level (it \
+             holds a level's points in memory), got {n}"
         ))
     } else if sampling == Sampling::Sobol && n > SOBOL_MAX_CASES {
         Some(format!(
