@@ -159,7 +159,11 @@ fn subset_campaigns_refuse_what_cannot_work() {
     let e = parse(&bad_p0);
     assert!(e.contains("s.toml:") && e.contains("reliability.p0"), "{e}");
     let huge = text.replace("cases = 20\n", "cases = 1000000000000\n");
-    assert!(parse(&huge).contains("at most 1000000 cases per level"), "{}", parse(&huge));
+    assert!(
+        parse(&huge).contains("at most 1000000 cases per level"),
+        "{}",
+        parse(&huge)
+    );
     let flag = text.replace(LIMIT_STATE, "flag_slack = 1");
     assert!(
         parse(&flag).contains("reliability.limit_state.flag_slack"),
