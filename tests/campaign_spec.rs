@@ -17,7 +17,7 @@ use tethermc::campaign::dist::Distribution;
 use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::{Campaign, CampaignError, Criteria, Sampling, SkLengths, TraceSpec};
 use tethermc::physics::params::{Params, Range as ParamRange, Scenario};
-use tethermc::physics::sim::MIN_RTOL;
+use tethermc::physics::sim::{ToleranceScale, MIN_RTOL};
 
 const ORIGIN: &str = "campaigns/bad.toml";
 
@@ -138,6 +138,27 @@ fn the_hash_ignores_formatting_and_defaults_but_not_content() {
     assert_ne!(a.hash(), c.hash());
     let d = parse(&format!("{BASE}[set]\nm2_kg = 5001\n"));
     assert_ne!(a.hash(), d.hash());
+}
+
+#[test]
+fn the_tolerance_scale_is_read_written_and_hashed_only_when_not_the_default() {
+    let default = parse(BASE);
+    assert_eq!(default.tolerance_scale, ToleranceScale::Current);
+    assert!(!default.to_toml().contains("tolerance_scale"));
+    let current = parse(&format!(
+        "{BASE}[integrator]\ntolerance_scale = \"current\"\n"
+    ));
+    assert_eq!(current.hash(), default.hash());
+    let start = parse(&format!(
+        "{BASE}[integrator]\ntolerance_scale = \"start\"\n"
+    ));
+    assert_eq!(start.tolerance_scale, ToleranceScale::Start);
+    assert_eq!(start.sim_options().tolerance_scale, ToleranceScale::Start);
+    assert_ne!(start.hash(), default.hash());
+    assert_eq!(parse(&start.to_toml()), start);
+    let bad = format!("{BASE}[integrator]\ntolerance_scale = \"initial\"\n");
+    let message = invalid(&bad, "\"initial\"", "integrator.tolerance_scale");
+    assert!(message.contains("`current` or `start`"), "{message}");
 }
 
 #[test]

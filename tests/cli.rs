@@ -462,3 +462,40 @@ fn a_set_the_scenario_ignores_is_a_warning() {
     let out = tethermc(dir.path(), &[&base[..], &["--set", "m1_kg=90000"]].concat());
     assert!(!stderr(&out).contains("warning: --set"), "{}", stderr(&out));
 }
+
+#[test]
+fn sim_tolerance_scale_start_is_the_library_s_start_convention() {
+    use tethermc::physics::params::Scenario;
+    use tethermc::physics::recorder::NullRecorder;
+    use tethermc::physics::sim::{simulate, SimOptions, ToleranceScale};
+    let dir = tempfile::tempdir().unwrap();
+    let evals = |extra: &[&str]| {
+        let mut args = vec!["sim", "deployment", "--duration-s", "3000", "--json"];
+        args.extend_from_slice(extra);
+        let out = tethermc(dir.path(), &args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        v["rhs_evals"].as_u64().unwrap()
+    };
+    let library = |tolerance_scale| {
+        let opts = SimOptions {
+            duration_s: 3000.0,
+            tolerance_scale,
+            ..SimOptions::for_scenario(Scenario::Deployment)
+        };
+        let p = Params::nominal(Scenario::Deployment);
+        let run = simulate(&p, Scenario::Deployment, &opts, &mut NullRecorder).unwrap();
+        run.metrics.rhs_evals
+    };
+    let start = library(ToleranceScale::Start);
+    let current = library(ToleranceScale::Current);
+    // Phase I grows the lengths: the two conventions take different steps.
+    assert!(current < start, "{current} against {start}");
+    assert_eq!(evals(&["--tolerance-scale", "start"]), start);
+    assert_eq!(evals(&[]), current);
+    let out = tethermc(
+        dir.path(),
+        &["sim", "deployment", "--tolerance-scale", "initial"],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}

@@ -20,7 +20,9 @@ use tethermc::physics::microg::Bands;
 /// a deliberate change of its results (digest from the commit that did it). Issue 22 located
 /// the extremes inside the steps: `tension_min_*`/`tension_max_*` and
 /// `max_theta_after_transition_deg` (and their summary rows) moved, every other value stayed
-/// (digests from the commit that did it).
+/// (digests from the commit that did it). These are the digests under 0.5.0's tolerance
+/// convention (`tolerance_scale = "start"`), which the new default must still reproduce bit for
+/// bit; [`PINNED_CURRENT`] holds the default's.
 const PINNED: [(&str, &str); 3] = [
     (
         "quickstart",
@@ -29,6 +31,25 @@ const PINNED: [(&str, &str); 3] = [
     (
         "slack-hunt",
         "79bb4362fc3eefd8d4b2aed0659ba936a332a4e0bd59bee4d5bf03dc52b6e5c6",
+    ),
+    (
+        "stationkeeping-noise",
+        "4c7e5b487afcd9753f41d3d1149dbfdaddd8d9a54839f2487c0484f70efe7f29",
+    ),
+];
+
+/// The same digests under the default `tolerance_scale = "current"` (issue 23: the velocities'
+/// tolerances follow the shortest commanded length), from the commit that made it the default.
+/// Station-keeping keeps its lengths, so only the deployments moved; by how much against the
+/// reference (rtol 1e-12) is what `scripts/integrator-accuracy.py` reports.
+const PINNED_CURRENT: [(&str, &str); 3] = [
+    (
+        "quickstart",
+        "eeeb0ee17d2fd262229c488ea241c04bcb86b58fecf54a2d9df3e6479432af8b",
+    ),
+    (
+        "slack-hunt",
+        "32783254cfa71c99ce4ea640981f1543e4c8f04140507d94dbfb660910d2af00",
     ),
     (
         "stationkeeping-noise",
@@ -137,24 +158,43 @@ fn table_digest(dir: &Path) -> String {
     hasher.finalize().to_hex().to_string()
 }
 
+/// Runs 40 cases of the shipped campaign `name`, with `appended` added to its file, in `dir`.
+fn run_40_cases(name: &str, appended: &str, dir: &Path) {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("campaigns/{name}.toml"));
+    let text = std::fs::read_to_string(shipped).unwrap();
+    let campaign = dir.with_extension("toml");
+    std::fs::write(&campaign, text + appended).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tethermc"))
+        .arg("run")
+        .arg(&campaign)
+        .args(["--cases", "40", "--quiet", "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn regress_shipped_campaigns_give_the_tables_of_0_5_0() {
     let tmp = tempfile::tempdir().unwrap();
+    let start = "\n[integrator]\ntolerance_scale = \"start\"\n";
     for (name, pinned) in PINNED {
-        let campaign = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("campaigns/{name}.toml"));
+        let dir = tmp.path().join(format!("{name}-start"));
+        run_40_cases(name, start, &dir);
+        assert_eq!(table_digest(&dir), pinned, "{name}: the tables changed");
+    }
+}
+
+#[test]
+fn regress_shipped_campaigns_give_their_tables_under_the_default_tolerances() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, pinned) in PINNED_CURRENT {
         let dir = tmp.path().join(name);
-        let out = Command::new(env!("CARGO_BIN_EXE_tethermc"))
-            .arg("run")
-            .arg(&campaign)
-            .args(["--cases", "40", "--quiet", "--out"])
-            .arg(&dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.code().is_some_and(|c| c <= 1),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        run_40_cases(name, "", &dir);
         assert_eq!(table_digest(&dir), pinned, "{name}: the tables changed");
     }
 }

@@ -13,7 +13,7 @@ use tethermc::physics::metrics::Metrics;
 use tethermc::physics::microg::Bands;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
-use tethermc::physics::sim::{simulate, RunResult, SimError, SimOptions};
+use tethermc::physics::sim::{simulate, RunResult, SimError, SimOptions, ToleranceScale};
 use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
 
 #[derive(Debug, clap::Args)]
@@ -49,6 +49,18 @@ pub struct SimArgs {
     /// Longest integration step [default: unlimited]
     #[arg(long, value_name = "S", value_parser = positive)]
     max_step_s: Option<f64>,
+    /// The length that scales the absolute tolerances (MODEL.md, "Tolerances")
+    #[arg(long, value_enum, default_value_t = Scale::Current)]
+    tolerance_scale: Scale,
+}
+
+/// [`ToleranceScale`] on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Scale {
+    /// The shortest commanded length as it is now
+    Current,
+    /// The shortest commanded length at the start (version 0.5.0)
+    Start,
 }
 
 /// One `--set NAME=VALUE`.
@@ -153,6 +165,10 @@ fn options(args: &SimArgs) -> SimOptions {
     opts.duration_s = args.duration_s.unwrap_or(opts.duration_s);
     opts.rtol = args.rtol.unwrap_or(opts.rtol);
     opts.max_step_s = args.max_step_s.unwrap_or(opts.max_step_s);
+    opts.tolerance_scale = match args.tolerance_scale {
+        Scale::Current => ToleranceScale::Current,
+        Scale::Start => ToleranceScale::Start,
+    };
     opts
 }
 

@@ -136,6 +136,11 @@ impl<const N: usize> Dop853<N> {
         self.stats
     }
 
+    /// Changes the tolerances from the next step on.
+    pub fn set_tolerances(&mut self, tol: Tolerances<N>) {
+        self.tol = tol;
+    }
+
     /// Changes the largest step allowed from the next step on.
     pub fn set_max_step(&mut self, h_max: f64) {
         self.h_max = h_max;

@@ -57,6 +57,7 @@ impl RunInfo<'_> {
             rtol,
             max_step_s,
             max_rhs_evals,
+            tolerance_scale,
         } = *self.options;
         m.extend(
             [
@@ -66,6 +67,7 @@ impl RunInfo<'_> {
                 ("rtol", rtol.to_string()),
                 ("max_step_s", max_step_s.to_string()),
                 ("max_rhs_evals", max_rhs_evals.to_string()),
+                ("tolerance_scale", tolerance_scale.name().to_string()),
             ]
             .map(|(k, v)| (k.to_string(), v)),
         );
@@ -419,7 +421,8 @@ mod tests {
             options: &opts,
         }
         .metadata();
-        assert_eq!(m.len(), Params::table().len() + 6);
+        assert_eq!(m.len(), Params::table().len() + 7);
+        assert_eq!(m["tolerance_scale"], "current");
         assert_eq!(m["m1_kg"], "90600");
         assert_eq!(m["max_step_s"], "inf");
         assert_eq!(m["scenario"], "deployment");

@@ -11,6 +11,7 @@ use super::resolve;
 use super::validated::{Campaign, SkLengths};
 use crate::campaign::dist::Distribution;
 use crate::physics::params::{Params, Range as ParamRange, CRAWLER, ENVIRONMENT};
+use crate::physics::sim::ToleranceScale;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
@@ -165,13 +166,20 @@ impl Campaign {
         ])
     }
 
+    /// The integration settings; the tolerance scale only when it is not the default, so that
+    /// a campaign written before it existed keeps its text and its hash.
     fn integrator(&self) -> Vec<(String, Value)> {
-        entries([
+        let mut out = entries([
             ("rtol", Value::Real(self.rtol)),
             ("max_step_s", Value::Real(self.max_step_s)),
             ("max_rhs_evals", Value::Whole(self.max_rhs_evals)),
             ("max_case_wall_s", Value::Real(self.max_case_wall_s)),
-        ])
+        ]);
+        if self.tolerance_scale != ToleranceScale::default() {
+            let scale = Value::Text(self.tolerance_scale.name().into());
+            out.push(("tolerance_scale".into(), scale));
+        }
+        out
     }
 
     /// Every parameter but the aliases, in the order of `tethermc params`; flags as booleans.

@@ -24,6 +24,8 @@
 //! max_step_s = inf           # > 0
 //! max_rhs_evals = 5000000    # >= 1; a case that needs more is a "timeout" row
 //! max_case_wall_s = 60.0     # > 0 (inf: none); a case running longer is a "timeout" row
+//! tolerance_scale = "current" # or "start": the length L of MODEL.md's tolerances, the
+//!                            # shortest commanded length now or at the start (0.5.0)
 //!
 //! [set]                      # optional: fixed overrides of the nominal parameters
 //! theta_i_deg = 30           # any `tethermc params` name; flags take true/false or 1/0
@@ -169,6 +171,7 @@ impl Campaign {
             rtol: self.rtol,
             max_step_s: self.max_step_s,
             max_rhs_evals: self.max_rhs_evals,
+            tolerance_scale: self.tolerance_scale,
         }
     }
 

@@ -4,6 +4,7 @@
 
 use super::validated::Sampling;
 use crate::physics::params::Scenario;
+use crate::physics::sim::ToleranceScale;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -48,6 +49,7 @@ pub(super) struct RawIntegrator {
     pub(super) max_step_s: Option<Spanned<f64>>,
     pub(super) max_rhs_evals: Option<Spanned<u64>>,
     pub(super) max_case_wall_s: Option<Spanned<f64>>,
+    pub(super) tolerance_scale: Option<Spanned<ToleranceScale>>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -61,6 +61,7 @@ impl Sections {
             rtol: integrator.rtol,
             max_step_s: integrator.max_step_s,
             max_rhs_evals: integrator.max_rhs_evals,
+            tolerance_scale: integrator.tolerance_scale,
             max_case_wall_s: self.max_case_wall_s?,
             base: self.base?,
             dispersions: self.dispersions?,
@@ -209,6 +210,9 @@ fn resolve_integrator(
             ));
         }
         o.max_rhs_evals = *m.get_ref();
+    }
+    if let Some(scale) = &int.tolerance_scale {
+        o.tolerance_scale = *scale.get_ref();
     }
     p.unless_since(before, o)
 }

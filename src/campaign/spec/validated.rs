@@ -3,6 +3,7 @@
 
 use crate::campaign::dist::{Dispersion, Distribution};
 use crate::physics::params::{ParamSpec, Params, Scenario};
+use crate::physics::sim::ToleranceScale;
 use serde::Deserialize;
 
 /// After the deceleration starts, a deployment needs about this long before the Eq. 42 trigger.
@@ -168,6 +169,8 @@ pub struct Campaign {
     pub rtol: f64,
     pub max_step_s: f64,
     pub max_rhs_evals: u64,
+    /// What scales the absolute tolerances (MODEL.md, "Tolerances").
+    pub tolerance_scale: ToleranceScale,
     /// Wall-clock budget of one case; the only setting whose effect depends on the machine.
     pub max_case_wall_s: f64,
     /// Nominal parameters of the scenario with `[set]` applied.

@@ -15,8 +15,8 @@ mod stepper;
 
 pub use hooks::{PerfectSensor, Sensor, Unwatched, Watchdog, WATCH_EVERY_STEPS};
 pub use options::{
-    tolerances, CaseSeed, Initial, RunResult, SimError, SimOptions, Simulation, EVENT_TIME_TOL_S,
-    MIN_RTOL,
+    tolerances, CaseSeed, Initial, RunResult, SimError, SimOptions, Simulation, ToleranceScale,
+    EVENT_TIME_TOL_S, MIN_RTOL,
 };
 
 use super::dynamics::Model;

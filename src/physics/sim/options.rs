@@ -27,6 +27,39 @@ pub struct SimOptions {
     pub max_step_s: f64,
     /// Budget of right-hand-side evaluations; a run that needs more is an error.
     pub max_rhs_evals: u64,
+    /// Which length scales the velocities' absolute tolerances (see [`tolerances`]).
+    pub tolerance_scale: ToleranceScale,
+}
+
+/// Which shortest commanded length scales the velocities' absolute tolerances in
+/// [`tolerances`].
+///
+/// A deployment grows its shortest tether from 20 m to 918 m. Held to the start's length, m2's
+/// near-zero velocity along the line is kept to rtol L Omega = 2.2e-11 m/s at 9 km, and a
+/// dispersed case costs 1.5 times the nominal. Positions and damper lengths keep the start's
+/// length: they set the stretch, so the tension and the lab's micro-g, whose accuracy is
+/// absolute (1e-3 N, 1e-12 g) whatever the length; scaled with the current length too, the
+/// micro-g of the quickstart's crawler trim moved by up to 27 % (against 0.37 % with the
+/// velocities alone, and 0.065 % for 0.5.0's convention).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToleranceScale {
+    /// The velocities' length is the shortest commanded length now, updated whenever a
+    /// commanded length has moved by 1 % (with the step cap) and at every discontinuity.
+    #[default]
+    Current,
+    /// Every tolerance keeps the shortest commanded length at the start (version 0.5.0's
+    /// convention), kept for comparisons with it.
+    Start,
+}
+
+impl ToleranceScale {
+    pub fn name(self) -> &'static str {
+        match self {
+            ToleranceScale::Current => "current",
+            ToleranceScale::Start => "start",
+        }
+    }
 }
 
 /// Event times are located to this bracket width on the dense output.
@@ -62,6 +95,7 @@ impl SimOptions {
             rtol: 1e-9,
             max_step_s: f64::INFINITY,
             max_rhs_evals: 5_000_000,
+            tolerance_scale: ToleranceScale::Current,
         }
     }
 }
@@ -140,18 +174,20 @@ pub(super) fn failed_at(
     }
 }
 
-/// Absolute tolerances per MODEL.md: positions rtol L, velocities rtol L Omega, damper lengths
-/// 0.01 rtol L, with L the shortest commanded length at the start.
-pub fn tolerances(rtol: f64, l_short_m: f64, omega_rad_s: f64) -> Tolerances<STATE_LEN> {
+/// Absolute tolerances per MODEL.md: positions rtol L_0, velocities rtol L Omega, damper
+/// lengths 0.01 rtol L_0, with `[L_0, L]` = `l_short_m` the shortest commanded length at the
+/// start and now ([`ToleranceScale`]).
+pub fn tolerances(rtol: f64, l_short_m: [f64; 2], omega_rad_s: f64) -> Tolerances<STATE_LEN> {
+    let [l_start_m, l_now_m] = l_short_m;
     let mut atol = [0.0; STATE_LEN];
     for i in 0..3 {
         for c in 0..2 {
-            atol[pos_x(i) + c] = rtol * l_short_m;
-            atol[vel_x(i) + c] = rtol * l_short_m * omega_rad_s;
+            atol[pos_x(i) + c] = rtol * l_start_m;
+            atol[vel_x(i) + c] = rtol * l_now_m * omega_rad_s;
         }
     }
-    atol[damper(0)] = 0.01 * rtol * l_short_m;
-    atol[damper(1)] = 0.01 * rtol * l_short_m;
+    atol[damper(0)] = 0.01 * rtol * l_start_m;
+    atol[damper(1)] = 0.01 * rtol * l_start_m;
     Tolerances { rtol, atol }
 }
 

@@ -4,7 +4,9 @@
 use super::events::{first_crossing, Crossing, DipWatch};
 use super::hooks::{Sensor, Watchdog, WATCH_EVERY_STEPS};
 use super::observe::Observer;
-use super::options::{failed_at, tolerances, RunResult, SimError, SimOptions, Simulation};
+use super::options::{
+    failed_at, tolerances, RunResult, SimError, SimOptions, Simulation, ToleranceScale,
+};
 use crate::physics::constants::STATE_LEN;
 use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
@@ -46,6 +48,9 @@ pub(super) struct Stepper<'a> {
     dips: DipWatch,
     /// The commanded lengths the step cap was last set for.
     cap_lc_m: [f64; 2],
+    /// The shortest commanded length at the start, which scales the tolerances of positions
+    /// and damper lengths.
+    l_start_m: f64,
     sensor: &'a mut dyn Sensor,
     watch: &'a dyn Watchdog,
     unwatched_steps: u32,
@@ -72,7 +77,7 @@ impl<'a> Stepper<'a> {
             let ts = model.tethers(&ic.mode, t0, &ic.y);
             ts.lc_m[0].min(ts.lc_m[1])
         };
-        let tol = tolerances(opts.rtol, l_short, model.omega_rad_s);
+        let tol = tolerances(opts.rtol, [l_short; 2], model.omega_rad_s);
         let span = (t0, t_end_s, sim.slack_grace_s);
         let mut obs = Observer::new(model, sim.params, ic.mode, span, sim.recorder);
         // Sensor errors due at the start apply before anything moves; a tether that starts
@@ -106,6 +111,7 @@ impl<'a> Stepper<'a> {
             ig,
             dips: DipWatch::new(),
             cap_lc_m,
+            l_start_m: l_short,
             sensor: sim.sensor,
             watch: sim.watchdog,
             unwatched_steps: 0,
@@ -338,7 +344,8 @@ impl<'a> Stepper<'a> {
         }
         // The cap for the steps to come, from the commanded lengths as the (new) mode has
         // them: after a discontinuity, or once a length has moved by 1 % since the cap was set.
-        // The bound goes as lc^-1/2, so a cap is at most 0.5 % stale.
+        // The bound goes as lc^-1/2, so a cap is at most 0.5 % stale. The velocities'
+        // tolerances follow the same lengths (at most 1 % stale) unless they keep the start's.
         let cap = self.cap_lc_m;
         let moved = (0..2).any(|i| (ts_hit.lc_m[i] - cap[i]).abs() > 0.01 * cap[i]);
         if discontinuity || moved {
@@ -349,6 +356,12 @@ impl<'a> Stepper<'a> {
             };
             let h_max = stable_max_step_s(self.model, &self.opts, self.cap_lc_m);
             self.ig.set_max_step(h_max);
+            if self.opts.tolerance_scale == ToleranceScale::Current {
+                let l_now_m = self.cap_lc_m[0].min(self.cap_lc_m[1]);
+                let lengths = [self.l_start_m, l_now_m];
+                let tol = tolerances(self.opts.rtol, lengths, self.model.omega_rad_s);
+                self.ig.set_tolerances(tol);
+            }
         }
         let f = &mut rhs_for(self.model, self.obs.mode);
         match change {
