@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Compare the integrator's default settings with the reference, DOP853 at rtol 1e-12 with the
-tolerances scaled as in version 0.5.0 (`tolerance_scale = "start"`), on the nominal deployment
+tolerances scaled as in version 0.5.0 (`method = "dop853"`, `tolerance_scale = "start"`), on the nominal deployment
 and station-keeping runs and on CASES cases of each campaign named (issue 23's accuracy
 conditions).
 
@@ -20,7 +20,7 @@ import sys
 
 import pyarrow.parquet as pq
 
-REFERENCE = '\n[integrator]\nrtol = 1e-12\ntolerance_scale = "start"\n'
+REFERENCE = '\n[integrator]\nrtol = 1e-12\ntolerance_scale = "start"\nmethod = "dop853"\n'
 
 # (column pattern, kind, limit): "abs" within the limit in the column's unit, "rel" within
 # 1 % of the reference or 1e-12 g, "equal" identical.
@@ -103,7 +103,7 @@ class Worst:
 def nominal(tethermc, scenario):
     worst = Worst()
     ref = json.loads(run([tethermc, "sim", scenario, "--json", "--rtol", "1e-12",
-                          "--tolerance-scale", "start"]))
+                          "--tolerance-scale", "start", "--method", "dop853"]))
     new = json.loads(run([tethermc, "sim", scenario, "--json"]))
     worst.add("nominal", ref, new)
     print(f"nominal {scenario}: {ref['rhs_evals']} -> {new['rhs_evals']} RHS evaluations",

@@ -18,6 +18,7 @@ use tethermc::campaign::sampling::Sampler;
 use tethermc::campaign::spec::{Campaign, CampaignError, Criteria, Sampling, SkLengths, TraceSpec};
 use tethermc::physics::params::{Params, Range as ParamRange, Scenario};
 use tethermc::physics::sim::{ToleranceScale, MIN_RTOL};
+use tethermc::physics::stepping::Method;
 
 const ORIGIN: &str = "campaigns/bad.toml";
 
@@ -159,6 +160,22 @@ fn the_tolerance_scale_is_read_written_and_hashed_only_when_not_the_default() {
     let bad = format!("{BASE}[integrator]\ntolerance_scale = \"initial\"\n");
     let message = invalid(&bad, "\"initial\"", "integrator.tolerance_scale");
     assert!(message.contains("`current` or `start`"), "{message}");
+}
+
+#[test]
+fn the_method_is_read_written_and_hashed_only_when_not_the_default() {
+    let default = parse(BASE);
+    assert_eq!(default.method, Method::Auto);
+    assert!(!default.to_toml().contains("method"));
+    for (name, method) in [("dop853", Method::Dop853), ("dopri5", Method::Dopri5)] {
+        let c = parse(&format!("{BASE}[integrator]\nmethod = \"{name}\"\n"));
+        assert_eq!(c.sim_options().method, method);
+        assert_ne!(c.hash(), default.hash());
+        assert_eq!(parse(&c.to_toml()), c);
+    }
+    let bad = format!("{BASE}[integrator]\nmethod = \"rk4\"\n");
+    let message = invalid(&bad, "\"rk4\"", "integrator.method");
+    assert!(message.contains("`dop853`"), "{message}");
 }
 
 #[test]
@@ -736,12 +753,18 @@ fn what_a_case_writes_is_bounded() {
         "traces.rate_hz",
     );
     assert!(m.contains(&format!("rate_hz <= {most} Hz")), "{m}");
-    // A noisy sensor restarts the integrator at every sample: 12 evaluations each at least,
-    // within the per-case budget (5e6 by default: 416,667 samples, 20.8 Hz over 20,000 s).
+    // A noisy sensor restarts the integrator at every sample: a step each at least, 6
+    // evaluations with DOPRI5 (which `auto` takes at these rates), within the per-case budget
+    // (5e6 by default: 833,333 samples, 41.7 Hz over 20,000 s); 12 with DOP853 (20.8 Hz).
     let sensor = |rate: &str, sd: &str| format!("{BASE}[sensor]\nrate_hz = {rate}\n{sd}\n");
     let m = invalid(&sensor("1e4", "eps_sd_m = 0.01"), "1e4", "sensor.rate_hz");
+    assert!(m.contains("rate_hz <= 4.167e1 Hz"), "{m}");
+    assert!(m.contains(">= 6 RHS evaluations"), "{m}");
+    parse(&sensor("40", "eps_sd_m = 0.01"));
+    let dop853 = |rate: &str| sensor(rate, "eps_sd_m = 0.01\n[integrator]\nmethod = \"dop853\"");
+    let m = invalid(&dop853("40"), "40", "sensor.rate_hz");
     assert!(m.contains("rate_hz <= 2.083e1 Hz"), "{m}");
-    parse(&sensor("20", "eps_sd_m = 0.01"));
+    parse(&dop853("20"));
     // A bias alone is applied once: the integrator does not restart.
     parse(&sensor("1e4", "eps_bias_m = 0.01"));
     // A duration set long leaves the trace rate to blame, at the duration.

@@ -1,6 +1,6 @@
 //! Issue 23's accuracy conditions on a sample: the default integration settings against the
-//! reference, DOP853 at rtol 1e-12 with version 0.5.0's tolerances (`tolerance_scale =
-//! "start"`), on the nominal deployment and station-keeping runs and on a few cases of each of
+//! reference, DOP853 at rtol 1e-12 with version 0.5.0's tolerances (`method = "dop853"`,
+//! `tolerance_scale = "start"`), on the nominal deployment and station-keeping runs and on a few cases of each of
 //! `quickstart`, `slack-hunt` and `stationkeeping-noise`. `scripts/integrator-accuracy.py`
 //! runs the same comparison on 200 cases of each (its output is in `reports/benchmarks.md`).
 
@@ -12,6 +12,7 @@ use tethermc::physics::metrics::Metrics;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::NullRecorder;
 use tethermc::physics::sim::{simulate, SimOptions, ToleranceScale, Unwatched};
+use tethermc::physics::stepping::Method;
 
 /// How a figure may differ from the reference.
 #[derive(Clone, Copy)]
@@ -82,6 +83,7 @@ fn val_nominal_runs_agree_with_the_reference() {
         let reference = run(SimOptions {
             rtol: 1e-12,
             tolerance_scale: ToleranceScale::Start,
+            method: Method::Dop853,
             ..SimOptions::for_scenario(scenario)
         });
         check(scenario.name(), &reference.metrics, &default.metrics);
@@ -106,7 +108,8 @@ fn campaign_metrics(name: &str, appended: &str, ids: &[u64]) -> Vec<Metrics> {
 
 #[test]
 fn val_campaign_cases_agree_with_the_reference() {
-    let reference = "\n[integrator]\nrtol = 1e-12\ntolerance_scale = \"start\"\n";
+    let reference =
+        "\n[integrator]\nrtol = 1e-12\ntolerance_scale = \"start\"\nmethod = \"dop853\"\n";
     let mut slack_cases = 0;
     for name in ["quickstart", "slack-hunt", "stationkeeping-noise"] {
         let ids = [0, 1, 2, 3];
@@ -119,4 +122,22 @@ fn val_campaign_cases_agree_with_the_reference() {
     }
     // The slack figures were compared on cases that have them.
     assert!(slack_cases > 0, "no case of the sample went slack");
+}
+
+#[test]
+fn auto_takes_dopri5_for_a_noisy_sensor_s_samples_and_dop853_elsewhere() {
+    let with = |method: &str| format!("\n[integrator]\nmethod = \"{method}\"\n");
+    for (name, chosen, other) in [
+        ("stationkeeping-noise", "dopri5", "dop853"),
+        ("quickstart", "dop853", "dopri5"),
+    ] {
+        let auto = campaign_metrics(name, "", &[0]);
+        let same = campaign_metrics(name, &with(chosen), &[0]);
+        let not = campaign_metrics(name, &with(other), &[0]);
+        assert_eq!(auto, same, "{name}: auto is {chosen}");
+        assert_ne!(
+            auto[0].rhs_evals, not[0].rhs_evals,
+            "{name}: auto is not {other}"
+        );
+    }
 }

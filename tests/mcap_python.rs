@@ -61,7 +61,7 @@ fn check_with_python(case: &Case) {
             "event_kinds": kinds,
             "chunks": counts["chunks"],
             "compression": ["zstd"],
-            "metadata": { "run": Params::table().len() + 7, "metrics": Metrics::NAMES.len() },
+            "metadata": { "run": Params::table().len() + 8, "metrics": Metrics::NAMES.len() },
         })
     );
     assert!(counts["chunks"].as_u64().unwrap() >= 1);

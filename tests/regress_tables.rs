@@ -20,8 +20,8 @@ use tethermc::physics::microg::Bands;
 /// a deliberate change of its results (digest from the commit that did it). Issue 22 located
 /// the extremes inside the steps: `tension_min_*`/`tension_max_*` and
 /// `max_theta_after_transition_deg` (and their summary rows) moved, every other value stayed
-/// (digests from the commit that did it). These are the digests under 0.5.0's tolerance
-/// convention (`tolerance_scale = "start"`), which the new default must still reproduce bit for
+/// (digests from the commit that did it). These are the digests under 0.5.0's integration
+/// (`tolerance_scale = "start"`, `method = "dop853"`), which must still reproduce them bit for
 /// bit; [`PINNED_CURRENT`] holds the default's.
 const PINNED: [(&str, &str); 3] = [
     (
@@ -38,10 +38,10 @@ const PINNED: [(&str, &str); 3] = [
     ),
 ];
 
-/// The same digests under the default `tolerance_scale = "current"` (issue 23: the velocities'
-/// tolerances follow the shortest commanded length), from the commit that made it the default.
-/// Station-keeping keeps its lengths, so only the deployments moved; by how much against the
-/// reference (rtol 1e-12) is what `scripts/integrator-accuracy.py` reports.
+/// The same digests under the default integration (issue 23: the velocities' tolerances follow
+/// the shortest commanded length, DOPRI5 between a noisy sensor's samples), from the commit that
+/// made it the default. By how much the figures moved against the reference (DOP853 at rtol
+/// 1e-12) is what `scripts/integrator-accuracy.py` reports.
 const PINNED_CURRENT: [(&str, &str); 3] = [
     (
         "quickstart",
@@ -53,7 +53,7 @@ const PINNED_CURRENT: [(&str, &str); 3] = [
     ),
     (
         "stationkeeping-noise",
-        "4c7e5b487afcd9753f41d3d1149dbfdaddd8d9a54839f2487c0484f70efe7f29",
+        "be8587cdf5b5a7952e71a3be0c3e8e7b58a534bacb67c048c30cb836c6091c7b",
     ),
 ];
 
@@ -181,7 +181,7 @@ fn run_40_cases(name: &str, appended: &str, dir: &Path) {
 #[test]
 fn regress_shipped_campaigns_give_the_tables_of_0_5_0() {
     let tmp = tempfile::tempdir().unwrap();
-    let start = "\n[integrator]\ntolerance_scale = \"start\"\n";
+    let start = "\n[integrator]\ntolerance_scale = \"start\"\nmethod = \"dop853\"\n";
     for (name, pinned) in PINNED {
         let dir = tmp.path().join(format!("{name}-start"));
         run_40_cases(name, start, &dir);

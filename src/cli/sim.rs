@@ -14,6 +14,7 @@ use tethermc::physics::microg::Bands;
 use tethermc::physics::params::{Params, Scenario};
 use tethermc::physics::recorder::Recorder;
 use tethermc::physics::sim::{simulate, RunResult, SimError, SimOptions, ToleranceScale};
+use tethermc::physics::stepping::Method;
 use tethermc::trace::{CsvRecorder, McapRecorder, RunInfo, Tee, TraceError};
 
 #[derive(Debug, clap::Args)]
@@ -52,6 +53,20 @@ pub struct SimArgs {
     /// The length that scales the absolute tolerances (MODEL.md, "Tolerances")
     #[arg(long, value_enum, default_value_t = Scale::Current)]
     tolerance_scale: Scale,
+    /// The integration method (auto: DOPRI5 where a noisy sensor's samples bound the steps;
+    /// `sim` has no sensor, so DOP853)
+    #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
+    method: MethodArg,
+}
+
+/// [`Method`] on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum MethodArg {
+    Auto,
+    /// Dormand-Prince 8(5,3), the reference
+    Dop853,
+    /// Dormand-Prince 5(4)
+    Dopri5,
 }
 
 /// [`ToleranceScale`] on the command line.
@@ -168,6 +183,11 @@ fn options(args: &SimArgs) -> SimOptions {
     opts.tolerance_scale = match args.tolerance_scale {
         Scale::Current => ToleranceScale::Current,
         Scale::Start => ToleranceScale::Start,
+    };
+    opts.method = match args.method {
+        MethodArg::Auto => Method::Auto,
+        MethodArg::Dop853 => Method::Dop853,
+        MethodArg::Dopri5 => Method::Dopri5,
     };
     opts
 }

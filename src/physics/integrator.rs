@@ -157,44 +157,12 @@ impl<const N: usize> Dop853<N> {
         self.tol.atol[i] + self.tol.rtol * a.abs().max(b.abs())
     }
 
-    fn rms(&self, v: &[f64; N], y: &[f64; N]) -> f64 {
-        let s: f64 = (0..N)
-            .map(|i| (v[i] / self.scale(i, y[i], y[i])).powi(2))
-            .sum();
-        (s / N as f64).sqrt()
-    }
-
     fn initial_step<F, R>(&mut self, f: &mut F) -> f64
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        let f0 = self.f_now;
-        let d0 = self.rms(&self.y, &self.y);
-        let d1 = self.rms(&f0, &self.y);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        let h0 = h0.min(self.h_max);
-        let mut y1 = [0.0; N];
-        for i in 0..N {
-            y1[i] = self.y[i] + h0 * f0[i];
-        }
-        let mut f1 = [0.0; N];
-        f(self.t + h0, &y1, &mut f1);
-        self.stats.rhs_evals += 1;
-        let mut df = [0.0; N];
-        for i in 0..N {
-            df[i] = f1[i] - f0[i];
-        }
-        let d2 = self.rms(&df, &self.y) / h0;
-        let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(1.0 / 8.0)
-        };
-        (100.0 * h0).min(h1).min(self.h_max)
+        let start = (self.t, &self.y, &self.f_now);
+        initial_step(f, start, &self.tol, self.h_max, 8, &mut self.stats)
     }
 
     /// y + h sum_j a_j k_j over the listed nonzero coefficients.
@@ -443,6 +411,55 @@ impl<const N: usize> Dop853<N> {
         self.stats.rhs_evals += 1;
         self.dense_ready = false;
     }
+}
+
+/// The RMS norm of `v` scaled by the tolerances at `y`.
+fn rms<const N: usize>(tol: &Tolerances<N>, v: &[f64; N], y: &[f64; N]) -> f64 {
+    let s: f64 = (0..N)
+        .map(|i| (v[i] / (tol.atol[i] + tol.rtol * y[i].abs())).powi(2))
+        .sum();
+    (s / N as f64).sqrt()
+}
+
+/// The first step of a method of order `order` from (t, y) where f = `f0`, as Hairer's `hinit`
+/// chooses it (one evaluation, counted in `stats`), at most `h_max`.
+pub(super) fn initial_step<F, R, const N: usize>(
+    f: &mut F,
+    (t, y, f0): (f64, &[f64; N], &[f64; N]),
+    tol: &Tolerances<N>,
+    h_max: f64,
+    order: i32,
+    stats: &mut Stats,
+) -> f64
+where
+    F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
+{
+    let d0 = rms(tol, y, y);
+    let d1 = rms(tol, f0, y);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    let h0 = h0.min(h_max);
+    let mut y1 = [0.0; N];
+    for i in 0..N {
+        y1[i] = y[i] + h0 * f0[i];
+    }
+    let mut f1 = [0.0; N];
+    f(t + h0, &y1, &mut f1);
+    stats.rhs_evals += 1;
+    let mut df = [0.0; N];
+    for i in 0..N {
+        df[i] = f1[i] - f0[i];
+    }
+    let d2 = rms(tol, &df, y) / h0;
+    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / d1.max(d2)).powf(1.0 / f64::from(order))
+    };
+    (100.0 * h0).min(h1).min(h_max)
 }
 
 /// Whether this CPU runs the AVX2+FMA copy of the step.

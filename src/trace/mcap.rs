@@ -58,6 +58,7 @@ impl RunInfo<'_> {
             max_step_s,
             max_rhs_evals,
             tolerance_scale,
+            method,
         } = *self.options;
         m.extend(
             [
@@ -68,6 +69,7 @@ impl RunInfo<'_> {
                 ("max_step_s", max_step_s.to_string()),
                 ("max_rhs_evals", max_rhs_evals.to_string()),
                 ("tolerance_scale", tolerance_scale.name().to_string()),
+                ("method", method.name().to_string()),
             ]
             .map(|(k, v)| (k.to_string(), v)),
         );
@@ -421,7 +423,8 @@ mod tests {
             options: &opts,
         }
         .metadata();
-        assert_eq!(m.len(), Params::table().len() + 7);
+        assert_eq!(m.len(), Params::table().len() + 8);
+        assert_eq!(m["method"], "auto");
         assert_eq!(m["tolerance_scale"], "current");
         assert_eq!(m["m1_kg"], "90600");
         assert_eq!(m["max_step_s"], "inf");

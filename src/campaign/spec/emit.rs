@@ -12,6 +12,7 @@ use super::validated::{Campaign, SkLengths};
 use crate::campaign::dist::Distribution;
 use crate::physics::params::{Params, Range as ParamRange, CRAWLER, ENVIRONMENT};
 use crate::physics::sim::ToleranceScale;
+use crate::physics::stepping::Method;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
@@ -166,8 +167,9 @@ impl Campaign {
         ])
     }
 
-    /// The integration settings; the tolerance scale only when it is not the default, so that
-    /// a campaign written before it existed keeps its text and its hash.
+    /// The integration settings; the tolerance scale and the method only when they are not
+    /// the default, so that a campaign written before they existed keeps its text and its
+    /// hash.
     fn integrator(&self) -> Vec<(String, Value)> {
         let mut out = entries([
             ("rtol", Value::Real(self.rtol)),
@@ -178,6 +180,9 @@ impl Campaign {
         if self.tolerance_scale != ToleranceScale::default() {
             let scale = Value::Text(self.tolerance_scale.name().into());
             out.push(("tolerance_scale".into(), scale));
+        }
+        if self.method != Method::default() {
+            out.push(("method".into(), Value::Text(self.method.name().into())));
         }
         out
     }

@@ -26,6 +26,8 @@
 //! max_case_wall_s = 60.0     # > 0 (inf: none); a case running longer is a "timeout" row
 //! tolerance_scale = "current" # or "start": the length L of MODEL.md's tolerances, the
 //!                            # shortest commanded length now or at the start (0.5.0)
+//! method = "auto"            # or "dop853" (the reference) or "dopri5"; auto: DOPRI5 where a
+//!                            # noisy sensor's samples bound the steps, DOP853 elsewhere
 //!
 //! [set]                      # optional: fixed overrides of the nominal parameters
 //! theta_i_deg = 30           # any `tethermc params` name; flags take true/false or 1/0
@@ -172,6 +174,7 @@ impl Campaign {
             max_step_s: self.max_step_s,
             max_rhs_evals: self.max_rhs_evals,
             tolerance_scale: self.tolerance_scale,
+            method: self.method,
         }
     }
 

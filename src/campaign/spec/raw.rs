@@ -5,6 +5,7 @@
 use super::validated::Sampling;
 use crate::physics::params::Scenario;
 use crate::physics::sim::ToleranceScale;
+use crate::physics::stepping::Method;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -50,6 +51,7 @@ pub(super) struct RawIntegrator {
     pub(super) max_rhs_evals: Option<Spanned<u64>>,
     pub(super) max_case_wall_s: Option<Spanned<f64>>,
     pub(super) tolerance_scale: Option<Spanned<ToleranceScale>>,
+    pub(super) method: Option<Spanned<Method>>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -22,6 +22,7 @@ use super::validated::{
 use crate::campaign::dist::{Dispersion, Distribution};
 use crate::physics::params::{ParamSpec, Params, Scenario, ENVIRONMENT};
 use crate::physics::sim::SimOptions;
+use crate::physics::stepping::Method;
 use toml::Spanned;
 
 /// Parses and validates campaign text; errors name `origin` (a file name).
@@ -62,6 +63,7 @@ impl Sections {
             max_step_s: integrator.max_step_s,
             max_rhs_evals: integrator.max_rhs_evals,
             tolerance_scale: integrator.tolerance_scale,
+            method: integrator.method,
             max_case_wall_s: self.max_case_wall_s?,
             base: self.base?,
             dispersions: self.dispersions?,
@@ -136,7 +138,7 @@ fn resolve_sections(cx: &Cx, raw: &RawCampaign, p: &mut Problems) -> Sections {
         p.take(check_output_sizes(cx, raw, d, t));
     }
     if let (Some(d), Some(Some(s)), Some(int)) = (duration_s, &sensor, &integrator) {
-        p.take(check_sensor_rate(cx, raw, d, s, int.max_rhs_evals));
+        p.take(check_sensor_rate(cx, raw, d, s, int));
     }
     let reliability = resolve_reliability(cx, raw, sampling(raw), p);
     Sections {
@@ -213,6 +215,9 @@ fn resolve_integrator(
     }
     if let Some(scale) = &int.tolerance_scale {
         o.tolerance_scale = *scale.get_ref();
+    }
+    if let Some(method) = &int.method {
+        o.method = *method.get_ref();
     }
     p.unless_since(before, o)
 }
@@ -396,17 +401,22 @@ fn check_output_sizes(
 
 /// A noisy sensor's samples must fit the per-case budget of RHS evaluations.
 ///
-/// It restarts the integrator at every sample, and a restart costs at least one step of 12
-/// RHS evaluations.
+/// It restarts the integrator at every sample, and a restart costs at least one step: 12 RHS
+/// evaluations with DOP853, 6 with DOPRI5 (the method `integrator` resolves to at this rate).
 fn check_sensor_rate(
     cx: &Cx,
     raw: &RawCampaign,
     duration_s: f64,
     sensor: &SensorSpec,
-    max_rhs_evals: u64,
+    integrator: &SimOptions,
 ) -> Result<(), CampaignError> {
     let samples = duration_s * sensor.rate_hz;
-    let most = max_rhs_evals as f64 / 12.0;
+    let per_step = match integrator.method.resolve(1.0 / sensor.rate_hz) {
+        Method::Dopri5 => 6,
+        Method::Dop853 | Method::Auto => 12,
+    };
+    let max_rhs_evals = integrator.max_rhs_evals;
+    let most = max_rhs_evals as f64 / f64::from(per_step);
     if sensor.is_noisy() && samples > most {
         let table = raw.sensor.as_ref();
         let span = table
@@ -418,8 +428,8 @@ fn check_sensor_rate(
             "sensor.rate_hz",
             format!(
                 "rate_hz = {:?} Hz over duration_s = {duration_s:?} s is {samples:.3e} noisy \
-                 samples, each restarting the integrator (>= 12 RHS evaluations): more than \
-                 integrator.max_rhs_evals = {max_rhs_evals} allows (rate_hz <= {:.3e} Hz)",
+                 samples, each restarting the integrator (>= {per_step} RHS evaluations): more \
+                 than integrator.max_rhs_evals = {max_rhs_evals} allows (rate_hz <= {:.3e} Hz)",
                 sensor.rate_hz,
                 most / duration_s
             ),

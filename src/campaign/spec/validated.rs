@@ -4,6 +4,7 @@
 use crate::campaign::dist::{Dispersion, Distribution};
 use crate::physics::params::{ParamSpec, Params, Scenario};
 use crate::physics::sim::ToleranceScale;
+use crate::physics::stepping::Method;
 use serde::Deserialize;
 
 /// After the deceleration starts, a deployment needs about this long before the Eq. 42 trigger.
@@ -171,6 +172,8 @@ pub struct Campaign {
     pub max_rhs_evals: u64,
     /// What scales the absolute tolerances (MODEL.md, "Tolerances").
     pub tolerance_scale: ToleranceScale,
+    /// The integration method (`auto`: DOPRI5 where a noisy sensor's samples bound the steps).
+    pub method: Method,
     /// Wall-clock budget of one case; the only setting whose effect depends on the machine.
     pub max_case_wall_s: f64,
     /// Nominal parameters of the scenario with `[set]` applied.

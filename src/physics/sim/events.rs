@@ -10,7 +10,7 @@ use crate::physics::constants::STATE_LEN;
 use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
 use crate::physics::geometry::{theta1_rate_rad_s, State};
-use crate::physics::integrator::Dop853;
+use crate::physics::stepping::Integrator;
 
 /// A discrete change found inside a step.
 #[derive(Debug, Clone, Copy)]
@@ -21,7 +21,7 @@ pub(super) enum Crossing {
 
 /// Illinois (modified regula falsi) on the dense output: the first time in (ta, tb] where
 /// `g` changes sign, returned on the far side of the root.
-pub(super) fn locate<F, G>(ig: &mut Dop853<STATE_LEN>, f: &mut F, g: G, ta: f64, tb: f64) -> f64
+pub(super) fn locate<F, G>(ig: &mut Integrator<STATE_LEN>, f: &mut F, g: G, ta: f64, tb: f64) -> f64
 where
     F: FnMut(f64, &State, &mut State) -> TetherState,
     G: Fn(f64, &State) -> f64,
@@ -135,7 +135,7 @@ impl DipWatch {
 /// (or past it), the dense output is read at the extremum and beside it. Returns the first
 /// instant found past zero, which ends the bracket of the crossing.
 fn interior_crossing<F>(
-    ig: &mut Dop853<STATE_LEN>,
+    ig: &mut Integrator<STATE_LEN>,
     f: &mut F,
     (model, mode): (&Model, &Mode),
     ts_b: &TetherState,
@@ -178,7 +178,7 @@ where
 /// instructions than before the split (callgrind); inlined, 0.6 %.
 #[inline]
 pub(super) fn first_crossing<F>(
-    ig: &mut Dop853<STATE_LEN>,
+    ig: &mut Integrator<STATE_LEN>,
     f: &mut F,
     (model, mode): (&Model, &Mode),
     ts_b: &TetherState,

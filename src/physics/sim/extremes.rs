@@ -11,8 +11,8 @@
 use crate::physics::constants::STATE_LEN;
 use crate::physics::dynamics::{Mode, Model, TetherState};
 use crate::physics::geometry::{attitude, State};
-use crate::physics::integrator::Dop853;
 use crate::physics::metrics::{Bars, WATCHED};
+use crate::physics::stepping::Integrator;
 
 /// The slope of a watched quantity is the difference over this fraction of the step, along
 /// the state's rate at the point (an estimate for the cubic that decides where to look).
@@ -185,7 +185,7 @@ fn brent_min(mut g: impl FnMut(f64) -> f64, (mut a, mut b): (f64, f64), x0: f64,
 /// the extrema of the watched quantities that the cubic through the probes puts past `bars`,
 /// and hands every point of the dense output it reads to `seen` (time, tether state, state).
 pub(super) fn search_step<F>(
-    ig: &mut Dop853<STATE_LEN>,
+    ig: &mut Integrator<STATE_LEN>,
     f: &mut F,
     (model, mode, with_theta): Watch<'_>,
     (a, b): (&Probe, &Probe),

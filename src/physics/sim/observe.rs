@@ -10,12 +10,13 @@ use crate::physics::dynamics::{Mode, Model, TetherState};
 use crate::physics::geometry::{
     along_across, attitude, tether_rate_m_s, tether_vector, Attitude, State,
 };
-use crate::physics::integrator::{Dop853, Stats};
+use crate::physics::integrator::Stats;
 use crate::physics::metrics::{Metrics, MetricsAccumulator};
 use crate::physics::microg::Spectrum;
 use crate::physics::params::Params;
 use crate::physics::recorder::{Event, EventKind, Reading, Recorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
+use crate::physics::stepping::Integrator;
 
 /// Settling criterion: > 0 when any of |theta|, |eps|, |l1 - l1_eq|/l1_eq exceeds its tolerance.
 struct Settling {
@@ -224,7 +225,7 @@ impl<'a> Observer<'a> {
     /// Feeds the samples due in (ta, t_hit] and the point t_hit itself.
     pub(super) fn observe_step<F>(
         &mut self,
-        ig: &mut Dop853<STATE_LEN>,
+        ig: &mut Integrator<STATE_LEN>,
         f: &mut F,
         t_hit: f64,
         y_hit: &State,
@@ -290,7 +291,7 @@ impl<'a> Observer<'a> {
     /// start of a step that follows a discontinuity, and the grace time inside a step.
     fn observe_inside<F>(
         &mut self,
-        ig: &mut Dop853<STATE_LEN>,
+        ig: &mut Integrator<STATE_LEN>,
         f: &mut F,
         (t_hit, y_hit, ts_hit): (f64, &State, &TetherState),
     ) where

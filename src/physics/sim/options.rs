@@ -10,6 +10,7 @@ use crate::physics::metrics::Metrics;
 use crate::physics::params::{shown, ParamError, Params, Scenario};
 use crate::physics::recorder::Recorder;
 use crate::physics::scenario::InitialCondition;
+use crate::physics::stepping::Method;
 
 use super::hooks::{Sensor, Watchdog};
 
@@ -29,6 +30,8 @@ pub struct SimOptions {
     pub max_rhs_evals: u64,
     /// Which length scales the velocities' absolute tolerances (see [`tolerances`]).
     pub tolerance_scale: ToleranceScale,
+    /// The integration method.
+    pub method: Method,
 }
 
 /// Which shortest commanded length scales the velocities' absolute tolerances in
@@ -96,6 +99,7 @@ impl SimOptions {
             max_step_s: f64::INFINITY,
             max_rhs_evals: 5_000_000,
             tolerance_scale: ToleranceScale::Current,
+            method: Method::Auto,
         }
     }
 }

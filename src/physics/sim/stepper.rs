@@ -12,20 +12,21 @@ use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
 use crate::physics::gcontrol::{GControl, Look};
 use crate::physics::geometry::{along_across, attitude, State};
-use crate::physics::integrator::{Dop853, IntegratorError, STABLE_H_LAMBDA};
+use crate::physics::integrator::IntegratorError;
 use crate::physics::recorder::Reading;
 use crate::physics::scenario::InitialCondition;
+use crate::physics::stepping::Integrator;
 
 /// The largest step: the user's, or less where the fastest mode of the tethers (for the
 /// commanded lengths `lc_m`) needs it to stay inside the integrator's stability region
-/// ([`STABLE_H_LAMBDA`]). Left to itself, the step-size controller probed past the region's
+/// (`h_lambda`, the method's [`Integrator::stable_h_lambda`]). Left to itself, the step-size controller probed past the region's
 /// boundary in station-keeping: a third of the steps were rejected, and the accepted ones near
 /// it carried dense-output errors of up to 5e-9 g in a_lab at rtol 1e-9 (2.5e-10 g at rtol
 /// 1e-12). Capped, rtol 1e-9 gives the converged figure with 15 % fewer evaluations.
-fn stable_max_step_s(model: &Model, opts: &SimOptions, lc_m: [f64; 2]) -> f64 {
+fn stable_max_step_s(model: &Model, opts: &SimOptions, lc_m: [f64; 2], h_lambda: f64) -> f64 {
     let rate = model.fastest_rate_rad_s(lc_m);
     if rate.is_finite() && rate > 0.0 {
-        opts.max_step_s.min(STABLE_H_LAMBDA / rate)
+        opts.max_step_s.min(h_lambda / rate)
     } else {
         opts.max_step_s
     }
@@ -44,13 +45,15 @@ pub(super) struct Stepper<'a> {
     opts: SimOptions,
     t_end_s: f64,
     obs: Observer<'a>,
-    ig: Dop853<STATE_LEN>,
+    ig: Integrator<STATE_LEN>,
     dips: DipWatch,
     /// The commanded lengths the step cap was last set for.
     cap_lc_m: [f64; 2],
     /// The shortest commanded length at the start, which scales the tolerances of positions
     /// and damper lengths.
     l_start_m: f64,
+    /// The method's [`crate::physics::stepping::Method::stable_h_lambda`].
+    h_lambda: f64,
     sensor: &'a mut dyn Sensor,
     watch: &'a dyn Watchdog,
     unwatched_steps: u32,
@@ -90,13 +93,11 @@ impl<'a> Stepper<'a> {
         obs.resync_slack(t0, &ic.y);
         let ts0 = model.tethers(&obs.mode, t0, &ic.y);
         let cap_lc_m = ts0.lc_m;
-        let ig = Dop853::new(
-            &mut rhs_for(model, obs.mode),
-            t0,
-            ic.y,
-            tol,
-            stable_max_step_s(model, &opts, cap_lc_m),
-        );
+        let method = opts.method.resolve(sim.sensor.next_update_s() - t0);
+        let h_lambda = method.stable_h_lambda();
+        let h_max = stable_max_step_s(model, &opts, cap_lc_m, h_lambda);
+        let f = &mut rhs_for(model, obs.mode);
+        let ig = Integrator::new(method, f, (t0, ic.y), tol, h_max);
         obs.observe_start(t0, &ic.y, &ts0);
         if let Some(g) = gc.as_mut() {
             if matches!(obs.mode.control.phase, Phase::StationKeeping | Phase::Fixed) {
@@ -112,6 +113,7 @@ impl<'a> Stepper<'a> {
             dips: DipWatch::new(),
             cap_lc_m,
             l_start_m: l_short,
+            h_lambda,
             sensor: sim.sensor,
             watch: sim.watchdog,
             unwatched_steps: 0,
@@ -354,7 +356,7 @@ impl<'a> Stepper<'a> {
             } else {
                 ts_hit.lc_m
             };
-            let h_max = stable_max_step_s(self.model, &self.opts, self.cap_lc_m);
+            let h_max = stable_max_step_s(self.model, &self.opts, self.cap_lc_m, self.h_lambda);
             self.ig.set_max_step(h_max);
             if self.opts.tolerance_scale == ToleranceScale::Current {
                 let l_now_m = self.cap_lc_m[0].min(self.cap_lc_m[1]);
