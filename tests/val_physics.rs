@@ -411,6 +411,7 @@ fn val_model_1_and_model_2_give_the_same_station_keeping_history() {
 fn model_1_against_model_2(p: &Params) {
     use tethermc::physics::integrator::{Dop853, Tolerances};
     use tethermc::physics::model1::Model1;
+    use tethermc::physics::step_control::Tracked;
     let model = Model::new(p);
     let ic = tethermc::physics::scenario::initial_condition(p, Scenario::Stationkeeping, &model);
     let mut rec = MemoryRecorder::every(50.0);

@@ -10,7 +10,8 @@
 // The tableau keeps every digit Hairer publishes.
 #![allow(clippy::excessive_precision)]
 
-use super::integrator::{initial_step, IntegratorError, Stats, Tolerances};
+use super::integrator::{initial_step, IntegratorError, Tolerances};
+use super::step_control::{Control, Track, Tracked};
 
 /// The nodes c_s.
 const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
@@ -77,27 +78,28 @@ const D: [f64; 7] = [
 /// steps the sensor's samples keep far shorter (0.125 for the fastest tether mode at 1 Hz).
 pub const STABLE_H_LAMBDA: f64 = 2.0;
 
-// Step control of `dopri5.f` without Lund stabilisation: shrink to 1/5 at most, grow 10-fold.
-const SAFETY: f64 = 0.9;
-const MIN_FACTOR: f64 = 0.2;
-const MAX_FACTOR: f64 = 10.0;
-const MAX_REJECTIONS: u32 = 60;
+/// Step control of `dopri5.f` without Lund stabilisation: shrink to 1/5 at most, grow 10-fold.
+const CONTROL: Control = Control {
+    root: |err| err.powf(0.2),
+    min_factor: 0.2,
+    max_factor: 10.0,
+};
 
 /// The integrator: current point, last step (for dense output) and step-size proposal.
 #[derive(Debug, Clone)]
 pub struct Dopri5<const N: usize> {
-    t: f64,
-    y: [f64; N],
-    tol: Tolerances<N>,
-    h_max: f64,
-    h: f64,
-    t_old: f64,
-    h_last: f64,
-    y_old: [f64; N],
+    track: Track<N>,
     /// Stages of the last attempt; k[6] = f(t, y) at the current point.
     k: [[f64; N]; 7],
-    last_rejected: bool,
-    stats: Stats,
+}
+
+impl<const N: usize> Tracked<N> for Dopri5<N> {
+    fn track(&self) -> &Track<N> {
+        &self.track
+    }
+    fn track_mut(&mut self) -> &mut Track<N> {
+        &mut self.track
+    }
 }
 
 impl<const N: usize> Dopri5<N> {
@@ -107,61 +109,33 @@ impl<const N: usize> Dopri5<N> {
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         let mut me = Dopri5 {
-            t: t0,
-            y: y0,
-            tol,
-            h_max,
-            h: 0.0,
-            t_old: t0,
-            h_last: 0.0,
-            y_old: y0,
+            track: Track::new(t0, y0, tol, h_max),
             k: [[0.0; N]; 7],
-            last_rejected: false,
-            stats: Stats::default(),
         };
-        f(t0, &me.y, &mut me.k[6]);
-        me.stats.rhs_evals += 1;
-        me.h = me.first_step(f);
+        f(t0, &y0, &mut me.k[6]);
+        me.track.stats.rhs_evals += 1;
+        me.track.h = me.first_step(f);
         me
     }
 
-    pub fn t(&self) -> f64 {
-        self.t
-    }
-    pub fn y(&self) -> &[f64; N] {
-        &self.y
-    }
-    pub fn t_prev(&self) -> f64 {
-        self.t_old
-    }
-    pub fn y_prev(&self) -> &[f64; N] {
-        &self.y_old
-    }
     /// f at the start and at the end of the last accepted step.
     pub fn slopes(&self) -> (&[f64; N], &[f64; N]) {
         (&self.k[0], &self.k[6])
     }
-    pub fn stats(&self) -> Stats {
-        self.stats
-    }
-    pub fn set_max_step(&mut self, h_max: f64) {
-        self.h_max = h_max;
-    }
-    pub fn set_tolerances(&mut self, tol: Tolerances<N>) {
-        self.tol = tol;
-    }
 
-    fn first_step<F, R>(&mut self, f: &mut F) -> f64
+    /// The step `hinit` chooses at the current point (one evaluation).
+    pub(super) fn first_step<F, R>(&mut self, f: &mut F) -> f64
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        let start = (self.t, &self.y, &self.k[6]);
-        initial_step(f, start, &self.tol, self.h_max, 5, &mut self.stats)
+        let tr = &mut self.track;
+        let start = (tr.t, &tr.y, &self.k[6]);
+        initial_step(f, start, &tr.tol, tr.h_max, 5, &mut tr.stats)
     }
 
     /// y + h sum_{j < s} a_sj k_j.
     fn stage_point(&self, s: usize, h: f64) -> [f64; N] {
-        let mut out = self.y;
+        let mut out = self.track.y;
         for (a, kj) in A[s].iter().zip(&self.k).take(s) {
             for (o, k) in out.iter_mut().zip(kj) {
                 *o += h * a * k;
@@ -175,7 +149,7 @@ impl<const N: usize> Dopri5<N> {
         let mut sum = 0.0;
         for (i, y1) in y_new.iter().enumerate() {
             let e: f64 = (0..7).map(|j| E[j] * self.k[j][i]).sum();
-            let sk = self.tol.atol[i] + self.tol.rtol * self.y[i].abs().max(y1.abs());
+            let sk = self.track.scale(i, self.track.y[i], *y1);
             sum += (h * e / sk).powi(2);
         }
         (sum / N as f64).sqrt()
@@ -189,57 +163,24 @@ impl<const N: usize> Dopri5<N> {
     {
         let mut rejections = 0;
         loop {
-            let remaining = t_limit - self.t;
-            let mut h = self.h.min(self.h_max);
-            let lands = h >= remaining * (1.0 - 1e-12);
-            if lands {
-                h = remaining;
-            }
-            if h < 1e-12 * self.t.abs().max(1.0) {
-                return Err(IntegratorError::StepTooSmall {
-                    t_s: self.t,
-                    h_s: h,
-                });
-            }
+            let (h, t_new) = self.track.attempt(t_limit)?;
             let f_now = self.k[6];
             self.k[0] = f_now;
             for (s, c) in C.iter().enumerate().take(6).skip(1) {
                 let ys = self.stage_point(s, h);
-                f(self.t + c * h, &ys, &mut self.k[s]);
+                f(self.track.t + c * h, &ys, &mut self.k[s]);
             }
             let y_new = self.stage_point(6, h);
-            let t_new = if lands { t_limit } else { self.t + h };
             let last = f(t_new, &y_new, &mut self.k[6]);
-            self.stats.rhs_evals += 6;
+            self.track.stats.rhs_evals += 6;
             let err = self.error_norm(h, &y_new);
             if err <= 1.0 {
-                let fac = (err.powf(0.2) / SAFETY).clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
-                let mut h_new = h / fac;
-                if self.last_rejected {
-                    h_new = h_new.min(h);
-                }
-                (self.t_old, self.y_old, self.h_last) = (self.t, self.y, h);
-                (self.t, self.y, self.h) = (t_new, y_new, h_new);
-                self.last_rejected = false;
-                self.stats.accepted_steps += 1;
+                self.track.accept(&CONTROL, err, h, t_new, y_new);
                 return Ok(last);
             }
-            let shrink = if err.is_finite() {
-                (err.powf(0.2) / SAFETY).min(1.0 / MIN_FACTOR)
-            } else {
-                1.0 / MIN_FACTOR
-            };
+            // The stage at the current point, which the failed attempt overwrote.
             self.k[6] = f_now;
-            self.h = h / shrink;
-            self.last_rejected = true;
-            self.stats.rejected_steps += 1;
-            rejections += 1;
-            if rejections >= MAX_REJECTIONS {
-                return Err(IntegratorError::TooManyRejections {
-                    t_s: self.t,
-                    count: rejections,
-                });
-            }
+            self.track.reject(&CONTROL, err, h, &mut rejections)?;
         }
     }
 
@@ -249,31 +190,22 @@ impl<const N: usize> Dopri5<N> {
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        if t == self.t {
-            return self.y;
+        let tr = &self.track;
+        if t == tr.t {
+            return tr.y;
         }
-        let h = self.h_last;
-        let x = (t - self.t_old) / h;
+        let h = tr.h_last;
+        let x = (t - tr.t_old) / h;
         let x1 = 1.0 - x;
         let mut out = [0.0; N];
         for (i, o) in out.iter_mut().enumerate() {
-            let dy = self.y[i] - self.y_old[i];
+            let dy = tr.y[i] - tr.y_old[i];
             let r3 = h * self.k[0][i] - dy;
             let r4 = dy - h * self.k[6][i] - r3;
             let r5: f64 = h * (0..7).map(|j| D[j] * self.k[j][i]).sum::<f64>();
-            *o = self.y_old[i] + x * (dy + x1 * (r3 + x * (r4 + x1 * r5)));
+            *o = tr.y_old[i] + x * (dy + x1 * (r3 + x * (r4 + x1 * r5)));
         }
         out
-    }
-
-    /// [`Self::restart`] into dynamics that may be stiffer: the proposal is cut to what
-    /// `hinit` would choose at the new point, if that is smaller.
-    pub fn restart_stiffer<F, R>(&mut self, f: &mut F, t: f64, y: [f64; N])
-    where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
-    {
-        self.restart(f, t, y);
-        self.h = self.h.min(self.first_step(f));
     }
 
     /// Moves the integrator to (t, y) and re-evaluates f there; the step proposal is kept.
@@ -281,15 +213,16 @@ impl<const N: usize> Dopri5<N> {
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        (self.t, self.y, self.t_old, self.y_old, self.h_last) = (t, y, t, y, 0.0);
-        f(t, &self.y, &mut self.k[6]);
-        self.stats.rhs_evals += 1;
+        self.track.move_to(t, y);
+        f(t, &y, &mut self.k[6]);
+        self.track.stats.rhs_evals += 1;
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::integrator::Stats;
 
     fn oscillator(w: f64) -> impl FnMut(f64, &[f64; 2], &mut [f64; 2]) {
         move |_t, y, dy| {

@@ -12,6 +12,7 @@
 //! give the same numbers bit for bit; across machines the C library may pick other builds of
 //! `exp`, `atan` and `cos`, as it always could.
 
+use super::step_control::{Control, Track, Tracked};
 use super::tableau::{C, D, E3, E5, STAGES};
 
 /// Counters of the work done, for metrics and benchmarks.
@@ -54,25 +55,18 @@ pub struct Tolerances<const N: usize> {
 /// negative real axis): |R(h lambda)| is at most 0.83 there (tested below).
 pub const STABLE_H_LAMBDA: f64 = 5.0;
 
-// Step control of Hairer's `dop853.f` (its defaults: no Lund stabilisation, which measured
-// 25 % more steps on the nominal deployment): the step may shrink to 1/3 or grow sixfold.
-const SAFETY: f64 = 0.9;
-const MIN_FACTOR: f64 = 0.333;
-const MAX_FACTOR: f64 = 6.0;
-const MAX_REJECTIONS: u32 = 60;
+/// Step control of Hairer's `dop853.f` (its defaults: no Lund stabilisation, which measured
+/// 25 % more steps on the nominal deployment): the step may shrink to 1/3 or grow sixfold.
+const CONTROL: Control = Control {
+    root: eighth_root,
+    min_factor: 0.333,
+    max_factor: 6.0,
+};
 
 /// The integrator: current point, last step (for dense output) and step-size proposal.
 #[derive(Debug, Clone)]
 pub struct Dop853<const N: usize> {
-    t: f64,
-    y: [f64; N],
-    tol: Tolerances<N>,
-    h_max: f64,
-    /// Proposed size of the next step.
-    h: f64,
-    t_old: f64,
-    h_last: f64,
-    y_old: [f64; N],
+    track: Track<N>,
     /// f(t, y) at the current point.
     f_now: [f64; N],
     /// Stages of the last attempt: k[0] = f(t_old, y_old), k[1..12] inner stages, k[12] = f(t, y), k[13..16] the
@@ -80,10 +74,17 @@ pub struct Dop853<const N: usize> {
     k: [[f64; N]; 16],
     dense_ready: bool,
     dense: [[f64; N]; 7],
-    last_rejected: bool,
     /// Step on the AVX2+FMA copy of the code (the CPU has both).
     fused: bool,
-    stats: Stats,
+}
+
+impl<const N: usize> Tracked<N> for Dop853<N> {
+    fn track(&self) -> &Track<N> {
+        &self.track
+    }
+    fn track_mut(&mut self) -> &mut Track<N> {
+        &mut self.track
+    }
 }
 
 impl<const N: usize> Dop853<N> {
@@ -93,57 +94,22 @@ impl<const N: usize> Dop853<N> {
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
         let mut me = Dop853 {
-            t: t0,
-            y: y0,
-            tol,
-            h_max,
-            h: 0.0,
-            t_old: t0,
-            h_last: 0.0,
-            y_old: y0,
+            track: Track::new(t0, y0, tol, h_max),
             f_now: [0.0; N],
             k: [[0.0; N]; 16],
             dense_ready: false,
             dense: [[0.0; N]; 7],
-            last_rejected: false,
             fused: fused_available(),
-            stats: Stats::default(),
         };
-        f(t0, &me.y, &mut me.f_now);
-        me.stats.rhs_evals += 1;
-        me.h = me.initial_step(f);
+        f(t0, &y0, &mut me.f_now);
+        me.track.stats.rhs_evals += 1;
+        me.track.h = me.first_step(f);
         me
     }
 
-    pub fn t(&self) -> f64 {
-        self.t
-    }
-    pub fn y(&self) -> &[f64; N] {
-        &self.y
-    }
-    /// Start of the last accepted step.
-    pub fn t_prev(&self) -> f64 {
-        self.t_old
-    }
-    pub fn y_prev(&self) -> &[f64; N] {
-        &self.y_old
-    }
     /// f at the start and at the end of the last accepted step (its first and last stages).
     pub fn slopes(&self) -> (&[f64; N], &[f64; N]) {
         (&self.k[0], &self.f_now)
-    }
-    pub fn stats(&self) -> Stats {
-        self.stats
-    }
-
-    /// Changes the tolerances from the next step on.
-    pub fn set_tolerances(&mut self, tol: Tolerances<N>) {
-        self.tol = tol;
-    }
-
-    /// Changes the largest step allowed from the next step on.
-    pub fn set_max_step(&mut self, h_max: f64) {
-        self.h_max = h_max;
     }
 
     /// Steps on the portable copy of the code even where AVX2 and FMA are present (for checking
@@ -153,16 +119,14 @@ impl<const N: usize> Dop853<N> {
         self
     }
 
-    fn scale(&self, i: usize, a: f64, b: f64) -> f64 {
-        self.tol.atol[i] + self.tol.rtol * a.abs().max(b.abs())
-    }
-
-    fn initial_step<F, R>(&mut self, f: &mut F) -> f64
+    /// The step `hinit` chooses at the current point (one evaluation).
+    pub(super) fn first_step<F, R>(&mut self, f: &mut F) -> f64
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        let start = (self.t, &self.y, &self.f_now);
-        initial_step(f, start, &self.tol, self.h_max, 8, &mut self.stats)
+        let tr = &mut self.track;
+        let start = (tr.t, &tr.y, &self.f_now);
+        initial_step(f, start, &tr.tol, tr.h_max, 8, &mut tr.stats)
     }
 
     /// y + h sum_j a_j k_j over the listed nonzero coefficients.
@@ -212,72 +176,32 @@ impl<const N: usize> Dop853<N> {
     {
         let mut rejections = 0;
         loop {
-            let remaining = t_limit - self.t;
-            let mut h = self.h.min(self.h_max);
-            let lands = h >= remaining * (1.0 - 1e-12);
-            if lands {
-                h = remaining;
-            }
-            let h_min = 1e-12 * self.t.abs().max(1.0);
-            if h < h_min {
-                return Err(IntegratorError::StepTooSmall {
-                    t_s: self.t,
-                    h_s: h,
-                });
-            }
+            let (h, t_new) = self.track.attempt(t_limit)?;
+            let y = self.track.y;
             // Stages are built in place; k[0] = f(t, y) is the last stage of the previous step
             // (first same as last).
             self.k[0] = self.f_now;
             // Unrolled so that every row of the tableau is a constant the compiler folds in.
             macro_rules! stages {
                 ($($s:literal)*) => {$(
-                    let ys = Self::combine(&self.y, h, &self.k, STAGES[$s]);
-                    f(self.t + C[$s] * h, &ys, &mut self.k[$s]);
+                    let ys = Self::combine(&y, h, &self.k, STAGES[$s]);
+                    f(self.track.t + C[$s] * h, &ys, &mut self.k[$s]);
                 )*};
             }
             stages!(1 2 3 4 5 6 7 8 9 10 11);
-            let y_new = Self::combine(&self.y, h, &self.k, STAGES[12]);
+            let y_new = Self::combine(&y, h, &self.k, STAGES[12]);
             // The last stage is f at the step's end as it is stored (first same as last).
-            let t_new = if lands { t_limit } else { self.t + h };
             let last = f(t_new, &y_new, &mut self.k[12]);
-            self.stats.rhs_evals += 12;
+            self.track.stats.rhs_evals += 12;
 
             let err = self.error_norm(h, &y_new);
             if err <= 1.0 {
-                // dop853.f's fac = err^(1/8) / safety, the step divided by it.
-                let fac = (eighth_root(err) / SAFETY).clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
-                let mut h_new = h / fac;
-                if self.last_rejected {
-                    h_new = h_new.min(h);
-                }
-                self.t_old = self.t;
-                self.y_old = self.y;
-                self.h_last = h;
-                self.t = t_new;
-                self.y = y_new;
+                self.track.accept(&CONTROL, err, h, t_new, y_new);
                 self.f_now = self.k[12];
-                self.h = h_new;
                 self.dense_ready = false;
-                self.last_rejected = false;
-                self.stats.accepted_steps += 1;
                 return Ok(last);
             }
-            // A non-finite error (NaN state) shrinks the step as much as allowed.
-            let shrink = if err.is_finite() {
-                (eighth_root(err) / SAFETY).min(1.0 / MIN_FACTOR)
-            } else {
-                1.0 / MIN_FACTOR
-            };
-            self.h = h / shrink;
-            self.last_rejected = true;
-            self.stats.rejected_steps += 1;
-            rejections += 1;
-            if rejections >= MAX_REJECTIONS {
-                return Err(IntegratorError::TooManyRejections {
-                    t_s: self.t,
-                    count: rejections,
-                });
-            }
+            self.track.reject(&CONTROL, err, h, &mut rejections)?;
         }
     }
 
@@ -291,7 +215,7 @@ impl<const N: usize> Dop853<N> {
         // keep their order.
         let mut inv = [0.0; N];
         for (i, v) in inv.iter_mut().enumerate() {
-            *v = 1.0 / self.scale(i, self.y[i], y_new[i]);
+            *v = 1.0 / self.track.scale(i, self.track.y[i], y_new[i]);
         }
         let (mut e5, mut e3) = (0.0, 0.0);
         for i in 0..N {
@@ -337,16 +261,16 @@ impl<const N: usize> Dop853<N> {
         if self.dense_ready {
             return;
         }
-        let h = self.h_last;
+        let h = self.track.h_last;
         for s in 13..16 {
-            let ys = Self::combine(&self.y_old, h, &self.k, STAGES[s]);
+            let ys = Self::combine(&self.track.y_old, h, &self.k, STAGES[s]);
             let mut out = [0.0; N];
-            f(self.t_old + C[s] * h, &ys, &mut out);
+            f(self.track.t_old + C[s] * h, &ys, &mut out);
             self.k[s] = out;
         }
-        self.stats.dense_evals += 3;
+        self.track.stats.dense_evals += 3;
         for i in 0..N {
-            let dy = self.y[i] - self.y_old[i];
+            let dy = self.track.y[i] - self.track.y_old[i];
             self.dense[0][i] = dy;
             self.dense[1][i] = h * self.k[0][i] - dy;
             self.dense[2][i] = 2.0 * dy - h * (self.k[12][i] + self.k[0][i]);
@@ -363,11 +287,11 @@ impl<const N: usize> Dop853<N> {
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        if t == self.t {
-            return self.y;
+        if t == self.track.t {
+            return self.track.y;
         }
         self.prepare_dense(f);
-        let x = (t - self.t_old) / self.h_last;
+        let x = (t - self.track.t_old) / self.track.h_last;
         let x1 = 1.0 - x;
         let d = &self.dense;
         let mut out = [0.0; N];
@@ -378,22 +302,9 @@ impl<const N: usize> Dop853<N> {
             let v = d[2][i] + x1 * v;
             let v = d[1][i] + x * v;
             let v = d[0][i] + x1 * v;
-            out[i] = self.y_old[i] + x * v;
+            out[i] = self.track.y_old[i] + x * v;
         }
         out
-    }
-
-    /// [`Self::restart`] into dynamics that may be stiffer than those the step proposal was
-    /// made for (a tether that takes up tension again): the proposal is cut to what `hinit`
-    /// would choose at the new point, if that is smaller. Kept as it was, a proposal made while
-    /// a tether was slack passes for a step across half a period of the tether's oscillation,
-    /// which the error estimate can accept.
-    pub fn restart_stiffer<F, R>(&mut self, f: &mut F, t: f64, y: [f64; N])
-    where
-        F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
-    {
-        self.restart(f, t, y);
-        self.h = self.h.min(self.initial_step(f));
     }
 
     /// Moves the integrator to (t, y), typically an event, and re-evaluates f there. The step
@@ -402,13 +313,9 @@ impl<const N: usize> Dop853<N> {
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        self.t = t;
-        self.y = y;
-        self.t_old = t;
-        self.y_old = y;
-        self.h_last = 0.0;
-        f(t, &self.y, &mut self.f_now);
-        self.stats.rhs_evals += 1;
+        self.track.move_to(t, y);
+        f(t, &y, &mut self.f_now);
+        self.track.stats.rhs_evals += 1;
         self.dense_ready = false;
     }
 }
@@ -480,6 +387,7 @@ fn eighth_root(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::step_control::Tracked;
 
     /// Harmonic oscillator x'' = -w^2 x: test problem with its closed-form solution.
     fn oscillator(w: f64) -> impl FnMut(f64, &[f64; 2], &mut [f64; 2]) {

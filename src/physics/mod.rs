@@ -24,6 +24,7 @@ pub mod params;
 pub mod recorder;
 pub mod scenario;
 pub mod sim;
+pub mod step_control;
 pub mod stepping;
 mod tableau;
 pub mod transmissibility;

@@ -2,7 +2,8 @@
 //! accuracy sets, DOPRI5 for runs whose steps a sensor's samples bound.
 
 use super::dopri5::{self, Dopri5};
-use super::integrator::{self, Dop853, IntegratorError, Stats, Tolerances};
+use super::integrator::{self, Dop853, IntegratorError, Tolerances};
+use super::step_control::{Track, Tracked};
 
 /// Which method integrates a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -71,6 +72,15 @@ macro_rules! each {
     };
 }
 
+impl<const N: usize> Tracked<N> for Integrator<N> {
+    fn track(&self) -> &Track<N> {
+        each!(self, ig => ig.track())
+    }
+    fn track_mut(&mut self) -> &mut Track<N> {
+        each!(self, ig => ig.track_mut())
+    }
+}
+
 impl<const N: usize> Integrator<N> {
     /// Starts `method` (DOP853 or DOPRI5; `Auto` is resolved before) at (t0, y0).
     pub fn new<F, R>(
@@ -89,33 +99,10 @@ impl<const N: usize> Integrator<N> {
         }
     }
 
-    pub fn t(&self) -> f64 {
-        each!(self, ig => ig.t())
-    }
-    pub fn y(&self) -> &[f64; N] {
-        each!(self, ig => ig.y())
-    }
-    /// Start of the last accepted step.
-    pub fn t_prev(&self) -> f64 {
-        each!(self, ig => ig.t_prev())
-    }
-    pub fn y_prev(&self) -> &[f64; N] {
-        each!(self, ig => ig.y_prev())
-    }
     /// f at the start and at the end of the last accepted step.
     pub fn slopes(&self) -> (&[f64; N], &[f64; N]) {
         each!(self, ig => ig.slopes())
     }
-    pub fn stats(&self) -> Stats {
-        each!(self, ig => ig.stats())
-    }
-    pub fn set_max_step(&mut self, h_max: f64) {
-        each!(self, ig => ig.set_max_step(h_max))
-    }
-    pub fn set_tolerances(&mut self, tol: Tolerances<N>) {
-        each!(self, ig => ig.set_tolerances(tol))
-    }
-
     /// One accepted step, never beyond `t_limit`; returns what `f` returned at its end.
     #[inline(always)]
     pub fn step<F, R>(&mut self, f: &mut F, t_limit: f64) -> Result<R, IntegratorError>
@@ -141,12 +128,19 @@ impl<const N: usize> Integrator<N> {
         each!(self, ig => ig.restart(f, t, y))
     }
 
-    /// [`Self::restart`] into dynamics that may be stiffer (a tether taking up tension).
+    /// [`Self::restart`] into dynamics that may be stiffer than those the step proposal was
+    /// made for (a tether that takes up tension again): the proposal is cut to what `hinit`
+    /// would choose at the new point, if that is smaller. Kept as it was, a proposal made while
+    /// a tether was slack passes for a step across half a period of the tether's oscillation,
+    /// which the error estimate can accept.
     pub fn restart_stiffer<F, R>(&mut self, f: &mut F, t: f64, y: [f64; N])
     where
         F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
     {
-        each!(self, ig => ig.restart_stiffer(f, t, y))
+        self.restart(f, t, y);
+        let h0 = each!(self, ig => ig.first_step(f));
+        let track = self.track_mut();
+        track.h = track.h.min(h0);
     }
 }
 

@@ -10,6 +10,7 @@ use crate::physics::constants::STATE_LEN;
 use crate::physics::control::Phase;
 use crate::physics::dynamics::{Mode, Model, TetherState};
 use crate::physics::geometry::{theta1_rate_rad_s, State};
+use crate::physics::step_control::Tracked;
 use crate::physics::stepping::Integrator;
 
 /// A discrete change found inside a step.

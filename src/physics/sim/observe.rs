@@ -16,6 +16,7 @@ use crate::physics::microg::Spectrum;
 use crate::physics::params::Params;
 use crate::physics::recorder::{Event, EventKind, Reading, Recorder, Sample};
 use crate::physics::scenario::station_keeping_equilibrium;
+use crate::physics::step_control::Tracked;
 use crate::physics::stepping::Integrator;
 
 /// Settling criterion: > 0 when any of |theta|, |eps|, |l1 - l1_eq|/l1_eq exceeds its tolerance.

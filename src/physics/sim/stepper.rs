@@ -15,6 +15,7 @@ use crate::physics::geometry::{along_across, attitude, State};
 use crate::physics::integrator::IntegratorError;
 use crate::physics::recorder::Reading;
 use crate::physics::scenario::InitialCondition;
+use crate::physics::step_control::Tracked;
 use crate::physics::stepping::Integrator;
 
 /// The largest step: the user's, or less where the fastest mode of the tethers (for the
