@@ -10,8 +10,7 @@
 // The tableau keeps every digit Hairer publishes.
 #![allow(clippy::excessive_precision)]
 
-use super::integrator::{initial_step, IntegratorError, Tolerances};
-use super::step_control::{Control, Track, Tracked};
+use super::step_control::{initial_step, Control, IntegratorError, Tolerances, Track, Tracked};
 
 /// The nodes c_s.
 const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
@@ -222,7 +221,7 @@ impl<const N: usize> Dopri5<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::integrator::Stats;
+    use crate::physics::step_control::Stats;
 
     fn oscillator(w: f64) -> impl FnMut(f64, &[f64; 2], &mut [f64; 2]) {
         move |_t, y, dy| {

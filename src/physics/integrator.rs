@@ -12,42 +12,9 @@
 //! give the same numbers bit for bit; across machines the C library may pick other builds of
 //! `exp`, `atan` and `cos`, as it always could.
 
-use super::step_control::{Control, Track, Tracked};
+use super::step_control::{initial_step, Control, Track, Tracked};
+pub use super::step_control::{IntegratorError, Stats, Tolerances};
 use super::tableau::{C, D, E3, E5, STAGES};
-
-/// Counters of the work done, for metrics and benchmarks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Stats {
-    /// Evaluations made to step (and restart): the same whatever is sampled.
-    pub rhs_evals: u64,
-    /// Evaluations made for dense output (events, samples, traces).
-    pub dense_evals: u64,
-    pub accepted_steps: u64,
-    pub rejected_steps: u64,
-}
-
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum IntegratorError {
-    #[error(
-        "step size {h_s:.3e} s fell below the minimum at t = {t_s:.3} s (stiff or singular \
-         dynamics)"
-    )]
-    StepTooSmall { t_s: f64, h_s: f64 },
-    #[error(
-        "{count} successive rejected steps at t = {t_s:.3} s (state not finite or error \
-         uncontrollable)"
-    )]
-    TooManyRejections { t_s: f64, count: u32 },
-    #[error("state is not finite at t = {t_s:.3} s")]
-    NotFinite { t_s: f64 },
-}
-
-/// Error tolerances: relative, and absolute per component.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerances<const N: usize> {
-    pub rtol: f64,
-    pub atol: [f64; N],
-}
 
 /// The largest |h lambda| to which a step is held for the fastest mode of the system, inside
 /// the stability region of this tableau with a margin for every mode from undamped (lambda on
@@ -318,55 +285,6 @@ impl<const N: usize> Dop853<N> {
         self.track.stats.rhs_evals += 1;
         self.dense_ready = false;
     }
-}
-
-/// The RMS norm of `v` scaled by the tolerances at `y`.
-fn rms<const N: usize>(tol: &Tolerances<N>, v: &[f64; N], y: &[f64; N]) -> f64 {
-    let s: f64 = (0..N)
-        .map(|i| (v[i] / (tol.atol[i] + tol.rtol * y[i].abs())).powi(2))
-        .sum();
-    (s / N as f64).sqrt()
-}
-
-/// The first step of a method of order `order` from (t, y) where f = `f0`, as Hairer's `hinit`
-/// chooses it (one evaluation, counted in `stats`), at most `h_max`.
-pub(super) fn initial_step<F, R, const N: usize>(
-    f: &mut F,
-    (t, y, f0): (f64, &[f64; N], &[f64; N]),
-    tol: &Tolerances<N>,
-    h_max: f64,
-    order: i32,
-    stats: &mut Stats,
-) -> f64
-where
-    F: FnMut(f64, &[f64; N], &mut [f64; N]) -> R,
-{
-    let d0 = rms(tol, y, y);
-    let d1 = rms(tol, f0, y);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6
-    } else {
-        0.01 * d0 / d1
-    };
-    let h0 = h0.min(h_max);
-    let mut y1 = [0.0; N];
-    for i in 0..N {
-        y1[i] = y[i] + h0 * f0[i];
-    }
-    let mut f1 = [0.0; N];
-    f(t + h0, &y1, &mut f1);
-    stats.rhs_evals += 1;
-    let mut df = [0.0; N];
-    for i in 0..N {
-        df[i] = f1[i] - f0[i];
-    }
-    let d2 = rms(tol, &df, y) / h0;
-    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
-        (h0 * 1e-3).max(1e-6)
-    } else {
-        (0.01 / d1.max(d2)).powf(1.0 / f64::from(order))
-    };
-    (100.0 * h0).min(h1).min(h_max)
 }
 
 /// Whether this CPU runs the AVX2+FMA copy of the step.

@@ -2,8 +2,8 @@
 //! accuracy sets, DOPRI5 for runs whose steps a sensor's samples bound.
 
 use super::dopri5::{self, Dopri5};
-use super::integrator::{self, Dop853, IntegratorError, Tolerances};
-use super::step_control::{Track, Tracked};
+use super::integrator::{self, Dop853};
+use super::step_control::{IntegratorError, Tolerances, Track, Tracked};
 
 /// Which method integrates a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
