@@ -144,19 +144,18 @@ impl<const N: usize> Dop853<N> {
         let mut rejections = 0;
         loop {
             let (h, t_new) = self.track.attempt(t_limit)?;
-            let y = self.track.y;
             // Stages are built in place; k[0] = f(t, y) is the last stage of the previous step
             // (first same as last).
             self.k[0] = self.f_now;
             // Unrolled so that every row of the tableau is a constant the compiler folds in.
             macro_rules! stages {
                 ($($s:literal)*) => {$(
-                    let ys = Self::combine(&y, h, &self.k, STAGES[$s]);
+                    let ys = Self::combine(&self.track.y, h, &self.k, STAGES[$s]);
                     f(self.track.t + C[$s] * h, &ys, &mut self.k[$s]);
                 )*};
             }
             stages!(1 2 3 4 5 6 7 8 9 10 11);
-            let y_new = Self::combine(&y, h, &self.k, STAGES[12]);
+            let y_new = Self::combine(&self.track.y, h, &self.k, STAGES[12]);
             // The last stage is f at the step's end as it is stored (first same as last).
             let last = f(t_new, &y_new, &mut self.k[12]);
             self.track.stats.rhs_evals += 12;

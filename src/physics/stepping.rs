@@ -9,8 +9,8 @@ use super::step_control::{IntegratorError, Tolerances, Track, Tracked};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
-    /// DOPRI5 where a noisy sensor's samples bound the steps (see `Simulation::run`),
-    /// DOP853 elsewhere.
+    /// DOPRI5 where a noisy sensor's samples bound the steps ([`AUTO_MAX_PERIOD_S`]), DOP853
+    /// elsewhere.
     #[default]
     Auto,
     /// Dormand-Prince 8(5,3), the reference.
@@ -103,6 +103,14 @@ impl<const N: usize> Integrator<N> {
     pub fn slopes(&self) -> (&[f64; N], &[f64; N]) {
         each!(self, ig => ig.slopes())
     }
+    /// The method running (never `Auto`).
+    pub fn method(&self) -> Method {
+        match self {
+            Integrator::Dop853(_) => Method::Dop853,
+            Integrator::Dopri5(_) => Method::Dopri5,
+        }
+    }
+
     /// One accepted step, never beyond `t_limit`; returns what `f` returned at its end.
     #[inline(always)]
     pub fn step<F, R>(&mut self, f: &mut F, t_limit: f64) -> Result<R, IntegratorError>

@@ -20,10 +20,10 @@ use crate::physics::stepping::Integrator;
 
 /// The largest step: the user's, or less where the fastest mode of the tethers (for the
 /// commanded lengths `lc_m`) needs it to stay inside the integrator's stability region
-/// (`h_lambda`, the method's [`Integrator::stable_h_lambda`]). Left to itself, the step-size controller probed past the region's
-/// boundary in station-keeping: a third of the steps were rejected, and the accepted ones near
-/// it carried dense-output errors of up to 5e-9 g in a_lab at rtol 1e-9 (2.5e-10 g at rtol
-/// 1e-12). Capped, rtol 1e-9 gives the converged figure with 15 % fewer evaluations.
+/// (`h_lambda`, the method's [`crate::physics::stepping::Method::stable_h_lambda`]). Left to
+/// itself, the step-size controller probed past the region's boundary in station-keeping: a
+/// third of the steps were rejected, and the accepted ones near it carried dense-output errors
+/// of up to 5e-9 g in a_lab at rtol 1e-9 (2.5e-10 g at rtol 1e-12). Capped, rtol 1e-9 gives the converged figure with 15 % fewer evaluations.
 fn stable_max_step_s(model: &Model, opts: &SimOptions, lc_m: [f64; 2], h_lambda: f64) -> f64 {
     let rate = model.fastest_rate_rad_s(lc_m);
     if rate.is_finite() && rate > 0.0 {
@@ -53,8 +53,6 @@ pub(super) struct Stepper<'a> {
     /// The shortest commanded length at the start, which scales the tolerances of positions
     /// and damper lengths.
     l_start_m: f64,
-    /// The method's [`crate::physics::stepping::Method::stable_h_lambda`].
-    h_lambda: f64,
     sensor: &'a mut dyn Sensor,
     watch: &'a dyn Watchdog,
     unwatched_steps: u32,
@@ -95,8 +93,7 @@ impl<'a> Stepper<'a> {
         let ts0 = model.tethers(&obs.mode, t0, &ic.y);
         let cap_lc_m = ts0.lc_m;
         let method = opts.method.resolve(sim.sensor.next_update_s() - t0);
-        let h_lambda = method.stable_h_lambda();
-        let h_max = stable_max_step_s(model, &opts, cap_lc_m, h_lambda);
+        let h_max = stable_max_step_s(model, &opts, cap_lc_m, method.stable_h_lambda());
         let f = &mut rhs_for(model, obs.mode);
         let ig = Integrator::new(method, f, (t0, ic.y), tol, h_max);
         obs.observe_start(t0, &ic.y, &ts0);
@@ -114,7 +111,6 @@ impl<'a> Stepper<'a> {
             dips: DipWatch::new(),
             cap_lc_m,
             l_start_m: l_short,
-            h_lambda,
             sensor: sim.sensor,
             watch: sim.watchdog,
             unwatched_steps: 0,
@@ -357,7 +353,8 @@ impl<'a> Stepper<'a> {
             } else {
                 ts_hit.lc_m
             };
-            let h_max = stable_max_step_s(self.model, &self.opts, self.cap_lc_m, self.h_lambda);
+            let h_lambda = self.ig.method().stable_h_lambda();
+            let h_max = stable_max_step_s(self.model, &self.opts, self.cap_lc_m, h_lambda);
             self.ig.set_max_step(h_max);
             if self.opts.tolerance_scale == ToleranceScale::Current {
                 let l_now_m = self.cap_lc_m[0].min(self.cap_lc_m[1]);
